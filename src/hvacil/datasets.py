@@ -1,0 +1,515 @@
+"""Real hourly data in (Kaggle temperatures, long temperature CSVs, day-ahead prices) and out as Days."""
+
+from __future__ import annotations
+
+import datetime as dt
+import functools
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Iterable, Literal, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .errors import DataError
+from .units import kelvin_to_celsius, usd_per_mwh_to_cents_per_kwh
+
+OnIncomplete = Literal["raise", "drop"]
+HOURS_PER_DAY = 24
+#: Day-ahead prices and daily episodes run on Eastern Standard Time all year (UTC-5, no DST).
+EST = dt.timezone(dt.timedelta(hours=-5), "EST")
+
+# Plausible ranges, used to catch unit mix-ups. Outdoor air on Earth stays within
+# about -90..+57 °C; a Kelvin reading is then 183..330 K. Day-ahead LMPs in US
+# markets are capped at a few thousand $/MWh and rarely fall below -500 $/MWh.
+TEMP_C_RANGE = (-90.0, 60.0)
+TEMP_K_RANGE = (180.0, 335.0)
+PRICE_USD_PER_MWH_RANGE = (-1000.0, 10000.0)
+#: A year of real $/MWh prices has a median far above 1; $/kWh prices have one far below.
+PRICE_MEDIAN_FLOOR_USD_PER_MWH = 1.0
+
+PACKAGED_FILES = {
+    "kaggle": "kaggle_temperature_2016-12_2017-11.csv",
+    "detroit_2010": "detroit_temperature_hourly_2010.csv",
+    "prices": "michigan_dayahead_price_hourly.csv",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class HourlySeries:
+    """One hourly quantity read from a file.
+
+    Attributes
+    ----------
+    values : pandas.Series
+        Indexed by UTC timestamps (hour starts), strictly increasing; NaN marks a
+        value missing in the file (kept only when the reader was asked to).
+    quantity : str
+        Column name with its unit, ``outdoor_temp_c`` or ``price_cents_per_kwh``.
+    source : str
+        Where it came from (file and column).
+    """
+
+    values: pd.Series
+    quantity: str
+    source: str
+
+    @property
+    def n_missing(self) -> int:
+        """Number of hours whose value was empty in the file."""
+        return int(self.values.isna().sum())
+
+
+@dataclass(frozen=True, slots=True)
+class Day:
+    """One day 00:00-24:00 EST: 24 hourly outdoor temperatures [°C] and prices [cents/kWh]."""
+
+    date: dt.date
+    outdoor_temp_c: np.ndarray
+    price_cents_per_kwh: np.ndarray
+    price_date: dt.date | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("outdoor_temp_c", "price_cents_per_kwh"):
+            arr = np.array(getattr(self, name), dtype=float)
+            if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+                raise DataError(f"day {self.date}: {name} must be a 1-D array of finite numbers")
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if self.outdoor_temp_c.shape != self.price_cents_per_kwh.shape:
+            raise DataError(
+                f"day {self.date}: {self.outdoor_temp_c.size} temperatures but "
+                f"{self.price_cents_per_kwh.size} prices; both must have one value per hour")
+
+    @property
+    def hours(self) -> int:
+        """Number of hourly slots [h]."""
+        return int(self.outdoor_temp_c.size)
+
+
+@dataclass(frozen=True, slots=True)
+class DayReport:
+    """What building days left out, so that nothing is dropped silently."""
+
+    boundary_hours_trimmed: int = 0
+    incomplete_days_dropped: tuple[dt.date, ...] = ()
+    unpaired_days_dropped: tuple[dt.date, ...] = ()
+
+    def describe(self) -> str:
+        """One line for logs."""
+        parts = [f"{self.boundary_hours_trimmed} hours outside full EST days trimmed at the file ends"]
+        if self.incomplete_days_dropped:
+            parts.append(f"{len(self.incomplete_days_dropped)} days with missing hours dropped")
+        if self.unpaired_days_dropped:
+            parts.append(f"{len(self.unpaired_days_dropped)} days without a price day dropped")
+        return "; ".join(parts)
+
+
+@dataclass(frozen=True, slots=True)
+class DaySet:
+    """An ordered collection of Days with their arrays stacked, and the report of how they were built."""
+
+    days: tuple[Day, ...]
+    report: DayReport = field(default_factory=DayReport)
+
+    def __len__(self) -> int:
+        return len(self.days)
+
+    def __iter__(self):
+        return iter(self.days)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return DaySet(self.days[index], self.report)
+        return self.days[index]
+
+    @property
+    def dates(self) -> list[dt.date]:
+        return [d.date for d in self.days]
+
+    @property
+    def outdoor_temp_c(self) -> np.ndarray:
+        """Outdoor temperatures, shape (days, hours) [°C]."""
+        return np.stack([d.outdoor_temp_c for d in self.days]) if self.days else np.empty((0, HOURS_PER_DAY))
+
+    @property
+    def price_cents_per_kwh(self) -> np.ndarray:
+        """Prices, shape (days, hours) [cents/kWh]."""
+        return np.stack([d.price_cents_per_kwh for d in self.days]) if self.days else np.empty((0, HOURS_PER_DAY))
+
+    @property
+    def initial_temp_c(self) -> np.ndarray:
+        """The paper's initial indoor temperature of each day: the outdoor temperature at 00:00 [°C]."""
+        return self.outdoor_temp_c[:, 0].copy()
+
+    def concat(self, other: "DaySet") -> "DaySet":
+        """This set followed by ``other``, reports merged."""
+        a, b = self.report, other.report
+        return DaySet(
+            self.days + other.days,
+            DayReport(
+                a.boundary_hours_trimmed + b.boundary_hours_trimmed,
+                a.incomplete_days_dropped + b.incomplete_days_dropped,
+                a.unpaired_days_dropped + b.unpaired_days_dropped,
+            ),
+        )
+
+    def to_pandas(self) -> pd.DataFrame:
+        """Long table: one row per day and hour."""
+        n = len(self.days)
+        return pd.DataFrame({
+            "date": np.repeat(self.dates, HOURS_PER_DAY),
+            "hour": np.tile(np.arange(HOURS_PER_DAY), n),
+            "outdoor_temp_c": self.outdoor_temp_c.ravel(),
+            "price_cents_per_kwh": self.price_cents_per_kwh.ravel(),
+        })
+
+
+# --------------------------------------------------------------------------- readers
+
+def _read_table(path: Path) -> pd.DataFrame:
+    try:
+        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: not a readable CSV file: {exc}") from None
+    except pd.errors.EmptyDataError:
+        raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None
+
+
+def _line(row: int) -> int:
+    """File line number of data row ``row`` (line 1 is the header)."""
+    return int(row) + 2
+
+
+def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc: bool) -> pd.DatetimeIndex:
+    """Parse timestamps; ``naive_utc`` means the file writes UTC without an offset (Kaggle)."""
+    if naive_utc:
+        parsed = pd.to_datetime(text, format="%Y-%m-%d %H:%M:%S", errors="coerce")
+        bad = parsed.isna().to_numpy()
+        allowed = "YYYY-MM-DD HH:MM:SS (UTC, no offset)"
+    else:
+        has_offset = text.str.contains(r"(?:[+-]\d{2}:?\d{2}|Z)$", regex=True)
+        parsed = pd.to_datetime(text.where(has_offset), format="ISO8601", utc=True, errors="coerce")
+        bad = parsed.isna().to_numpy()
+        allowed = "ISO 8601 with an explicit UTC offset, e.g. 2019-01-01T00:00:00-05:00"
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise DataError(
+            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {text.iloc[row]!r}; allowed: {allowed}")
+    index = pd.DatetimeIndex(parsed)
+    if naive_utc:
+        index = index.tz_localize("UTC")
+    else:
+        index = index.tz_convert("UTC")
+    off_hour = (index.minute != 0) | (index.second != 0) | (index.microsecond != 0)
+    if off_hour.any():
+        row = int(np.flatnonzero(off_hour)[0])
+        raise DataError(
+            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is not on the hour; "
+            "allowed: hourly timestamps (minutes and seconds 0)")
+    ns = index.asi8
+    step = np.diff(ns)
+    if (step <= 0).any():
+        row = int(np.flatnonzero(step <= 0)[0]) + 1
+        earlier = int(np.flatnonzero(ns[:row] == ns[row])[0]) if (ns[:row] == ns[row]).any() else None
+        if earlier is not None:
+            raise DataError(
+                f"{path}, line {_line(row)}, field {field_name}: duplicate timestamp {text.iloc[row]!r} "
+                f"(first at line {_line(earlier)}); allowed: each hour once")
+        raise DataError(
+            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is earlier than the "
+            f"line before ({text.iloc[row - 1]!r}); allowed: increasing timestamps")
+    return index
+
+
+def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing: bool,
+                  valid: tuple[float, float], unit: str, hint: str) -> np.ndarray:
+    stripped = text.str.strip()
+    missing = (stripped == "") | stripped.str.lower().isin(["nan", "na", "null"])
+    values = pd.to_numeric(stripped.where(~missing), errors="coerce").to_numpy(dtype=float)
+    unparsable = np.isnan(values) & ~missing.to_numpy()
+    unparsable |= np.isinf(values)
+    if unparsable.any():
+        row = int(np.flatnonzero(unparsable)[0])
+        raise DataError(f"{path}, line {_line(row)}, field {field_name}: unparsable number {text.iloc[row]!r}; "
+                        f"allowed: a decimal number in {unit}")
+    if missing.any() and not allow_missing:
+        rows = np.flatnonzero(missing.to_numpy())
+        raise DataError(
+            f"{path}, line {_line(rows[0])}, field {field_name}: missing value ({len(rows)} missing in all); "
+            "allowed: a number in every hour, or on_incomplete='drop' (--drop-incomplete) to drop the days "
+            "that contain missing values")
+    lo, hi = valid
+    out = (values < lo) | (values > hi)
+    if out.any():
+        row = int(np.flatnonzero(out)[0])
+        raise DataError(f"{path}, line {_line(row)}, field {field_name}: implausible value {text.iloc[row]!r}; "
+                        f"allowed: {lo:g} to {hi:g} {unit}{hint}")
+    return values
+
+
+def _check_columns(path: Path, table: pd.DataFrame, required: Sequence[str]) -> None:
+    missing = [c for c in required if c not in table.columns]
+    if missing:
+        raise DataError(f"{path}, line 1: missing column(s) {', '.join(missing)}; "
+                        f"found: {', '.join(map(str, table.columns))}")
+
+
+def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incomplete: OnIncomplete = "raise"
+                            ) -> HourlySeries:
+    """Read one city of Kaggle's ``temperature.csv`` ("Historical Hourly Weather Data 2012-2017").
+
+    Parameters
+    ----------
+    path : str or Path
+        The Kaggle file or a file in its layout: header ``datetime,<city>,...``,
+        timestamps ``YYYY-MM-DD HH:MM:SS`` in UTC, values in Kelvin [K].
+    city : str
+        Column to read.
+    on_incomplete : {"raise", "drop"}
+        An empty value is an error with ``"raise"``; with ``"drop"`` it is kept as
+        missing and :func:`build_days` drops (and reports) the days it falls in.
+
+    Returns
+    -------
+    HourlySeries
+        ``outdoor_temp_c`` [°C].
+    """
+    path = Path(path)
+    table = _read_table(path)
+    _check_columns(path, table, ["datetime"])
+    if city not in table.columns:
+        cities = [c for c in table.columns if c != "datetime"]
+        raise DataError(f"{path}, line 1: no column for city {city!r}; allowed: {', '.join(cities)}")
+    index = _parse_timestamps(path, table["datetime"], "datetime", naive_utc=True)
+    kelvin = _parse_values(path, table[city], city, allow_missing=on_incomplete == "drop", valid=TEMP_K_RANGE,
+                           unit="K", hint=" (Kaggle temperatures are in Kelvin; is this column in °C?)")
+    return HourlySeries(pd.Series(kelvin_to_celsius(kelvin), index=index, name="outdoor_temp_c"),
+                        "outdoor_temp_c", f"{path} [{city}]")
+
+
+def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+    """Read a long CSV ``timestamp,outdoor_temp_c`` (ISO 8601 with offsets; °C).
+
+    Parameters
+    ----------
+    path : str or Path
+        File with columns ``timestamp`` and ``outdoor_temp_c`` [°C].
+    on_incomplete : {"raise", "drop"}
+        As in :func:`read_kaggle_temperature`.
+    """
+    path = Path(path)
+    table = _read_table(path)
+    _check_columns(path, table, ["timestamp", "outdoor_temp_c"])
+    index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
+    values = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=on_incomplete == "drop",
+                           valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
+    return HourlySeries(pd.Series(values, index=index, name="outdoor_temp_c"), "outdoor_temp_c", str(path))
+
+
+def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+    """Read day-ahead prices ``timestamp,price_usd_per_mwh`` and convert them to [cents/kWh].
+
+    Parameters
+    ----------
+    path : str or Path
+        File with columns ``timestamp`` (ISO 8601 with offsets, hour beginning) and
+        ``price_usd_per_mwh`` [$/MWh].
+    on_incomplete : {"raise", "drop"}
+        As in :func:`read_kaggle_temperature`.
+    """
+    path = Path(path)
+    table = _read_table(path)
+    _check_columns(path, table, ["timestamp", "price_usd_per_mwh"])
+    index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
+    usd = _parse_values(path, table["price_usd_per_mwh"], "price_usd_per_mwh", allow_missing=on_incomplete == "drop",
+                        valid=PRICE_USD_PER_MWH_RANGE, unit="$/MWh", hint="")
+    median = float(np.nanmedian(np.abs(usd))) if np.isfinite(usd).any() else 0.0
+    if median < PRICE_MEDIAN_FLOOR_USD_PER_MWH:
+        raise DataError(
+            f"{path}, field price_usd_per_mwh: median |price| is {median:g} $/MWh; allowed: a median of at least "
+            f"{PRICE_MEDIAN_FLOOR_USD_PER_MWH:g} $/MWh (prices this small look like $/kWh: multiply by 1000)")
+    return HourlySeries(pd.Series(usd_per_mwh_to_cents_per_kwh(usd), index=index, name="price_cents_per_kwh"),
+                        "price_cents_per_kwh", str(path))
+
+
+# --------------------------------------------------------------------------- days
+
+def _daily_table(series: HourlySeries) -> tuple[pd.DataFrame, int]:
+    """Values on a (EST date x hour) grid covering the full EST days between the file's ends.
+
+    Returns the grid (NaN where an hour is missing from the file or empty in it) and the
+    number of hours trimmed because they belong to days the file covers only in part.
+    """
+    local = series.values.index.tz_convert(EST).tz_localize(None)
+    first, last = local[0], local[-1]
+    first_day = first.normalize() if first == first.normalize() else first.normalize() + pd.Timedelta(days=1)
+    last_day = last.normalize() if last.hour == HOURS_PER_DAY - 1 else last.normalize() - pd.Timedelta(days=1)
+    inside = (local >= first_day) & (local < last_day + pd.Timedelta(days=1))
+    trimmed = int((~inside).sum())
+    if last_day < first_day:
+        return pd.DataFrame(columns=range(HOURS_PER_DAY), dtype=float), trimmed
+    grid_index = pd.date_range(first_day, last_day + pd.Timedelta(hours=HOURS_PER_DAY - 1), freq="h")
+    values = pd.Series(series.values.to_numpy()[inside], index=local[inside]).reindex(grid_index)
+    table = pd.DataFrame(values.to_numpy().reshape(-1, HOURS_PER_DAY),
+                         index=pd.date_range(first_day, last_day, freq="D").date)
+    return table, trimmed
+
+
+def _format_dates(dates: Sequence[dt.date], limit: int = 10) -> str:
+    shown = ", ".join(str(d) for d in dates[:limit])
+    return shown + (f" ... ({len(dates)} in all)" if len(dates) > limit else "")
+
+
+def build_days(temperature: HourlySeries, prices: HourlySeries, *, price_year: int | None = None,
+               price_year_offset: int | None = None, start: dt.date | str | None = None,
+               end: dt.date | str | None = None, exclude_months: Iterable[int] = (6, 7, 8),
+               on_incomplete: OnIncomplete = "raise") -> DaySet:
+    """Cut hourly series into Days of 00:00-24:00 EST and pair each with a price day.
+
+    Parameters
+    ----------
+    temperature : HourlySeries
+        Outdoor temperatures [°C].
+    prices : HourlySeries
+        Day-ahead prices [cents/kWh].
+    price_year, price_year_offset : int, optional
+        Exactly one: the temperature day D is paired with the price day of the same
+        month and day in year ``price_year``, or in year ``D.year + price_year_offset``.
+        Without either, prices of the same date are used.
+    start, end : date or ISO string, optional
+        First and last temperature date to keep (inclusive).
+    exclude_months : iterable of int
+        Months (1-12) to leave out; by default June-August, as in the paper.
+    on_incomplete : {"raise", "drop"}
+        A selected day with a missing hour, or without a complete price day to pair
+        with, is an error listing the days (``"raise"``), or is dropped and counted in
+        the returned report (``"drop"``).
+    """
+    if price_year is not None and price_year_offset is not None:
+        raise DataError("give price_year or price_year_offset, not both")
+    if on_incomplete not in ("raise", "drop"):
+        raise DataError(f"on_incomplete={on_incomplete!r} is not allowed; allowed: raise, drop")
+    excluded = set()
+    for month in exclude_months:
+        if isinstance(month, bool) or not isinstance(month, (int, np.integer)) or not 1 <= month <= 12:
+            raise DataError(f"exclude_months contains {month!r}; allowed: integers 1-12")
+        excluded.add(int(month))
+    start_date = _as_date(start, "start")
+    end_date = _as_date(end, "end")
+
+    temps, trimmed_t = _daily_table(temperature)
+    price_table, trimmed_p = _daily_table(prices)
+    dates = [d for d in temps.index
+             if d.month not in excluded and (start_date is None or d >= start_date)
+             and (end_date is None or d <= end_date)]
+    temps = temps.loc[dates] if dates else temps.iloc[:0]
+
+    incomplete = [d for d, row in zip(dates, temps.to_numpy()) if np.isnan(row).any()]
+    if incomplete and on_incomplete == "raise":
+        raise DataError(f"{temperature.source}: {len(incomplete)} selected day(s) with missing hours: "
+                        f"{_format_dates(incomplete)}; fill the gaps in the file, or use on_incomplete='drop' "
+                        "(--drop-incomplete) to drop these days")
+
+    complete_prices = {d for d, row in zip(price_table.index, price_table.to_numpy()) if not np.isnan(row).any()}
+    days: list[Day] = []
+    unpaired: list[dt.date] = []
+    for date, row in zip(dates, temps.to_numpy()):
+        if np.isnan(row).any():
+            continue
+        year = price_year if price_year is not None else date.year + (price_year_offset or 0)
+        try:
+            price_date = date.replace(year=year)
+        except ValueError:  # 29 February in a year that has none
+            unpaired.append(date)
+            continue
+        if price_date not in complete_prices:
+            unpaired.append(date)
+            continue
+        days.append(Day(date=date, outdoor_temp_c=row, price_date=price_date,
+                        price_cents_per_kwh=price_table.loc[price_date].to_numpy(dtype=float)))
+    if unpaired and on_incomplete == "raise":
+        raise DataError(f"{prices.source}: no complete price day for {len(unpaired)} selected day(s): "
+                        f"{_format_dates(unpaired)}; choose another price year, or use on_incomplete='drop' "
+                        "(--drop-incomplete) to drop these days")
+    return DaySet(tuple(days), DayReport(trimmed_t, tuple(incomplete), tuple(unpaired)))
+
+
+def _as_date(value: dt.date | str | None, name: str) -> dt.date | None:
+    if value is None or isinstance(value, dt.date):
+        return value
+    try:
+        return dt.date.fromisoformat(str(value))
+    except ValueError:
+        raise DataError(f"{name}={value!r} is not a date; allowed: YYYY-MM-DD") from None
+
+
+def read_temperature_file(path: str | Path, city: str | None = None, *,
+                          on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+    """Read outdoor temperatures in either supported layout, told apart by the header.
+
+    A header starting with ``datetime`` is Kaggle's layout (Kelvin, UTC; ``city``
+    defaults to Detroit); a header ``timestamp,outdoor_temp_c`` is the long layout.
+    """
+    path = Path(path)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            header = handle.readline().strip().split(",")
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: cannot read: {exc}") from None
+    if header and header[0].strip() == "datetime":
+        return read_kaggle_temperature(path, city or "Detroit", on_incomplete=on_incomplete)
+    if city is not None:
+        raise DataError(f"{path}, line 1: a city was given but the header is {','.join(header)!r}; "
+                        "allowed with a city: Kaggle's layout 'datetime,<city>,...'")
+    return read_temperature_csv(path, on_incomplete=on_incomplete)
+
+
+# --------------------------------------------------------------------------- packaged data
+
+def packaged_path(name: str) -> Path:
+    """Path of a packaged real data file: ``kaggle``, ``detroit_2010`` or ``prices``."""
+    if name not in PACKAGED_FILES:
+        raise DataError(f"no packaged data file {name!r}; allowed: {', '.join(PACKAGED_FILES)}")
+    return Path(str(resources.files("hvacil") / "data" / PACKAGED_FILES[name]))
+
+
+@functools.lru_cache(maxsize=None)
+def _packaged_series(name: str, city: str | None = None) -> HourlySeries:
+    if name == "prices":
+        return read_price_csv(packaged_path(name))
+    if name == "kaggle":
+        return read_kaggle_temperature(packaged_path(name), city or "Detroit")
+    return read_temperature_csv(packaged_path(name))
+
+
+def load_default_train_days() -> DaySet:
+    """The default training days: Detroit 2010 and December 2016, June-August left out, with 2019 prices.
+
+    Every full EST day before 2017-01-01 in the packaged files, paired with the 2019
+    day-ahead price of the same calendar date (306 days).
+    """
+    prices = _packaged_series("prices")
+    old = build_days(_packaged_series("detroit_2010"), prices, price_year=2019, end=dt.date(2016, 12, 31))
+    recent = build_days(_packaged_series("kaggle"), prices, price_year=2019, end=dt.date(2016, 12, 31))
+    return old.concat(recent)
+
+
+def load_default_test_days() -> DaySet:
+    """The default test days: Detroit 2017-01-01 to 2017-03-31 with 2020 prices of the same dates (90 days)."""
+    return build_days(_packaged_series("kaggle"), _packaged_series("prices"), price_year=2020,
+                      start=dt.date(2017, 1, 1), end=dt.date(2017, 3, 31))
+
+
+def load_default_days(date: dt.date | str) -> DaySet:
+    """The packaged day of ``date`` with the default scenario's pairing (2019 prices up to 2016, 2020 after)."""
+    when = _as_date(date, "date")
+    year = 2019 if when.year <= 2016 else 2020
+    source = "detroit_2010" if when.year <= 2011 else "kaggle"
+    return build_days(_packaged_series(source), _packaged_series("prices"), price_year=year, start=when, end=when,
+                      exclude_months=())

@@ -1,0 +1,21 @@
+"""Typed errors raised by hvacil."""
+
+
+class HvacilError(Exception):
+    """Base class of every error hvacil raises on purpose."""
+
+
+class ConfigError(HvacilError, ValueError):
+    """A parameter or configuration value is missing, unknown or out of range."""
+
+
+class DataError(HvacilError, ValueError):
+    """Input data cannot be read or is not what the reader allows."""
+
+
+class SolverError(HvacilError, RuntimeError):
+    """The optimiser did not reach a proven optimum."""
+
+
+class ModelMismatchError(HvacilError, ValueError):
+    """A saved policy is used with parameters other than those it imitates."""
