@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from .datasets import Day, DaySet
 from .errors import SolverError
 from .params import Parameters
-from .thermal import compute_discomfort_k
+from .thermal import compute_discomfort_k, simulate_indoor_temp
 
 Formulation = Literal["lp", "milp"]
 FORMULATIONS: tuple[str, ...] = ("lp", "milp")
@@ -330,6 +330,30 @@ class DayOptimizer:
         """Optimal schedule of a Day; the initial temperature defaults to its outdoor temperature at 00:00 [°C]."""
         start = day.outdoor_temp_c[0] if initial_temp_c is None else initial_temp_c
         return self.solve(day.outdoor_temp_c, day.price_cents_per_kwh, float(start), date=day.date)
+
+
+def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_temp_c, params: Parameters
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cost, discomfort and objective (MOF_2) of given power, as the optimiser counts them.
+
+    Parameters
+    ----------
+    power_kw, outdoor_temp_c, price_cents_per_kwh : array_like, shape (days, hours) or (hours,)
+        Power [kW], outdoor temperature [°C] and price [cents/kWh] per slot.
+    initial_temp_c : array_like, shape (days,) or scalar
+        T[1] [°C].
+    params : Parameters
+
+    Returns
+    -------
+    cost_cents, discomfort_kh, objective_cents : numpy.ndarray, shape (days,) or scalar
+        Discomfort counts slots 1..hours (paper) or 2..hours+1 (continuous).
+    """
+    temps = simulate_indoor_temp(initial_temp_c, outdoor_temp_c, power_kw, params.zone)
+    counted = temps[..., 1:] if params.horizon.penalises_terminal else temps[..., :-1]
+    discomfort = compute_discomfort_k(counted, params.comfort).sum(axis=-1)
+    cost = (np.asarray(power_kw, dtype=float) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1)
+    return cost, discomfort, cost + params.alpha_cents_per_kh * discomfort
 
 
 def solve_day(day: Day, params: Parameters, *, initial_temp_c: float | None = None,

@@ -1,0 +1,225 @@
+import datetime as dt
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hvacil.datasets import (build_days, load_default_days, packaged_path, read_kaggle_temperature, read_price_csv,
+                             read_temperature_csv, read_temperature_file)
+from hvacil.errors import DataError
+
+
+def _hours(start_utc: str, n: int) -> pd.DatetimeIndex:
+    return pd.date_range(start_utc, periods=n, freq="h", tz="UTC")
+
+
+def write_long(path, index, values, column="outdoor_temp_c", offset="-05:00"):
+    local = index.tz_convert(dt.timezone(dt.timedelta(hours=-5))) if offset == "-05:00" else index
+    stamps = [t.isoformat() for t in local]
+    lines = [f"timestamp,{column}"] + [f"{s},{v}" for s, v in zip(stamps, values)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def write_kaggle(path, index, kelvin, city="Detroit"):
+    lines = [f"datetime,{city},Elsewhere"] + [f"{t:%Y-%m-%d %H:%M:%S},{v},280.0" for t, v in zip(index, kelvin)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture
+def two_days(tmp_path):
+    """Two full EST days (2019-01-01 and -02) of temperatures and prices, exact values known."""
+    index = _hours("2019-01-01 05:00", 48)
+    temps = np.round(np.linspace(-5, 5, 48), 2)
+    prices = np.round(np.linspace(20, 40, 48), 2)
+    return (write_long(tmp_path / "t.csv", index, temps), write_long(tmp_path / "p.csv", index, prices,
+                                                                    column="price_usd_per_mwh"), temps, prices)
+
+
+def test_packaged_kaggle_file_reads_in_celsius():
+    series = read_kaggle_temperature(packaged_path("kaggle"), "Detroit")
+    assert len(series.values) == 8737
+    assert series.values.min() == pytest.approx(-16.13, abs=0.01)
+    assert series.values.max() == pytest.approx(33.20, abs=0.01)
+    assert series.values.index[0] == pd.Timestamp("2016-12-01 00:00", tz="UTC")
+
+
+def test_packaged_prices_convert_to_cents_per_kwh():
+    series = read_price_csv(packaged_path("prices"))
+    assert len(series.values) == 17544
+    assert series.values.iloc[0] == pytest.approx(2.152)  # 21.52 $/MWh on 2019-01-01 00:00 EST
+
+
+def test_default_days_match_the_design(train_days, test_days):
+    assert len(train_days) == 306
+    assert len(test_days) == 90
+    assert test_days.dates[0] == dt.date(2017, 1, 1) and test_days.dates[-1] == dt.date(2017, 3, 31)
+    assert all(d.price_date.year == 2020 for d in test_days)
+    assert all(d.price_date.year == 2019 and d.date.month not in (6, 7, 8) for d in train_days)
+    assert all(d.date < dt.date(2017, 1, 1) for d in train_days)
+
+
+def test_days_are_est_and_paired_by_calendar_date(two_days):
+    t, p, temps, prices = two_days
+    days = build_days(read_temperature_csv(t), read_price_csv(p))
+    assert [d.date for d in days] == [dt.date(2019, 1, 1), dt.date(2019, 1, 2)]
+    np.testing.assert_allclose(days[0].outdoor_temp_c, temps[:24])
+    np.testing.assert_allclose(days[1].price_cents_per_kwh, prices[24:] / 10)
+
+
+def test_utc_shift_to_est_trims_partial_days_and_reports_them(tmp_path):
+    index = _hours("2019-01-01 00:00", 72)  # 00:00 UTC is 19:00 EST of the day before
+    t = write_long(tmp_path / "t.csv", index, np.zeros(72), offset="+00:00")
+    p = write_long(tmp_path / "p.csv", index, np.full(72, 30.0), column="price_usd_per_mwh")
+    days = build_days(read_temperature_csv(t), read_price_csv(p))
+    assert [d.date for d in days] == [dt.date(2019, 1, 1), dt.date(2019, 1, 2)]
+    assert days.report.boundary_hours_trimmed == 24
+
+
+def test_kaggle_layout_with_another_city(tmp_path):
+    index = _hours("2019-01-01 05:00", 24)
+    path = write_kaggle(tmp_path / "k.csv", index, np.full(24, 273.15), city="Chicago")
+    series = read_kaggle_temperature(path, "Chicago")
+    np.testing.assert_allclose(series.values.to_numpy(), 0.0, atol=1e-12)
+    assert read_temperature_file(path, "Chicago").source.endswith("[Chicago]")
+    with pytest.raises(DataError, match=r"k.csv, line 1: no column for city 'Paris'; allowed: Chicago, Elsewhere"):
+        read_kaggle_temperature(path, "Paris")
+
+
+def test_unparsable_timestamp_names_file_line_and_value(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T00:00:00-05:00,1.0\nyesterday,2.0\n")
+    with pytest.raises(DataError, match=r"t.csv, line 3, field timestamp: unparsable timestamp 'yesterday'"):
+        read_temperature_csv(path)
+
+
+def test_timestamp_without_offset_is_refused(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T00:00:00,1.0\n")
+    with pytest.raises(DataError, match=r"line 2, field timestamp: .*explicit UTC offset"):
+        read_temperature_csv(path)
+
+
+def test_unparsable_number(tmp_path):
+    path = tmp_path / "p.csv"
+    path.write_text("timestamp,price_usd_per_mwh\n2019-01-01T00:00:00-05:00,21.5\n2019-01-01T01:00:00-05:00,2l.5\n")
+    with pytest.raises(DataError, match=r"p.csv, line 3, field price_usd_per_mwh: unparsable number '2l.5'"):
+        read_price_csv(path)
+
+
+def test_duplicate_timestamp(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T00:00:00-05:00,1\n2019-01-01T01:00:00-05:00,1\n"
+                    "2019-01-01T01:00:00-05:00,2\n")
+    with pytest.raises(DataError, match=r"line 4, field timestamp: duplicate timestamp .*first at line 3"):
+        read_temperature_csv(path)
+
+
+def test_out_of_order_and_non_hourly_timestamps(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T02:00:00-05:00,1\n2019-01-01T01:00:00-05:00,1\n")
+    with pytest.raises(DataError, match=r"line 3, field timestamp: .* is earlier than the line before"):
+        read_temperature_csv(path)
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T00:00:00-05:00,1\n2019-01-01T00:30:00-05:00,1\n")
+    with pytest.raises(DataError, match=r"line 3, field timestamp: .* is not on the hour"):
+        read_temperature_csv(path)
+
+
+def test_missing_value_is_refused_by_default(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n2019-01-01T00:00:00-05:00,1\n2019-01-01T01:00:00-05:00,\n")
+    with pytest.raises(DataError, match=r"t.csv, line 3, field outdoor_temp_c: missing value \(1 missing in all\)"):
+        read_temperature_csv(path)
+
+
+def test_missing_column(tmp_path):
+    path = tmp_path / "t.csv"
+    path.write_text("time,temp\n2019-01-01T00:00:00-05:00,1\n")
+    with pytest.raises(DataError, match=r"t.csv, line 1: missing column\(s\) timestamp, outdoor_temp_c"):
+        read_temperature_csv(path)
+
+
+def test_missing_and_empty_files(tmp_path):
+    with pytest.raises(DataError, match=r"nothing.csv: file not found"):
+        read_price_csv(tmp_path / "nothing.csv")
+    (tmp_path / "empty.csv").write_text("")
+    with pytest.raises(DataError, match=r"empty.csv: file is empty"):
+        read_price_csv(tmp_path / "empty.csv")
+
+
+def test_kelvin_given_as_celsius_is_caught(tmp_path):
+    index = _hours("2019-01-01 05:00", 3)
+    path = write_long(tmp_path / "t.csv", index, [272.1, 273.0, 274.2])
+    with pytest.raises(DataError, match=r"line 2, field outdoor_temp_c: implausible value '272.1'.*Kelvin"):
+        read_temperature_csv(path)
+
+
+def test_celsius_in_a_kaggle_file_is_caught(tmp_path):
+    path = write_kaggle(tmp_path / "k.csv", _hours("2019-01-01 05:00", 3), [-1.5, 0.2, 3.0])
+    with pytest.raises(DataError, match=r"line 2, field Detroit: implausible value '-1.5'.*Kelvin"):
+        read_kaggle_temperature(path)
+
+
+def test_dollars_per_kwh_given_as_dollars_per_mwh_is_caught(tmp_path):
+    index = _hours("2019-01-01 05:00", 24)
+    path = write_long(tmp_path / "p.csv", index, np.full(24, 0.027), column="price_usd_per_mwh")
+    with pytest.raises(DataError, match=r"p.csv, field price_usd_per_mwh: median \|price\| is 0.027 \$/MWh.*\$/kWh"):
+        read_price_csv(path)
+
+
+def test_day_with_a_gap_is_refused_and_listed_then_dropped_on_request(tmp_path, two_days):
+    _, p, _, _ = two_days
+    index = _hours("2019-01-01 05:00", 48).delete(30)  # one hour missing on 2019-01-02
+    t = write_long(tmp_path / "gap.csv", index, np.zeros(47))
+    with pytest.raises(DataError, match=r"gap.csv: 1 selected day\(s\) with missing hours: 2019-01-02; .*drop"):
+        build_days(read_temperature_csv(t), read_price_csv(p))
+    days = build_days(read_temperature_csv(t), read_price_csv(p), on_incomplete="drop")
+    assert [d.date for d in days] == [dt.date(2019, 1, 1)]
+    assert days.report.incomplete_days_dropped == (dt.date(2019, 1, 2),)
+    assert "1 days with missing hours dropped" in days.report.describe()
+
+
+def test_missing_value_dropped_on_request_drops_its_day(tmp_path, two_days):
+    _, p, temps, _ = two_days
+    index = _hours("2019-01-01 05:00", 48)
+    values = [str(v) for v in temps]
+    values[3] = ""
+    t = write_long(tmp_path / "t.csv", index, values)
+    series = read_temperature_csv(t, on_incomplete="drop")
+    assert series.n_missing == 1
+    days = build_days(series, read_price_csv(p), on_incomplete="drop")
+    assert [d.date for d in days] == [dt.date(2019, 1, 2)]
+
+
+def test_day_without_price_day(two_days):
+    t, p, _, _ = two_days
+    with pytest.raises(DataError, match=r"no complete price day for 2 selected day\(s\): 2019-01-01, 2019-01-02"):
+        build_days(read_temperature_csv(t), read_price_csv(p), price_year=2030)
+    days = build_days(read_temperature_csv(t), read_price_csv(p), price_year=2030, on_incomplete="drop")
+    assert len(days) == 0 and len(days.report.unpaired_days_dropped) == 2
+
+
+def test_months_are_excluded_and_ranges_selected(two_days):
+    t, p, _, _ = two_days
+    assert len(build_days(read_temperature_csv(t), read_price_csv(p), exclude_months=[1])) == 0
+    days = build_days(read_temperature_csv(t), read_price_csv(p), start="2019-01-02")
+    assert [d.date for d in days] == [dt.date(2019, 1, 2)]
+    with pytest.raises(DataError, match=r"exclude_months contains 13; allowed: integers 1-12"):
+        build_days(read_temperature_csv(t), read_price_csv(p), exclude_months=[13])
+    with pytest.raises(DataError, match=r"start='Jan 2' is not a date"):
+        build_days(read_temperature_csv(t), read_price_csv(p), start="Jan 2")
+
+
+def test_price_year_offset_pairs_year_by_year(tmp_path):
+    temps_index = _hours("2013-01-01 05:00", 24)
+    t = write_long(tmp_path / "t.csv", temps_index, np.zeros(24))
+    p = write_long(tmp_path / "p.csv", _hours("2017-01-01 05:00", 24), np.full(24, 25.0), column="price_usd_per_mwh")
+    days = build_days(read_temperature_csv(t), read_price_csv(p), price_year_offset=4)
+    assert days[0].price_date == dt.date(2017, 1, 1)
+
+
+def test_load_default_days_finds_a_packaged_date():
+    day = load_default_days("2017-01-15")[0]
+    assert day.price_date == dt.date(2020, 1, 15)
+    assert day.hours == 24
