@@ -79,7 +79,8 @@ def main() -> None:
         print("PuLP not installed (pip install '.[bench]'): modelling-layer row skipped")
     reference = np.array([s.objective_cents for s in rows[0][2]])
     baseline = rows[-1][1]
-    print(f"{len(days)} real days, paper parameters, {len(os.sched_getaffinity(0))} core(s) available to this process\n")
+    cores = len(os.sched_getaffinity(0))
+    print(f"{len(days)} real days, paper parameters, {cores} core(s) available to this process\n")
     print(f"| formulation | ms per day | speed-up vs {rows[-1][0].split(' (')[0]} | max rel. objective gap vs LP |")
     print("|---|---:|---:|---:|")
     for name, ms, results in rows:

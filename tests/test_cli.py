@@ -60,8 +60,59 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
 
 
 def test_help_explains_each_command(capsys):
-    for argv in (["--help"], ["solve", "--help"], ["alpha-sweep", "--help"]):
+    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate")
+    for argv in (["--help"], *([c, "--help"] for c in commands)):
         with pytest.raises(SystemExit) as exit_info:
             main(argv)
         assert exit_info.value.code == 0
         assert "usage: hvacil" in capsys.readouterr().out
+
+
+def test_label_train_evaluate_through_the_cli(tmp_path, capsys):
+    data, model, out = tmp_path / "data.parquet", tmp_path / "model.npz", tmp_path / "eval"
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-31", "--out", str(data), "--quiet"]) == 0
+    assert "labelled 30 days (720 rows)" in capsys.readouterr().out
+    assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "3", "--quiet"]) == 0
+    assert "of 3," in capsys.readouterr().out
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-07",
+                 "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "| imitation learning | hvacil |" in printed and "| forecast-based MILP | paper |" in printed
+    results = json.loads((out / "results.json").read_text())
+    assert results["test_days"] == {"n": 7, "first": "2017-01-01", "last": "2017-01-07"}
+    for method in ("imitation learning", "forecast-based MILP", "optimum"):
+        assert results["methods"][method]["n_days"] == 7
+    assert results["methods"]["optimum"]["objective_regret_pct"] == 0.0
+    assert (out / "tables.md").exists() and (out / "figures" / "daily_power_mae.png").exists()
+
+
+def test_evaluate_refuses_a_model_for_other_parameters(tmp_path, capsys):
+    data, model = tmp_path / "data.parquet", tmp_path / "model.npz"
+    main(["label", "--start", "2010-01-02", "--end", "2010-01-05", "--out", str(data), "--quiet"])
+    main(["train", "--data", str(data), "--out", str(model), "--epochs", "1", "--quiet"])
+    heavy = tmp_path / "heavy.toml"
+    from hvacil.params import PAPER, to_toml
+
+    heavy.write_text(to_toml(PAPER).replace("inertia = 0.7", "inertia = 0.9"))
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(model), "--params", str(heavy), "--start", "2017-01-01",
+                 "--end", "2017-01-02", "--out", str(tmp_path / "e"), "--quiet"]) == 2
+    assert "zone.inertia: model 0.7, given 0.9" in capsys.readouterr().err
+
+
+def test_reproduce_writes_every_output(tmp_path, capsys):
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--out", str(out), "--epochs", "2", "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "Effects of alpha over 396 days" in printed and "wall time: alpha sweep" in printed
+    results = json.loads((out / "results.json").read_text())
+    keys = {"hourly_power_mae_kw", "hourly_power_mape_pct", "daily_cost_mae_cents", "daily_cost_mape_pct",
+            "indoor_temp_min_c", "indoor_temp_max_c", "indoor_temp_mean_c", "indoor_temp_std_c", "discomfort_kh",
+            "energy_kwh", "cost_cents", "objective_regret_pct", "decision_time_us"}
+    for method in ("imitation learning", "forecast-based MILP", "optimum"):
+        assert keys <= set(results["methods"][method])
+    assert set(results["phase_wall_time_s"]) == {"alpha sweep", "labelling", "training", "evaluation", "total"}
+    names = {p.name for p in (out / "figures").iterdir()}
+    assert {"outdoor_temperatures.png", "prices.png", "daily_power_mae.png", "daily_power_mape.png",
+            "daily_cost_mae.png", "daily_cost_mape.png", "indoor_temperatures.png"} <= names
+    assert (out / "policy.npz").exists() and (out / "dataset.parquet").exists()

@@ -223,3 +223,13 @@ def test_load_default_days_finds_a_packaged_date():
     day = load_default_days("2017-01-15")[0]
     assert day.price_date == dt.date(2020, 1, 15)
     assert day.hours == 24
+
+
+def test_packaged_period_spans_both_files_and_pairings():
+    from hvacil.datasets import load_packaged_days
+
+    days = load_packaged_days("2016-12-30", "2017-01-02")
+    assert [d.date.isoformat() for d in days] == ["2016-12-30", "2016-12-31", "2017-01-01", "2017-01-02"]
+    assert [d.price_date.year for d in days] == [2019, 2019, 2020, 2020]
+    assert len(load_packaged_days("2010-06-01", "2010-08-31")) == 0  # summer left out by default
+    assert len(load_packaged_days("2010-06-01", "2010-06-30", exclude_months=())) == 30

@@ -7,8 +7,8 @@ from hvacil.params import PAPER, ComfortBand, Horizon, Parameters, Zone, paramet
 
 
 def test_paper_preset_converts_the_papers_fahrenheit_inputs():
-    assert PAPER.zone.conductance_kw_per_k == pytest.approx(0.14 * 1.8)
-    assert PAPER.alpha_cents_per_kh == pytest.approx(4 * 1.8)
+    assert PAPER.zone.conductance_kw_per_k == 0.252  # 0.14 kW/°F x 1.8 °F/K
+    assert PAPER.alpha_cents_per_kh == 7.2  # 4 cents/(°F·h) x 1.8 °F/K
     assert (PAPER.comfort.lower_c, PAPER.comfort.upper_c) == (19.0, 24.0)
     assert (PAPER.zone.inertia, PAPER.zone.efficiency, PAPER.zone.max_power_kw) == (0.7, 2.5, 15.0)
     assert PAPER.horizon.mode == "paper" and PAPER.horizon.hours == 24

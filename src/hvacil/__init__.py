@@ -7,10 +7,10 @@ from .optimize import DayOptimizer, Schedule, SolveStatus, solve_day, solve_days
 from .params import PAPER, ComfortBand, Horizon, Parameters, Zone, read_parameters
 from .thermal import simulate_indoor_temp, step_indoor_temp
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
-    "PAPER", "ComfortBand", "ConfigError", "DataError", "Day", "DayOptimizer", "DaySet", "Horizon",
+    "__version__", "PAPER", "ComfortBand", "ConfigError", "DataError", "Day", "DayOptimizer", "DaySet", "Horizon",
     "ModelMismatchError", "Parameters", "Schedule", "SolveStatus", "SolverError", "Zone", "build_days",
     "load_default_test_days", "load_default_train_days", "read_kaggle_temperature", "read_parameters",
     "read_price_csv", "read_temperature_csv", "simulate_indoor_temp", "solve_day", "solve_days",

@@ -1,4 +1,4 @@
-"""The ``hvacil`` command line: solve a day, sweep alpha, and run the imitation-learning pipeline."""
+"""The ``hvacil`` command line: solve a day, sweep alpha, label, train, evaluate, reproduce."""
 
 from __future__ import annotations
 
@@ -6,18 +6,22 @@ import argparse
 import datetime as dt
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Sequence
 
-from . import __version__
+from ._version import __version__
 from .datasets import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
-                       read_price_csv, read_temperature_file)
+                       load_packaged_days, read_price_csv, read_temperature_file)
 from .errors import DataError, HvacilError
 from .files import write_json_atomic, write_text_atomic
+from .dataset import label_days, read_labelled_dataset
+from .experiment import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
 from .optimize import FORMULATIONS, DayOptimizer
+from .policy import LOSSES, TrainingSettings, load_policy
 from .params import PAPER, Parameters, read_parameters
+from .report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from .sweep import run_alpha_sweep
-from .units import celsius_to_fahrenheit
 
 DEFAULT_OUT = "hvacil-output"
 
@@ -33,6 +37,9 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--price-year", type=int, metavar="YEAR",
                        help="pair each temperature day with the price day of the same date in YEAR "
                             "(default with your files: the same date)")
+    group.add_argument("--price-year-offset", type=int, metavar="N",
+                       help="pair each temperature day with the price day of the same date N years later "
+                            "(the paper paired 2013-2015 temperatures with 2017-2019 prices: N=4)")
     group.add_argument("--drop-incomplete", action="store_true",
                        help="drop days with missing hours or without a price day, and report how many "
                             "(default: refuse them and list them)")
@@ -46,20 +53,29 @@ def _params(args: argparse.Namespace) -> Parameters:
 
 def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=(6, 7, 8)) -> DaySet | None:
     if args.temperature is None and args.prices is None:
-        if args.city is not None or args.price_year is not None:
-            raise DataError("--city and --price-year need --temperature and --prices")
+        if args.city is not None or args.price_year is not None or args.price_year_offset is not None:
+            raise DataError("--city, --price-year and --price-year-offset need --temperature and --prices")
         return None
     if args.temperature is None or args.prices is None:
         raise DataError("give both --temperature FILE and --prices FILE (or neither, for the packaged data)")
     policy = "drop" if args.drop_incomplete else "raise"
     temperature = read_temperature_file(args.temperature, args.city, on_incomplete=policy)
     prices = read_price_csv(args.prices, on_incomplete=policy)
-    days = build_days(temperature, prices, price_year=args.price_year, start=start, end=end,
+    days = build_days(temperature, prices, price_year=args.price_year, price_year_offset=args.price_year_offset,
+                      start=start, end=end,
                       exclude_months=exclude_months, on_incomplete=policy)
     if policy == "drop":
         print(f"hvacil: {days.report.describe()}", file=sys.stderr)
     if not len(days):
         raise DataError(f"{args.temperature}: no complete day in the selected period")
+    return days
+
+
+def _packaged_period(start, end) -> DaySet:
+    days = load_packaged_days(start, end)
+    if not len(days):
+        raise DataError(f"no packaged day between {start} and {end} outside June-August; the packaged data "
+                        "cover 2010-01-02..2011-01-03 and 2016-12-01..2017-11-29")
     return days
 
 
@@ -107,20 +123,102 @@ def _cmd_alpha_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def format_alpha_table(table, n_days: int) -> str:
-    """The alpha sweep as a Markdown table beside the paper's values."""
-    lines = [f"Effects of alpha over {n_days} days (indoor temperature of slots 2..24)", "",
-             "| alpha [c/(°F·h)] | alpha [c/(K·h)] | indoor °C (°F) min-max | energy cost [cents] | "
-             "discomfort [K·h] | paper °C min-max | paper cost [cents] |",
-             "|---:|---:|---|---:|---:|---|---:|"]
-    for row in table.itertuples():
-        lo_f, hi_f = celsius_to_fahrenheit([row.indoor_temp_min_c, row.indoor_temp_max_c])
-        lines.append(
-            f"| {row.alpha_cents_per_f_h:g} | {row.alpha_cents_per_kh:g} | {row.indoor_temp_min_c:.1f}-"
-            f"{row.indoor_temp_max_c:.1f} ({lo_f:.1f}-{hi_f:.1f}) | {row.energy_cost_cents:.1f} | "
-            f"{row.discomfort_kh:.2f} | {row.paper_indoor_temp_min_c:g}-{row.paper_indoor_temp_max_c:g} | "
-            f"{row.paper_energy_cost_cents:g} |")
-    return "\n".join(lines)
+def _log(args: argparse.Namespace):
+    return (lambda message: None) if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
+
+
+def _settings(args: argparse.Namespace) -> TrainingSettings:
+    return TrainingSettings(max_epochs=args.epochs, patience=args.patience, batch_size=args.batch_size,
+                            learning_rate=args.learning_rate, seed=args.seed, loss=args.loss)
+
+
+def _print_evaluation(evaluation, out: Path, written) -> None:
+    print("\nThe paper's comparison (test days, against the perfect-information optimum)\n")
+    print(format_paper_table(evaluation.metrics))
+    print("\n" + format_mape_notes(evaluation.metrics) + "\n")
+    print(format_extended_table(evaluation.metrics))
+    if evaluation.phase_times_s:
+        print("\nwall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in evaluation.phase_times_s.items()))
+    print(f"\nwritten to {out}/: " + ", ".join(str(Path(p).relative_to(out)) for p in written))
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    params = _params(args)
+    log = _log(args)
+    start = time.perf_counter()
+    train, test = load_default_train_days(), load_default_test_days()
+    log(f"default scenario: {len(train)} training days (Detroit 2010 and Dec 2016, 2019 prices), "
+        f"{len(test)} test days (Jan-Mar 2017, 2020 prices)")
+    result = run_reproduce(train, test, params, settings=_settings(args), seed=args.seed, workers=args.workers,
+                           progress=not args.quiet, log=log)
+    out = Path(args.out)
+    result.policy.save(out / "policy.npz")
+    result.dataset.save(out / "dataset.parquet")
+    evaluation = result.evaluation
+    evaluation.phase_times_s["total"] = time.perf_counter() - start
+    written = write_report(out, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
+                           policy=result.policy)
+    print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days))
+    _print_evaluation(evaluation, out, [out / "policy.npz", out / "dataset.parquet", *written])
+    return 0
+
+
+def _cmd_label(args: argparse.Namespace) -> int:
+    params = _params(args)
+    days = _user_days(args, start=args.start, end=args.end)
+    if days is None:
+        days = (load_default_train_days() if args.start is None and args.end is None
+                else _packaged_period(args.start, args.end))
+    dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
+                         progress=not args.quiet)
+    path = dataset.save(args.out)
+    print(f"labelled {dataset.n_days} days ({len(dataset.table)} rows) -> {path}")
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    dataset = read_labelled_dataset(args.data)
+    policy = train_policy(dataset, _settings(args), progress=not args.quiet)
+    path = policy.save(args.out)
+    h = policy.history_
+    print(f"trained on {h['train_rows']} rows ({h['val_days']} validation days held out): best validation loss "
+          f"{h['best_val_loss']:.3e} at epoch {h['best_epoch'] + 1} of {h['epochs_run']}, "
+          f"{h['fit_time_s']:.1f} s -> {path}")
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    params = _params(args)
+    policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch)
+    days = _user_days(args, start=args.start, end=args.end)
+    if days is None:
+        days = (load_default_test_days() if args.start is None and args.end is None
+                else _packaged_period(args.start, args.end))
+    start = time.perf_counter()
+    evaluation = evaluate_controllers(paper_controllers(policy, params), days, params, seed=args.seed,
+                                      progress=not args.quiet)
+    evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
+    out = Path(args.out)
+    written = write_report(out, evaluation, test=days, policy=policy)
+    _print_evaluation(evaluation, out, written)
+    return 0
+
+
+def _add_training_options(parser: argparse.ArgumentParser) -> None:
+    defaults = TrainingSettings()
+    group = parser.add_argument_group("training (4:100:100:1 ReLU network, Adam)")
+    group.add_argument("--epochs", type=int, default=defaults.max_epochs, help="most epochs (default %(default)s)")
+    group.add_argument("--patience", type=int, default=defaults.patience,
+                       help="stop after this many epochs without a better validation loss (default %(default)s)")
+    group.add_argument("--batch-size", type=int, default=defaults.batch_size, help="default %(default)s")
+    group.add_argument("--learning-rate", type=float, default=defaults.learning_rate, help="default %(default)s")
+    group.add_argument("--loss", choices=LOSSES, default=defaults.loss, help="training loss (default %(default)s)")
+    group.add_argument("--seed", type=int, default=0, help="seeds training and the forecast errors (default 0)")
+
+
+def _add_period_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--start", type=_date, metavar="DATE", help="first day to use (YYYY-MM-DD)")
+    parser.add_argument("--end", type=_date, metavar="DATE", help="last day to use (YYYY-MM-DD)")
 
 
 def _date(text: str) -> dt.date:
@@ -163,6 +261,53 @@ def build_parser() -> argparse.ArgumentParser:
                        help=f"where alpha_sweep.csv and alpha_sweep.json go (default {DEFAULT_OUT})")
     _add_data_options(sweep)
     sweep.set_defaults(func=_cmd_alpha_sweep)
+
+    quiet = {"action": "store_true", "help": "no progress bars or phase messages"}
+    reproduce = sub.add_parser(
+        "reproduce", help="the paper's whole experiment on the packaged data (the main job)",
+        description="Alpha sweep, labelling of the training days, training of the imitation network, and "
+                    "closed-loop evaluation of imitation learning, the forecast-based MILP and the optimum "
+                    "on the test days; prints the paper-style tables and writes results.json, tables.md, "
+                    "figures/, policy.npz and dataset.parquet to --out.")
+    reproduce.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    reproduce.add_argument("--workers", type=int, default=1, help="processes for labelling (default 1)")
+    reproduce.add_argument("--params", metavar="TOML", type=Path, help="parameter file; default: the paper's values")
+    reproduce.add_argument("--quiet", **quiet)
+    _add_training_options(reproduce)
+    reproduce.set_defaults(func=_cmd_reproduce)
+
+    label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
+                           description="Algorithm 1, step 1: solve every selected day and write one row per "
+                                       "hour (outdoor, indoor temperature, price, hour -> optimal power).")
+    label.add_argument("--out", required=True, type=Path, metavar="FILE", help="Parquet file to write")
+    label.add_argument("--workers", type=int, default=1, help="processes (default 1); the result is the same")
+    label.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
+    label.add_argument("--quiet", **quiet)
+    _add_period_options(label)
+    _add_data_options(label)
+    label.set_defaults(func=_cmd_label)
+
+    train = sub.add_parser("train", help="train the imitation network on a labelled data set",
+                           description="Algorithm 1, step 2: train the network and save it as one .npz file "
+                                       "(weights, scaling, features, parameters, version).")
+    train.add_argument("--data", required=True, type=Path, metavar="FILE", help="data set from 'hvacil label'")
+    train.add_argument("--out", required=True, type=Path, metavar="FILE", help="model file to write (.npz)")
+    train.add_argument("--quiet", **quiet)
+    _add_training_options(train)
+    train.set_defaults(func=_cmd_train)
+
+    evaluate = sub.add_parser("evaluate", help="run a trained network and the baselines in closed loop",
+                              description="Closed-loop evaluation of a trained network, the forecast-based MILP "
+                                          "and the optimum; writes results.json, tables.md and figures/.")
+    evaluate.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
+    evaluate.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    evaluate.add_argument("--seed", type=int, default=0, help="seeds the forecast errors (default 0)")
+    evaluate.add_argument("--allow-mismatch", action="store_true",
+                          help="use a model trained for other parameters anyway")
+    evaluate.add_argument("--quiet", **quiet)
+    _add_period_options(evaluate)
+    _add_data_options(evaluate)
+    evaluate.set_defaults(func=_cmd_evaluate)
     return parser
 
 

@@ -198,7 +198,8 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {text.iloc[row]!r}; allowed: {allowed}")
+            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {text.iloc[row]!r}; "
+            f"allowed: {allowed}")
     index = pd.DatetimeIndex(parsed)
     if naive_utc:
         index = index.tz_localize("UTC")
@@ -506,10 +507,28 @@ def load_default_test_days() -> DaySet:
                       start=dt.date(2017, 1, 1), end=dt.date(2017, 3, 31))
 
 
+def load_packaged_days(start: dt.date | str | None = None, end: dt.date | str | None = None,
+                       exclude_months: Iterable[int] = (6, 7, 8)) -> DaySet:
+    """Packaged days in [start, end] with the default scenario's pairing.
+
+    Detroit 2010-2011 and December 2016 take 2019 prices, 2017 takes 2020 prices,
+    each of the same calendar date.
+    """
+    start_date, end_date = _as_date(start, "start"), _as_date(end, "end")
+    prices = _packaged_series("prices")
+    pieces = [("detroit_2010", 2019, None, None), ("kaggle", 2019, None, dt.date(2016, 12, 31)),
+              ("kaggle", 2020, dt.date(2017, 1, 1), None)]
+    out = DaySet(())
+    for source, year, lo, hi in pieces:
+        lo = max(filter(None, (lo, start_date)), default=None)
+        hi = min(filter(None, (hi, end_date)), default=None)
+        if lo is not None and hi is not None and lo > hi:
+            continue
+        out = out.concat(build_days(_packaged_series(source), prices, price_year=year, start=lo, end=hi,
+                                    exclude_months=exclude_months))
+    return out
+
+
 def load_default_days(date: dt.date | str) -> DaySet:
-    """The packaged day of ``date`` with the default scenario's pairing (2019 prices up to 2016, 2020 after)."""
-    when = _as_date(date, "date")
-    year = 2019 if when.year <= 2016 else 2020
-    source = "detroit_2010" if when.year <= 2011 else "kaggle"
-    return build_days(_packaged_series(source), _packaged_series("prices"), price_year=year, start=when, end=when,
-                      exclude_months=())
+    """The packaged day of ``date`` (any month) with the default scenario's pairing."""
+    return load_packaged_days(date, date, exclude_months=())

@@ -291,7 +291,8 @@ class DayOptimizer:
         price = np.asarray(price_cents_per_kwh, dtype=float)
         n = self.hours
         if outdoor.shape != (n,) or price.shape != (n,):
-            raise ValueError(f"expected {n} outdoor temperatures and prices, got shapes {outdoor.shape} and {price.shape}")
+            raise ValueError(f"expected {n} outdoor temperatures and prices, "
+                             f"got shapes {outdoor.shape} and {price.shape}")
         if not (np.isfinite(outdoor).all() and np.isfinite(price).all() and np.isfinite(initial_temp_c)):
             raise ValueError(f"day {date}: non-finite input")
         h = self._highs

@@ -149,6 +149,8 @@ class Parameters:
 # band of 66.2-75.2 °F and alpha = 4 cents/(°F·h). A temperature difference of 1 K
 # is 1.8 °F, so per-°F quantities are multiplied by 1.8: A = 0.252 kW/K and
 # alpha = 7.2 cents/(K·h); the band is (66.2 - 32)/1.8 = 19 °C to (75.2 - 32)/1.8 = 24 °C.
+# Results are rounded to 12 digits so that binary round-off (0.14*1.8 = 0.25200000000000006)
+# does not make the preset differ from the same values typed into a TOML file.
 PAPER_CONDUCTANCE_KW_PER_F = 0.14
 PAPER_ALPHA_CENTS_PER_F_H = 4.0
 PAPER_COMFORT_F = (66.2, 75.2)
@@ -157,14 +159,14 @@ PAPER = Parameters(
     zone=Zone(
         inertia=0.7,
         efficiency=2.5,
-        conductance_kw_per_k=per_fahrenheit_to_per_kelvin(PAPER_CONDUCTANCE_KW_PER_F),
+        conductance_kw_per_k=round(per_fahrenheit_to_per_kelvin(PAPER_CONDUCTANCE_KW_PER_F), 12),
         max_power_kw=15.0,
     ),
     comfort=ComfortBand(
-        lower_c=round(float(fahrenheit_to_celsius(PAPER_COMFORT_F[0])), 10),
-        upper_c=round(float(fahrenheit_to_celsius(PAPER_COMFORT_F[1])), 10),
+        lower_c=round(float(fahrenheit_to_celsius(PAPER_COMFORT_F[0])), 12),
+        upper_c=round(float(fahrenheit_to_celsius(PAPER_COMFORT_F[1])), 12),
     ),
-    alpha_cents_per_kh=per_fahrenheit_to_per_kelvin(PAPER_ALPHA_CENTS_PER_F_H),
+    alpha_cents_per_kh=round(per_fahrenheit_to_per_kelvin(PAPER_ALPHA_CENTS_PER_F_H), 12),
     horizon=Horizon(mode="paper", hours=24),
 )
 

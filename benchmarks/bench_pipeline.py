@@ -1,0 +1,85 @@
+"""Speed of the imitation pipeline: one policy decision against solving the day, and `hvacil reproduce` wall time.
+
+Run: ``python benchmarks/bench_pipeline.py [--model policy.npz] [--skip-reproduce]``.
+Without --model a policy is trained first (default settings). Times are wall clock in this process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from hvacil import PAPER, DayOptimizer, load_default_test_days, load_default_train_days
+from hvacil.dataset import label_days
+from hvacil.policy import MLPPolicy, load_policy
+
+
+def per_call_us(function, calls: int) -> float:
+    best = np.inf
+    for _ in range(3):
+        start = time.perf_counter()
+        for _ in range(calls):
+            function()
+        best = min(best, (time.perf_counter() - start) / calls)
+    return best * 1e6
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", help="a trained policy (.npz); default: train one now")
+    parser.add_argument("--skip-reproduce", action="store_true", help="do not time `hvacil reproduce`")
+    args = parser.parse_args()
+    test = load_default_test_days()
+    if args.model:
+        policy = load_policy(args.model, PAPER)
+    else:
+        data = label_days(load_default_train_days(), PAPER, progress=False)
+        policy = MLPPolicy().fit(data.features(), data.labels, groups=data.groups, params=PAPER)
+    x = np.array([-5.0, 19.0, 2.5, 7.0])
+    numpy_us = per_call_us(lambda: policy.decide(x), 20000)
+
+    import torch
+
+    torch.set_num_threads(1)
+    net_in = torch.tensor(((x - policy.input_mean_) / policy.input_scale_)[None, :], dtype=torch.float32)
+    layers = []
+    for i, (w, b) in enumerate(zip(policy.weights_, policy.biases_)):
+        linear = torch.nn.Linear(*w.shape)
+        linear.weight.data = torch.tensor(w.T, dtype=torch.float32)
+        linear.bias.data = torch.tensor(b, dtype=torch.float32)
+        layers.append(linear)
+        if i < len(policy.weights_) - 1:
+            layers.append(torch.nn.ReLU())
+    net = torch.nn.Sequential(*layers).eval()
+
+    def torch_decision():
+        with torch.no_grad():
+            return float(net(net_in)) * policy.output_scale_ + policy.output_mean_
+
+    torch_us = per_call_us(torch_decision, 5000)
+    lp, milp = DayOptimizer(PAPER), DayOptimizer(PAPER, formulation="milp")
+    lp_us = per_call_us(lambda: [lp.solve_day(d) for d in test], 3) / len(test)
+    milp_us = per_call_us(lambda: [milp.solve_day(d) for d in test], 1) / len(test)
+    print(f"{len(os.sched_getaffinity(0))} core(s) available\n")
+    print("| step | µs per call | numpy decision is faster by |")
+    print("|---|---:|---:|")
+    for name, us in (("policy decision, numpy", numpy_us), ("policy decision, torch (1 thread, no grad)", torch_us),
+                     ("solve the day's LP (reused HiGHS model)", lp_us),
+                     ("solve the day's MILP (reused HiGHS model)", milp_us)):
+        print(f"| {name} | {us:.1f} | {us / numpy_us:.0f}x |")
+    if not args.skip_reproduce:
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "hvacil.cli", "reproduce", "--quiet", "--out", out],
+                           check=True, stdout=subprocess.DEVNULL)
+            print(f"\n`hvacil reproduce` wall time: {time.perf_counter() - start:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,167 @@
+"""Controllers behind one interface: imitation, forecast-based MILP, and the perfect-information optimum."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from .dataset import PAPER_FEATURES
+from .datasets import Day
+from .errors import DataError
+from .optimize import DayOptimizer, Formulation
+from .params import Parameters
+from .policy import MLPPolicy
+from .units import FAHRENHEIT_PER_KELVIN
+
+
+@dataclass(frozen=True, slots=True)
+class DayContext:
+    """What a controller may know before a day starts.
+
+    Attributes
+    ----------
+    date : datetime.date
+    price_cents_per_kwh : numpy.ndarray, shape (hours,)
+        The day-ahead prices, published the day before [cents/kWh].
+    initial_indoor_temp_c : float
+        Indoor temperature measured at 00:00 [°C].
+    outdoor_forecast_c : numpy.ndarray or None
+        The forecast the controller asked for, if any [°C]; never the real future
+        (except for the perfect-information optimum, whose forecast is exact by definition).
+    """
+
+    date: object
+    price_cents_per_kwh: np.ndarray
+    initial_indoor_temp_c: float
+    outdoor_forecast_c: np.ndarray | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """The real-time measurements at the start of one hour."""
+
+    hour: int
+    indoor_temp_c: float
+    outdoor_temp_c: float
+    price_cents_per_kwh: float
+
+
+class ForecastModel(Protocol):
+    """Makes a day's outdoor temperature forecast from the real temperatures and a seeded generator."""
+
+    name: str
+
+    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
+
+
+@dataclass(frozen=True, slots=True)
+class PerfectForecast:
+    """The real temperatures: what the optimiser knows only after the day."""
+
+    name: str = "perfect"
+
+    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        return np.array(outdoor_temp_c, dtype=float)
+
+
+@dataclass(frozen=True, slots=True)
+class GaussianForecastError:
+    """The paper's forecast (eq. error): real + N(mean, sd) per hour, i.i.d.
+
+    Defaults are the paper's 0.5 °F and 6 °F, as temperature differences in K.
+    """
+
+    mean_k: float = 0.5 / FAHRENHEIT_PER_KELVIN
+    sd_k: float = 6.0 / FAHRENHEIT_PER_KELVIN
+    name: str = "gaussian"
+
+    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        outdoor = np.asarray(outdoor_temp_c, dtype=float)
+        return outdoor + rng.normal(self.mean_k, self.sd_k, outdoor.shape)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Chooses heating power hour by hour from what is known at decision time."""
+
+    name: str
+    #: The forecast it asks for before each day, or None.
+    forecast: ForecastModel | None
+
+    def reset(self, context: DayContext) -> None: ...
+
+    def decide(self, observation: Observation) -> float:
+        """Heating power for the coming hour [kW] (the simulator clips it to [0, Pmax])."""
+
+
+class ImitationController:
+    """Algorithm 1, step 3: the trained network fed with the measured indoor temperature."""
+
+    forecast = None
+
+    def __init__(self, policy: MLPPolicy, name: str = "imitation") -> None:
+        if tuple(policy.feature_names) != PAPER_FEATURES:
+            raise DataError(f"ImitationController needs a policy on {PAPER_FEATURES}, got {policy.feature_names}")
+        self.policy = policy
+        self.name = name
+        self._x = np.zeros(len(PAPER_FEATURES))
+
+    def reset(self, context: DayContext) -> None:
+        pass
+
+    def decide(self, observation: Observation) -> float:
+        x = self._x
+        x[0] = observation.outdoor_temp_c
+        x[1] = observation.indoor_temp_c
+        x[2] = observation.price_cents_per_kwh
+        x[3] = observation.hour
+        return self.policy.decide(x)
+
+
+class PlanController:
+    """Solves the day once on a forecast and applies the plan open loop, ignoring measurements.
+
+    With :class:`GaussianForecastError` this is the paper's forecast-based MILP; with
+    :class:`PerfectForecast` it is the perfect-information optimum.
+    """
+
+    def __init__(self, params: Parameters, forecast: ForecastModel, *, formulation: Formulation = "milp",
+                 name: str | None = None) -> None:
+        self.params = params
+        self.forecast = forecast
+        self.formulation = formulation
+        self.name = name or f"{forecast.name}-forecast {formulation}"
+        self._optimizer = DayOptimizer(params, formulation=formulation)
+        self._plan = np.zeros(params.horizon.hours)
+
+    def reset(self, context: DayContext) -> None:
+        if context.outdoor_forecast_c is None:
+            raise DataError(f"{self.name}: no forecast in the day context")
+        schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh,
+                                         context.initial_indoor_temp_c, date=context.date)
+        self._plan = schedule.power_kw
+
+    def decide(self, observation: Observation) -> float:
+        return float(self._plan[observation.hour])
+
+
+def forecast_milp_controller(params: Parameters, forecast: ForecastModel | None = None,
+                             formulation: Formulation = "milp") -> PlanController:
+    """The paper's forecast-based MILP: plan on real + N(0.5 °F, 6 °F), apply the plan open loop."""
+    return PlanController(params, forecast or GaussianForecastError(), formulation=formulation,
+                          name="forecast-based MILP")
+
+
+def optimum_controller(params: Parameters, formulation: Formulation = "lp") -> PlanController:
+    """The perfect-information optimum (the reference every metric compares against)."""
+    return PlanController(params, PerfectForecast(), formulation=formulation, name="optimum")
+
+
+def day_context(day: Day, initial_temp_c: float, forecast: ForecastModel | None,
+                rng: np.random.Generator) -> DayContext:
+    """The context a controller gets before ``day``: prices, the measured start, and its forecast if any."""
+    made = None if forecast is None else forecast.make(day.outdoor_temp_c, rng)
+    return DayContext(date=day.date, price_cents_per_kwh=day.price_cents_per_kwh,
+                      initial_indoor_temp_c=float(initial_temp_c), outdoor_forecast_c=made)

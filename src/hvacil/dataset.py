@@ -1,0 +1,180 @@
+"""Labelling (Algorithm 1, step 1): solve historical days and build the imitation data set, saved as Parquet."""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ._version import __version__
+from .datasets import Day, DaySet
+from .errors import DataError
+from .files import write_atomic
+from .optimize import DayOptimizer, Formulation
+from .params import Parameters, parameters_from_dict
+from .progress import progress_bar
+
+#: The paper's four network inputs (step 2 of Algorithm 1), in order, with their units.
+PAPER_FEATURES: tuple[str, ...] = ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour")
+FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
+                 "hour": "h since 00:00 EST (slot - 1)"}
+LABEL = "power_kw"
+#: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
+#: workers, so the warm starts, and therefore the labels, do not depend on how many workers ran.
+CHUNK_DAYS = 32
+_METADATA_KEY = b"hvacil"
+
+
+@dataclass(frozen=True, slots=True)
+class LabelledDataset:
+    """Inputs and optimal power of every slot of every labelled day.
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per (day, hour): ``date``, ``hour``, ``outdoor_temp_c`` [°C],
+        ``indoor_temp_c`` [°C] (the optimum's T at the start of the hour),
+        ``price_cents_per_kwh`` [cents/kWh], and the label ``power_kw`` [kW].
+    params : Parameters
+        What the optimiser was given.
+    formulation : str
+    """
+
+    table: pd.DataFrame
+    params: Parameters
+    formulation: str = "lp"
+
+    @property
+    def n_days(self) -> int:
+        return int(self.table["date"].nunique())
+
+    def features(self, names: Sequence[str] = PAPER_FEATURES) -> np.ndarray:
+        """Input matrix, shape (rows, len(names))."""
+        missing = [n for n in names if n not in self.table.columns]
+        if missing:
+            raise DataError(f"data set has no column(s) {', '.join(missing)}; has: {', '.join(self.table.columns)}")
+        return self.table[list(names)].to_numpy(dtype=float)
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Optimal power, shape (rows,) [kW]."""
+        return self.table[LABEL].to_numpy(dtype=float)
+
+    @property
+    def groups(self) -> np.ndarray:
+        """Day index of each row, for splits that keep a day's hours together."""
+        return pd.factorize(self.table["date"])[0]
+
+    def concat(self, other: "LabelledDataset") -> "LabelledDataset":
+        """Rows of both sets (parameters must agree)."""
+        if other.params != self.params:
+            raise DataError("cannot join data sets labelled with different parameters")
+        return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params, self.formulation)
+
+    def save(self, path: str | Path) -> Path:
+        """Write Parquet atomically, with the parameters and package version in the file's metadata."""
+        table = pa.Table.from_pandas(self.table, preserve_index=False)
+        meta = {"params": self.params.to_dict(), "formulation": self.formulation, "hvacil_version": __version__,
+                "units": {**FEATURE_UNITS, LABEL: "kW"}}
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}),
+                                               _METADATA_KEY: json.dumps(meta).encode()})
+        return write_atomic(path, lambda tmp: pq.write_table(table, tmp))
+
+
+def read_labelled_dataset(path: str | Path) -> LabelledDataset:
+    """Read a data set written by :meth:`LabelledDataset.save`."""
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found") from None
+    except (pa.ArrowInvalid, OSError) as exc:
+        raise DataError(f"{path}: not a Parquet file: {exc}") from None
+    raw = (table.schema.metadata or {}).get(_METADATA_KEY)
+    if raw is None:
+        raise DataError(f"{path}: Parquet file without hvacil metadata; write data sets with 'hvacil label'")
+    meta = json.loads(raw)
+    frame = table.to_pandas()
+    required = ["date", "hour", *PAPER_FEATURES, LABEL]
+    missing = [c for c in required if c not in frame.columns]
+    if missing:
+        raise DataError(f"{path}: missing column(s) {', '.join(missing)}")
+    return LabelledDataset(frame, parameters_from_dict(meta["params"], where=str(path)), meta["formulation"])
+
+
+def _label_chunk(args) -> list[dict]:
+    params, formulation, chunk = args
+    optimizer = DayOptimizer(params, formulation=formulation)
+    out = []
+    for date, outdoor, price, start in chunk:
+        schedule = optimizer.solve(outdoor, price, start, date=date)
+        out.append({"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1]})
+    return out
+
+
+def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation: Formulation = "lp",
+               workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None
+               ) -> LabelledDataset:
+    """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
+
+    Parameters
+    ----------
+    days : DaySet or sequence of Day
+    params : Parameters
+    formulation : {"lp", "milp"}
+        Same optimum either way; the LP is about 50x faster.
+    workers : int
+        Processes to use; the result is identical for any number.
+    progress : bool
+        Show a progress bar on standard error.
+    initial_temp_c : sequence of float, optional
+        T[1] of each day [°C]; by default its outdoor temperature at 00:00 (the paper).
+
+    Returns
+    -------
+    LabelledDataset
+    """
+    days = list(days)
+    if not days:
+        raise DataError("no days to label")
+    starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
+              else [float(t) for t in initial_temp_c])
+    if len(starts) != len(days):
+        raise DataError(f"{len(starts)} initial temperatures for {len(days)} days")
+    items = [(d.date, d.outdoor_temp_c, d.price_cents_per_kwh, s) for d, s in zip(days, starts)]
+    chunks = [(params, formulation, items[i:i + CHUNK_DAYS]) for i in range(0, len(items), CHUNK_DAYS)]
+    results: list[dict] = []
+    with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
+        if workers > 1 and len(chunks) > 1:
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                for part in pool.map(_label_chunk, chunks):
+                    results.extend(part)
+                    bar.update(len(part))
+        else:
+            for chunk in chunks:
+                part = _label_chunk(chunk)
+                results.extend(part)
+                bar.update(len(part))
+    hours = days[0].hours
+    table = pd.DataFrame({
+        "date": np.repeat([d.date for d in days], hours),
+        "hour": np.tile(np.arange(hours), len(days)).astype(float),
+        "outdoor_temp_c": np.concatenate([d.outdoor_temp_c for d in days]),
+        "indoor_temp_c": np.concatenate([r["indoor_temp_c"] for r in results]),
+        "price_cents_per_kwh": np.concatenate([d.price_cents_per_kwh for d in days]),
+        LABEL: np.concatenate([r["power_kw"] for r in results]),
+    })
+    return LabelledDataset(table, params, formulation)
+
+
+def dates_of(dataset: LabelledDataset) -> list[dt.date]:
+    """The labelled days, in order."""
+    return list(pd.unique(dataset.table["date"]))

@@ -1,0 +1,156 @@
+"""The paper's experiment end to end: label, train, evaluate every controller, and write the report."""
+
+from __future__ import annotations
+
+import platform
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping
+
+import numpy as np
+
+from ._version import __version__
+from .controllers import (Controller, GaussianForecastError, ImitationController, forecast_milp_controller,
+                          optimum_controller)
+from .dataset import LabelledDataset, label_days
+from .datasets import DaySet
+from .files import write_json_atomic, write_text_atomic
+from .metrics import Metrics, compute_metrics
+from .params import Parameters
+from .policy import MLPPolicy, TrainingSettings
+from .report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes, format_paper_table,
+                     plot_daily_errors, plot_forecast, plot_indoor_temperatures, plot_outdoor_temperatures,
+                     plot_prices)
+from .simulation import ClosedLoopResult, simulate_controller
+from .sweep import AlphaSweepResult, run_alpha_sweep
+
+IMITATION = "imitation learning"
+FORECAST_MILP = "forecast-based MILP"
+OPTIMUM = "optimum"
+
+
+@dataclass(slots=True)
+class Evaluation:
+    """Closed-loop runs of several controllers on the same days, and their metrics against the optimum."""
+
+    results: dict[str, ClosedLoopResult]
+    metrics: dict[str, Metrics]
+    params: Parameters
+    seed: int
+    phase_times_s: dict[str, float] = field(default_factory=dict)
+
+
+class PhaseTimer:
+    """Wall time of named phases, for the report."""
+
+    def __init__(self, log: Callable[[str], None]) -> None:
+        self.times: dict[str, float] = {}
+        self._log = log
+
+    def run(self, name: str, function, *args, **kwargs):
+        start = time.perf_counter()
+        self._log(f"[{name}] ...")
+        value = function(*args, **kwargs)
+        self.times[name] = time.perf_counter() - start
+        self._log(f"[{name}] done in {self.times[name]:.1f} s")
+        return value
+
+
+def evaluate_controllers(controllers: Mapping[str, Controller], days: DaySet, params: Parameters, *, seed: int = 0,
+                         progress: bool = False) -> Evaluation:
+    """Simulate each controller and the perfect-information optimum; compute every metric."""
+    optimum = simulate_controller(optimum_controller(params), days, params, seed=seed)
+    results = {name: simulate_controller(c, days, params, seed=seed, progress=progress)
+               for name, c in controllers.items()}
+    results[OPTIMUM] = optimum
+    metrics = {name: compute_metrics(r, optimum, params) for name, r in results.items()}
+    return Evaluation(results, metrics, params, seed)
+
+
+def paper_controllers(policy: MLPPolicy, params: Parameters) -> dict[str, Controller]:
+    """The paper's two methods: imitation learning and the forecast-based MILP."""
+    return {IMITATION: ImitationController(policy), FORECAST_MILP: forecast_milp_controller(params)}
+
+
+def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:
+    """Algorithm 1, step 2, on a labelled data set."""
+    return MLPPolicy(settings=settings).fit(dataset.features(), dataset.labels, groups=dataset.groups,
+                                            params=dataset.params, progress=progress)
+
+
+@dataclass(slots=True)
+class ReproduceResult:
+    evaluation: Evaluation
+    dataset: LabelledDataset
+    policy: MLPPolicy
+    alpha_sweep: AlphaSweepResult | None
+    phase_times_s: dict[str, float]
+
+
+def run_reproduce(train: DaySet, test: DaySet, params: Parameters, *, settings: TrainingSettings,
+                  seed: int = 0, workers: int = 1, progress: bool = True,
+                  log: Callable[[str], None] = print, alpha_days: DaySet | None = None) -> ReproduceResult:
+    """The whole default scenario: alpha sweep, labelling, training, evaluation of every controller."""
+    timer = PhaseTimer(log)
+    sweep = timer.run("alpha sweep", run_alpha_sweep, alpha_days if alpha_days is not None else train.concat(test),
+                      params)
+    dataset = timer.run("labelling", label_days, train, params, workers=workers, progress=progress)
+    policy = timer.run("training", train_policy, dataset, settings, progress)
+    evaluation = timer.run("evaluation", evaluate_controllers, paper_controllers(policy, params), test, params,
+                           seed=seed, progress=progress)
+    evaluation.phase_times_s = timer.times
+    return ReproduceResult(evaluation, dataset, policy, sweep, timer.times)
+
+
+def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = None, test: DaySet | None = None,
+                 alpha_sweep: AlphaSweepResult | None = None, policy: MLPPolicy | None = None,
+                 extra: dict | None = None) -> list[Path]:
+    """Write results.json, tables.md and the figures into ``out``; returns the paths written."""
+    out = Path(out)
+    written: list[Path] = []
+    methods = {name: m.to_dict() for name, m in evaluation.metrics.items()}
+    payload = {
+        "hvacil_version": __version__,
+        "python": platform.python_version(),
+        "params": evaluation.params.to_dict(),
+        "seed": evaluation.seed,
+        "test_days": {"n": len(next(iter(evaluation.results.values())).dates),
+                      "first": str(next(iter(evaluation.results.values())).dates[0]),
+                      "last": str(next(iter(evaluation.results.values())).dates[-1])},
+        "methods": methods,
+        "paper": PAPER_RESULTS,
+        "phase_wall_time_s": evaluation.phase_times_s,
+    }
+    if policy is not None:
+        payload["training"] = {k: v for k, v in policy.history_.items() if k not in ("train_loss", "val_loss")}
+    if alpha_sweep is not None:
+        payload["alpha_sweep"] = alpha_sweep.to_pandas().to_dict(orient="records")
+    if extra:
+        payload.update(extra)
+    written.append(write_json_atomic(out / "results.json", payload))
+    sections = ["# hvacil results", "",
+                f"{payload['test_days']['n']} test days, {payload['test_days']['first']} to "
+                f"{payload['test_days']['last']}; forecast seed {evaluation.seed}.", "",
+                "## The paper's comparison", "", format_paper_table(evaluation.metrics), "",
+                format_mape_notes(evaluation.metrics), "", "## Totals and regret", "",
+                format_extended_table(evaluation.metrics), ""]
+    if alpha_sweep is not None:
+        sections += ["## " + format_alpha_table(alpha_sweep.to_pandas(), alpha_sweep.n_days), ""]
+    if evaluation.phase_times_s:
+        sections += ["## Wall time per phase", "", "| phase | s |", "|---|---:|"]
+        sections += [f"| {k} | {v:.1f} |" for k, v in evaluation.phase_times_s.items()] + [""]
+    written.append(write_text_atomic(out / "tables.md", "\n".join(sections)))
+    figures = out / "figures"
+    shown = {k: v for k, v in evaluation.results.items() if k != OPTIMUM}
+    written += plot_daily_errors(shown, evaluation.results[OPTIMUM], figures)
+    written.append(plot_indoor_temperatures(evaluation.results, evaluation.params, figures / "indoor_temperatures.png"))
+    if train is not None and test is not None:
+        written.append(plot_outdoor_temperatures(train, test, figures / "outdoor_temperatures.png"))
+        written.append(plot_prices(train, test, figures / "prices.png"))
+    if test is not None:
+        forecast = GaussianForecastError()
+        made = np.stack([forecast.make(d.outdoor_temp_c, np.random.default_rng([evaluation.seed, i]))
+                         for i, d in enumerate(test)])
+        written.append(plot_forecast(test, made, figures / "forecast_temperatures.png"))
+    return written

@@ -1,0 +1,117 @@
+"""Metrics of a closed-loop run against the perfect-information optimum (DESIGN "Metrics")."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .params import Parameters
+from .simulation import ClosedLoopResult
+from .thermal import compute_discomfort_k
+
+#: An optimal power at or below this counts as zero for MAPE [kW] (solver round-off is far smaller).
+ZERO_POWER_KW = 1e-6
+#: A daily optimal cost at or below this counts as zero for MAPE [cents].
+ZERO_COST_CENTS = 1e-6
+
+
+def controlled_temps(indoor_temp_c: np.ndarray, params: Parameters) -> np.ndarray:
+    """Indoor temperatures of the controlled slots: 2..hours (paper) or 2..hours+1 (continuous) [°C].
+
+    Slot 1 is the given start, the same for every controller.
+    """
+    return indoor_temp_c[:, 1:] if params.horizon.penalises_terminal else indoor_temp_c[:, 1:-1]
+
+
+@dataclass(frozen=True, slots=True)
+class Metrics:
+    """The paper's metrics plus BOPTEST-style totals, for one method over the test days."""
+
+    hourly_power_mae_kw: float
+    hourly_power_mape_pct: float
+    hourly_power_mape_skipped_hours: int
+    daily_cost_mae_cents: float
+    daily_cost_mape_pct: float
+    daily_cost_mape_skipped_days: int
+    indoor_temp_min_c: float
+    indoor_temp_max_c: float
+    indoor_temp_mean_c: float
+    indoor_temp_std_c: float
+    discomfort_kh: float
+    energy_kwh: float
+    cost_cents: float
+    objective_cents: float
+    objective_regret_pct: float
+    decision_time_us: float
+    planning_time_ms_per_day: float
+    clipped_steps: int
+    n_days: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def compute_daily_power_errors(power_kw: np.ndarray, optimal_power_kw: np.ndarray
+                               ) -> tuple[np.ndarray, np.ndarray, int]:
+    """Per-day MAE [kW] and MAPE [%] of hourly power (eqs. MAE, MAPE).
+
+    MAPE skips hours whose optimal power is zero; a day with no such hour has MAPE NaN.
+    Returns (mae per day, mape per day, number of hours skipped).
+    """
+    error = np.abs(power_kw - optimal_power_kw)
+    mae = error.mean(axis=1)
+    positive = optimal_power_kw > ZERO_POWER_KW
+    ratio = np.where(positive, error / np.where(positive, optimal_power_kw, 1.0), 0.0)
+    counts = positive.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mape = np.where(counts > 0, 100.0 * ratio.sum(axis=1) / counts, np.nan)
+    return mae, mape, int((~positive).sum())
+
+
+def compute_daily_costs(result: ClosedLoopResult) -> np.ndarray:
+    """Energy cost of each day, C_day [cents]."""
+    return (result.power_kw * result.price_cents_per_kwh).sum(axis=1)
+
+
+def compute_daily_objective(result: ClosedLoopResult, params: Parameters) -> np.ndarray:
+    """Cost + alpha*discomfort of each day over the controlled slots [cents]."""
+    discomfort = compute_discomfort_k(controlled_temps(result.indoor_temp_c, params), params.comfort).sum(axis=1)
+    return compute_daily_costs(result) + params.alpha_cents_per_kh * discomfort
+
+
+def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params: Parameters) -> Metrics:
+    """All metrics of ``result`` against the perfect-information ``optimum`` on the same days."""
+    if result.dates != optimum.dates:
+        raise ValueError("result and optimum cover different days")
+    mae, mape, skipped_hours = compute_daily_power_errors(result.power_kw, optimum.power_kw)
+    cost = compute_daily_costs(result)
+    cost_opt = compute_daily_costs(optimum)
+    cost_error = np.abs(cost - cost_opt)
+    positive = cost_opt > ZERO_COST_CENTS
+    temps = controlled_temps(result.indoor_temp_c, params)
+    discomfort = float(compute_discomfort_k(temps, params.comfort).sum())
+    objective = float(compute_daily_objective(result, params).sum())
+    objective_opt = float(compute_daily_objective(optimum, params).sum())
+    return Metrics(
+        hourly_power_mae_kw=float(mae.mean()),
+        hourly_power_mape_pct=float(np.nanmean(mape)) if np.isfinite(mape).any() else float("nan"),
+        hourly_power_mape_skipped_hours=skipped_hours,
+        daily_cost_mae_cents=float(cost_error.mean()),
+        daily_cost_mape_pct=float(100.0 * (cost_error[positive] / cost_opt[positive]).mean())
+        if positive.any() else float("nan"),
+        daily_cost_mape_skipped_days=int((~positive).sum()),
+        indoor_temp_min_c=float(temps.min()),
+        indoor_temp_max_c=float(temps.max()),
+        indoor_temp_mean_c=float(temps.mean()),
+        indoor_temp_std_c=float(temps.std()),  # eq. deviation: population standard deviation
+        discomfort_kh=discomfort,
+        energy_kwh=float(result.power_kw.sum()),
+        cost_cents=float(cost.sum()),
+        objective_cents=objective,
+        objective_regret_pct=100.0 * (objective - objective_opt) / objective_opt if objective_opt else float("nan"),
+        decision_time_us=float(result.decision_time_s.mean() * 1e6),
+        planning_time_ms_per_day=float(result.reset_time_s.mean() * 1e3),
+        clipped_steps=int(result.clipped_steps),
+        n_days=len(result.dates),
+    )

@@ -1,0 +1,325 @@
+"""The imitation policy (Algorithm 1, step 2): a 4:100:100:1 ReLU network trained with Adam, run in numpy."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._version import __version__
+from .dataset import FEATURE_UNITS, PAPER_FEATURES
+from .errors import DataError, ModelMismatchError
+from .files import write_atomic
+from .params import Parameters, parameters_from_dict
+from .progress import progress_bar
+
+POLICY_FORMAT = "hvacil-policy-1"
+LOSSES = ("mse", "l1", "huber")
+
+
+@dataclass(frozen=True, slots=True)
+class TrainingSettings:
+    """How the network is trained (the paper's Table: 4:100:100:1, Adam).
+
+    Parameters
+    ----------
+    hidden_sizes : tuple of int
+        Neurons per hidden layer (ReLU).
+    learning_rate : float
+        Adam's initial step size; it is divided by 10 each time the validation loss
+        stalls for ``patience // 2`` epochs.
+    batch_size : int
+    max_epochs : int
+    patience : int
+        Epochs without a better validation loss before training stops; the best
+        weights are kept.
+    validation_fraction : float
+        Share of days (not rows) held out for early stopping.
+    seed : int
+        Seeds the split, the initial weights and the batch order.
+    loss : {"mse", "l1", "huber"}
+        Training loss on the standardised power. The paper names none; its headline
+        metric is the mean absolute error, which ``"l1"`` (the default) targets
+        directly: where the four inputs cannot tell whether the optimum pre-heats
+        (that depends on later prices), L1 learns the conditional median and MSE the
+        mean, which is wrong on every day. On the default test this cuts the hourly
+        power MAE from 0.022 to 0.006 kW (`hvacil reproduce --loss mse` vs the default).
+    """
+
+    hidden_sizes: tuple[int, ...] = (100, 100)
+    learning_rate: float = 1e-3
+    batch_size: int = 128
+    max_epochs: int = 1000
+    patience: int = 100
+    validation_fraction: float = 0.15
+    seed: int = 0
+    loss: str = "l1"
+
+    def __post_init__(self) -> None:
+        if self.loss not in LOSSES:
+            raise DataError(f"loss={self.loss!r} is not allowed; allowed: {', '.join(LOSSES)}")
+        if not self.hidden_sizes or any(int(h) < 1 for h in self.hidden_sizes):
+            raise DataError(f"hidden_sizes={self.hidden_sizes!r}: every layer needs at least one neuron")
+        if not 0.0 <= self.validation_fraction < 1.0:
+            raise DataError(f"validation_fraction={self.validation_fraction!r}; allowed: 0 <= value < 1")
+        for name in ("batch_size", "max_epochs", "patience"):
+            if int(getattr(self, name)) < 1:
+                raise DataError(f"{name}={getattr(self, name)!r}; allowed: >= 1")
+
+
+@dataclass(slots=True)
+class MLPPolicy:
+    """A feed-forward ReLU network mapping real-time measurements to heating power [kW].
+
+    ``fit`` trains it with torch; ``predict`` and ``decide`` run in numpy, so a trained
+    controller runs without torch. Learned attributes end in ``_``.
+    """
+
+    settings: TrainingSettings = field(default_factory=TrainingSettings)
+    feature_names: tuple[str, ...] = PAPER_FEATURES
+    params: Parameters | None = None
+    weights_: list[np.ndarray] = field(default_factory=list)
+    biases_: list[np.ndarray] = field(default_factory=list)
+    input_mean_: np.ndarray | None = None
+    input_scale_: np.ndarray | None = None
+    output_mean_: float = 0.0
+    output_scale_: float = 1.0
+    history_: dict[str, Any] = field(default_factory=dict)
+    _folded: tuple | None = None
+
+    # ------------------------------------------------------------------ training
+    def fit(self, inputs: np.ndarray, labels: np.ndarray, *, groups: np.ndarray | None = None,
+            params: Parameters | None = None, progress: bool = False) -> "MLPPolicy":
+        """Train on ``inputs`` (rows x features) and ``labels`` [kW].
+
+        Parameters
+        ----------
+        inputs : numpy.ndarray, shape (rows, len(feature_names))
+        labels : numpy.ndarray, shape (rows,)
+            Optimal power [kW].
+        groups : numpy.ndarray, optional
+            Day of each row; the validation split holds out whole days.
+        params : Parameters, optional
+            The parameters the labels were made with; stored with the model.
+        progress : bool
+            Show a progress bar over epochs.
+        """
+        import torch
+
+        s = self.settings
+        x = np.asarray(inputs, dtype=np.float64)
+        y = np.asarray(labels, dtype=np.float64).reshape(-1)
+        if x.ndim != 2 or x.shape[1] != len(self.feature_names) or x.shape[0] != y.shape[0]:
+            raise DataError(f"inputs must have shape (rows, {len(self.feature_names)}) and labels (rows,); "
+                            f"got {x.shape} and {y.shape}")
+        if not (np.isfinite(x).all() and np.isfinite(y).all()):
+            raise DataError("inputs and labels must be finite")
+        self.params = params if params is not None else self.params
+        rng = np.random.default_rng(s.seed)
+        groups = np.arange(len(y)) if groups is None else np.asarray(groups)
+        unique = np.unique(groups)
+        n_val = int(round(s.validation_fraction * unique.size))
+        val_groups = rng.choice(unique, size=n_val, replace=False) if n_val else np.array([], dtype=unique.dtype)
+        is_val = np.isin(groups, val_groups)
+        train_x, train_y = x[~is_val], y[~is_val]
+        self.input_mean_ = train_x.mean(axis=0)
+        scale = train_x.std(axis=0)
+        self.input_scale_ = np.where(scale > 0, scale, 1.0)
+        self.output_mean_ = float(train_y.mean())
+        self.output_scale_ = float(train_y.std()) or 1.0
+
+        def scaled(a, b):
+            return (torch.tensor((a - self.input_mean_) / self.input_scale_, dtype=torch.float32),
+                    torch.tensor((b - self.output_mean_) / self.output_scale_, dtype=torch.float32).unsqueeze(1))
+
+        tx, ty = scaled(train_x, train_y)
+        vx, vy = scaled(x[is_val], y[is_val]) if is_val.any() else (tx, ty)
+        torch.manual_seed(s.seed)
+        sizes = [len(self.feature_names), *map(int, s.hidden_sizes), 1]
+        layers: list[torch.nn.Module] = []
+        for i in range(len(sizes) - 1):
+            layers.append(torch.nn.Linear(sizes[i], sizes[i + 1]))
+            if i < len(sizes) - 2:
+                layers.append(torch.nn.ReLU())
+        net = torch.nn.Sequential(*layers)
+        optimiser = torch.optim.Adam(net.parameters(), lr=s.learning_rate)
+        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.1,
+                                                               patience=max(1, s.patience // 2))
+        loss_fn = {"mse": torch.nn.MSELoss, "l1": torch.nn.L1Loss, "huber": torch.nn.HuberLoss}[s.loss]()
+        generator = torch.Generator().manual_seed(s.seed)
+        best, best_state, best_epoch, stale = np.inf, None, 0, 0
+        train_curve, val_curve = [], []
+        start = time.perf_counter()
+        with progress_bar(total=s.max_epochs, desc="training", unit="epoch", enabled=progress) as bar:
+            for epoch in range(s.max_epochs):
+                net.train()
+                order = torch.randperm(tx.shape[0], generator=generator)
+                total = 0.0
+                for i in range(0, tx.shape[0], s.batch_size):
+                    batch = order[i:i + s.batch_size]
+                    optimiser.zero_grad()
+                    loss = loss_fn(net(tx[batch]), ty[batch])
+                    loss.backward()
+                    optimiser.step()
+                    total += loss.item() * batch.numel()
+                net.eval()
+                with torch.no_grad():
+                    val = float(loss_fn(net(vx), vy))
+                scheduler.step(val)
+                train_curve.append(total / tx.shape[0])
+                val_curve.append(val)
+                bar.update(1)
+                if val < best - 1e-12:
+                    best, best_epoch, stale = val, epoch, 0
+                    best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
+                else:
+                    stale += 1
+                    if stale >= s.patience:
+                        break
+        net.load_state_dict(best_state)
+        linear = [m for m in net if isinstance(m, torch.nn.Linear)]
+        self.weights_ = [m.weight.detach().numpy().T.astype(np.float64).copy() for m in linear]
+        self.biases_ = [m.bias.detach().numpy().astype(np.float64).copy() for m in linear]
+        self.history_ = {"train_loss": train_curve, "val_loss": val_curve, "best_epoch": best_epoch,
+                         "epochs_run": len(val_curve), "best_val_loss": best, "train_rows": int(tx.shape[0]),
+                         "val_rows": int(is_val.sum()), "val_days": int(n_val),
+                         "fit_time_s": time.perf_counter() - start}
+        self._folded = None
+        return self
+
+    # ------------------------------------------------------------------ inference (numpy)
+    def _check_fitted(self) -> None:
+        if not self.weights_:
+            raise DataError("policy is not trained: call fit() or load_policy() first")
+
+    def _fold(self) -> tuple:
+        """Weights with the input and output scaling folded in, for fast inference."""
+        if self._folded is None:
+            self._check_fitted()
+            w = [w.copy() for w in self.weights_]
+            b = [b.copy() for b in self.biases_]
+            b[0] = b[0] - (self.input_mean_ / self.input_scale_) @ w[0]
+            w[0] = w[0] / self.input_scale_[:, None]
+            w[-1] = w[-1] * self.output_scale_
+            b[-1] = b[-1] * self.output_scale_ + self.output_mean_
+            self._folded = (tuple(w), tuple(b))
+        return self._folded
+
+    def predict(self, inputs: np.ndarray) -> np.ndarray:
+        """Power for each row of ``inputs`` [kW] (unclipped), computed in numpy."""
+        weights, biases = self._fold()
+        h = np.asarray(inputs, dtype=np.float64)
+        if h.ndim != 2 or h.shape[1] != len(self.feature_names):
+            raise DataError(f"inputs must have shape (rows, {len(self.feature_names)}): "
+                            f"{', '.join(self.feature_names)}")
+        for w, b in zip(weights[:-1], biases[:-1]):
+            h = np.maximum(h @ w + b, 0.0)
+        return (h @ weights[-1] + biases[-1])[:, 0]
+
+    def decide(self, features: np.ndarray) -> float:
+        """Power for one input vector [kW] (unclipped): the real-time path."""
+        weights, biases = self._fold()
+        h = features
+        for w, b in zip(weights[:-1], biases[:-1]):
+            h = h @ w
+            h += b
+            np.maximum(h, 0.0, out=h)
+        return float(h @ weights[-1][:, 0] + biases[-1][0])
+
+    def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
+        """The same network evaluated in torch (float64), to check the numpy path."""
+        import torch
+
+        self._check_fitted()
+        h = torch.tensor((np.asarray(inputs, dtype=np.float64) - self.input_mean_) / self.input_scale_)
+        for i, (w, b) in enumerate(zip(self.weights_, self.biases_)):
+            h = h @ torch.tensor(w) + torch.tensor(b)
+            if i < len(self.weights_) - 1:
+                h = torch.relu(h)
+        return (h[:, 0] * self.output_scale_ + self.output_mean_).numpy()
+
+    # ------------------------------------------------------------------ files
+    def metadata(self) -> dict[str, Any]:
+        return {
+            "format": POLICY_FORMAT,
+            "hvacil_version": __version__,
+            "feature_names": list(self.feature_names),
+            "feature_units": {n: FEATURE_UNITS.get(n, "") for n in self.feature_names},
+            "output": {"name": "power_kw", "unit": "kW"},
+            "input_mean": self.input_mean_.tolist(),
+            "input_scale": self.input_scale_.tolist(),
+            "output_mean": self.output_mean_,
+            "output_scale": self.output_scale_,
+            "params": self.params.to_dict() if self.params is not None else None,
+            "settings": {**{k: getattr(self.settings, k) for k in self.settings.__slots__},
+                         "hidden_sizes": list(self.settings.hidden_sizes)},
+            "history": {k: v for k, v in self.history_.items() if k not in ("train_loss", "val_loss")},
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the model as one ``.npz`` file, atomically: weights, scaling, features, parameters, version."""
+        self._check_fitted()
+        arrays = {f"weight_{i}": w for i, w in enumerate(self.weights_)}
+        arrays.update({f"bias_{i}": b for i, b in enumerate(self.biases_)})
+        arrays["metadata"] = np.array(json.dumps(self.metadata()))
+
+        def write(tmp: Path) -> None:
+            with open(tmp, "wb") as handle:
+                np.savez(handle, **arrays)
+
+        return write_atomic(path, write)
+
+
+def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(expected) | set(given)):
+        a, b = expected.get(key), given.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out.extend(_differences(a, b, f"{prefix}{key}."))
+        elif a != b:
+            out.append(f"{prefix}{key}: model {a!r}, given {b!r}")
+    return out
+
+
+def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mismatch: bool = False) -> MLPPolicy:
+    """Read a policy written by :meth:`MLPPolicy.save` (needs numpy only).
+
+    Parameters
+    ----------
+    path : str or Path
+    params : Parameters, optional
+        The parameters it will control with. If they differ from those it imitates,
+        :class:`ModelMismatchError` lists the differences, unless ``allow_mismatch``.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found") from None
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{path}: not an hvacil policy file: {exc}") from None
+    if "metadata" not in arrays:
+        raise DataError(f"{path}: not an hvacil policy file (no metadata)")
+    meta = json.loads(str(arrays["metadata"]))
+    if meta.get("format") != POLICY_FORMAT:
+        raise DataError(f"{path}: policy format {meta.get('format')!r}; this hvacil reads {POLICY_FORMAT!r}")
+    stored = parameters_from_dict(meta["params"], where=str(path)) if meta["params"] else None
+    if params is not None and stored is not None and params != stored and not allow_mismatch:
+        diffs = "; ".join(_differences(stored.to_dict(), params.to_dict()))
+        raise ModelMismatchError(f"{path}: the policy imitates other parameters ({diffs}); retrain it for these "
+                                 "parameters, or pass allow_mismatch=True (--allow-mismatch) to use it anyway")
+    n = len([k for k in arrays if k.startswith("weight_")])
+    settings = dict(meta["settings"])
+    settings["hidden_sizes"] = tuple(settings["hidden_sizes"])
+    return MLPPolicy(
+        settings=TrainingSettings(**settings), feature_names=tuple(meta["feature_names"]),
+        params=stored if params is None or not allow_mismatch else params,
+        weights_=[arrays[f"weight_{i}"] for i in range(n)], biases_=[arrays[f"bias_{i}"] for i in range(n)],
+        input_mean_=np.array(meta["input_mean"]), input_scale_=np.array(meta["input_scale"]),
+        output_mean_=float(meta["output_mean"]), output_scale_=float(meta["output_scale"]),
+        history_=dict(meta["history"]))

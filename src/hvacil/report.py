@@ -1,0 +1,194 @@
+"""Reports: the paper-style tables (Markdown) and figures (PNG) of an evaluation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+import pandas as pd
+
+from .datasets import DaySet
+from .files import write_atomic
+from .metrics import Metrics, compute_daily_costs, compute_daily_power_errors, controlled_temps
+from .params import Parameters
+from .simulation import ClosedLoopResult
+from .units import celsius_to_fahrenheit
+
+#: The paper's Section V results (Jan-Mar 2016): method -> metric -> value.
+PAPER_RESULTS = {
+    "imitation learning": {"hourly_power_mae_kw": 0.02, "hourly_power_mape_pct": 1.7, "daily_cost_mae_cents": 0.5,
+                           "daily_cost_mape_pct": 0.7, "indoor_temp_min_c": 18.8, "indoor_temp_max_c": 20.6,
+                           "indoor_temp_mean_c": 19.1, "indoor_temp_std_c": 0.23},
+    "forecast-based MILP": {"hourly_power_mae_kw": 0.3, "hourly_power_mape_pct": 18.9, "daily_cost_mae_cents": 3.8,
+                            "daily_cost_mape_pct": 3.9, "indoor_temp_min_c": 10.3, "indoor_temp_max_c": 28.8,
+                            "indoor_temp_mean_c": 18.7, "indoor_temp_std_c": 2.91},
+}
+
+
+def _fmt(value: float, digits: int) -> str:
+    return "n/a" if value is None or not np.isfinite(value) else f"{value:.{digits}f}"
+
+
+def format_paper_table(metrics: Mapping[str, Metrics]) -> str:
+    """The paper's comparison (power and cost MAE/MAPE, indoor range and σ) beside the paper's values."""
+    lines = ["| method | source | hourly power MAE [kW] / MAPE [%] | daily cost MAE [cents] / MAPE [%] | "
+             "indoor °C min-max (mean) | σ [K] |",
+             "|---|---|---|---|---|---:|"]
+    for name, m in metrics.items():
+        lines.append(
+            f"| {name} | hvacil | {_fmt(m.hourly_power_mae_kw, 4)} / {_fmt(m.hourly_power_mape_pct, 2)} | "
+            f"{_fmt(m.daily_cost_mae_cents, 3)} / {_fmt(m.daily_cost_mape_pct, 3)} | "
+            f"{m.indoor_temp_min_c:.1f}-{m.indoor_temp_max_c:.1f} ({m.indoor_temp_mean_c:.2f}) | "
+            f"{m.indoor_temp_std_c:.3f} |")
+        paper = PAPER_RESULTS.get(name)
+        if paper:
+            lines.append(
+                f"| {name} | paper | {paper['hourly_power_mae_kw']} / {paper['hourly_power_mape_pct']} | "
+                f"{paper['daily_cost_mae_cents']} / {paper['daily_cost_mape_pct']} | "
+                f"{paper['indoor_temp_min_c']}-{paper['indoor_temp_max_c']} ({paper['indoor_temp_mean_c']}) | "
+                f"{paper['indoor_temp_std_c']} |")
+    return "\n".join(lines)
+
+
+def format_extended_table(metrics: Mapping[str, Metrics]) -> str:
+    """Totals over the test days: discomfort, energy, cost, objective regret, decision time, clipping."""
+    lines = ["| method | discomfort [K·h] | energy [kWh] | cost [cents] | objective [cents] | regret [%] | "
+             "decision [µs/step] | planning [ms/day] | clipped steps |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, m in metrics.items():
+        lines.append(f"| {name} | {m.discomfort_kh:.2f} | {m.energy_kwh:.1f} | {m.cost_cents:.1f} | "
+                     f"{m.objective_cents:.1f} | {_fmt(m.objective_regret_pct, 3)} | {m.decision_time_us:.1f} | "
+                     f"{m.planning_time_ms_per_day:.2f} | {m.clipped_steps} |")
+    return "\n".join(lines)
+
+
+def format_mape_notes(metrics: Mapping[str, Metrics]) -> str:
+    """How many hours/days MAPE had to skip because the optimum was zero there."""
+    first = next(iter(metrics.values()))
+    return (f"MAPE of hourly power skips the {first.hourly_power_mape_skipped_hours} hours whose optimal power "
+            f"is 0; MAPE of daily cost skips {first.daily_cost_mape_skipped_days} days whose optimal cost is 0. "
+            "Indoor temperatures are those of the controlled slots 2..24.")
+
+
+def format_alpha_table(table, n_days: int) -> str:
+    """The alpha sweep as a Markdown table beside the paper's values."""
+    lines = [f"Effects of alpha over {n_days} days (indoor temperature of slots 2..24)", "",
+             "| alpha [c/(°F·h)] | alpha [c/(K·h)] | indoor °C (°F) min-max | energy cost [cents] | "
+             "discomfort [K·h] | paper °C min-max | paper cost [cents] |",
+             "|---:|---:|---|---:|---:|---|---:|"]
+    for row in table.itertuples():
+        lo_f, hi_f = celsius_to_fahrenheit([row.indoor_temp_min_c, row.indoor_temp_max_c])
+        lines.append(
+            f"| {row.alpha_cents_per_f_h:g} | {row.alpha_cents_per_kh:g} | {row.indoor_temp_min_c:.1f}-"
+            f"{row.indoor_temp_max_c:.1f} ({lo_f:.1f}-{hi_f:.1f}) | {row.energy_cost_cents:.1f} | "
+            f"{row.discomfort_kh:.2f} | {row.paper_indoor_temp_min_c:g}-{row.paper_indoor_temp_max_c:g} | "
+            f"{row.paper_energy_cost_cents:g} |")
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------- figures
+
+def _save(fig, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    try:
+        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
+    finally:
+        plt.close(fig)
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _hourly_times(days: DaySet) -> pd.DatetimeIndex:
+    return pd.DatetimeIndex([pd.Timestamp(d) + pd.Timedelta(hours=h) for d in days.dates for h in range(24)])
+
+
+def plot_outdoor_temperatures(train: DaySet, test: DaySet, path: Path) -> Path:
+    """Outdoor temperatures of the training and test days (paper Fig. outdoor_temperature)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.5), gridspec_kw={"width_ratios": [3, 1]})
+    for ax, days, title in ((axes[0], train, "training days"), (axes[1], test, "test days")):
+        ax.plot(_hourly_times(days), days.outdoor_temp_c.ravel(), ".", ms=1)
+        ax.set_title(f"Outdoor temperature, {title} ({len(days)})")
+        ax.set_ylabel("°C")
+        ax.tick_params(axis="x", labelrotation=30)
+    return _save(fig, path)
+
+
+def plot_prices(train: DaySet, test: DaySet, path: Path) -> Path:
+    """Day-ahead prices paired with the training and test days (paper Fig. DAP)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(12, 3.5))
+    for days, label in ((train, "training (2019 prices)"), (test, "test (2020 prices)")):
+        times = pd.DatetimeIndex([pd.Timestamp(d.price_date) + pd.Timedelta(hours=h) for d in days for h in range(24)])
+        order = np.argsort(times.values)
+        ax.plot(times[order], days.price_cents_per_kwh.ravel()[order], lw=0.5, label=label)
+    ax.set_ylabel("cents/kWh")
+    ax.set_title("Michigan day-ahead price (MISO, MICHIGAN.HUB)")
+    ax.legend()
+    return _save(fig, path)
+
+
+def plot_forecast(test: DaySet, forecast_c: np.ndarray, path: Path) -> Path:
+    """Real and forecast outdoor temperatures of the test days (paper Fig. real)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(12, 3.5))
+    times = _hourly_times(test)
+    ax.plot(times, forecast_c.ravel(), lw=0.5, label="forecast (real + N(0.5 °F, 6 °F))")
+    ax.plot(times, test.outdoor_temp_c.ravel(), lw=0.8, label="real")
+    ax.set_ylabel("°C")
+    ax.legend()
+    return _save(fig, path)
+
+
+def plot_daily_errors(results: Mapping[str, ClosedLoopResult], optimum: ClosedLoopResult, out_dir: Path
+                      ) -> list[Path]:
+    """Per-day MAE and MAPE of hourly power and of daily cost, one line per method (paper Figs. MAE/MAPE)."""
+    plt = _pyplot()
+    cost_opt = compute_daily_costs(optimum)
+    series = {}
+    for name, result in results.items():
+        mae, mape, _ = compute_daily_power_errors(result.power_kw, optimum.power_kw)
+        cost_error = np.abs(compute_daily_costs(result) - cost_opt)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cost_mape = np.where(cost_opt > 0, 100 * cost_error / cost_opt, np.nan)
+        series[name] = {"power_mae": mae, "power_mape": mape, "cost_mae": cost_error, "cost_mape": cost_mape}
+    paths = []
+    for key, ylabel, title in (("power_mae", "kW", "MAE of hourly power against the optimum"),
+                               ("power_mape", "%", "MAPE of hourly power against the optimum"),
+                               ("cost_mae", "cents", "MAE of daily energy cost against the optimum"),
+                               ("cost_mape", "%", "MAPE of daily energy cost against the optimum")):
+        fig, ax = plt.subplots(figsize=(10, 3.5))
+        for name, values in series.items():
+            ax.plot(optimum.dates, values[key], marker="o", ms=2.5, lw=0.8, label=name)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.tick_params(axis="x", labelrotation=30)
+        ax.legend()
+        paths.append(_save(fig, out_dir / f"daily_{key}.png"))
+    return paths
+
+
+def plot_indoor_temperatures(results: Mapping[str, ClosedLoopResult], params: Parameters, path: Path) -> Path:
+    """Hourly indoor temperature of the controlled slots per method (paper Figs. temperature_il/_fc)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.6 * len(results)), sharex=True, sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, (name, result) in zip(axes, results.items()):
+        temps = controlled_temps(result.indoor_temp_c, params)
+        x = np.arange(temps.size) / temps.shape[1]
+        ax.plot(x, temps.ravel(), lw=0.5)
+        ax.axhspan(params.comfort.lower_c, params.comfort.upper_c, color="tab:green", alpha=0.1, lw=0)
+        ax.set_title(f"{name}: {temps.min():.1f}-{temps.max():.1f} °C, mean {temps.mean():.2f}, σ {temps.std():.2f}")
+        ax.set_ylabel("°C")
+    axes[-1].set_xlabel("test day")
+    return _save(fig, path)
+

@@ -1,0 +1,107 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hvacil.controllers import (GaussianForecastError, ImitationController, Observation, PerfectForecast,
+                                PlanController, forecast_milp_controller)
+from hvacil.datasets import Day
+from hvacil.errors import DataError
+from hvacil.params import PAPER
+from hvacil.policy import MLPPolicy, TrainingSettings
+from hvacil.simulation import simulate_controller
+
+
+@pytest.fixture(scope="module")
+def tiny_policy(train_days):
+    from hvacil.dataset import label_days
+
+    data = label_days(train_days[:40], PAPER, progress=False)
+    return MLPPolicy(settings=TrainingSettings(max_epochs=30, patience=10)).fit(
+        data.features(), data.labels, groups=data.groups, params=PAPER)
+
+
+def _swap_future(day: Day, after_hour: int, rng) -> Day:
+    outdoor = day.outdoor_temp_c.copy()
+    outdoor[after_hour + 1:] = rng.uniform(-20, 20, outdoor.size - after_hour - 1)
+    return dataclasses.replace(day, outdoor_temp_c=outdoor)
+
+
+@dataclasses.dataclass(frozen=True)
+class FixedForecast:
+    """A forecast that does not depend on the real temperatures."""
+
+    values: np.ndarray
+    name: str = "fixed"
+
+    def make(self, outdoor_temp_c, rng):
+        return self.values.copy()
+
+
+def test_imitation_does_not_look_at_the_real_future(tiny_policy, test_days):
+    rng = np.random.default_rng(0)
+    for day in test_days[:10]:
+        hour = int(rng.integers(0, 20))
+        swapped = _swap_future(day, hour, rng)
+        a = simulate_controller(ImitationController(tiny_policy), [day], PAPER)
+        b = simulate_controller(ImitationController(tiny_policy), [swapped], PAPER)
+        np.testing.assert_array_equal(a.requested_power_kw[0, :hour + 1], b.requested_power_kw[0, :hour + 1])
+        assert not np.array_equal(a.requested_power_kw[0, hour + 2:], b.requested_power_kw[0, hour + 2:])
+
+
+def test_plan_controller_sees_only_its_forecast(test_days):
+    forecast = FixedForecast(np.linspace(-5, 5, 24))
+    for day in test_days[:5]:
+        swapped = _swap_future(day, 0, np.random.default_rng(1))  # every later temperature changed
+        a = simulate_controller(PlanController(PAPER, forecast, formulation="lp"), [day], PAPER)
+        b = simulate_controller(PlanController(PAPER, forecast, formulation="lp"), [swapped], PAPER)
+        np.testing.assert_array_equal(a.requested_power_kw, b.requested_power_kw)
+
+
+def test_observations_hold_only_the_present(test_days):
+    seen = []
+
+    class Recorder:
+        name, forecast = "recorder", None
+
+        def reset(self, context):
+            assert context.outdoor_forecast_c is None
+            seen.append(context)
+
+        def decide(self, observation):
+            seen.append(observation)
+            return 0.0
+
+    day = test_days[0]
+    simulate_controller(Recorder(), [day], PAPER)
+    observations = [o for o in seen if isinstance(o, Observation)]
+    assert [o.hour for o in observations] == list(range(24))
+    assert [o.outdoor_temp_c for o in observations] == list(day.outdoor_temp_c)
+    assert [f.name for f in dataclasses.fields(Observation)] == [
+        "hour", "indoor_temp_c", "outdoor_temp_c", "price_cents_per_kwh"]
+
+
+def test_gaussian_forecast_error_has_the_papers_statistics():
+    model = GaussianForecastError()
+    rng = np.random.default_rng(5)
+    errors = np.concatenate([model.make(np.zeros(24), rng) for _ in range(5000)])
+    assert errors.mean() == pytest.approx(0.5 / 1.8, abs=0.03)
+    assert errors.std() == pytest.approx(6 / 1.8, rel=0.02)
+
+
+def test_forecasts_are_seeded_per_day(test_days):
+    a = simulate_controller(forecast_milp_controller(PAPER), test_days[:4], PAPER, seed=7)
+    b = simulate_controller(forecast_milp_controller(PAPER), test_days[:4], PAPER, seed=7)
+    c = simulate_controller(forecast_milp_controller(PAPER), test_days[:4], PAPER, seed=8)
+    d = simulate_controller(forecast_milp_controller(PAPER), test_days[2:4], PAPER, seed=7)
+    np.testing.assert_array_equal(a.power_kw, b.power_kw)
+    assert not np.array_equal(a.power_kw, c.power_kw)
+    assert not np.array_equal(a.power_kw[2:], d.power_kw)  # day index is part of the seed
+
+
+def test_plan_controller_needs_a_forecast():
+    controller = PlanController(PAPER, PerfectForecast())
+    from hvacil.controllers import DayContext
+
+    with pytest.raises(DataError, match=r"no forecast in the day context"):
+        controller.reset(DayContext(date=None, price_cents_per_kwh=np.ones(24), initial_indoor_temp_c=0.0))

@@ -1,0 +1,55 @@
+import numpy as np
+import pytest
+
+from hvacil.dataset import PAPER_FEATURES, label_days, read_labelled_dataset
+from hvacil.errors import DataError
+from hvacil.optimize import solve_day
+from hvacil.params import PAPER
+
+
+def test_labels_are_the_optimal_schedules(train_days):
+    days = train_days[:5]
+    dataset = label_days(days, PAPER, progress=False)
+    assert len(dataset.table) == 5 * 24 and dataset.n_days == 5
+    for i, day in enumerate(days):
+        schedule = solve_day(day, PAPER)
+        rows = dataset.table.iloc[24 * i: 24 * (i + 1)]
+        np.testing.assert_allclose(rows.power_kw, schedule.power_kw)
+        np.testing.assert_allclose(rows.indoor_temp_c, schedule.indoor_temp_c[:-1])
+        np.testing.assert_allclose(rows.outdoor_temp_c, day.outdoor_temp_c)
+        np.testing.assert_allclose(rows.hour, np.arange(24))
+    assert dataset.features().shape == (120, len(PAPER_FEATURES))
+
+
+def test_labelling_is_identical_whatever_the_number_of_workers(train_days):
+    one = label_days(train_days[:100], PAPER, progress=False, workers=1)
+    two = label_days(train_days[:100], PAPER, progress=False, workers=2)
+    assert one.table.equals(two.table)
+
+
+def test_parquet_round_trip_keeps_parameters(tmp_path, train_days):
+    dataset = label_days(train_days[:3], PAPER, progress=False)
+    path = dataset.save(tmp_path / "sub" / "data.parquet")
+    back = read_labelled_dataset(path)
+    assert back.params == PAPER
+    assert back.table.equals(dataset.table)
+    assert not list((tmp_path / "sub").glob(".*tmp"))
+
+
+def test_reading_bad_data_sets(tmp_path):
+    with pytest.raises(DataError, match=r"missing.parquet: file not found"):
+        read_labelled_dataset(tmp_path / "missing.parquet")
+    (tmp_path / "junk.parquet").write_text("not parquet")
+    with pytest.raises(DataError, match=r"junk.parquet: not a Parquet file"):
+        read_labelled_dataset(tmp_path / "junk.parquet")
+    import pandas as pd
+
+    pd.DataFrame({"a": [1]}).to_parquet(tmp_path / "plain.parquet")
+    with pytest.raises(DataError, match=r"plain.parquet: Parquet file without hvacil metadata"):
+        read_labelled_dataset(tmp_path / "plain.parquet")
+
+
+def test_unknown_feature_is_named(train_days):
+    dataset = label_days(train_days[:1], PAPER, progress=False)
+    with pytest.raises(DataError, match=r"data set has no column\(s\) humidity"):
+        dataset.features(["humidity"])

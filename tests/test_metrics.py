@@ -1,0 +1,51 @@
+import numpy as np
+import pytest
+
+from hvacil.metrics import compute_daily_power_errors, compute_metrics
+from hvacil.params import PAPER
+from hvacil.simulation import ClosedLoopResult
+
+
+def _result(name, power, temps, price):
+    power = np.asarray(power, dtype=float)
+    return ClosedLoopResult(name=name, dates=list(range(power.shape[0])), power_kw=power, requested_power_kw=power,
+                            indoor_temp_c=np.asarray(temps, dtype=float), outdoor_temp_c=np.zeros_like(power),
+                            price_cents_per_kwh=np.asarray(price, dtype=float), clipped_steps=0,
+                            decision_time_s=np.full(power.shape, 2e-6), reset_time_s=np.zeros(power.shape[0]))
+
+
+def test_power_mape_skips_zero_optimum_hours():
+    optimal = np.array([[2.0, 0.0, 4.0, 0.0]])
+    method = np.array([[1.0, 0.5, 5.0, 0.0]])
+    mae, mape, skipped = compute_daily_power_errors(method, optimal)
+    assert mae[0] == pytest.approx((1 + 0.5 + 1 + 0) / 4)
+    assert mape[0] == pytest.approx(100 * (0.5 + 0.25) / 2)
+    assert skipped == 2
+
+
+def test_all_metrics_on_a_hand_computed_example():
+    # Two days of 2 hours; paper convention: controlled slots are 2..hours (here just slot 2).
+    price = [[2.0, 4.0], [1.0, 1.0]]
+    optimum = _result("optimum", [[1.0, 0.0], [2.0, 2.0]], [[0, 19.0, 18.0], [0, 19.0, 19.0]], price)
+    method = _result("m", [[1.5, 0.0], [2.0, 1.0]], [[0, 18.5, 18.0], [0, 20.0, 19.0]], price)
+    m = compute_metrics(method, optimum, PAPER)
+    assert m.hourly_power_mae_kw == pytest.approx(((0.5 + 0) / 2 + (0 + 1) / 2) / 2)
+    assert m.hourly_power_mape_pct == pytest.approx((50.0 + 25.0) / 2)  # day 1 skips its zero hour
+    assert m.hourly_power_mape_skipped_hours == 1
+    # costs: optimum 2 and 4, method 3 and 3
+    assert m.daily_cost_mae_cents == pytest.approx(1.0)
+    assert m.daily_cost_mape_pct == pytest.approx((50.0 + 25.0) / 2)
+    assert (m.indoor_temp_min_c, m.indoor_temp_max_c, m.indoor_temp_mean_c) == (18.5, 20.0, 19.25)
+    assert m.indoor_temp_std_c == pytest.approx(0.75)
+    assert m.discomfort_kh == pytest.approx(0.5)
+    assert m.energy_kwh == pytest.approx(4.5) and m.cost_cents == pytest.approx(6.0)
+    objective = 6.0 + PAPER.alpha_cents_per_kh * 0.5
+    assert m.objective_regret_pct == pytest.approx(100 * (objective - 6.0) / 6.0)
+    assert m.decision_time_us == pytest.approx(2.0)
+
+
+def test_metrics_refuse_different_days():
+    one_day = _result("a", [[1.0]], [[0, 19]], [[1.0]])
+    two_days = _result("b", [[1.0], [1.0]], [[0, 19], [0, 19]], [[1.0], [1.0]])
+    with pytest.raises(ValueError, match="different days"):
+        compute_metrics(one_day, two_days, PAPER)

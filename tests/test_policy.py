@@ -1,0 +1,85 @@
+import numpy as np
+import pytest
+
+from hvacil.errors import DataError, ModelMismatchError
+from hvacil.params import PAPER, Zone
+from hvacil.policy import MLPPolicy, TrainingSettings, load_policy
+
+
+@pytest.fixture(scope="module")
+def small_policy():
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(600, 4)) * [5, 2, 1, 7] + [0, 19, 2.5, 11.5]
+    y = 0.1 * (19 - x[:, 1]) * 3 - 0.1 * x[:, 0] + 1.0
+    groups = np.repeat(np.arange(25), 24)
+    settings = TrainingSettings(max_epochs=60, patience=20, seed=3)
+    return MLPPolicy(settings=settings).fit(x, y, groups=groups, params=PAPER), x, y
+
+
+def test_policy_learns_a_smooth_function(small_policy):
+    policy, x, y = small_policy
+    assert np.abs(policy.predict(x) - y).mean() < 0.1 * np.abs(y - y.mean()).mean()
+    assert policy.history_["val_days"] == 4  # 15 % of 25 days, rounded
+    assert len(policy.weights_) == 3 and policy.weights_[0].shape == (4, 100) and policy.weights_[1].shape == (100, 100)
+
+
+def test_numpy_and_torch_predictions_agree(small_policy):
+    policy, x, _ = small_policy
+    np.testing.assert_allclose(policy.predict(x), policy.predict_torch(x), atol=1e-6)
+    assert policy.decide(x[7].copy()) == pytest.approx(policy.predict(x[7:8])[0], abs=1e-9)
+
+
+def test_training_is_seeded(small_policy):
+    policy, x, y = small_policy
+    again = MLPPolicy(settings=policy.settings).fit(x, y, groups=np.repeat(np.arange(25), 24), params=PAPER)
+    np.testing.assert_array_equal(again.predict(x), policy.predict(x))
+
+
+def test_save_load_round_trip(tmp_path, small_policy):
+    policy, x, _ = small_policy
+    path = policy.save(tmp_path / "model.npz")
+    loaded = load_policy(path, PAPER)
+    np.testing.assert_array_equal(loaded.predict(x), policy.predict(x))
+    assert loaded.feature_names == policy.feature_names
+    assert loaded.params == PAPER
+    meta = loaded.metadata()
+    assert meta["feature_units"]["indoor_temp_c"] == "°C" and meta["hvacil_version"]
+
+
+def test_mismatched_parameters_are_refused_unless_overridden(tmp_path, small_policy):
+    policy, x, _ = small_policy
+    path = policy.save(tmp_path / "model.npz")
+    heavy = PAPER.replace(zone=Zone(inertia=0.9, efficiency=2.5, conductance_kw_per_k=0.252, max_power_kw=15.0))
+    with pytest.raises(ModelMismatchError, match=r"model.npz: the policy imitates other parameters "
+                                                 r"\(zone.inertia: model 0.7, given 0.9\)"):
+        load_policy(path, heavy)
+    assert load_policy(path, heavy, allow_mismatch=True).params == heavy
+
+
+def test_interrupted_save_keeps_the_old_model(tmp_path, small_policy, monkeypatch):
+    policy, x, _ = small_policy
+    path = policy.save(tmp_path / "model.npz")
+    before = path.read_bytes()
+
+    def broken(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez", broken)
+    with pytest.raises(KeyboardInterrupt):
+        policy.save(path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["model.npz"]
+
+
+def test_bad_files_and_inputs(tmp_path):
+    with pytest.raises(DataError, match=r"none.npz: file not found"):
+        load_policy(tmp_path / "none.npz")
+    (tmp_path / "junk.npz").write_text("junk")
+    with pytest.raises(DataError, match=r"junk.npz: not an hvacil policy file"):
+        load_policy(tmp_path / "junk.npz")
+    with pytest.raises(DataError, match=r"policy is not trained"):
+        MLPPolicy().predict(np.zeros((1, 4)))
+    with pytest.raises(DataError, match=r"inputs must have shape \(rows, 4\)"):
+        MLPPolicy().fit(np.zeros((5, 3)), np.zeros(5))
+    with pytest.raises(DataError, match=r"loss='hinge' is not allowed; allowed: mse, l1, huber"):
+        TrainingSettings(loss="hinge")
