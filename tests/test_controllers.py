@@ -3,8 +3,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hvacil.controllers import (GaussianForecastError, ImitationController, Observation, PerfectForecast,
+from hvacil.controllers import (ImitationController, Observation,
                                 PlanController, forecast_milp_controller)
+from hvacil.forecasts import GaussianForecastError, PerfectForecast
 from hvacil.datasets import Day
 from hvacil.errors import DataError
 from hvacil.params import PAPER

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from hvacil.dataset import PAPER_FEATURES, label_days, read_labelled_dataset
+from hvacil.dataset import label_days, read_labelled_dataset
+from hvacil.features import PAPER_FEATURES
 from hvacil.errors import DataError
 from hvacil.optimize import solve_day
 from hvacil.params import PAPER

@@ -7,13 +7,13 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from .dataset import PAPER_FEATURES
+from .features import PAPER_FEATURES, build_features, feature_set_of, needs_forecast
 from .datasets import Day
 from .errors import DataError
+from .forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from .optimize import DayOptimizer, Formulation
 from .params import Parameters
 from .policy import MLPPolicy
-from .units import FAHRENHEIT_PER_KELVIN
 
 
 @dataclass(frozen=True, slots=True)
@@ -48,40 +48,6 @@ class Observation:
     price_cents_per_kwh: float
 
 
-class ForecastModel(Protocol):
-    """Makes a day's outdoor temperature forecast from the real temperatures and a seeded generator."""
-
-    name: str
-
-    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray: ...
-
-
-@dataclass(frozen=True, slots=True)
-class PerfectForecast:
-    """The real temperatures: what the optimiser knows only after the day."""
-
-    name: str = "perfect"
-
-    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        return np.array(outdoor_temp_c, dtype=float)
-
-
-@dataclass(frozen=True, slots=True)
-class GaussianForecastError:
-    """The paper's forecast (eq. error): real + N(mean, sd) per hour, i.i.d.
-
-    Defaults are the paper's 0.5 °F and 6 °F, as temperature differences in K.
-    """
-
-    mean_k: float = 0.5 / FAHRENHEIT_PER_KELVIN
-    sd_k: float = 6.0 / FAHRENHEIT_PER_KELVIN
-    name: str = "gaussian"
-
-    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        outdoor = np.asarray(outdoor_temp_c, dtype=float)
-        return outdoor + rng.normal(self.mean_k, self.sd_k, outdoor.shape)
-
-
 @runtime_checkable
 class Controller(Protocol):
     """Chooses heating power hour by hour from what is known at decision time."""
@@ -97,27 +63,69 @@ class Controller(Protocol):
 
 
 class ImitationController:
-    """Algorithm 1, step 3: the trained network fed with the measured indoor temperature."""
+    """Algorithm 1, step 3: the trained network fed with the measured indoor temperature.
 
-    forecast = None
+    With a policy on the ``prices`` or ``prices+forecast`` feature sets it also sees
+    the day's later day-ahead prices (known a day ahead) and, for the latter, the
+    forecast it asks for; never the real future.
+    """
 
-    def __init__(self, policy: MLPPolicy, name: str = "imitation") -> None:
-        if tuple(policy.feature_names) != PAPER_FEATURES:
-            raise DataError(f"ImitationController needs a policy on {PAPER_FEATURES}, got {policy.feature_names}")
+    def __init__(self, policy: MLPPolicy, name: str = "imitation", forecast: ForecastModel | None = None) -> None:
         self.policy = policy
         self.name = name
+        self.feature_set = feature_set_of(policy.feature_names)
+        if needs_forecast(self.feature_set) and forecast is None:
+            raise DataError(f"{name}: the policy uses forecast temperatures; give a forecast model")
+        self.forecast = forecast if needs_forecast(self.feature_set) else None
         self._x = np.zeros(len(PAPER_FEATURES))
+        self._context: DayContext | None = None
 
     def reset(self, context: DayContext) -> None:
-        pass
+        self._context = context
 
     def decide(self, observation: Observation) -> float:
-        x = self._x
-        x[0] = observation.outdoor_temp_c
-        x[1] = observation.indoor_temp_c
-        x[2] = observation.price_cents_per_kwh
-        x[3] = observation.hour
-        return self.policy.decide(x)
+        if self.feature_set == "paper":
+            x = self._x
+            x[0] = observation.outdoor_temp_c
+            x[1] = observation.indoor_temp_c
+            x[2] = observation.price_cents_per_kwh
+            x[3] = observation.hour
+            return self.policy.decide(x)
+        context = self._context
+        x = build_features(self.feature_set, [observation.hour], [observation.outdoor_temp_c],
+                           [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
+                           None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :])
+        return self.policy.decide(x[0])
+
+
+class MPCController:
+    """Receding-horizon MPC: every hour, re-plan the rest of the day from the measured indoor temperature.
+
+    The plan uses the day-ahead prices, the measured outdoor temperature of the
+    current hour and the forecast for the later hours; only its first hour is
+    applied. The horizon shrinks to the end of the day and follows the parameters'
+    convention (in continuous operation T[25] is penalised).
+    """
+
+    def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None) -> None:
+        self.params = params
+        self.forecast = forecast
+        self.name = name or f"MPC ({forecast.name} forecast)"
+        hours = params.horizon.hours
+        self._optimizers = [DayOptimizer(params, formulation="lp", hours=hours - h) for h in range(hours)]
+        self._context: DayContext | None = None
+
+    def reset(self, context: DayContext) -> None:
+        if context.outdoor_forecast_c is None:
+            raise DataError(f"{self.name}: no forecast in the day context")
+        self._context = context
+
+    def decide(self, observation: Observation) -> float:
+        h = observation.hour
+        outdoor = np.array(self._context.outdoor_forecast_c[h:], dtype=float)
+        outdoor[0] = observation.outdoor_temp_c
+        plan = self._optimizers[h].solve(outdoor, self._context.price_cents_per_kwh[h:], observation.indoor_temp_c)
+        return float(plan.power_kw[0])
 
 
 class PlanController:

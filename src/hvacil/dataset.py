@@ -17,15 +17,13 @@ import pyarrow.parquet as pq
 from ._version import __version__
 from .datasets import Day, DaySet
 from .errors import DataError
+from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast
+from .forecasts import ForecastModel
 from .files import write_atomic
 from .optimize import DayOptimizer, Formulation
 from .params import Parameters, parameters_from_dict
 from .progress import progress_bar
 
-#: The paper's four network inputs (step 2 of Algorithm 1), in order, with their units.
-PAPER_FEATURES: tuple[str, ...] = ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour")
-FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
-                 "hour": "h since 00:00 EST (slot - 1)"}
 LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
 #: workers, so the warm starts, and therefore the labels, do not depend on how many workers ran.
@@ -51,13 +49,19 @@ class LabelledDataset:
     table: pd.DataFrame
     params: Parameters
     formulation: str = "lp"
+    feature_set: str = "paper"
 
     @property
     def n_days(self) -> int:
         return int(self.table["date"].nunique())
 
-    def features(self, names: Sequence[str] = PAPER_FEATURES) -> np.ndarray:
-        """Input matrix, shape (rows, len(names))."""
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        return feature_names(self.feature_set)
+
+    def features(self, names: Sequence[str] | None = None) -> np.ndarray:
+        """Input matrix, shape (rows, len(names)); by default the data set's feature set."""
+        names = self.feature_names if names is None else names
         missing = [n for n in names if n not in self.table.columns]
         if missing:
             raise DataError(f"data set has no column(s) {', '.join(missing)}; has: {', '.join(self.table.columns)}")
@@ -75,15 +79,17 @@ class LabelledDataset:
 
     def concat(self, other: "LabelledDataset") -> "LabelledDataset":
         """Rows of both sets (parameters must agree)."""
-        if other.params != self.params:
-            raise DataError("cannot join data sets labelled with different parameters")
-        return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params, self.formulation)
+        if other.params != self.params or other.feature_set != self.feature_set:
+            raise DataError("cannot join data sets labelled with different parameters or feature sets")
+        return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params,
+                               self.formulation, self.feature_set)
 
     def save(self, path: str | Path) -> Path:
         """Write Parquet atomically, with the parameters and package version in the file's metadata."""
         table = pa.Table.from_pandas(self.table, preserve_index=False)
         meta = {"params": self.params.to_dict(), "formulation": self.formulation, "hvacil_version": __version__,
-                "units": {**FEATURE_UNITS, LABEL: "kW"}}
+                "feature_set": self.feature_set,
+                "units": {**{n: FEATURE_UNITS[n] for n in self.feature_names}, LABEL: "kW"}}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                                _METADATA_KEY: json.dumps(meta).encode()})
         return write_atomic(path, lambda tmp: pq.write_table(table, tmp))
@@ -103,25 +109,31 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
         raise DataError(f"{path}: Parquet file without hvacil metadata; write data sets with 'hvacil label'")
     meta = json.loads(raw)
     frame = table.to_pandas()
-    required = ["date", "hour", *PAPER_FEATURES, LABEL]
+    feature_set = meta.get("feature_set", "paper")
+    required = ["date", "hour", *feature_names(feature_set), LABEL]
     missing = [c for c in required if c not in frame.columns]
     if missing:
         raise DataError(f"{path}: missing column(s) {', '.join(missing)}")
-    return LabelledDataset(frame, parameters_from_dict(meta["params"], where=str(path)), meta["formulation"])
+    return LabelledDataset(frame, parameters_from_dict(meta["params"], where=str(path)), meta["formulation"],
+                           feature_set)
 
 
 def _label_chunk(args) -> list[dict]:
-    params, formulation, chunk = args
+    params, formulation, chunk, chained = args
     optimizer = DayOptimizer(params, formulation=formulation)
     out = []
+    carried = None
     for date, outdoor, price, start in chunk:
-        schedule = optimizer.solve(outdoor, price, start, date=date)
+        schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date)
+        if chained:
+            carried = float(schedule.indoor_temp_c[-1])
         out.append({"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1]})
     return out
 
 
 def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation: Formulation = "lp",
-               workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None
+               workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
+               feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0
                ) -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
@@ -137,6 +149,15 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         Show a progress bar on standard error.
     initial_temp_c : sequence of float, optional
         T[1] of each day [°C]; by default its outdoor temperature at 00:00 (the paper).
+        In continuous operation only the first day's is used: each later day starts
+        from the previous day's optimal T[25], so the days are solved in one chain
+        (one worker).
+    feature_set : {"paper", "prices", "prices+forecast"}
+        Which inputs to store besides the label (see :mod:`hvacil.features`).
+    forecast : ForecastModel, optional
+        Needed by ``prices+forecast``: day ``i`` gets the forecast drawn with
+        ``numpy.random.default_rng([seed, i])``, as in closed-loop simulation.
+    seed : int
 
     Returns
     -------
@@ -149,8 +170,12 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
               else [float(t) for t in initial_temp_c])
     if len(starts) != len(days):
         raise DataError(f"{len(starts)} initial temperatures for {len(days)} days")
+    if needs_forecast(feature_set) and forecast is None:
+        raise DataError(f"feature set {feature_set!r} needs a forecast model")
+    chained = params.horizon.mode == "continuous"
     items = [(d.date, d.outdoor_temp_c, d.price_cents_per_kwh, s) for d, s in zip(days, starts)]
-    chunks = [(params, formulation, items[i:i + CHUNK_DAYS]) for i in range(0, len(items), CHUNK_DAYS)]
+    size = len(items) if chained else CHUNK_DAYS
+    chunks = [(params, formulation, items[i:i + size], chained) for i in range(0, len(items), size)]
     results: list[dict] = []
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
         if workers > 1 and len(chunks) > 1:
@@ -164,15 +189,36 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                 results.extend(part)
                 bar.update(len(part))
     hours = days[0].hours
-    table = pd.DataFrame({
-        "date": np.repeat([d.date for d in days], hours),
-        "hour": np.tile(np.arange(hours), len(days)).astype(float),
-        "outdoor_temp_c": np.concatenate([d.outdoor_temp_c for d in days]),
-        "indoor_temp_c": np.concatenate([r["indoor_temp_c"] for r in results]),
-        "price_cents_per_kwh": np.concatenate([d.price_cents_per_kwh for d in days]),
-        LABEL: np.concatenate([r["power_kw"] for r in results]),
-    })
-    return LabelledDataset(table, params, formulation)
+    forecasts = None
+    if needs_forecast(feature_set):
+        forecasts = np.stack([forecast.make(d.outdoor_temp_c, np.random.default_rng([seed, i]))
+                              for i, d in enumerate(days)])
+    table = build_feature_table(
+        feature_set, dates=[d.date for d in days], hours=np.tile(np.arange(hours), (len(days), 1)),
+        outdoor_temp_c=np.stack([d.outdoor_temp_c for d in days]),
+        indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
+        day_price_cents_per_kwh=np.stack([d.price_cents_per_kwh for d in days]), day_forecast_c=forecasts,
+        power_kw=np.stack([r["power_kw"] for r in results]))
+    return LabelledDataset(table, params, formulation, feature_set)
+
+
+def build_feature_table(feature_set: str, *, dates, hours: np.ndarray, outdoor_temp_c: np.ndarray,
+                        indoor_temp_c: np.ndarray, day_price_cents_per_kwh: np.ndarray,
+                        day_forecast_c: np.ndarray | None, power_kw: np.ndarray) -> pd.DataFrame:
+    """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
+
+    ``hours`` gives the hour of each slot (slots may be fewer than 24 per day).
+    """
+    n_days, slots = hours.shape
+    row_day = np.repeat(np.arange(n_days), slots)
+    hour = hours.ravel().astype(int)
+    x = build_features(feature_set, hour, outdoor_temp_c[row_day, hour], indoor_temp_c.ravel(),
+                       day_price_cents_per_kwh[row_day],
+                       None if day_forecast_c is None else day_forecast_c[row_day])
+    table = pd.DataFrame(x, columns=feature_names(feature_set))  # "hour" is always one of the features
+    table.insert(0, "date", np.repeat(list(dates), slots))
+    table[LABEL] = power_kw.ravel()
+    return table
 
 
 def dates_of(dataset: LabelledDataset) -> list[dt.date]:

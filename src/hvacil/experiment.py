@@ -11,11 +11,12 @@ from typing import Callable, Mapping
 import numpy as np
 
 from ._version import __version__
-from .controllers import (Controller, GaussianForecastError, ImitationController, forecast_milp_controller,
+from .controllers import (Controller, ImitationController, forecast_milp_controller,
                           optimum_controller)
 from .dataset import LabelledDataset, label_days
 from .datasets import DaySet
 from .files import write_json_atomic, write_text_atomic
+from .forecasts import GaussianForecastError
 from .metrics import Metrics, compute_metrics
 from .params import Parameters
 from .policy import MLPPolicy, TrainingSettings
@@ -75,8 +76,8 @@ def paper_controllers(policy: MLPPolicy, params: Parameters) -> dict[str, Contro
 
 def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:
     """Algorithm 1, step 2, on a labelled data set."""
-    return MLPPolicy(settings=settings).fit(dataset.features(), dataset.labels, groups=dataset.groups,
-                                            params=dataset.params, progress=progress)
+    return MLPPolicy(settings=settings, feature_names=dataset.feature_names).fit(
+        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, progress=progress)
 
 
 @dataclass(slots=True)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from ._version import __version__
-from .dataset import FEATURE_UNITS, PAPER_FEATURES
+from .features import FEATURE_UNITS, PAPER_FEATURES
 from .errors import DataError, ModelMismatchError
 from .files import write_atomic
 from .params import Parameters, parameters_from_dict

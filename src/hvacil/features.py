@@ -1,0 +1,89 @@
+"""Network inputs: the paper's four real-time measurements, optionally with the day's later prices and forecasts."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ConfigError
+
+#: The paper's four inputs (Algorithm 1, step 2), in order.
+PAPER_FEATURES: tuple[str, ...] = ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour")
+#: How many later hours the richer feature sets look at: the rest of a 24-hour day.
+AHEAD_HOURS = 23
+PRICE_AHEAD = tuple(f"price_ahead_{k}h_cents_per_kwh" for k in range(1, AHEAD_HOURS + 1))
+FORECAST_AHEAD = tuple(f"outdoor_forecast_ahead_{k}h_c" for k in range(1, AHEAD_HOURS + 1))
+FEATURE_SETS: dict[str, tuple[str, ...]] = {
+    "paper": PAPER_FEATURES,
+    "prices": PAPER_FEATURES + PRICE_AHEAD,
+    "prices+forecast": PAPER_FEATURES + PRICE_AHEAD + FORECAST_AHEAD,
+}
+FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
+                 "hour": "h since 00:00 EST (slot - 1)",
+                 **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD}}
+
+
+def feature_names(feature_set: str) -> tuple[str, ...]:
+    """Input names of a feature set: ``paper``, ``prices`` or ``prices+forecast``."""
+    if feature_set not in FEATURE_SETS:
+        raise ConfigError(f"unknown feature set {feature_set!r}; allowed: {', '.join(FEATURE_SETS)}")
+    return FEATURE_SETS[feature_set]
+
+
+def feature_set_of(names) -> str:
+    """The feature set whose names are ``names``."""
+    for key, value in FEATURE_SETS.items():
+        if tuple(names) == value:
+            return key
+    raise ConfigError(f"features {tuple(names)!r} are not one of the feature sets {', '.join(FEATURE_SETS)}")
+
+
+def needs_forecast(feature_set: str) -> bool:
+    """Whether the feature set includes forecast temperatures."""
+    return feature_set == "prices+forecast"
+
+
+def _ahead(day_values: np.ndarray, hour: np.ndarray) -> np.ndarray:
+    # Later hours of the same day; past the day's last hour its last value is repeated,
+    # because a Day holds no later prices or forecasts. Those columns then carry no news.
+    last = day_values.shape[1] - 1
+    index = np.minimum(hour[:, None] + np.arange(1, AHEAD_HOURS + 1)[None, :], last)
+    return np.take_along_axis(day_values, index, axis=1)
+
+
+def build_features(feature_set: str, hour, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
+                   day_forecast_c=None) -> np.ndarray:
+    """Input rows of ``feature_set``.
+
+    Parameters
+    ----------
+    feature_set : str
+    hour : array_like of int, shape (rows,)
+        Hour of the day, 0..23 [h].
+    outdoor_temp_c, indoor_temp_c : array_like, shape (rows,)
+        Measured now [°C].
+    day_price_cents_per_kwh : array_like, shape (rows, 24)
+        The day-ahead prices of each row's day [cents/kWh].
+    day_forecast_c : array_like, shape (rows, 24), optional
+        The outdoor forecast of each row's day [°C]; needed by ``prices+forecast``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (rows, len(feature_names(feature_set)))
+    """
+    names = feature_names(feature_set)
+    hour = np.asarray(hour, dtype=int)
+    prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
+    columns = [np.asarray(outdoor_temp_c, dtype=float), np.asarray(indoor_temp_c, dtype=float),
+               prices[np.arange(hour.size), hour], hour.astype(float)]
+    out = np.column_stack(columns)
+    if feature_set == "paper":
+        return out
+    parts = [out, _ahead(prices, hour)]
+    if needs_forecast(feature_set):
+        if day_forecast_c is None:
+            raise ConfigError(f"feature set {feature_set!r} needs a forecast")
+        parts.append(_ahead(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), hour))
+    result = np.hstack(parts)
+    if result.shape[1] != len(names):  # pragma: no cover - guards the tables above
+        raise AssertionError("feature table and builder disagree")
+    return result
