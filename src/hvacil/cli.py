@@ -13,17 +13,21 @@ from typing import Sequence
 from ._version import __version__
 from .datasets import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
                        load_packaged_days, read_price_csv, read_temperature_file)
-from .errors import DataError, HvacilError
+from .errors import ConfigError, DataError, HvacilError
 from .files import write_json_atomic, write_text_atomic
+from .compare import COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare, write_compare
 from .dataset import label_days, read_labelled_dataset
 from .experiment import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
 from .optimize import FORMULATIONS, DayOptimizer
 from .policy import LOSSES, TrainingSettings, load_policy
 from .params import PAPER, Parameters, read_parameters
+from .scenarios import packaged_scenarios, read_scenario
 from .report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from .sweep import run_alpha_sweep
 
 DEFAULT_OUT = "hvacil-output"
+#: Days of 2017 the default experiment does not use (June-August left out): DAgger's validation days.
+VALIDATION_START, VALIDATION_END = dt.date(2017, 4, 1), dt.date(2017, 11, 30)
 
 
 def _add_data_options(parser: argparse.ArgumentParser) -> None:
@@ -204,8 +208,33 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_training_options(parser: argparse.ArgumentParser) -> None:
-    defaults = TrainingSettings()
+def _cmd_compare(args: argparse.Namespace) -> int:
+    log = _log(args)
+    available = packaged_scenarios()
+    chosen = []
+    for name in args.scenario or list(available):
+        if name not in available:
+            raise ConfigError(f"unknown scenario {name!r}; allowed: {', '.join(available)}")
+        chosen.append(available[name])
+    chosen += [read_scenario(path) for path in args.scenario_file or []]
+    train, test = load_default_train_days(), load_default_test_days()
+    validation = load_packaged_days(VALIDATION_START, VALIDATION_END)
+    log(f"{len(chosen)} scenario(s); {len(train)} training, {len(validation)} validation "
+        f"(Apr-May, Sep-Nov 2017) and {len(test)} test days")
+    start = time.perf_counter()
+    result = run_compare(chosen, train, test, validation, settings=_settings(args),
+                         dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log)
+    written = write_compare(Path(args.out), result)
+    print("Objective regret [%] against the perfect-information optimum (test days)\n")
+    print(format_regret_matrix(result))
+    print("\n" + format_compare_table(result))
+    print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {args.out}/: "
+          + ", ".join(str(Path(p).relative_to(args.out)) for p in written))
+    return 0
+
+
+def _add_training_options(parser: argparse.ArgumentParser, defaults: TrainingSettings | None = None) -> None:
+    defaults = defaults or TrainingSettings()
     group = parser.add_argument_group("training (4:100:100:1 ReLU network, Adam)")
     group.add_argument("--epochs", type=int, default=defaults.max_epochs, help="most epochs (default %(default)s)")
     group.add_argument("--patience", type=int, default=defaults.patience,
@@ -213,7 +242,8 @@ def _add_training_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--batch-size", type=int, default=defaults.batch_size, help="default %(default)s")
     group.add_argument("--learning-rate", type=float, default=defaults.learning_rate, help="default %(default)s")
     group.add_argument("--loss", choices=LOSSES, default=defaults.loss, help="training loss (default %(default)s)")
-    group.add_argument("--seed", type=int, default=0, help="seeds training and the forecast errors (default 0)")
+    group.add_argument("--seed", type=int, default=defaults.seed,
+                       help="seeds training and the forecast errors (default %(default)s)")
 
 
 def _add_period_options(parser: argparse.ArgumentParser) -> None:
@@ -308,6 +338,23 @@ def build_parser() -> argparse.ArgumentParser:
     _add_period_options(evaluate)
     _add_data_options(evaluate)
     evaluate.set_defaults(func=_cmd_evaluate)
+
+    compare = sub.add_parser(
+        "compare", help="every controller in every scenario (beyond the paper)",
+        description="Trains the imitation variants (paper inputs; later prices with DAgger; with a safety "
+                    "layer) for each scenario and evaluates them with the forecast-based MILP, MPC at every "
+                    "forecast error level, a hysteresis thermostat and the one-step greedy rule against the "
+                    "perfect-information optimum. Writes results.json, tables.md and figures/regret.png.")
+    compare.add_argument("--scenario", action="append", metavar="NAME",
+                         help=f"a packaged scenario (repeatable; default all): {', '.join(packaged_scenarios())}")
+    compare.add_argument("--scenario-file", action="append", type=Path, metavar="TOML",
+                         help="a scenario file of your own (repeatable)")
+    compare.add_argument("--dagger-iterations", type=int, default=2, help="DAgger rounds after the first (default 2)")
+    compare.add_argument("--out", default=DEFAULT_OUT + "/compare", metavar="DIR",
+                         help=f"output folder (default {DEFAULT_OUT}/compare)")
+    compare.add_argument("--quiet", **quiet)
+    _add_training_options(compare, COMPARE_SETTINGS)
+    compare.set_defaults(func=_cmd_compare)
     return parser
 
 

@@ -173,3 +173,44 @@ def day_context(day: Day, initial_temp_c: float, forecast: ForecastModel | None,
     made = None if forecast is None else forecast.make(day.outdoor_temp_c, rng)
     return DayContext(date=day.date, price_cents_per_kwh=day.price_cents_per_kwh,
                       initial_indoor_temp_c=float(initial_temp_c), outdoor_forecast_c=made)
+
+
+class PeriodOptimumController:
+    """The perfect-information optimum of a whole period in continuous operation.
+
+    One LP over every hour of ``days`` (chained, T[last+1] penalised), starting from
+    the first day's outdoor temperature at 00:00; its plan is then replayed day by
+    day. This, not a day-by-day optimum, is the reference of continuous operation:
+    a day solved alone cannot see the next morning.
+    """
+
+    forecast = PerfectForecast()
+
+    def __init__(self, params: Parameters, days, *, initial_temp_c: float | None = None,
+                 name: str = "optimum") -> None:
+        days = list(days)
+        self.params = params
+        self.name = name
+        hours = days[0].hours
+        optimizer = DayOptimizer(params, formulation="lp", hours=hours * len(days))
+        start = float(days[0].outdoor_temp_c[0]) if initial_temp_c is None else float(initial_temp_c)
+        schedule = optimizer.solve(np.concatenate([d.outdoor_temp_c for d in days]),
+                                   np.concatenate([d.price_cents_per_kwh for d in days]), start)
+        self.schedule = schedule
+        self._plans = {d.date: schedule.power_kw[i * hours:(i + 1) * hours] for i, d in enumerate(days)}
+        self._plan = None
+
+    def reset(self, context: DayContext) -> None:
+        if context.date not in self._plans:
+            raise DataError(f"{self.name}: day {context.date} is not in the period it was solved for")
+        self._plan = self._plans[context.date]
+
+    def decide(self, observation: Observation) -> float:
+        return float(self._plan[observation.hour])
+
+
+def reference_controller(params: Parameters, days) -> Controller:
+    """The perfect-information optimum for ``params``: per day (paper), or over the whole period (continuous)."""
+    if params.horizon.mode == "continuous":
+        return PeriodOptimumController(params, days)
+    return optimum_controller(params)

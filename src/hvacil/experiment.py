@@ -11,8 +11,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 from ._version import __version__
-from .controllers import (Controller, ImitationController, forecast_milp_controller,
-                          optimum_controller)
+from .controllers import Controller, ImitationController, forecast_milp_controller, reference_controller
 from .dataset import LabelledDataset, label_days
 from .datasets import DaySet
 from .files import write_json_atomic, write_text_atomic
@@ -61,7 +60,7 @@ class PhaseTimer:
 def evaluate_controllers(controllers: Mapping[str, Controller], days: DaySet, params: Parameters, *, seed: int = 0,
                          progress: bool = False) -> Evaluation:
     """Simulate each controller and the perfect-information optimum; compute every metric."""
-    optimum = simulate_controller(optimum_controller(params), days, params, seed=seed)
+    optimum = simulate_controller(reference_controller(params, days), days, params, seed=seed)
     results = {name: simulate_controller(c, days, params, seed=seed, progress=progress)
                for name, c in controllers.items()}
     results[OPTIMUM] = optimum

@@ -100,8 +100,15 @@ class SafetyLayer:
     The band after one hour is reachable within [0, Pmax] when the power needed for
     Tmin is at most Pmax and the power that would reach Tmax is at least 0. Then the
     power is moved into that interval; otherwise into the closest feasible end.
-    ``acted`` and ``steps`` count how often it changed the power.
+    Only temperatures the objective counts are guarded: in the paper's convention
+    T[25] is not, so the last hour of the day is left alone (guarding it would buy
+    an hour of heating every day that nothing values). ``acted`` counts the hours
+    in which it moved the power by more than ``ACT_TOLERANCE_KW`` and ``steps`` all
+    hours; ``largest_change_kw`` is its biggest correction.
     """
+
+    #: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
+    ACT_TOLERANCE_KW = 1e-3
 
     def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
         self.inner = inner
@@ -110,12 +117,17 @@ class SafetyLayer:
         self.name = name or f"{inner.name} + safety"
         self.acted = 0
         self.steps = 0
+        self.largest_change_kw = 0.0
 
     def reset(self, context: DayContext) -> None:
         self.inner.reset(context)
 
     def decide(self, observation: Observation) -> float:
         power = float(self.inner.decide(observation))
+        self.steps += 1
+        horizon = self.params.horizon
+        if not horizon.penalises_terminal and observation.hour == horizon.hours - 1:
+            return power
         zone, comfort = self.params.zone, self.params.comfort
         need = compute_power_to_reach(comfort.lower_c, observation.indoor_temp_c, observation.outdoor_temp_c,
                                       self.params)
@@ -124,7 +136,8 @@ class SafetyLayer:
         lo = min(max(need, 0.0), zone.max_power_kw)
         hi = min(max(most, 0.0), zone.max_power_kw)
         safe = float(np.clip(power, lo, max(lo, hi)))
-        self.steps += 1
-        if safe != power:
+        change = abs(safe - power)
+        if change > self.ACT_TOLERANCE_KW:
             self.acted += 1
+        self.largest_change_kw = max(self.largest_change_kw, change)
         return safe

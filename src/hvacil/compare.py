@@ -1,0 +1,193 @@
+"""The extended comparison: every controller in every scenario, against the perfect-information optimum."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ._version import __version__
+from .controllers import Controller, ImitationController, MPCController, PlanController, forecast_milp_controller
+from .dagger import run_dagger
+from .dataset import label_days
+from .datasets import DaySet
+from .experiment import Evaluation, evaluate_controllers, train_policy
+from .files import write_atomic, write_json_atomic, write_text_atomic
+from .forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
+from .policy import TrainingSettings
+from .rules import GreedyController, HysteresisThermostat, SafetyLayer
+from .scenarios import Scenario
+
+IMITATION_PAPER = "imitation (paper inputs)"
+IMITATION_DAGGER = "imitation (+prices, DAgger)"
+IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
+#: Training settings of the comparison: fewer, larger batches than the reproduction, so that the
+#: 2 + DAgger trainings of each of the seven scenarios fit in minutes.
+COMPARE_SETTINGS = TrainingSettings(batch_size=256, learning_rate=2e-3, max_epochs=400, patience=60)
+
+
+@dataclass(slots=True)
+class ScenarioOutcome:
+    scenario: Scenario
+    evaluation: Evaluation
+    dagger_history: list[dict]
+    dagger_best_iteration: int
+    safety_acted: int
+    safety_steps: int
+    optimum_equals_greedy_share: float
+    wall_time_s: float
+
+
+@dataclass(slots=True)
+class CompareResult:
+    outcomes: list[ScenarioOutcome] = field(default_factory=list)
+
+
+def build_baselines(params) -> dict[str, Controller]:
+    """Controllers that need no training: forecast-based MILP, MPC at every forecast level, rules."""
+    out: dict[str, Controller] = {
+        "forecast-based MILP (gaussian)": forecast_milp_controller(params),
+        "forecast-based MILP (ar1-high)": PlanController(params, AR1_LEVELS["high"], formulation="milp",
+                                                         name="forecast-based MILP (ar1-high)"),
+        "MPC (perfect forecast)": MPCController(params, PerfectForecast()),
+    }
+    for level, model in AR1_LEVELS.items():
+        out[f"MPC (ar1-{level})"] = MPCController(params, model, name=f"MPC (ar1-{level})")
+    out["MPC (gaussian)"] = MPCController(params, GaussianForecastError(), name="MPC (gaussian)")
+    out["thermostat (hysteresis)"] = HysteresisThermostat(params)
+    out["greedy one-step"] = GreedyController(params)
+    return out
+
+
+def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
+                 settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
+                 log: Callable[[str], None]) -> ScenarioOutcome:
+    """Train the imitation variants for one scenario and evaluate every controller on its test days."""
+    start = time.perf_counter()
+    params = scenario.params
+    train, test, validation = scenario.apply(train), scenario.apply(test), scenario.apply(validation)
+    paper_policy = train_policy(label_days(train, params, progress=False), settings)
+    dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
+                        validation=validation, seed=seed, progress=progress, log=log)
+    # Model selection on the validation days, never on the test days.
+    best = int(np.argmin([h["objective_regret_pct"] for h in dagger.history]))
+    safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
+    controllers: dict[str, Controller] = {
+        IMITATION_PAPER: ImitationController(paper_policy, name=IMITATION_PAPER),
+        IMITATION_DAGGER: ImitationController(dagger.policies[best], name=IMITATION_DAGGER),
+        IMITATION_SAFE: safe,
+        **build_baselines(params),
+    }
+    evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
+    greedy = evaluation.results["greedy one-step"].power_kw
+    optimum = evaluation.results["optimum"].power_kw
+    share = float(np.mean(np.abs(greedy - optimum) < 1e-6))
+    wall = time.perf_counter() - start
+    log(f"[{scenario.name}] done in {wall:.0f} s")
+    return ScenarioOutcome(scenario, evaluation, dagger.history, best, safe.acted, safe.steps, share, wall)
+
+
+def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
+                settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
+                progress: bool = True, log: Callable[[str], None] = print) -> CompareResult:
+    """Every controller × scenario. ``validation`` days choose the DAgger iteration."""
+    result = CompareResult()
+    for scenario in scenarios:
+        log(f"[{scenario.name}] {scenario.description}")
+        result.outcomes.append(run_scenario(scenario, train, test, validation, settings=settings,
+                                            dagger_iterations=dagger_iterations, seed=seed, progress=progress,
+                                            log=log))
+    return result
+
+
+def _pct(value: float) -> str:
+    # Round first so that solver round-off (-1e-14 %) does not print as "-0.00".
+    return f"{round(value, 2) + 0.0:.2f}"
+
+
+def format_compare_table(result: CompareResult) -> str:
+    """One Markdown table per scenario: the paper's metrics plus discomfort and regret."""
+    blocks = []
+    for o in result.outcomes:
+        lines = [f"### {o.scenario.name}", "", o.scenario.description, "",
+                 "| controller | power MAE [kW] | power MAPE [%] | cost MAE [c] | cost MAPE [%] | indoor °C min-max | "
+                 "σ [K] | discomfort [K·h] | cost [c] | regret [%] |",
+                 "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+        for name, m in o.evaluation.metrics.items():
+            lines.append(f"| {name} | {m.hourly_power_mae_kw:.4f} | {m.hourly_power_mape_pct:.2f} | "
+                         f"{m.daily_cost_mae_cents:.2f} | {m.daily_cost_mape_pct:.2f} | "
+                         f"{m.indoor_temp_min_c:.1f}-{m.indoor_temp_max_c:.1f} | {m.indoor_temp_std_c:.2f} | "
+                         f"{m.discomfort_kh:.1f} | {m.cost_cents:.0f} | {_pct(m.objective_regret_pct)} |")
+        share = 100 * o.safety_acted / max(o.safety_steps, 1)
+        lines += ["", f"Safety layer acted (moved power by > 1 W) in {o.safety_acted} of {o.safety_steps} hours "
+                      f"({share:.1f} %). "
+                      f"The optimum's power equals the greedy rule's in {100 * o.optimum_equals_greedy_share:.1f} % "
+                      f"of hours. DAgger iteration used: {o.dagger_best_iteration} (best validation regret).", ""]
+        lines += ["| DAgger iteration | rows | validation power MAE [kW] | validation regret [%] |",
+                  "|---:|---:|---:|---:|"]
+        lines += [f"| {h['iteration']} | {h['rows']} | {h['hourly_power_mae_kw']:.4f} | "
+                  f"{_pct(h['objective_regret_pct'])} |" for h in o.dagger_history]
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def format_regret_matrix(result: CompareResult) -> str:
+    """Objective regret [%], controllers as rows, scenarios as columns."""
+    names = list(result.outcomes[0].evaluation.metrics)
+    head = "| controller | " + " | ".join(o.scenario.name for o in result.outcomes) + " |"
+    lines = [head, "|---|" + "---:|" * len(result.outcomes)]
+    for name in names:
+        cells = [_pct(o.evaluation.metrics[name].objective_regret_pct) for o in result.outcomes]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_compare(out: Path, result: CompareResult) -> list[Path]:
+    """results.json, tables.md and figures/regret.png of a comparison."""
+    out = Path(out)
+    payload = {"hvacil_version": __version__, "scenarios": {}}
+    for o in result.outcomes:
+        payload["scenarios"][o.scenario.name] = {
+            "description": o.scenario.description,
+            "params": o.scenario.params.to_dict(),
+            "prices": {"kind": o.scenario.prices.kind, "peak_start_hour": o.scenario.prices.peak_start_hour,
+                       "peak_end_hour": o.scenario.prices.peak_end_hour,
+                       "peak_adder_cents_per_kwh": o.scenario.prices.peak_adder_cents_per_kwh},
+            "methods": {name: m.to_dict() for name, m in o.evaluation.metrics.items()},
+            "dagger": {"history": o.dagger_history, "chosen_iteration": o.dagger_best_iteration},
+            "safety": {"acted_hours": o.safety_acted, "hours": o.safety_steps},
+            "optimum_equals_greedy_share": o.optimum_equals_greedy_share,
+            "wall_time_s": o.wall_time_s,
+        }
+    written = [write_json_atomic(out / "results.json", payload)]
+    text = "# hvacil compare\n\n## Objective regret [%] against the optimum\n\n" + format_regret_matrix(result)
+    text += "\n\n## Per scenario\n\n" + format_compare_table(result) + "\n"
+    written.append(write_text_atomic(out / "tables.md", text))
+    written.append(plot_regret(result, out / "figures" / "regret.png"))
+    return written
+
+
+def plot_regret(result: CompareResult, path: Path) -> Path:
+    """Objective regret per controller, one panel per scenario (log scale)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [n for n in result.outcomes[0].evaluation.metrics if n != "optimum"]
+    fig, axes = plt.subplots(1, len(result.outcomes), figsize=(3.2 * len(result.outcomes), 4.8), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, o in zip(axes, result.outcomes):
+        values = [max(o.evaluation.metrics[n].objective_regret_pct, 1e-3) for n in names]
+        ax.barh(range(len(names)), values)
+        ax.set_xscale("log")
+        ax.set_title(o.scenario.name, fontsize=9)
+        ax.set_xlabel("regret [%]")
+    axes[0].set_yticks(range(len(names)), names, fontsize=8)
+    try:
+        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
+    finally:
+        plt.close(fig)
