@@ -60,7 +60,7 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
 
 
 def test_help_explains_each_command(capsys):
-    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate")
+    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "compare")
     for argv in (["--help"], *([c, "--help"] for c in commands)):
         with pytest.raises(SystemExit) as exit_info:
             main(argv)
@@ -116,3 +116,19 @@ def test_reproduce_writes_every_output(tmp_path, capsys):
     assert {"outdoor_temperatures.png", "prices.png", "daily_power_mae.png", "daily_power_mape.png",
             "daily_cost_mae.png", "daily_cost_mape.png", "indoor_temperatures.png"} <= names
     assert (out / "policy.npz").exists() and (out / "dataset.parquet").exists()
+
+
+def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["compare", "--scenario", "paper", "--epochs", "2", "--dagger-iterations", "1", "--out", str(out),
+                 "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "Objective regret [%] against the perfect-information optimum" in printed
+    results = json.loads((out / "results.json").read_text())
+    methods = results["scenarios"]["paper"]["methods"]
+    assert {"imitation (paper inputs)", "imitation (+prices, DAgger)", "imitation (+prices, DAgger) + safety",
+            "MPC (ar1-high)", "thermostat (hysteresis)", "greedy one-step", "optimum"} <= set(methods)
+    assert all(m["objective_regret_pct"] >= -1e-9 for m in methods.values())
+    assert (out / "figures" / "regret.png").exists()
+    assert main(["compare", "--scenario", "nowhere", "--out", str(out)]) == 2
+    assert "unknown scenario 'nowhere'" in capsys.readouterr().err

@@ -106,3 +106,52 @@ def test_plan_controller_needs_a_forecast():
 
     with pytest.raises(DataError, match=r"no forecast in the day context"):
         controller.reset(DayContext(date=None, price_cents_per_kwh=np.ones(24), initial_indoor_temp_c=0.0))
+
+
+def test_mpc_with_a_perfect_forecast_follows_the_optimum(test_days):
+    from hvacil.controllers import MPCController, optimum_controller
+
+    days = test_days[:5]
+    mpc = simulate_controller(MPCController(PAPER, PerfectForecast()), days, PAPER)
+    optimum = simulate_controller(optimum_controller(PAPER), days, PAPER)
+    np.testing.assert_allclose(mpc.power_kw, optimum.power_kw, atol=1e-6)
+
+
+def test_mpc_does_not_look_at_the_real_future(test_days):
+    from hvacil.controllers import MPCController
+
+    forecast = FixedForecast(np.linspace(-5, 5, 24))
+    rng = np.random.default_rng(4)
+    for day in test_days[:4]:
+        hour = int(rng.integers(0, 20))
+        swapped = _swap_future(day, hour, rng)
+        a = simulate_controller(MPCController(PAPER, forecast), [day], PAPER)
+        b = simulate_controller(MPCController(PAPER, forecast), [swapped], PAPER)
+        np.testing.assert_array_equal(a.requested_power_kw[0, :hour + 1], b.requested_power_kw[0, :hour + 1])
+
+
+def test_imitation_on_later_prices_does_not_look_at_the_real_future(train_days, test_days):
+    from hvacil.dataset import label_days
+
+    data = label_days(train_days[:10], PAPER, progress=False, feature_set="prices")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=5, patience=5),
+                       feature_names=data.feature_names).fit(data.features(), data.labels, groups=data.groups)
+    rng = np.random.default_rng(2)
+    day = test_days[3]
+    swapped = _swap_future(day, 9, rng)
+    a = simulate_controller(ImitationController(policy), [day], PAPER)
+    b = simulate_controller(ImitationController(policy), [swapped], PAPER)
+    np.testing.assert_array_equal(a.requested_power_kw[0, :10], b.requested_power_kw[0, :10])
+
+
+def test_period_optimum_is_no_worse_than_day_by_day_planning(test_days):
+    from hvacil.controllers import PeriodOptimumController, optimum_controller
+    from hvacil.metrics import compute_daily_objective
+    from hvacil.params import Horizon
+
+    params = PAPER.replace(horizon=Horizon(mode="continuous"))
+    days = test_days[:10]
+    period = simulate_controller(PeriodOptimumController(params, days), days, params)
+    daily = simulate_controller(optimum_controller(params), days, params)
+    assert compute_daily_objective(period, params).sum() <= compute_daily_objective(daily, params).sum() + 1e-7
+    np.testing.assert_array_equal(period.indoor_temp_c[1:, 0], period.indoor_temp_c[:-1, -1])

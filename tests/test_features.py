@@ -1,0 +1,35 @@
+import numpy as np
+import pytest
+
+from hvacil.errors import ConfigError
+from hvacil.features import build_features, feature_names, feature_set_of
+
+
+def test_paper_features_are_the_four_inputs():
+    prices = np.arange(24.0)[None, :]
+    x = build_features("paper", [5], [1.5], [19.0], prices)
+    np.testing.assert_array_equal(x, [[1.5, 19.0, 5.0, 5.0]])
+
+
+def test_later_prices_repeat_the_last_price_past_midnight():
+    prices = np.arange(24.0)[None, :]
+    x = build_features("prices", [20], [0.0], [19.0], prices)
+    assert x.shape == (1, 4 + 23)
+    np.testing.assert_array_equal(x[0, 4:7], [21.0, 22.0, 23.0])
+    np.testing.assert_array_equal(x[0, 7:], 23.0)
+
+
+def test_forecast_features_need_a_forecast():
+    prices = np.ones((1, 24))
+    forecast = np.linspace(-5, 5, 24)[None, :]
+    x = build_features("prices+forecast", [0], [0.0], [19.0], prices, forecast)
+    np.testing.assert_allclose(x[0, -23:], forecast[0, 1:])
+    with pytest.raises(ConfigError, match=r"feature set 'prices\+forecast' needs a forecast"):
+        build_features("prices+forecast", [0], [0.0], [19.0], prices)
+
+
+def test_feature_set_names_round_trip():
+    for name in ("paper", "prices", "prices+forecast"):
+        assert feature_set_of(feature_names(name)) == name
+    with pytest.raises(ConfigError, match=r"unknown feature set 'weather'"):
+        feature_names("weather")

@@ -1,0 +1,40 @@
+import numpy as np
+import pytest
+
+from hvacil.errors import ConfigError
+from hvacil.params import PAPER, to_toml
+from hvacil.scenarios import PriceModel, packaged_scenarios, read_scenario
+
+
+def test_packaged_scenarios_load():
+    scenarios = packaged_scenarios()
+    assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
+                               "heavy-0.95 + time-of-use", "small heater"]
+    assert scenarios["paper"].params == PAPER
+    assert scenarios["heavy-0.95 + time-of-use"].params.zone.inertia == 0.95
+    assert scenarios["small heater"].params.zone.max_power_kw == 3.5
+
+
+def test_time_of_use_adds_the_peak_to_the_real_price(test_days):
+    model = PriceModel(kind="time-of-use", peak_start_hour=17, peak_end_hour=21, peak_adder_cents_per_kwh=10.0)
+    changed = model.apply(test_days[:2])
+    difference = changed.price_cents_per_kwh - test_days[:2].price_cents_per_kwh
+    expected = np.zeros(24)
+    expected[17:21] = 10.0
+    np.testing.assert_allclose(difference, np.tile(expected, (2, 1)))
+    np.testing.assert_array_equal(changed.outdoor_temp_c, test_days[:2].outdoor_temp_c)
+
+
+def test_scenario_file_errors(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"s.toml: missing section \[scenario\]"):
+        read_scenario(path)
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "spot"\n' + to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"scenario.price='spot' is not allowed; allowed: real, time-of-use"):
+        read_scenario(path)
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\ncolour = 1\n' + to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"unknown key scenario.colour"):
+        read_scenario(path)
+    with pytest.raises(ConfigError, match=r"peak hours 20..18 are out of range"):
+        PriceModel(kind="time-of-use", peak_start_hour=20, peak_end_hour=18)
