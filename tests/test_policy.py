@@ -83,3 +83,21 @@ def test_bad_files_and_inputs(tmp_path):
         MLPPolicy().fit(np.zeros((5, 3)), np.zeros(5))
     with pytest.raises(DataError, match=r"loss='hinge' is not allowed; allowed: mse, l1, huber"):
         TrainingSettings(loss="hinge")
+
+
+def test_a_saved_policy_runs_without_torch(tmp_path, small_policy):
+    import subprocess
+    import sys
+
+    policy, x, _ = small_policy
+    path = policy.save(tmp_path / "model.npz")
+    np.save(tmp_path / "x.npy", x[:5])
+    script = (
+        "import sys; sys.modules['torch'] = None\n"  # any 'import torch' now fails
+        "import numpy as np\n"
+        "from hvacil.policy import load_policy\n"
+        f"p = load_policy({str(path)!r})\n"
+        f"print(repr(p.predict(np.load({str(tmp_path / 'x.npy')!r})).tolist()))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
+    np.testing.assert_allclose(eval(out), policy.predict(x[:5]), rtol=1e-12)
