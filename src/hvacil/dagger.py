@@ -9,9 +9,9 @@ from typing import Callable
 import numpy as np
 
 from .controllers import ImitationController, reference_controller
-from .dataset import LabelledDataset, build_feature_table, label_days
+from .dataset import LabelledDataset, build_day_table, label_days
 from .datasets import DaySet
-from .features import feature_names, needs_forecast
+from .features import feature_names
 from .forecasts import ForecastModel
 from .metrics import Metrics, compute_metrics
 from .optimize import DayOptimizer
@@ -50,15 +50,8 @@ def label_visited_states(days: DaySet, visited_temp_c: np.ndarray, params: Param
                                            float(visited_temp_c[d, h]), date=day.date)
                 labels[d, h] = plan.power_kw[0]
             bar.update(1)
-    forecasts = None
-    if needs_forecast(feature_set):
-        forecasts = np.stack([forecast.make(day.outdoor_temp_c, np.random.default_rng([seed, i]))
-                              for i, day in enumerate(days)])
-    table = build_feature_table(
-        feature_set, dates=[d.date for d in days], hours=np.tile(np.arange(hours), (len(days), 1)),
-        outdoor_temp_c=np.stack([d.outdoor_temp_c for d in days]), indoor_temp_c=np.asarray(visited_temp_c),
-        day_price_cents_per_kwh=np.stack([d.price_cents_per_kwh for d in days]), day_forecast_c=forecasts,
-        power_kw=labels)
+    table = build_day_table(days, feature_set, indoor_temp_c=visited_temp_c, power_kw=labels, forecast=forecast,
+                            seed=seed)
     return LabelledDataset(table, params, "lp", feature_set)
 
 

@@ -188,18 +188,29 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                 part = _label_chunk(chunk)
                 results.extend(part)
                 bar.update(len(part))
-    hours = days[0].hours
+    table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
+                            power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed)
+    return LabelledDataset(table, params, formulation, feature_set)
+
+
+def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.ndarray, power_kw: np.ndarray,
+                    forecast: ForecastModel | None = None, seed: int = 0) -> pd.DataFrame:
+    """Rows of every hour of ``days`` given the indoor temperature and the label of each, shape (days, hours).
+
+    Forecast features, if the set has them, are drawn for day ``i`` with
+    ``numpy.random.default_rng([seed, i])``, the seeding of closed-loop simulation.
+    """
+    days = list(days)
     forecasts = None
     if needs_forecast(feature_set):
         forecasts = np.stack([forecast.make(d.outdoor_temp_c, np.random.default_rng([seed, i]))
                               for i, d in enumerate(days)])
-    table = build_feature_table(
+    hours = days[0].hours
+    return build_feature_table(
         feature_set, dates=[d.date for d in days], hours=np.tile(np.arange(hours), (len(days), 1)),
-        outdoor_temp_c=np.stack([d.outdoor_temp_c for d in days]),
-        indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
+        outdoor_temp_c=np.stack([d.outdoor_temp_c for d in days]), indoor_temp_c=np.asarray(indoor_temp_c),
         day_price_cents_per_kwh=np.stack([d.price_cents_per_kwh for d in days]), day_forecast_c=forecasts,
-        power_kw=np.stack([r["power_kw"] for r in results]))
-    return LabelledDataset(table, params, formulation, feature_set)
+        power_kw=np.asarray(power_kw))
 
 
 def build_feature_table(feature_set: str, *, dates, hours: np.ndarray, outdoor_temp_c: np.ndarray,

@@ -173,16 +173,20 @@ PAPER = Parameters(
 _SECTIONS: dict[str, type] = {"zone": Zone, "comfort": ComfortBand, "horizon": Horizon}
 
 
-def _build_section(section: str, kind: type, values: Any, where: str) -> Any:
+def _check_keys(section: str, values: Any, allowed: list[str], where: str) -> None:
+    """A TOML table must hold exactly the keys ``allowed``: unknown and missing keys are errors."""
     if not isinstance(values, dict):
         raise ConfigError(f"{where}: [{section}] must be a table, got {values!r}")
-    allowed = [f.name for f in dataclasses.fields(kind)]
     for key in values:
         if key not in allowed:
             raise ConfigError(f"{where}: unknown key {section}.{key}; allowed: {', '.join(allowed)}")
     for key in allowed:
         if key not in values:
             raise ConfigError(f"{where}: missing value {section}.{key}; every key of [{section}] is required")
+
+
+def _build_section(section: str, kind: type, values: Any, where: str) -> Any:
+    _check_keys(section, values, [f.name for f in dataclasses.fields(kind)], where)
     try:
         return kind(**values)
     except ConfigError as exc:
@@ -200,13 +204,7 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
     objective = data["objective"]
-    if not isinstance(objective, dict):
-        raise ConfigError(f"{where}: [objective] must be a table, got {objective!r}")
-    for key in objective:
-        if key != "alpha_cents_per_kh":
-            raise ConfigError(f"{where}: unknown key objective.{key}; allowed: alpha_cents_per_kh")
-    if "alpha_cents_per_kh" not in objective:
-        raise ConfigError(f"{where}: missing value objective.alpha_cents_per_kh")
+    _check_keys("objective", objective, ["alpha_cents_per_kh"], where)
     try:
         return Parameters(alpha_cents_per_kh=objective["alpha_cents_per_kh"], **parts)
     except ConfigError as exc:
