@@ -155,3 +155,18 @@ def test_period_optimum_is_no_worse_than_day_by_day_planning(test_days):
     daily = simulate_controller(optimum_controller(params), days, params)
     assert compute_daily_objective(period, params).sum() <= compute_daily_objective(daily, params).sum() + 1e-7
     np.testing.assert_array_equal(period.indoor_temp_c[1:, 0], period.indoor_temp_c[:-1, -1])
+
+
+@pytest.mark.parametrize("make", ["greedy", "thermostat", "safety"])
+def test_rule_controllers_do_not_look_at_the_real_future(make, tiny_policy, test_days):
+    from hvacil.rules import GreedyController, HysteresisThermostat, SafetyLayer
+
+    build = {"greedy": lambda: GreedyController(PAPER), "thermostat": lambda: HysteresisThermostat(PAPER),
+             "safety": lambda: SafetyLayer(ImitationController(tiny_policy), PAPER)}[make]
+    rng = np.random.default_rng(9)
+    for day in test_days[:5]:
+        hour = int(rng.integers(0, 20))
+        swapped = _swap_future(day, hour, rng)
+        a = simulate_controller(build(), [day], PAPER)
+        b = simulate_controller(build(), [swapped], PAPER)
+        np.testing.assert_array_equal(a.requested_power_kw[0, :hour + 1], b.requested_power_kw[0, :hour + 1])

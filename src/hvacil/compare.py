@@ -185,7 +185,7 @@ def plot_regret(result: CompareResult, path: Path) -> Path:
         ax.barh(range(len(names)), values)
         ax.set_xscale("log")
         ax.set_title(o.scenario.name, fontsize=9)
-        ax.set_xlabel("regret [%]")
+        ax.set_xlabel("regret [%], log (< 0.001 drawn at 0.001)", fontsize=8)
     axes[0].set_yticks(range(len(names)), names, fontsize=8)
     try:
         return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
