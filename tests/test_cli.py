@@ -132,3 +132,18 @@ def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
     assert (out / "figures" / "regret.png").exists()
     assert main(["compare", "--scenario", "nowhere", "--out", str(out)]) == 2
     assert "unknown scenario 'nowhere'" in capsys.readouterr().err
+
+
+def test_richer_inputs_through_the_cli(tmp_path, capsys):
+    data, model = tmp_path / "data.parquet", tmp_path / "model.npz"
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-10", "--features", "prices+forecast",
+                 "--forecast", "ar1-high", "--out", str(data), "--quiet"]) == 0
+    assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--model", str(model), "--forecast", "ar1-high", "--start", "2017-01-01",
+                 "--end", "2017-01-03", "--out", str(out), "--quiet"]) == 0
+    assert json.loads((out / "results.json").read_text())["methods"]["imitation learning"]["n_days"] == 3
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
+                 "--out", str(out), "--quiet"]) == 2
+    assert "the policy uses forecast temperatures; give a forecast model" in capsys.readouterr().err

@@ -14,7 +14,9 @@ from ._version import __version__
 from .datasets import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
                        load_packaged_days, read_price_csv, read_temperature_file)
 from .errors import ConfigError, DataError, HvacilError
+from .features import FEATURE_SETS
 from .files import write_json_atomic, write_text_atomic
+from .forecasts import FORECAST_NAMES, forecast_model
 from .compare import COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare, write_compare
 from .dataset import label_days, read_labelled_dataset
 from .experiment import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
@@ -173,8 +175,9 @@ def _cmd_label(args: argparse.Namespace) -> int:
     if days is None:
         days = (load_default_train_days() if args.start is None and args.end is None
                 else _packaged_period(args.start, args.end))
+    forecast = forecast_model(args.forecast) if args.forecast else None
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
-                         progress=not args.quiet)
+                         progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
     print(f"labelled {dataset.n_days} days ({len(dataset.table)} rows) -> {path}")
     return 0
@@ -199,7 +202,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
         days = (load_default_test_days() if args.start is None and args.end is None
                 else _packaged_period(args.start, args.end))
     start = time.perf_counter()
-    evaluation = evaluate_controllers(paper_controllers(policy, params), days, params, seed=args.seed,
+    forecast = forecast_model(args.forecast) if args.forecast else None
+    evaluation = evaluate_controllers(paper_controllers(policy, params, forecast), days, params, seed=args.seed,
                                       progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
     out = Path(args.out)
@@ -312,6 +316,11 @@ def build_parser() -> argparse.ArgumentParser:
     label.add_argument("--out", required=True, type=Path, metavar="FILE", help="Parquet file to write")
     label.add_argument("--workers", type=int, default=1, help="processes (default 1); the result is the same")
     label.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
+    label.add_argument("--features", choices=list(FEATURE_SETS), default="paper",
+                       help="network inputs to store: the paper's four (default), plus the day's later prices, "
+                            "plus forecast temperatures")
+    label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
+    label.add_argument("--seed", type=int, default=0, help="seeds the forecasts (default 0)")
     label.add_argument("--quiet", **quiet)
     _add_period_options(label)
     _add_data_options(label)
@@ -334,6 +343,8 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seed", type=int, default=0, help="seeds the forecast errors (default 0)")
     evaluate.add_argument("--allow-mismatch", action="store_true",
                           help="use a model trained for other parameters anyway")
+    evaluate.add_argument("--forecast", choices=FORECAST_NAMES,
+                          help="forecast the network is given, if it was trained on prices+forecast")
     evaluate.add_argument("--quiet", **quiet)
     _add_period_options(evaluate)
     _add_data_options(evaluate)

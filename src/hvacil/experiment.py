@@ -15,7 +15,7 @@ from .controllers import Controller, ImitationController, forecast_milp_controll
 from .dataset import LabelledDataset, label_days
 from .datasets import DaySet
 from .files import write_json_atomic, write_text_atomic
-from .forecasts import GaussianForecastError
+from .forecasts import ForecastModel, GaussianForecastError
 from .metrics import Metrics, compute_metrics
 from .params import Parameters
 from .policy import MLPPolicy, TrainingSettings
@@ -68,9 +68,13 @@ def evaluate_controllers(controllers: Mapping[str, Controller], days: DaySet, pa
     return Evaluation(results, metrics, params, seed)
 
 
-def paper_controllers(policy: MLPPolicy, params: Parameters) -> dict[str, Controller]:
-    """The paper's two methods: imitation learning and the forecast-based MILP."""
-    return {IMITATION: ImitationController(policy), FORECAST_MILP: forecast_milp_controller(params)}
+def paper_controllers(policy: MLPPolicy, params: Parameters, forecast: ForecastModel | None = None
+                      ) -> dict[str, Controller]:
+    """The paper's two methods: imitation learning and the forecast-based MILP.
+
+    ``forecast`` is what the network sees if it was trained on forecast temperatures.
+    """
+    return {IMITATION: ImitationController(policy, forecast=forecast), FORECAST_MILP: forecast_milp_controller(params)}
 
 
 def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:

@@ -95,6 +95,9 @@ AR1_LEVELS = {
 }
 
 
+FORECAST_NAMES = ("perfect", "gaussian", "ar1-low", "ar1-medium", "ar1-high")
+
+
 def forecast_model(name: str) -> ForecastModel:
     """A forecast model by name: ``perfect``, ``gaussian``, ``ar1-low``, ``ar1-medium``, ``ar1-high``."""
     models = {"perfect": PerfectForecast(), "gaussian": GaussianForecastError(),
