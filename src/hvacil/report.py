@@ -68,7 +68,7 @@ def format_mape_notes(metrics: Mapping[str, Metrics]) -> str:
     first = next(iter(metrics.values()))
     return (f"MAPE of hourly power skips the {first.hourly_power_mape_skipped_hours} hours whose optimal power "
             f"is 0; MAPE of daily cost skips {first.daily_cost_mape_skipped_days} days whose optimal cost is 0. "
-            "Indoor temperatures are those of the controlled slots 2..24.")
+            "Indoor temperatures are those of the controlled slots 2..24 (2..25 in continuous operation).")
 
 
 def format_alpha_table(table, n_days: int) -> str:

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from .datasets import DaySet
-from .optimize import DayOptimizer, Formulation
+from .optimize import Formulation, solve_days
 from .params import Parameters
 from .units import per_fahrenheit_to_per_kelvin
 
@@ -57,9 +57,10 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
     rows = []
     for alpha_f in alphas_cents_per_f_h:
         alpha_k = per_fahrenheit_to_per_kelvin(alpha_f)
-        optimizer = DayOptimizer(params.replace(alpha_cents_per_kh=alpha_k), formulation=formulation)
-        schedules = [optimizer.solve_day(day) for day in days]
-        controlled = np.stack([s.indoor_temp_c[1:-1] for s in schedules])
+        # solve_days chains the days in continuous operation, as that convention means.
+        schedules = solve_days(days, params.replace(alpha_cents_per_kh=alpha_k), formulation=formulation)
+        controlled = np.stack([s.indoor_temp_c[1:] if params.horizon.penalises_terminal else s.indoor_temp_c[1:-1]
+                               for s in schedules])
         below = np.maximum(params.comfort.lower_c - controlled, 0.0)
         above = np.maximum(controlled - params.comfort.upper_c, 0.0)
         paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan))
