@@ -65,3 +65,10 @@ def test_continuous_operation_carries_the_indoor_temperature(test_days):
     np.testing.assert_array_equal(result.indoor_temp_c[1:, 0], result.indoor_temp_c[:-1, -1])
     schedules = solve_days(test_days[:5], params)
     np.testing.assert_allclose(result.power_kw, np.stack([s.power_kw for s in schedules]), atol=1e-9)
+
+
+def test_simulating_no_days_is_an_error():
+    from hvacil.errors import DataError
+
+    with pytest.raises(DataError, match=r"optimum: no days to simulate"):
+        simulate_controller(optimum_controller(PAPER), [], PAPER)

@@ -11,6 +11,7 @@ import numpy as np
 
 from .controllers import Controller, Observation, day_context
 from .datasets import Day, DaySet
+from .errors import DataError
 from .params import Parameters
 from .progress import progress_bar
 from .thermal import step_indoor_temp
@@ -71,8 +72,10 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
         the first day) starts at its outdoor temperature at 00:00, as in the paper.
     """
     days = list(days)
+    if not days:
+        raise DataError(f"{controller.name}: no days to simulate")
     carry = params.horizon.mode == "continuous" if carry_over is None else carry_over
-    n_days, hours = len(days), days[0].hours if days else params.horizon.hours
+    n_days, hours = len(days), days[0].hours
     zone = params.zone
     applied = np.zeros((n_days, hours))
     requested = np.zeros((n_days, hours))
