@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import datetime as dt
 import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -231,7 +230,3 @@ def build_feature_table(feature_set: str, *, dates, hours: np.ndarray, outdoor_t
     table[LABEL] = power_kw.ravel()
     return table
 
-
-def dates_of(dataset: LabelledDataset) -> list[dt.date]:
-    """The labelled days, in order."""
-    return list(pd.unique(dataset.table["date"]))

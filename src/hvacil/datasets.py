@@ -481,11 +481,12 @@ def packaged_path(name: str) -> Path:
 
 
 @functools.lru_cache(maxsize=None)
-def _packaged_series(name: str, city: str | None = None) -> HourlySeries:
+def _packaged_series(name: str) -> HourlySeries:
+    """A packaged file read once per process (Detroit for the Kaggle file)."""
     if name == "prices":
         return read_price_csv(packaged_path(name))
     if name == "kaggle":
-        return read_kaggle_temperature(packaged_path(name), city or "Detroit")
+        return read_kaggle_temperature(packaged_path(name), "Detroit")
     return read_temperature_csv(packaged_path(name))
 
 
