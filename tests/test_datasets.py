@@ -233,3 +233,19 @@ def test_packaged_period_spans_both_files_and_pairings():
     assert [d.price_date.year for d in days] == [2019, 2019, 2020, 2020]
     assert len(load_packaged_days("2010-06-01", "2010-08-31")) == 0  # summer left out by default
     assert len(load_packaged_days("2010-06-01", "2010-06-30", exclude_months=())) == 30
+
+
+def test_remaining_build_and_reader_errors(tmp_path, two_days):
+    t, p, _, _ = two_days
+    temps, prices = read_temperature_csv(t), read_price_csv(p)
+    with pytest.raises(DataError, match=r"give price_year or price_year_offset, not both"):
+        build_days(temps, prices, price_year=2019, price_year_offset=1)
+    with pytest.raises(DataError, match=r"on_incomplete='fill' is not allowed; allowed: raise, drop"):
+        build_days(temps, prices, on_incomplete="fill")
+    with pytest.raises(DataError, match=r"t.csv, line 1: a city was given but the header is 'timestamp,outdoor"):
+        read_temperature_file(t, "Detroit")
+    assert read_temperature_file(t).quantity == "outdoor_temp_c"
+    with pytest.raises(DataError, match=r"missing.csv: file not found"):
+        read_temperature_file(tmp_path / "missing.csv")
+    with pytest.raises(DataError, match=r"no packaged data file 'weather'; allowed: kaggle, detroit_2010, prices"):
+        packaged_path("weather")
