@@ -15,9 +15,10 @@ from .dagger import run_dagger
 from .dataset import label_days
 from .datasets import DaySet
 from .experiment import Evaluation, evaluate_controllers, train_policy
-from .files import write_atomic, write_json_atomic, write_text_atomic
+from .files import write_json_atomic, write_text_atomic
 from .forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
 from .policy import TrainingSettings
+from .report import pyplot, save_figure
 from .rules import GreedyController, HysteresisThermostat, SafetyLayer
 from .scenarios import Scenario
 
@@ -172,11 +173,7 @@ def write_compare(out: Path, result: CompareResult) -> list[Path]:
 
 def plot_regret(result: CompareResult, path: Path) -> Path:
     """Objective regret per controller, one panel per scenario (log scale)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     names = [n for n in result.outcomes[0].evaluation.metrics if n != "optimum"]
     fig, axes = plt.subplots(1, len(result.outcomes), figsize=(3.2 * len(result.outcomes), 4.8), sharey=True)
     axes = np.atleast_1d(axes)
@@ -187,7 +184,4 @@ def plot_regret(result: CompareResult, path: Path) -> Path:
         ax.set_title(o.scenario.name, fontsize=9)
         ax.set_xlabel("regret [%], log (< 0.001 drawn at 0.001)", fontsize=8)
     axes[0].set_yticks(range(len(names)), names, fontsize=8)
-    try:
-        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
-    finally:
-        plt.close(fig)
+    return save_figure(fig, path)

@@ -17,7 +17,7 @@ from ._version import __version__
 from .datasets import Day, DaySet
 from .errors import DataError
 from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast
-from .forecasts import ForecastModel
+from .forecasts import ForecastModel, make_forecasts
 from .files import write_atomic
 from .optimize import DayOptimizer, Formulation
 from .params import Parameters, parameters_from_dict
@@ -200,14 +200,12 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
     ``numpy.random.default_rng([seed, i])``, the seeding of closed-loop simulation.
     """
     days = list(days)
-    forecasts = None
-    if needs_forecast(feature_set):
-        forecasts = np.stack([forecast.make(d.outdoor_temp_c, np.random.default_rng([seed, i]))
-                              for i, d in enumerate(days)])
+    outdoor = np.stack([d.outdoor_temp_c for d in days])
+    forecasts = make_forecasts(forecast, outdoor, seed) if needs_forecast(feature_set) else None
     hours = days[0].hours
     return build_feature_table(
         feature_set, dates=[d.date for d in days], hours=np.tile(np.arange(hours), (len(days), 1)),
-        outdoor_temp_c=np.stack([d.outdoor_temp_c for d in days]), indoor_temp_c=np.asarray(indoor_temp_c),
+        outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
         day_price_cents_per_kwh=np.stack([d.price_cents_per_kwh for d in days]), day_forecast_c=forecasts,
         power_kw=np.asarray(power_kw))
 

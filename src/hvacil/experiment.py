@@ -8,14 +8,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
-import numpy as np
 
 from ._version import __version__
 from .controllers import Controller, ImitationController, forecast_milp_controller, reference_controller
 from .dataset import LabelledDataset, label_days
 from .datasets import DaySet
 from .files import write_json_atomic, write_text_atomic
-from .forecasts import ForecastModel, GaussianForecastError
+from .forecasts import ForecastModel, GaussianForecastError, make_forecasts
 from .metrics import Metrics, compute_metrics
 from .params import Parameters
 from .policy import MLPPolicy, TrainingSettings
@@ -153,8 +152,6 @@ def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = No
         written.append(plot_outdoor_temperatures(train, test, figures / "outdoor_temperatures.png"))
         written.append(plot_prices(train, test, figures / "prices.png"))
     if test is not None:
-        forecast = GaussianForecastError()
-        made = np.stack([forecast.make(d.outdoor_temp_c, np.random.default_rng([evaluation.seed, i]))
-                         for i, d in enumerate(test)])
+        made = make_forecasts(GaussianForecastError(), test.outdoor_temp_c, evaluation.seed)
         written.append(plot_forecast(test, made, figures / "forecast_temperatures.png"))
     return written

@@ -98,6 +98,16 @@ AR1_LEVELS = {
 FORECAST_NAMES = ("perfect", "gaussian", "ar1-low", "ar1-medium", "ar1-high")
 
 
+def day_rng(seed: int, day_index: int) -> np.random.Generator:
+    """The generator of day ``day_index``'s forecast: a day's forecast does not depend on the other days."""
+    return np.random.default_rng([seed, day_index])
+
+
+def make_forecasts(model: ForecastModel, outdoor_temp_c: np.ndarray, seed: int) -> np.ndarray:
+    """Forecasts of many days, shape (days, hours) [°C], drawn as closed-loop simulation draws them."""
+    return np.stack([model.make(row, day_rng(seed, i)) for i, row in enumerate(np.atleast_2d(outdoor_temp_c))])
+
+
 def forecast_model(name: str) -> ForecastModel:
     """A forecast model by name: ``perfect``, ``gaussian``, ``ar1-low``, ``ar1-medium``, ``ar1-high``."""
     models = {"perfect": PerfectForecast(), "gaussian": GaussianForecastError(),

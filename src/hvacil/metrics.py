@@ -8,20 +8,12 @@ import numpy as np
 
 from .params import Parameters
 from .simulation import ClosedLoopResult
-from .thermal import compute_discomfort_k
+from .thermal import compute_discomfort_k, controlled_temps
 
 #: An optimal power at or below this counts as zero for MAPE [kW] (solver round-off is far smaller).
 ZERO_POWER_KW = 1e-6
 #: A daily optimal cost at or below this counts as zero for MAPE [cents].
 ZERO_COST_CENTS = 1e-6
-
-
-def controlled_temps(indoor_temp_c: np.ndarray, params: Parameters) -> np.ndarray:
-    """Indoor temperatures of the controlled slots: 2..hours (paper) or 2..hours+1 (continuous) [°C].
-
-    Slot 1 is the given start, the same for every controller.
-    """
-    return indoor_temp_c[:, 1:] if params.horizon.penalises_terminal else indoor_temp_c[:, 1:-1]
 
 
 @dataclass(frozen=True, slots=True)

@@ -225,7 +225,6 @@ class DayOptimizer:
             m = counted.size
             base = next_col + 6 * np.arange(m)
             w1, w2, w3, x1, x2, x3 = (base + i for i in range(6))
-            per = np.zeros(6 * m)
             lower.append(np.tile([0, 0, 0, -np.inf, -np.inf, -np.inf], m).astype(float))
             upper.append(np.tile([1, 1, 1, np.inf, np.inf, np.inf], m).astype(float))
             # MOF_2: alpha*(Tmin*w1 - x1 + x3 - Tmax*w3)
@@ -317,9 +316,10 @@ class DayOptimizer:
         discomfort = float(compute_discomfort_k(counted, self.params.comfort).sum())
         offset = 0.0
         if self._initial_counted:
-            discomfort += float(compute_discomfort_k(initial_temp_c, self.params.comfort))
-        if self.formulation == "lp" and self._initial_counted:
-            offset = self.params.alpha_cents_per_kh * float(compute_discomfort_k(initial_temp_c, self.params.comfort))
+            initial_tdc = float(compute_discomfort_k(initial_temp_c, self.params.comfort))
+            discomfort += initial_tdc
+            if self.formulation == "lp":  # the LP leaves the constant TDC of the fixed T[1] out of its model
+                offset = self.params.alpha_cents_per_kh * initial_tdc
         solver_objective = float(h.getInfo().objective_function_value) + offset
         return Schedule(
             power_kw=power, indoor_temp_c=temps, cost_cents=cost, discomfort_kh=discomfort,

@@ -10,9 +10,10 @@ import pandas as pd
 
 from .datasets import DaySet
 from .files import write_atomic
-from .metrics import Metrics, compute_daily_costs, compute_daily_power_errors, controlled_temps
+from .metrics import Metrics, compute_daily_costs, compute_daily_power_errors
 from .params import Parameters
 from .simulation import ClosedLoopResult
+from .thermal import controlled_temps
 from .units import celsius_to_fahrenheit
 
 #: The paper's Section V results (Jan-Mar 2016): method -> metric -> value.
@@ -89,7 +90,8 @@ def format_alpha_table(table, n_days: int) -> str:
 
 # --------------------------------------------------------------------------- figures
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Write a figure as PNG atomically and close it."""
     import matplotlib.pyplot as plt
 
     try:
@@ -98,7 +100,8 @@ def _save(fig, path: Path) -> Path:
         plt.close(fig)
 
 
-def _pyplot():
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -113,19 +116,19 @@ def _hourly_times(days: DaySet) -> pd.DatetimeIndex:
 
 def plot_outdoor_temperatures(train: DaySet, test: DaySet, path: Path) -> Path:
     """Outdoor temperatures of the training and test days (paper Fig. outdoor_temperature)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(12, 3.5), gridspec_kw={"width_ratios": [3, 1]})
     for ax, days, title in ((axes[0], train, "training days"), (axes[1], test, "test days")):
         ax.plot(_hourly_times(days), days.outdoor_temp_c.ravel(), ".", ms=1)
         ax.set_title(f"Outdoor temperature, {title} ({len(days)})")
         ax.set_ylabel("°C")
         ax.tick_params(axis="x", labelrotation=30)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_prices(train: DaySet, test: DaySet, path: Path) -> Path:
     """Day-ahead prices paired with the training and test days (paper Fig. DAP)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(12, 3.5))
     for days, label in ((train, "training (2019 prices)"), (test, "test (2020 prices)")):
         times = pd.DatetimeIndex([pd.Timestamp(d.price_date) + pd.Timedelta(hours=h) for d in days for h in range(24)])
@@ -134,25 +137,25 @@ def plot_prices(train: DaySet, test: DaySet, path: Path) -> Path:
     ax.set_ylabel("cents/kWh")
     ax.set_title("Michigan day-ahead price (MISO, MICHIGAN.HUB)")
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_forecast(test: DaySet, forecast_c: np.ndarray, path: Path) -> Path:
     """Real and forecast outdoor temperatures of the test days (paper Fig. real)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(12, 3.5))
     times = _hourly_times(test)
     ax.plot(times, forecast_c.ravel(), lw=0.5, label="forecast (real + N(0.5 °F, 6 °F))")
     ax.plot(times, test.outdoor_temp_c.ravel(), lw=0.8, label="real")
     ax.set_ylabel("°C")
     ax.legend()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_daily_errors(results: Mapping[str, ClosedLoopResult], optimum: ClosedLoopResult, out_dir: Path
                       ) -> list[Path]:
     """Per-day MAE and MAPE of hourly power and of daily cost, one line per method (paper Figs. MAE/MAPE)."""
-    plt = _pyplot()
+    plt = pyplot()
     cost_opt = compute_daily_costs(optimum)
     series = {}
     for name, result in results.items():
@@ -173,13 +176,13 @@ def plot_daily_errors(results: Mapping[str, ClosedLoopResult], optimum: ClosedLo
         ax.set_title(title)
         ax.tick_params(axis="x", labelrotation=30)
         ax.legend()
-        paths.append(_save(fig, out_dir / f"daily_{key}.png"))
+        paths.append(save_figure(fig, out_dir / f"daily_{key}.png"))
     return paths
 
 
 def plot_indoor_temperatures(results: Mapping[str, ClosedLoopResult], params: Parameters, path: Path) -> Path:
     """Hourly indoor temperature of the controlled slots per method (paper Figs. temperature_il/_fc)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axes = plt.subplots(len(results), 1, figsize=(12, 2.6 * len(results)), sharex=True, sharey=True)
     axes = np.atleast_1d(axes)
     for ax, (name, result) in zip(axes, results.items()):
@@ -190,5 +193,5 @@ def plot_indoor_temperatures(results: Mapping[str, ClosedLoopResult], params: Pa
         ax.set_title(f"{name}: {temps.min():.1f}-{temps.max():.1f} °C, mean {temps.mean():.2f}, σ {temps.std():.2f}")
         ax.set_ylabel("°C")
     axes[-1].set_xlabel("test day")
-    return _save(fig, path)
+    return save_figure(fig, path)
 

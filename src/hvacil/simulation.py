@@ -12,6 +12,7 @@ import numpy as np
 from .controllers import Controller, Observation, day_context
 from .datasets import Day, DaySet
 from .errors import DataError
+from .forecasts import day_rng
 from .params import Parameters
 from .progress import progress_bar
 from .thermal import step_indoor_temp
@@ -90,7 +91,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 start = previous_end
             else:
                 start = float(day.outdoor_temp_c[0]) if (initial_temp_c is None or d > 0) else initial_temp_c
-            rng = np.random.default_rng([seed, d])
+            rng = day_rng(seed, d)
             t0 = time.perf_counter()
             controller.reset(day_context(day, start, controller.forecast, rng))
             reset_time[d] = time.perf_counter() - t0

@@ -11,6 +11,7 @@ import pandas as pd
 from .datasets import DaySet
 from .optimize import Formulation, solve_days
 from .params import Parameters
+from .thermal import compute_discomfort_k, controlled_temps
 from .units import per_fahrenheit_to_per_kelvin
 
 #: The paper's alpha values [cents/(°F·h)].
@@ -59,10 +60,7 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
         alpha_k = per_fahrenheit_to_per_kelvin(alpha_f)
         # solve_days chains the days in continuous operation, as that convention means.
         schedules = solve_days(days, params.replace(alpha_cents_per_kh=alpha_k), formulation=formulation)
-        controlled = np.stack([s.indoor_temp_c[1:] if params.horizon.penalises_terminal else s.indoor_temp_c[1:-1]
-                               for s in schedules])
-        below = np.maximum(params.comfort.lower_c - controlled, 0.0)
-        above = np.maximum(controlled - params.comfort.upper_c, 0.0)
+        controlled = controlled_temps(np.stack([s.indoor_temp_c for s in schedules]), params)
         paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan))
         rows.append({
             "alpha_cents_per_f_h": float(alpha_f),
@@ -70,7 +68,7 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
             "indoor_temp_min_c": float(controlled.min()),
             "indoor_temp_max_c": float(controlled.max()),
             "energy_cost_cents": float(sum(s.cost_cents for s in schedules)),
-            "discomfort_kh": float((below + above).sum()),
+            "discomfort_kh": float(compute_discomfort_k(controlled, params.comfort).sum()),
             "paper_indoor_temp_min_c": paper[0],
             "paper_indoor_temp_max_c": paper[1],
             "paper_energy_cost_cents": paper[2],

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .params import ComfortBand, Zone
+from .params import ComfortBand, Parameters, Zone
 
 
 def step_indoor_temp(indoor_temp_c, outdoor_temp_c, power_kw, zone: Zone) -> np.ndarray:
@@ -78,3 +78,13 @@ def compute_free_floating_temp(initial_temp_c: float, outdoor_temp_c: float, hou
     """
     k = np.arange(hours + 1)
     return outdoor_temp_c + zone.inertia ** k * (initial_temp_c - outdoor_temp_c)
+
+
+def controlled_temps(indoor_temp_c, params: Parameters) -> np.ndarray:
+    """Indoor temperatures of the controlled slots: 2..hours (paper) or 2..hours+1 (continuous) [°C].
+
+    Slot 1 is the given start, the same for every controller. Works on one day,
+    shape (hours + 1,), or many, shape (days, hours + 1).
+    """
+    temps = np.asarray(indoor_temp_c, dtype=float)
+    return temps[..., 1:] if params.horizon.penalises_terminal else temps[..., 1:-1]
