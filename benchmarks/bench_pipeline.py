@@ -16,8 +16,8 @@ import time
 import numpy as np
 
 from hvacil import PAPER, DayOptimizer, load_default_test_days, load_default_train_days
-from hvacil.dataset import label_days
-from hvacil.policy import MLPPolicy, load_policy
+from hvacil.learning.labelling import label_days
+from hvacil.learning.network import MLPPolicy, load_policy
 
 
 def per_call_us(function, calls: int) -> float:

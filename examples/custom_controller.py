@@ -4,9 +4,9 @@ Run: python examples/custom_controller.py
 """
 
 from hvacil import PAPER, load_default_test_days
-from hvacil.controllers import DayContext, Observation
-from hvacil.experiment import evaluate_controllers
-from hvacil.report import format_extended_table, format_paper_table
+from hvacil.control import DayContext, Observation
+from hvacil.experiments.reproduce import evaluate_controllers
+from hvacil.evaluation.report import format_extended_table, format_paper_table
 
 
 class FixedSetpoint:

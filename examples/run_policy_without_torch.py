@@ -9,7 +9,7 @@ import sys
 import numpy as np
 
 from hvacil import PAPER
-from hvacil.policy import load_policy
+from hvacil.learning.network import load_policy
 
 policy = load_policy(sys.argv[1] if len(sys.argv) > 1 else "hvacil-output/policy.npz", PAPER)
 print("inputs:", ", ".join(f"{n} [{policy.metadata()['feature_units'][n]}]" for n in policy.feature_names))

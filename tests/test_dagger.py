@@ -1,10 +1,10 @@
 import numpy as np
 import pandas as pd
 
-from hvacil.dagger import label_visited_states, run_dagger
-from hvacil.dataset import label_days
+from hvacil.learning.dagger import label_visited_states, run_dagger
+from hvacil.learning.labelling import label_days
 from hvacil.params import PAPER
-from hvacil.policy import TrainingSettings
+from hvacil.learning.network import TrainingSettings
 
 FAST = TrainingSettings(max_epochs=3, patience=3)
 

@@ -13,10 +13,10 @@ def test_custom_controller_example_runs(capsys):
 def test_numpy_deployment_example_runs(tmp_path, capsys, monkeypatch, train_days):
     import sys
 
-    from hvacil.dataset import label_days
-    from hvacil.experiment import train_policy
+    from hvacil.learning.labelling import label_days
+    from hvacil.experiments.reproduce import train_policy
     from hvacil.params import PAPER
-    from hvacil.policy import TrainingSettings
+    from hvacil.learning.network import TrainingSettings
 
     policy = train_policy(label_days(train_days[:5], PAPER, progress=False), TrainingSettings(max_epochs=2))
     path = policy.save(tmp_path / "policy.npz")

@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from hvacil.metrics import compute_daily_power_errors, compute_metrics
+from hvacil.evaluation.metrics import compute_daily_power_errors, compute_metrics
 from hvacil.params import PAPER
-from hvacil.simulation import ClosedLoopResult
+from hvacil.evaluation.simulation import ClosedLoopResult
 
 
 def _result(name, power, temps, price):

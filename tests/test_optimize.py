@@ -3,14 +3,19 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hvacil.datasets import Day
+from hvacil.data import Day
 from hvacil.errors import SolverError
-from hvacil.optimize import DayOptimizer, SolveStatus, evaluate_objective, map_highs_status, solve_day, solve_days
+from hvacil.model import TwoNode
+from hvacil.objective import compute_objective, evaluate_objective
+from hvacil.optimize import DayOptimizer, SolveStatus, map_highs_status, solve_day, solve_days
 from hvacil.params import PAPER, ComfortBand, Horizon, Zone
-from hvacil.thermal import simulate_indoor_temp
 from hvacil.units import celsius_to_fahrenheit
 
 CONTINUOUS = PAPER.replace(horizon=Horizon(mode="continuous"))
+TWO_NODE = PAPER.replace(zone=TwoNode(air_capacity_kwh_per_k=0.6, mass_capacity_kwh_per_k=8.0,
+                                      air_mass_resistance_k_per_kw=0.3, air_outdoor_resistance_k_per_kw=4.0,
+                                      efficiency=2.5, max_power_kw=15.0))
+TWO_NODE_CONTINUOUS = TWO_NODE.replace(horizon=Horizon(mode="continuous"))
 
 
 def test_lp_and_milp_reach_the_same_optimum_on_every_real_day(train_days, test_days):
@@ -52,8 +57,9 @@ def test_schedule_temperatures_equal_the_simulator(data):
     outdoor, price, start = data
     for formulation in ("lp", "milp"):
         schedule = DayOptimizer(PAPER, formulation=formulation).solve(outdoor, price, start)
-        np.testing.assert_allclose(schedule.indoor_temp_c,
-                                   simulate_indoor_temp(start, outdoor, schedule.power_kw, PAPER.zone), atol=1e-6)
+        model = PAPER.model
+        simulated = model.indoor_temp_c(model.simulate([start], outdoor, schedule.power_kw))
+        np.testing.assert_allclose(schedule.indoor_temp_c, simulated, atol=1e-6)
 
 
 @settings(max_examples=30, deadline=None)
@@ -67,18 +73,33 @@ def test_no_random_feasible_schedule_beats_the_optimum(data, seed):
         rng.uniform(0, PAPER.zone.max_power_kw, (200, 24)),
         np.clip(optimum.power_kw + rng.normal(0, 0.5, (200, 24)), 0, PAPER.zone.max_power_kw),
     ])
-    _, _, objective = evaluate_objective(candidates, np.tile(outdoor, (400, 1)), np.tile(price, (400, 1)),
-                                         np.full(400, start), PAPER)
+    objective = evaluate_objective(candidates, np.tile(outdoor, (400, 1)), np.tile(price, (400, 1)),
+                                   np.full(400, start), PAPER).objective_cents
     assert objective.min() >= optimum.objective_cents - 1e-9
 
 
 def test_schedule_objective_matches_the_evaluator(test_days):
     day = test_days[5]
     schedule = solve_day(day, PAPER)
-    cost, discomfort, objective = evaluate_objective(schedule.power_kw, day.outdoor_temp_c,
-                                                     day.price_cents_per_kwh, day.outdoor_temp_c[0], PAPER)
-    assert (cost, discomfort, objective) == pytest.approx(
+    parts = evaluate_objective(schedule.power_kw, day.outdoor_temp_c, day.price_cents_per_kwh,
+                               day.outdoor_temp_c[0], PAPER)
+    assert (parts.cost_cents, parts.discomfort_kh, parts.objective_cents) == pytest.approx(
         (schedule.cost_cents, schedule.discomfort_kh, schedule.objective_cents), rel=1e-9)
+    assert schedule.solver_objective_cents == pytest.approx(schedule.objective_cents, rel=1e-9)
+
+
+def test_one_objective_for_schedule_and_metrics(test_days):
+    # 2017-01-01: the schedule's objective and the closed-loop metrics count the same slots (2..24);
+    # the paper's MOF_2 adds the constant TDC of the cold start at slot 1.
+    day = test_days[0]
+    schedule = solve_day(day, PAPER)
+    parts = compute_objective(schedule.power_kw, schedule.price_cents_per_kwh, schedule.indoor_temp_c, PAPER)
+    assert float(parts.objective_cents) == pytest.approx(schedule.objective_cents, rel=1e-12)
+    assert schedule.objective_cents == pytest.approx(110.637, abs=1e-3)
+    start_tdc = PAPER.comfort.lower_c - day.outdoor_temp_c[0]
+    assert schedule.start_discomfort_kh == pytest.approx(start_tdc)
+    assert schedule.paper_objective_cents == pytest.approx(schedule.objective_cents + 7.2 * start_tdc)
+    assert schedule.paper_objective_cents == pytest.approx(244.197, abs=1e-3)
 
 
 def test_fahrenheit_and_celsius_formulations_give_the_same_power(test_days):
@@ -171,3 +192,64 @@ def test_day_rejects_non_finite_values():
 
     with pytest.raises(DataError, match=r"outdoor_temp_c must be a 1-D array of finite numbers"):
         Day(date=None, outdoor_temp_c=[np.nan] * 24, price_cents_per_kwh=[1.0] * 24)
+
+
+def test_lp_and_milp_agree_on_the_two_node_house(train_days, test_days):
+    days = list(train_days)[::10] + list(test_days)[::3]
+    for params in (TWO_NODE, TWO_NODE_CONTINUOUS):
+        lp, milp = DayOptimizer(params, formulation="lp"), DayOptimizer(params, formulation="milp")
+        for day in days:
+            a, b = lp.solve_day(day), milp.solve_day(day)
+            assert a.objective_cents == pytest.approx(b.objective_cents, rel=1e-7, abs=1e-7), day.date
+
+
+def test_two_node_optimum_checked_independently(test_days):
+    # Simulate the returned power through the model and evaluate the objective from scratch.
+    for day in test_days[:10]:
+        schedule = solve_day(day, TWO_NODE)
+        model = TWO_NODE.model
+        states = model.simulate(model.uniform_state(day.outdoor_temp_c[0]), day.outdoor_temp_c, schedule.power_kw)
+        np.testing.assert_allclose(schedule.state, states, atol=1e-6)
+        temps = states[:, 0]
+        tdc = np.maximum(np.maximum(19.0 - temps[1:-1], 0.0), temps[1:-1] - 24.0)
+        objective = float(schedule.power_kw @ day.price_cents_per_kwh + 7.2 * tdc.sum())
+        assert objective == pytest.approx(schedule.objective_cents, rel=1e-9)
+        assert np.all(schedule.power_kw >= -1e-9) and np.all(schedule.power_kw <= 15.0 + 1e-9)
+
+
+def test_bellman_on_the_two_node_house(test_days):
+    day = test_days[2]
+    full = solve_day(day, TWO_NODE)
+    # The rest of the optimal day from its own full state at hour 6 is optimal again.
+    rest = DayOptimizer(TWO_NODE, steps=18).solve(day.outdoor_temp_c[6:], day.price_cents_per_kwh[6:], full.state[6])
+    np.testing.assert_allclose(rest.power_kw, full.power_kw[6:], atol=1e-6)
+
+
+def test_quarter_hour_steps_hold_hourly_prices(test_days):
+    params = PAPER.replace(horizon=Horizon(step_h=0.25))
+    day = test_days[4]
+    schedule = solve_day(day, params)
+    assert schedule.power_kw.shape == (96,) and schedule.state.shape == (97, 1)
+    np.testing.assert_array_equal(schedule.price_cents_per_kwh, np.repeat(day.price_cents_per_kwh, 4))
+    # Cost counts each quarter hour's energy: kW x 0.25 h x cents/kWh.
+    assert schedule.cost_cents == pytest.approx(float(schedule.power_kw @ schedule.price_cents_per_kwh) * 0.25)
+    # Finer control can only help: any hourly schedule is also a quarter-hour schedule.
+    hourly = solve_day(day, PAPER)
+    held = np.repeat(hourly.power_kw, 4)
+    parts = evaluate_objective(held, schedule.outdoor_temp_c, schedule.price_cents_per_kwh, day.outdoor_temp_c[0],
+                               params)
+    assert schedule.objective_cents <= float(parts.objective_cents) + 1e-7
+
+
+def test_any_horizon_length(test_days):
+    day = test_days[4]
+    half = solve_day(day, PAPER.replace(horizon=Horizon(hours=12)))
+    assert half.power_kw.shape == (12,)
+    assert half.power_kw[-1] == pytest.approx(0.0, abs=1e-9)  # the paper convention's free last step
+    from hvacil.data import join_days
+    from hvacil.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"horizon.hours=48 is longer than day 2017-01-05 \(24 h\)"):
+        solve_day(day, PAPER.replace(horizon=Horizon(hours=48)))
+    two_days = solve_day(join_days(test_days[4:6]), PAPER.replace(horizon=Horizon(hours=48)))
+    assert two_days.power_kw.shape == (48,)

@@ -3,10 +3,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hvacil.controllers import DayContext, Observation
+from hvacil.control import (DayContext, GreedyController, HysteresisThermostat, Observation, SafetyLayer,
+                            compute_power_to_reach, split_decision)
+from hvacil.model import TwoNode
 from hvacil.params import PAPER, Horizon
-from hvacil.rules import GreedyController, HysteresisThermostat, SafetyLayer, compute_power_to_reach
-from hvacil.thermal import step_indoor_temp
+
+
+def step_indoor_temp(indoor, outdoor, power, zone):
+    """The paper's hourly equation written out by hand, as an independent reference."""
+    return zone.inertia * indoor + (1 - zone.inertia) * (outdoor + zone.efficiency / zone.conductance_kw_per_k * power)
 
 CONTEXT = DayContext(date=None, price_cents_per_kwh=np.ones(24), initial_indoor_temp_c=0.0)
 
@@ -59,7 +64,9 @@ class Constant:
 @given(st.floats(-30, 40), st.floats(-25, 30), st.floats(-5, 20), st.integers(0, 22))
 def test_safety_layer_never_leaves_a_reachable_band(indoor, outdoor, requested, hour):
     safe = SafetyLayer(Constant(requested), PAPER)
-    power = safe.decide(Observation(hour=hour, indoor_temp_c=indoor, outdoor_temp_c=outdoor, price_cents_per_kwh=1.0))
+    power, info = safe.decide(Observation(hour=hour, indoor_temp_c=indoor, outdoor_temp_c=outdoor,
+                                          price_cents_per_kwh=1.0))
+    assert info["safety_change_kw"] == pytest.approx(abs(power - requested))
     assert 0.0 <= power <= PAPER.zone.max_power_kw
     need = compute_power_to_reach(19.0, indoor, outdoor, PAPER)
     most = compute_power_to_reach(24.0, indoor, outdoor, PAPER)
@@ -71,11 +78,36 @@ def test_safety_layer_never_leaves_a_reachable_band(indoor, outdoor, requested, 
         assert power == requested  # a safe request is left alone
 
 
-def test_safety_layer_counts_and_leaves_the_uncounted_last_hour_alone():
+def test_safety_layer_reports_and_leaves_the_uncounted_last_hour_alone():
     safe = SafetyLayer(Constant(0.0), PAPER)
     cold = Observation(hour=5, indoor_temp_c=19.0, outdoor_temp_c=-10.0, price_cents_per_kwh=1.0)
-    assert safe.decide(cold) > 0 and safe.acted == 1
+    power, info = safe.decide(cold)
+    assert power > 0 and info["safety_acted"]
     last = Observation(hour=23, indoor_temp_c=19.0, outdoor_temp_c=-10.0, price_cents_per_kwh=1.0)
-    assert safe.decide(last) == 0.0 and safe.acted == 1 and safe.steps == 2
+    assert split_decision(safe.decide(last)) == (0.0, {"safety_change_kw": 0.0, "safety_acted": False})
     continuous = SafetyLayer(Constant(0.0), PAPER.replace(horizon=Horizon(mode="continuous")))
-    assert continuous.decide(last) > 0  # T[25] counts in continuous operation
+    assert continuous.decide(last)[0] > 0  # T[25] counts in continuous operation
+
+
+def test_rules_act_on_the_full_state_of_a_two_node_house():
+    params = PAPER.replace(zone=TwoNode())
+    model = params.model
+    state = np.array([17.0, 12.0])  # a cold mass pulls the air down: more heat than a one-node guess
+    obs = Observation(hour=3, indoor_temp_c=17.0, outdoor_temp_c=-4.0, price_cents_per_kwh=2.0, state=state)
+    power = GreedyController(params).decide(obs)
+    assert model.indoor_temp_c(model.step(state, -4.0, power)) == pytest.approx(19.0)
+    warm_mass = Observation(hour=3, indoor_temp_c=17.0, outdoor_temp_c=-4.0, price_cents_per_kwh=2.0,
+                            state=np.array([17.0, 22.0]))
+    assert GreedyController(params).decide(warm_mass) < power
+    safe, _ = SafetyLayer(Constant(0.0), params).decide(obs)
+    assert safe == pytest.approx(power)
+
+
+def test_thermostat_substeps_follow_the_model():
+    # One substep per hour at full power equals one model step at full power.
+    thermostat = HysteresisThermostat(PAPER, substeps=1)
+    thermostat.reset(CONTEXT)
+    assert thermostat.decide(Observation(hour=0, indoor_temp_c=5.0, outdoor_temp_c=-10.0,
+                                         price_cents_per_kwh=1.0)) == PAPER.zone.max_power_kw
+    quarter = HysteresisThermostat(PAPER.replace(horizon=Horizon(step_h=0.25)), substeps=3)
+    assert quarter._fine.step_h == pytest.approx(1 / 12)

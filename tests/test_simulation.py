@@ -1,13 +1,18 @@
 import numpy as np
 import pytest
 
-from hvacil.controllers import ImitationController, forecast_milp_controller, optimum_controller
-from hvacil.dataset import label_days
-from hvacil.metrics import compute_daily_objective
+from hvacil.control import ImitationController, forecast_milp_controller, optimum_controller
+from hvacil.learning.labelling import label_days
+from hvacil.model import TwoNode
+from hvacil.objective import compute_objective
 from hvacil.optimize import solve_day, solve_days
 from hvacil.params import PAPER, Horizon
-from hvacil.policy import MLPPolicy, TrainingSettings
-from hvacil.simulation import simulate_controller
+from hvacil.learning.network import MLPPolicy, TrainingSettings
+from hvacil.evaluation.simulation import simulate_controller
+
+
+def compute_daily_objective(result, params):
+    return compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params).objective_cents
 
 
 def test_optimum_in_closed_loop_reproduces_the_optimiser(test_days):
@@ -45,7 +50,7 @@ def test_non_finite_power_is_an_error(test_days):
         def decide(self, observation):
             return float("nan")
 
-    with pytest.raises(ValueError, match=r"broken asked for power nan on 2017-01-01 hour 0"):
+    with pytest.raises(ValueError, match=r"broken asked for power nan on 2017-01-01 step 0"):
         simulate_controller(Broken(), test_days[:1], PAPER)
 
 
@@ -72,3 +77,43 @@ def test_simulating_no_days_is_an_error():
 
     with pytest.raises(DataError, match=r"optimum: no days to simulate"):
         simulate_controller(optimum_controller(PAPER), [], PAPER)
+
+
+def test_two_node_closed_loop_reproduces_the_optimiser_and_carries_the_mass(test_days):
+    params = PAPER.replace(zone=TwoNode(), horizon=Horizon(mode="continuous"))
+    result = simulate_controller(optimum_controller(params), test_days[:3], params)
+    schedules = solve_days(test_days[:3], params)
+    np.testing.assert_allclose(result.power_kw, np.stack([s.power_kw for s in schedules]), atol=1e-7)
+    np.testing.assert_allclose(result.state[1:, 0], result.state[:-1, -1])  # both nodes carried over
+    assert result.state.shape == (3, 25, 2)
+    frame = result.to_pandas()
+    assert list(frame.columns[:4]) == ["controller", "date", "step", "hour"] and "mass_temp_c" in frame
+    assert len(frame) == 3 * 24
+
+
+def test_quarter_hour_closed_loop(test_days):
+    params = PAPER.replace(horizon=Horizon(step_h=0.25))
+    result = simulate_controller(optimum_controller(params), test_days[:2], params)
+    assert result.power_kw.shape == (2, 96)
+    for i, day in enumerate(test_days[:2]):
+        np.testing.assert_allclose(result.power_kw[i], solve_day(day, params).power_kw, atol=1e-9)
+    # Hourly inputs are held over their quarter hours.
+    np.testing.assert_array_equal(result.outdoor_temp_c[0], np.repeat(test_days[0].outdoor_temp_c, 4))
+
+
+def test_controller_info_is_collected(test_days):
+    from hvacil.control import SafetyLayer
+
+    class Zero:
+        name, forecast = "zero", None
+
+        def reset(self, context):
+            pass
+
+        def decide(self, observation):
+            return 0.0
+
+    result = simulate_controller(SafetyLayer(Zero(), PAPER), test_days[:2], PAPER)
+    acted = result.info["safety_acted"]
+    assert acted.shape == (2, 24) and acted[:, -1].sum() == 0 and acted.sum() > 10
+    np.testing.assert_allclose(result.info["safety_change_kw"], result.power_kw)

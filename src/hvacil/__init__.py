@@ -1,18 +1,38 @@
-"""hvacil: MILP-based imitation learning for HVAC control."""
+"""hvacil: MILP-based imitation learning for HVAC control.
 
-from .datasets import (Day, DaySet, build_days, load_default_test_days, load_default_train_days,
-                       read_kaggle_temperature, read_price_csv, read_temperature_csv)
-from .errors import ConfigError, DataError, ModelMismatchError, SolverError
-from .optimize import DayOptimizer, Schedule, SolveStatus, solve_day, solve_days
-from .params import PAPER, ComfortBand, Horizon, Parameters, Zone, read_parameters
-from .thermal import simulate_indoor_temp, step_indoor_temp
+The package is laid out along its data flow: ``data`` (real series in, Days out) ->
+``model`` (the building) -> ``objective`` -> ``optimize`` (the expert) -> ``learning``
+(features, labels, network, DAgger) -> ``control`` (controllers) -> ``evaluation``
+(closed loop, metrics, report) -> ``experiments`` (reproduce, compare, alpha sweep).
+Names below are imported on first use, so ``import hvacil`` loads neither HiGHS nor torch.
+"""
+
+from __future__ import annotations
+
+import importlib
 
 from ._version import __version__
+from .errors import ConfigError, DataError, HvacilError, ModelMismatchError, SolverError
 
-__all__ = [
-    "__version__", "PAPER", "ComfortBand", "ConfigError", "DataError", "Day", "DayOptimizer", "DaySet", "Horizon",
-    "ModelMismatchError", "Parameters", "Schedule", "SolveStatus", "SolverError", "Zone", "build_days",
-    "load_default_test_days", "load_default_train_days", "read_kaggle_temperature", "read_parameters",
-    "read_price_csv", "read_temperature_csv", "simulate_indoor_temp", "solve_day", "solve_days",
-    "step_indoor_temp",
-]
+_LAZY = {
+    "Day": "data", "DaySet": "data", "build_days": "data", "load_default_test_days": "data",
+    "load_default_train_days": "data", "read_kaggle_temperature": "data", "read_price_csv": "data",
+    "read_temperature_csv": "data",
+    "ZoneModel": "model", "SingleZone": "model", "TwoNode": "model", "LinearZone": "model",
+    "PAPER": "params", "ComfortBand": "params", "Horizon": "params", "Parameters": "params", "Zone": "params",
+    "read_parameters": "params",
+    "compute_objective": "objective", "evaluate_objective": "objective",
+    "DayOptimizer": "optimize", "Schedule": "optimize", "SolveStatus": "optimize", "solve_day": "optimize",
+    "solve_days": "optimize",
+}
+
+__all__ = ["__version__", "ConfigError", "DataError", "HvacilError", "ModelMismatchError", "SolverError",
+           *sorted(_LAZY)]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'hvacil' has no attribute {name!r}")

@@ -11,21 +11,22 @@ from pathlib import Path
 from typing import Sequence
 
 from ._version import __version__
-from .datasets import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
-                       load_packaged_days, read_price_csv, read_temperature_file)
+from .data import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
+                   load_packaged_days, read_price_csv, read_temperature_file)
 from .errors import ConfigError, DataError, HvacilError
-from .features import FEATURE_SETS
+from .evaluation.report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
+from .experiments.alpha_sweep import run_alpha_sweep
+from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare,
+                                  write_compare)
+from .experiments.reproduce import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
+from .experiments.scenario import packaged_scenarios, read_scenario
 from .files import write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
-from .compare import COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare, write_compare
-from .dataset import label_days, read_labelled_dataset
-from .experiment import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
+from .learning.features import FEATURE_SETS
+from .learning.labelling import label_days, read_labelled_dataset
+from .learning.network import LOSSES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
-from .policy import LOSSES, TrainingSettings, load_policy
 from .params import PAPER, Parameters, read_parameters
-from .scenarios import packaged_scenarios, read_scenario
-from .report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
-from .sweep import run_alpha_sweep
 
 DEFAULT_OUT = "hvacil-output"
 #: Days of 2017 the default experiment does not use (June-August left out): DAgger's validation days.

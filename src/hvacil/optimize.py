@@ -14,10 +14,10 @@ import numpy as np
 import pandas as pd
 import scipy.sparse as sp
 
-from .datasets import Day, DaySet
-from .errors import SolverError
+from .data import Day, DaySet, episode_inputs
+from .errors import ConfigError, SolverError
+from .objective import compute_objective, compute_start_discomfort_kh, counted_indices
 from .params import Parameters
-from .thermal import compute_discomfort_k, simulate_indoor_temp
 
 Formulation = Literal["lp", "milp"]
 FORMULATIONS: tuple[str, ...] = ("lp", "milp")
@@ -83,54 +83,72 @@ def map_highs_status(status) -> SolveStatus:
 
 @dataclass(frozen=True, slots=True)
 class Schedule:
-    """An optimal day: power per slot and the indoor temperatures it produces.
+    """An optimal day: power per step and the states and indoor temperatures it produces.
 
     Attributes
     ----------
-    power_kw : numpy.ndarray, shape (hours,)
-        p[1..hours] [kW].
-    indoor_temp_c : numpy.ndarray, shape (hours + 1,)
-        T[1..hours+1] [°C]; element 0 is the given initial temperature.
-    cost_cents : float
-        Energy cost ``sum p*price`` [cents].
-    discomfort_kh : float
-        ``sum TDC`` over the slots the objective counts [K·h] (paper: 1..hours,
-        continuous: 2..hours+1).
-    objective_cents : float
-        ``cost + alpha*discomfort`` evaluated from the schedule (MOF_2) [cents].
+    power_kw : numpy.ndarray, shape (steps,)
+        p[1..N] [kW], each held over one step.
+    state : numpy.ndarray, shape (steps + 1, n)
+        x[1..N+1], the zone model's node temperatures [°C]; row 0 is the given start.
+    indoor_temp_c : numpy.ndarray, shape (steps + 1,)
+        T[1..N+1] = C x [°C].
+    cost_cents, discomfort_kh, objective_cents : float
+        The objective over the counted slots (:mod:`hvacil.objective`) [cents, K·h, cents].
+    start_discomfort_kh : float
+        TDC of the given start times one step, the constant the paper's MOF_2 adds in
+        the paper's convention [K·h]; ``paper_objective_cents`` includes it.
     solver_objective_cents : float
-        The objective HiGHS reported [cents].
+        The objective HiGHS reported, less that constant where the model held it [cents];
+        equals ``objective_cents`` to solver tolerance.
     status : SolveStatus
     solve_time_s : float
         Wall time of HiGHS's run [s].
     formulation : {"lp", "milp"}
+    step_h : float
+        Step length [h].
     date : datetime.date or None
     """
 
     power_kw: np.ndarray
+    state: np.ndarray
     indoor_temp_c: np.ndarray
     cost_cents: float
     discomfort_kh: float
     objective_cents: float
+    start_discomfort_kh: float
     solver_objective_cents: float
     status: SolveStatus
     solve_time_s: float
     formulation: str
+    step_h: float = 1.0
+    alpha_cents_per_kh: float = 0.0
     date: object = None
     price_cents_per_kwh: np.ndarray = field(default=None, repr=False)
     outdoor_temp_c: np.ndarray = field(default=None, repr=False)
+    state_names: tuple[str, ...] = ("indoor_temp_c",)
+
+    @property
+    def paper_objective_cents(self) -> float:
+        """MOF_2 as the paper sums it, slot 1 included [cents]."""
+        return self.objective_cents + self.alpha_cents_per_kh * self.start_discomfort_kh
 
     def to_pandas(self) -> pd.DataFrame:
-        """One row per slot: hour, outdoor temperature, price, power, indoor temperature at the start and end."""
-        hours = self.power_kw.size
-        return pd.DataFrame({
-            "hour": np.arange(hours),
+        """One row per step: time, outdoor temperature, price, power, states, indoor temperature at start and end."""
+        steps = self.power_kw.size
+        frame = pd.DataFrame({
+            "step": np.arange(steps),
+            "hour": np.arange(steps) * self.step_h,
             "outdoor_temp_c": self.outdoor_temp_c,
             "price_cents_per_kwh": self.price_cents_per_kwh,
             "power_kw": self.power_kw,
             "indoor_temp_c": self.indoor_temp_c[:-1],
             "next_indoor_temp_c": self.indoor_temp_c[1:],
         })
+        for i, name in enumerate(self.state_names):
+            if name != "indoor_temp_c":
+                frame[name] = self.state[:-1, i]
+        return frame
 
 
 class DayOptimizer:
@@ -139,39 +157,44 @@ class DayOptimizer:
     Parameters
     ----------
     params : Parameters
-        Zone, comfort band, alpha and horizon convention.
+        Zone model, comfort band, alpha, horizon convention and step.
     formulation : {"lp", "milp"}
         ``"milp"``: the paper's model, eqs. w_sum-cons_x_3 with objective MOF_2: three
-        binaries w1..w3 and three continuous x1..x3 per counted slot besides p and T,
+        binaries w1..w3 and three continuous x1..x3 per counted slot besides p and x,
         big-M bounds mu=-``big_m`` and M=``big_m``. ``"lp"``: the exact LP, TDC as
         slacks ``u >= Tmin - T``, ``v >= T - Tmax``, ``u, v >= 0``; same optimum
         because TDC is convex and its weight is non-negative.
-    hours : int, optional
-        Number of slots; by default ``params.horizon.hours``. Shorter models serve
-        re-planning the rest of a day.
+    steps : int, optional
+        Number of steps; by default ``params.horizon.steps``. Shorter models serve
+        re-planning the rest of a day, longer ones whole periods.
     big_m : float
         The paper's big-M value [°C].
 
     Notes
     -----
-    Slot k of the model is the paper's slot k+1. The counted slots are 1..hours in the
-    paper's convention, where T[1] is fixed and its TDC is a constant added to the
-    objective, and 2..hours+1 in continuous operation.
+    Step k of the model is the paper's slot k+1. The dynamics rows are
+    ``x[k+1] - A x[k] - B_p p[k] = E d[k]`` of the zone's :class:`~hvacil.model.ZoneModel`,
+    the comfort terms act on ``T = C x``. The counted slots are those of
+    :func:`hvacil.objective.counted_indices`; in the paper's convention the MILP keeps
+    slot 1's binaries, as the paper writes it, and its constant TDC is taken out of
+    the reported objective.
     """
 
-    def __init__(self, params: Parameters, *, formulation: Formulation = "lp", hours: int | None = None,
-                 big_m: float = PAPER_BIG_M) -> None:
+    def __init__(self, params: Parameters, *, formulation: Formulation = "lp", steps: int | None = None,
+                 big_m: float = PAPER_BIG_M, hours: int | None = None) -> None:
         if formulation not in FORMULATIONS:
-            raise ValueError(f"formulation={formulation!r} is not allowed; allowed: {', '.join(FORMULATIONS)}")
+            raise ConfigError(f"formulation={formulation!r} is not allowed; allowed: {', '.join(FORMULATIONS)}")
         self.params = params
+        self.model = params.model
         self.formulation = formulation
-        self.hours = int(params.horizon.hours if hours is None else hours)
-        if self.hours < 1:
-            raise ValueError(f"hours={hours!r} must be >= 1")
+        if hours is not None:  # earlier versions counted hourly slots
+            steps = int(round(hours / params.horizon.step_h))
+        self.steps = int(params.horizon.steps if steps is None else steps)
+        if self.steps < 1:
+            raise ConfigError(f"steps={steps!r} must be >= 1")
         self.big_m = float(big_m)
-        n = self.hours
         # Temperatures whose TDC is a decision-dependent term of the objective (model indices).
-        self._counted = np.arange(1, n + 1) if params.horizon.penalises_terminal else np.arange(1, n)
+        self._counted = counted_indices(self.steps, params)
         self._initial_counted = not params.horizon.penalises_terminal
         self._highs = new_highs()
         if formulation == "milp":
@@ -181,45 +204,56 @@ class DayOptimizer:
                 self._highs.setOptionValue(option, value)
         self._build()
 
-    # Column layout: p[0..n-1], T[0..n], then per formulation.
+    @property
+    def hours(self) -> float:
+        """Length of the model's horizon [h]."""
+        return self.steps * self.params.horizon.step_h
+
+    # Column layout: p[0..N-1], then x[k, s] at N + k*n + s for k = 0..N, then per formulation.
     def _build(self) -> None:
-        zone, comfort, alpha = self.params.zone, self.params.comfort, self.params.alpha_cents_per_kh
-        n = self.hours
-        eps = zone.inertia
+        comfort, alpha = self.params.comfort, self.params.alpha_cents_per_kh
+        model = self.model
+        n, ns, dt = self.steps, model.n_states, model.step_h
         self._p = np.arange(n)
-        self._t = n + np.arange(n + 1)
-        lower = [np.zeros(n), np.full(n + 1, -np.inf)]
-        upper = [np.full(n, zone.max_power_kw), np.full(n + 1, np.inf)]
-        cost = [np.zeros(n), np.zeros(n + 1)]
-        integrality = [np.zeros(2 * n + 1, dtype=int)]
+        self._x = n + np.arange((n + 1) * ns).reshape(n + 1, ns)
+        lower = [np.zeros(n), np.full((n + 1) * ns, -np.inf)]
+        upper = [np.full(n, model.max_power_kw), np.full((n + 1) * ns, np.inf)]
+        cost = [np.zeros(n), np.zeros((n + 1) * ns)]
+        integrality = [np.zeros(n + (n + 1) * ns, dtype=int)]
         rows, cols, vals, row_lo, row_hi = [], [], [], [], []
 
         def add_row(entries, lo, hi):
             r = len(row_lo)
             for c, v in entries:
-                rows.append(r)
-                cols.append(int(c))
-                vals.append(float(v))
+                if v != 0.0:
+                    rows.append(r)
+                    cols.append(int(c))
+                    vals.append(float(v))
             row_lo.append(lo)
             row_hi.append(hi)
             return r
 
-        # formula_input_temperature: T[k+1] - eps*T[k] - (1-eps)*eta/A*p[k] = (1-eps)*Tout[k]
-        gain = (1.0 - eps) * zone.heating_gain_k_per_kw
+        def indoor(k):
+            # T[k] = C x[k] (the zone's air temperature)
+            return [(self._x[k, s], model.c[s]) for s in range(ns)]
+
+        # formula_input_temperature, generalised: x[k+1] - A x[k] - B_p p[k] = E d[k]
         self._dyn_rows = np.array([
-            add_row([(self._t[k + 1], 1.0), (self._t[k], -eps), (self._p[k], -gain)], 0.0, 0.0) for k in range(n)])
-        next_col = 2 * n + 1
+            add_row([(self._x[k + 1, s], 1.0)] + [(self._x[k, j], -model.a[s, j]) for j in range(ns)]
+                    + [(self._p[k], -model.b_power[s])], 0.0, 0.0)
+            for k in range(n) for s in range(ns)])
+        next_col = n + (n + 1) * ns
         if self.formulation == "lp":
             m = self._counted.size
             u = next_col + np.arange(m)
             v = next_col + m + np.arange(m)
             lower.append(np.zeros(2 * m))
             upper.append(np.full(2 * m, np.inf))
-            cost.append(np.full(2 * m, alpha))
+            cost.append(np.full(2 * m, alpha * dt))
             integrality.append(np.zeros(2 * m, dtype=int))
             for j, k in enumerate(self._counted):
-                add_row([(self._t[k], 1.0), (u[j], 1.0)], comfort.lower_c, np.inf)   # u >= Tmin - T
-                add_row([(self._t[k], 1.0), (v[j], -1.0)], -np.inf, comfort.upper_c)  # v >= T - Tmax
+                add_row(indoor(k) + [(u[j], 1.0)], comfort.lower_c, np.inf)   # u >= Tmin - T
+                add_row(indoor(k) + [(v[j], -1.0)], -np.inf, comfort.upper_c)  # v >= T - Tmax
         else:
             counted = np.concatenate([[0], self._counted]) if self._initial_counted else self._counted
             m = counted.size
@@ -227,14 +261,14 @@ class DayOptimizer:
             w1, w2, w3, x1, x2, x3 = (base + i for i in range(6))
             lower.append(np.tile([0, 0, 0, -np.inf, -np.inf, -np.inf], m).astype(float))
             upper.append(np.tile([1, 1, 1, np.inf, np.inf, np.inf], m).astype(float))
-            # MOF_2: alpha*(Tmin*w1 - x1 + x3 - Tmax*w3)
-            per = np.tile([alpha * comfort.lower_c, 0.0, -alpha * comfort.upper_c, -alpha, 0.0, alpha], m)
+            # MOF_2: alpha*(Tmin*w1 - x1 + x3 - Tmax*w3), times the step length
+            per = np.tile([alpha * comfort.lower_c, 0.0, -alpha * comfort.upper_c, -alpha, 0.0, alpha], m) * dt
             cost.append(per)
             integrality.append(np.tile([1, 1, 1, 0, 0, 0], m))
             mu, big = -self.big_m, self.big_m
             for j, k in enumerate(counted):
                 add_row([(w1[j], 1), (w2[j], 1), (w3[j], 1)], 1.0, 1.0)                            # w_sum
-                add_row([(x1[j], 1), (x2[j], 1), (x3[j], 1), (self._t[k], -1)], 0.0, 0.0)           # x_sum
+                add_row([(x1[j], 1), (x2[j], 1), (x3[j], 1)] + [(c, -v) for c, v in indoor(k)], 0.0, 0.0)  # x_sum
                 add_row([(x1[j], 1), (w1[j], -mu)], 0.0, np.inf)                                   # cons_x_1
                 add_row([(x1[j], 1), (w1[j], -comfort.lower_c)], -np.inf, 0.0)
                 add_row([(x2[j], 1), (w2[j], -comfort.lower_c)], 0.0, np.inf)                      # cons_x_2
@@ -259,25 +293,26 @@ class DayOptimizer:
             lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
                                for i in np.concatenate(integrality)]
         self._highs.passModel(lp)
-        self._t0_col = np.array([self._t[0]], dtype=np.int32)
+        self._x0_cols = self._x[0].astype(np.int32)
         self._p_cols = self._p.astype(np.int32)
         self._dyn_rows = self._dyn_rows.astype(np.int32)
         self.num_cols = lp.num_col_
         self.num_rows = lp.num_row_
         self.num_integer = int(np.concatenate(integrality).sum())
 
-    def solve(self, outdoor_temp_c: Sequence[float], price_cents_per_kwh: Sequence[float], initial_temp_c: float,
+    def solve(self, outdoor_temp_c: Sequence[float], price_cents_per_kwh: Sequence[float], initial_state,
               *, date=None) -> Schedule:
-        """Optimal schedule of one day.
+        """Optimal schedule of one horizon.
 
         Parameters
         ----------
-        outdoor_temp_c : sequence of float, length ``hours``
-            Outdoor temperature in each slot [°C] (real or forecast).
-        price_cents_per_kwh : sequence of float, length ``hours``
-            Price in each slot [cents/kWh].
-        initial_temp_c : float
-            T[1], the indoor temperature at the start [°C].
+        outdoor_temp_c : sequence of float, length ``steps``
+            Outdoor temperature in each step [°C] (real or forecast).
+        price_cents_per_kwh : sequence of float, length ``steps``
+            Price in each step [cents/kWh].
+        initial_state : float or array_like of shape (n,)
+            x[1], the node temperatures at the start [°C]; a single number puts every
+            node at that temperature.
         date : optional
             Label carried into the Schedule and into errors.
 
@@ -288,19 +323,22 @@ class DayOptimizer:
         """
         outdoor = np.asarray(outdoor_temp_c, dtype=float)
         price = np.asarray(price_cents_per_kwh, dtype=float)
-        n = self.hours
+        n, model = self.steps, self.model
         if outdoor.shape != (n,) or price.shape != (n,):
-            raise ValueError(f"expected {n} outdoor temperatures and prices, "
-                             f"got shapes {outdoor.shape} and {price.shape}")
-        if not (np.isfinite(outdoor).all() and np.isfinite(price).all() and np.isfinite(initial_temp_c)):
-            raise ValueError(f"day {date}: non-finite input")
+            raise ConfigError(f"day {date}: expected {n} outdoor temperatures and prices (one per step), "
+                              f"got shapes {outdoor.shape} and {price.shape}")
+        x0 = np.asarray(initial_state, dtype=float)
+        x0 = model.uniform_state(x0) if x0.ndim == 0 else x0
+        if x0.shape != (model.n_states,):
+            raise ConfigError(f"day {date}: initial state has shape {x0.shape}; the zone model has "
+                              f"{model.n_states} states ({', '.join(model.state_names)})")
+        if not (np.isfinite(outdoor).all() and np.isfinite(price).all() and np.isfinite(x0).all()):
+            raise ConfigError(f"day {date}: non-finite input")
         h = self._highs
-        eps = self.params.zone.inertia
-        rhs = (1.0 - eps) * outdoor
-        h.changeColsCost(n, self._p_cols, price)
-        h.changeRowsBounds(n, self._dyn_rows, rhs, rhs)
-        t0 = np.array([initial_temp_c], dtype=float)
-        h.changeColsBounds(1, self._t0_col, t0, t0)
+        rhs = (outdoor[:, None] * model.e[:, 0][None, :]).ravel()
+        h.changeColsCost(n, self._p_cols, price * model.step_h)
+        h.changeRowsBounds(self._dyn_rows.size, self._dyn_rows, rhs, rhs)
+        h.changeColsBounds(model.n_states, self._x0_cols, x0, x0)
         start = time.perf_counter()
         h.run()
         elapsed = time.perf_counter() - start
@@ -309,88 +347,70 @@ class DayOptimizer:
             raise SolverError(f"day {date}: HiGHS ended with status {status.value} "
                               f"({h.modelStatusToString(h.getModelStatus())}) for the {self.formulation.upper()}")
         values = np.asarray(h.getSolution().col_value)
-        power = values[: n].copy()
-        temps = values[n: 2 * n + 1].copy()
-        cost = float(power @ price)
-        counted = temps[self._counted]
-        discomfort = float(compute_discomfort_k(counted, self.params.comfort).sum())
-        offset = 0.0
-        if self._initial_counted:
-            initial_tdc = float(compute_discomfort_k(initial_temp_c, self.params.comfort))
-            discomfort += initial_tdc
-            if self.formulation == "lp":  # the LP leaves the constant TDC of the fixed T[1] out of its model
-                offset = self.params.alpha_cents_per_kh * initial_tdc
-        solver_objective = float(h.getInfo().objective_function_value) + offset
+        power = values[:n].copy()
+        state = values[self._x].copy()
+        temps = model.indoor_temp_c(state)
+        parts = compute_objective(power, price, temps, self.params)
+        start_kh = float(compute_start_discomfort_kh(temps[0], self.params))
+        solver_objective = float(h.getInfo().objective_function_value)
+        if self.formulation == "milp" and self._initial_counted:  # the paper's MILP holds slot 1's constant TDC
+            solver_objective -= self.params.alpha_cents_per_kh * start_kh
         return Schedule(
-            power_kw=power, indoor_temp_c=temps, cost_cents=cost, discomfort_kh=discomfort,
-            objective_cents=cost + self.params.alpha_cents_per_kh * discomfort,
-            solver_objective_cents=solver_objective, status=status, solve_time_s=elapsed,
-            formulation=self.formulation, date=date, price_cents_per_kwh=price, outdoor_temp_c=outdoor)
+            power_kw=power, state=state, indoor_temp_c=temps, cost_cents=float(parts.cost_cents),
+            discomfort_kh=float(parts.discomfort_kh), objective_cents=float(parts.objective_cents),
+            start_discomfort_kh=start_kh, solver_objective_cents=solver_objective, status=status,
+            solve_time_s=elapsed, formulation=self.formulation, step_h=model.step_h,
+            alpha_cents_per_kh=self.params.alpha_cents_per_kh, date=date, price_cents_per_kwh=price,
+            outdoor_temp_c=outdoor, state_names=model.state_names)
 
-    def solve_day(self, day: Day, initial_temp_c: float | None = None) -> Schedule:
-        """Optimal schedule of a Day; the initial temperature defaults to its outdoor temperature at 00:00 [°C]."""
-        start = day.outdoor_temp_c[0] if initial_temp_c is None else initial_temp_c
-        return self.solve(day.outdoor_temp_c, day.price_cents_per_kwh, float(start), date=day.date)
+    def solve_day(self, day: Day, initial_state=None) -> Schedule:
+        """Optimal schedule of the first ``hours`` of a Day, inputs held over each hour's steps.
 
-
-def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_temp_c, params: Parameters
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Cost, discomfort and objective (MOF_2) of given power, as the optimiser counts them.
-
-    Parameters
-    ----------
-    power_kw, outdoor_temp_c, price_cents_per_kwh : array_like, shape (days, hours) or (hours,)
-        Power [kW], outdoor temperature [°C] and price [cents/kWh] per slot.
-    initial_temp_c : array_like, shape (days,) or scalar
-        T[1] [°C].
-    params : Parameters
-
-    Returns
-    -------
-    cost_cents, discomfort_kh, objective_cents : numpy.ndarray, shape (days,) or scalar
-        Discomfort counts slots 1..hours (paper) or 2..hours+1 (continuous).
-    """
-    temps = simulate_indoor_temp(initial_temp_c, outdoor_temp_c, power_kw, params.zone)
-    counted = temps[..., 1:] if params.horizon.penalises_terminal else temps[..., :-1]
-    discomfort = compute_discomfort_k(counted, params.comfort).sum(axis=-1)
-    cost = (np.asarray(power_kw, dtype=float) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1)
-    return cost, discomfort, cost + params.alpha_cents_per_kh * discomfort
+        The start defaults to every node at the day's outdoor temperature at 00:00 [°C].
+        """
+        outdoor, price = episode_inputs(day, int(round(self.hours)), self.model.step_h)
+        start = day.outdoor_temp_c[0] if initial_state is None else initial_state
+        return self.solve(outdoor, price, start, date=day.date)
 
 
-def solve_day(day: Day, params: Parameters, *, initial_temp_c: float | None = None,
-              formulation: Formulation = "lp") -> Schedule:
+def solve_day(day: Day, params: Parameters, *, initial_state=None, formulation: Formulation = "lp",
+              initial_temp_c: float | None = None) -> Schedule:
     """Optimal schedule of one Day (builds a model; use :class:`DayOptimizer` for many days).
 
     Parameters
     ----------
     day : Day
     params : Parameters
-    initial_temp_c : float, optional
-        T[1] [°C]; by default the day's outdoor temperature at 00:00, as in the paper.
+    initial_state : float or array_like, optional
+        x[1] [°C]; by default every node at the day's outdoor temperature at 00:00, as in the paper.
     formulation : {"lp", "milp"}
+    initial_temp_c : float, optional
+        The same as a uniform ``initial_state`` (the name of earlier versions).
     """
-    return DayOptimizer(params, formulation=formulation, hours=day.hours).solve_day(day, initial_temp_c)
+    start = initial_temp_c if initial_state is None else initial_state
+    return DayOptimizer(params, formulation=formulation).solve_day(day, start)
 
 
 def solve_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation: Formulation = "lp",
-               initial_temp_c: float | None = None) -> list[Schedule]:
+               initial_state=None, initial_temp_c: float | None = None) -> list[Schedule]:
     """Optimal schedules of many days on one reused model.
 
-    The first day starts from ``initial_temp_c`` (default: its outdoor temperature at
-    00:00). In the paper's convention every later day starts from its own outdoor
-    temperature at 00:00; in continuous operation from the previous day's T[25].
+    The first day starts from ``initial_state`` (default: every node at its outdoor
+    temperature at 00:00). In the paper's convention every later day starts from its
+    own outdoor temperature at 00:00; in continuous operation from the previous day's
+    final state.
     """
     days = list(days)
     if not days:
         return []
-    optimizer = DayOptimizer(params, formulation=formulation, hours=days[0].hours)
+    optimizer = DayOptimizer(params, formulation=formulation)
     schedules: list[Schedule] = []
     carry = params.horizon.mode == "continuous"
-    start = initial_temp_c
+    start = initial_temp_c if initial_state is None else initial_state
     for day in days:
         schedule = optimizer.solve_day(day, start)
         start = None
         schedules.append(schedule)
         if carry:
-            start = float(schedule.indoor_temp_c[-1])
+            start = schedule.state[-1]
     return schedules

@@ -1,63 +1,25 @@
-"""Parameter groups (zone, comfort band, discomfort weight, horizon), the paper's preset and TOML files."""
+"""Parameter groups (zone model, comfort band, discomfort weight, horizon), the paper's preset and TOML files."""
 
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import functools
+
 from .errors import ConfigError
+from .model import ZONE_KINDS, LinearZone, SingleZone, TwoNode, ZoneDescription, ZoneModel, _check_number, check_step_h
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
 
 
-def _check_number(owner: str, name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{owner}.{name}={value!r} must be a number")
-    if not math.isfinite(value):
-        raise ConfigError(f"{owner}.{name}={value!r} must be a finite number")
-    return float(value)
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class Zone:
-    """A single heated zone with an inverter heat pump (paper eq. formula_input_temperature).
-
-    Parameters
-    ----------
-    inertia : float
-        eps, the share of the indoor temperature kept from one hour to the next [-], in (0, 1).
-    efficiency : float
-        eta, heat delivered per unit of electric power [-], > 0.
-    conductance_kw_per_k : float
-        A, overall thermal conductance of the envelope [kW/K], > 0.
-    max_power_kw : float
-        Pmax, rated electric power of the heat pump [kW], > 0.
-    """
-
-    inertia: float = 0.7
-    efficiency: float = 2.5
-    conductance_kw_per_k: float = 0.252
-    max_power_kw: float = 15.0
-
-    def __post_init__(self) -> None:
-        eps = _check_number("zone", "inertia", self.inertia)
-        if not 0.0 < eps < 1.0:
-            raise ConfigError(f"zone.inertia={self.inertia!r} is out of range; allowed: 0 < inertia < 1")
-        for name in ("efficiency", "conductance_kw_per_k", "max_power_kw"):
-            value = _check_number("zone", name, getattr(self, name))
-            if value <= 0.0:
-                raise ConfigError(f"zone.{name}={value!r} is out of range; allowed: > 0")
-
-    @property
-    def heating_gain_k_per_kw(self) -> float:
-        """Steady-state indoor temperature rise per kW of electric power, eta/A [K/kW]."""
-        return self.efficiency / self.conductance_kw_per_k
+#: The paper's zone description; the name of earlier versions of hvacil.
+Zone = SingleZone
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -87,17 +49,27 @@ class Horizon:
         ``"continuous"``: T[1] is carried over from the previous day and discomfort
         is summed over slots 2..25, so the end of the day is not free.
     hours : int
-        Number of hourly slots in one optimisation [h].
+        Length of one optimisation and one closed-loop episode, from 00:00 [h].
+    step_h : float
+        Control and model time step [h]; divides an hour (1, 0.5, 0.25, ...). Hourly
+        prices and outdoor temperatures are held over their hour.
     """
 
     mode: HorizonMode = "paper"
     hours: int = 24
+    step_h: float = 1.0
 
     def __post_init__(self) -> None:
         if self.mode not in HORIZON_MODES:
             raise ConfigError(f"horizon.mode={self.mode!r} is not allowed; allowed: {', '.join(HORIZON_MODES)}")
         if isinstance(self.hours, bool) or not isinstance(self.hours, int) or self.hours < 1:
             raise ConfigError(f"horizon.hours={self.hours!r} is out of range; allowed: an integer >= 1")
+        object.__setattr__(self, "step_h", check_step_h(self.step_h))
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps in one optimisation."""
+        return int(round(self.hours / self.step_h))
 
     @property
     def penalises_terminal(self) -> bool:
@@ -111,25 +83,39 @@ class Parameters:
 
     Parameters
     ----------
-    zone : Zone
+    zone : SingleZone, TwoNode or LinearZone
+        The building (see :mod:`hvacil.model`).
     comfort : ComfortBand
     alpha_cents_per_kh : float
         Weight of thermal discomfort in the objective (MOF_2) [cents/(K·h)], >= 0.
     horizon : Horizon
     """
 
-    zone: Zone = field(default_factory=Zone)
+    zone: ZoneDescription = field(default_factory=SingleZone)
     comfort: ComfortBand = field(default_factory=ComfortBand)
     alpha_cents_per_kh: float = 7.2
     horizon: Horizon = field(default_factory=Horizon)
 
     def __post_init__(self) -> None:
-        for name, kind in (("zone", Zone), ("comfort", ComfortBand), ("horizon", Horizon)):
+        for name, kind in (("zone", (SingleZone, TwoNode, LinearZone)), ("comfort", ComfortBand),
+                           ("horizon", Horizon)):
             if not isinstance(getattr(self, name), kind):
-                raise ConfigError(f"parameters.{name} must be a {kind.__name__}, got {getattr(self, name)!r}")
+                allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+                raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
         alpha = _check_number("objective", "alpha_cents_per_kh", self.alpha_cents_per_kh)
         if alpha < 0.0:
             raise ConfigError(f"objective.alpha_cents_per_kh={alpha!r} is out of range; allowed: >= 0")
+        if isinstance(self.zone, LinearZone):
+            _ = self.model  # a user's matrices must be resampleable to the horizon's step
+
+    @property
+    def model(self) -> ZoneModel:
+        """The zone's :class:`~hvacil.model.ZoneModel` on the horizon's step (built once per zone and step)."""
+        return _zone_model(self.zone, self.horizon.step_h)
+
+    @property
+    def steps_per_hour(self) -> int:
+        return int(round(1.0 / self.horizon.step_h))
 
     def replace(self, **changes: Any) -> "Parameters":
         """A copy with some fields changed (validated again)."""
@@ -138,7 +124,7 @@ class Parameters:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """The TOML layout as nested dicts (the inverse of :func:`parameters_from_dict`)."""
         return {
-            "zone": dataclasses.asdict(self.zone),
+            "zone": {"model": self.zone.model, **dataclasses.asdict(self.zone)},
             "comfort": dataclasses.asdict(self.comfort),
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
             "horizon": dataclasses.asdict(self.horizon),
@@ -156,7 +142,7 @@ PAPER_ALPHA_CENTS_PER_F_H = 4.0
 PAPER_COMFORT_F = (66.2, 75.2)
 
 PAPER = Parameters(
-    zone=Zone(
+    zone=SingleZone(
         inertia=0.7,
         efficiency=2.5,
         conductance_kw_per_k=round(per_fahrenheit_to_per_kelvin(PAPER_CONDUCTANCE_KW_PER_F), 12),
@@ -170,10 +156,17 @@ PAPER = Parameters(
     horizon=Horizon(mode="paper", hours=24),
 )
 
-_SECTIONS: dict[str, type] = {"zone": Zone, "comfort": ComfortBand, "horizon": Horizon}
+@functools.lru_cache(maxsize=64)
+def _zone_model(zone: ZoneDescription, step_h: float) -> ZoneModel:
+    return zone.discretise(step_h)
 
 
-def _check_keys(section: str, values: Any, allowed: list[str], where: str) -> None:
+_SECTIONS: dict[str, type] = {"comfort": ComfortBand, "horizon": Horizon}
+#: Keys that may be left out of a TOML file, with the value they then take (older files stay valid).
+_OPTIONAL = {"zone": {"model": "single"}, "horizon": {"step_h": 1.0}}
+
+
+def _check_keys(section: str, values: Any, allowed: list[str], where: str, optional: tuple[str, ...] = ()) -> None:
     """A TOML table must hold exactly the keys ``allowed``: unknown and missing keys are errors."""
     if not isinstance(values, dict):
         raise ConfigError(f"{where}: [{section}] must be a table, got {values!r}")
@@ -181,12 +174,32 @@ def _check_keys(section: str, values: Any, allowed: list[str], where: str) -> No
         if key not in allowed:
             raise ConfigError(f"{where}: unknown key {section}.{key}; allowed: {', '.join(allowed)}")
     for key in allowed:
-        if key not in values:
-            raise ConfigError(f"{where}: missing value {section}.{key}; every key of [{section}] is required")
+        if key not in values and key not in optional:
+            raise ConfigError(f"{where}: missing value {section}.{key}; every key of [{section}] is required"
+                              + (f" except {', '.join(optional)}" if optional else ""))
 
 
 def _build_section(section: str, kind: type, values: Any, where: str) -> Any:
-    _check_keys(section, values, [f.name for f in dataclasses.fields(kind)], where)
+    optional = _OPTIONAL.get(section, {})
+    _check_keys(section, values, [f.name for f in dataclasses.fields(kind)], where, tuple(optional))
+    try:
+        return kind(**values)
+    except (ConfigError, TypeError) as exc:
+        raise ConfigError(f"{where}: [{section}]: {exc}") from None
+
+
+def _build_zone(values: Any, where: str):
+    if not isinstance(values, dict):
+        raise ConfigError(f"{where}: [zone] must be a table, got {values!r}")
+    values = dict(values)
+    kind_name = values.pop("model", "single")
+    if kind_name not in ZONE_KINDS:
+        raise ConfigError(f"{where}: zone.model={kind_name!r} is not allowed; allowed: {', '.join(ZONE_KINDS)}")
+    kind = ZONE_KINDS[kind_name]
+    names = [f.name for f in dataclasses.fields(kind)]
+    optional = tuple(f.name for f in dataclasses.fields(kind)
+                     if kind is LinearZone and f.name in ("step_h",))
+    _check_keys("zone", values, names, where, optional)
     try:
         return kind(**values)
     except ConfigError as exc:
@@ -203,6 +216,7 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
         if key not in data:
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
+    parts["zone"] = _build_zone(data["zone"], where)
     objective = data["objective"]
     _check_keys("objective", objective, ["alpha_cents_per_kh"], where)
     try:
@@ -231,6 +245,14 @@ def to_toml(params: Parameters) -> str:
     for section, values in params.to_dict().items():
         lines.append(f"[{section}]")
         for key, value in values.items():
-            lines.append(f"{key} = {value!r}" if not isinstance(value, str) else f'{key} = "{value}"')
+            lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")
     return "\n".join(lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return repr(value)

@@ -6,9 +6,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .params import Parameters
+from ..objective import compute_cost_cents, compute_objective, controlled_temps
+from ..params import Parameters
 from .simulation import ClosedLoopResult
-from .thermal import compute_discomfort_k, controlled_temps
 
 #: An optimal power at or below this counts as zero for MAPE [kW] (solver round-off is far smaller).
 ZERO_POWER_KW = 1e-6
@@ -46,7 +46,7 @@ class Metrics:
 
 def compute_daily_power_errors(power_kw: np.ndarray, optimal_power_kw: np.ndarray
                                ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Per-day MAE [kW] and MAPE [%] of hourly power (eqs. MAE, MAPE).
+    """Per-day MAE [kW] and MAPE [%] of power per step (eqs. MAE, MAPE; hourly with hourly steps).
 
     MAPE skips hours whose optimal power is zero; a day with no such hour has MAPE NaN.
     Returns (mae per day, mape per day, number of hours skipped).
@@ -62,14 +62,8 @@ def compute_daily_power_errors(power_kw: np.ndarray, optimal_power_kw: np.ndarra
 
 
 def compute_daily_costs(result: ClosedLoopResult) -> np.ndarray:
-    """Energy cost of each day, C_day [cents]."""
-    return (result.power_kw * result.price_cents_per_kwh).sum(axis=1)
-
-
-def compute_daily_objective(result: ClosedLoopResult, params: Parameters) -> np.ndarray:
-    """Cost + alpha*discomfort of each day over the controlled slots [cents]."""
-    discomfort = compute_discomfort_k(controlled_temps(result.indoor_temp_c, params), params.comfort).sum(axis=1)
-    return compute_daily_costs(result) + params.alpha_cents_per_kh * discomfort
+    """Energy cost of each day, C_day [cents] (see :func:`hvacil.objective.compute_cost_cents`)."""
+    return compute_cost_cents(result.power_kw, result.price_cents_per_kwh, result.step_h)
 
 
 def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params: Parameters) -> Metrics:
@@ -82,9 +76,11 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
     cost_error = np.abs(cost - cost_opt)
     positive = cost_opt > ZERO_COST_CENTS
     temps = controlled_temps(result.indoor_temp_c, params)
-    discomfort = float(compute_discomfort_k(temps, params.comfort).sum())
-    objective = float(compute_daily_objective(result, params).sum())
-    objective_opt = float(compute_daily_objective(optimum, params).sum())
+    parts = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params)
+    discomfort = float(parts.discomfort_kh.sum())
+    objective = float(parts.objective_cents.sum())
+    objective_opt = float(compute_objective(optimum.power_kw, optimum.price_cents_per_kwh, optimum.indoor_temp_c,
+                                            params).objective_cents.sum())
     return Metrics(
         hourly_power_mae_kw=float(mae.mean()),
         hourly_power_mape_pct=float(np.nanmean(mape)) if np.isfinite(mape).any() else float("nan"),
@@ -98,7 +94,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         indoor_temp_mean_c=float(temps.mean()),
         indoor_temp_std_c=float(temps.std()),  # eq. deviation: population standard deviation
         discomfort_kh=discomfort,
-        energy_kwh=float(result.power_kw.sum()),
+        energy_kwh=float(result.power_kw.sum() * result.step_h),
         cost_cents=float(cost.sum()),
         objective_cents=objective,
         objective_regret_pct=100.0 * (objective - objective_opt) / objective_opt if objective_opt else float("nan"),

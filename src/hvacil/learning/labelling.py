@@ -13,15 +13,15 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ._version import __version__
-from .datasets import Day, DaySet
-from .errors import DataError
+from .._version import __version__
+from ..data import Day, DaySet, episode_inputs
+from ..errors import DataError
+from ..files import write_atomic
+from ..forecasts import ForecastModel, make_forecasts
+from ..optimize import DayOptimizer, Formulation
+from ..params import Parameters, parameters_from_dict
+from ..progress import progress_bar
 from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast
-from .forecasts import ForecastModel, make_forecasts
-from .files import write_atomic
-from .optimize import DayOptimizer, Formulation
-from .params import Parameters, parameters_from_dict
-from .progress import progress_bar
 
 LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
@@ -37,8 +37,8 @@ class LabelledDataset:
     Attributes
     ----------
     table : pandas.DataFrame
-        One row per (day, hour): ``date``, ``hour``, ``outdoor_temp_c`` [°C],
-        ``indoor_temp_c`` [°C] (the optimum's T at the start of the hour),
+        One row per (day, step): ``date``, ``hour`` (start of the step [h]), ``outdoor_temp_c`` [°C],
+        ``indoor_temp_c`` [°C] (the optimum's T at the start of the step),
         ``price_cents_per_kwh`` [cents/kWh], and the label ``power_kw`` [kW].
     params : Parameters
         What the optimiser was given.
@@ -125,7 +125,7 @@ def _label_chunk(args) -> list[dict]:
     for date, outdoor, price, start in chunk:
         schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date)
         if chained:
-            carried = float(schedule.indoor_temp_c[-1])
+            carried = schedule.state[-1]
         out.append({"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1]})
     return out
 
@@ -147,10 +147,10 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     progress : bool
         Show a progress bar on standard error.
     initial_temp_c : sequence of float, optional
-        T[1] of each day [°C]; by default its outdoor temperature at 00:00 (the paper).
-        In continuous operation only the first day's is used: each later day starts
-        from the previous day's optimal T[25], so the days are solved in one chain
-        (one worker).
+        T[1] of each day [°C] (every node of the zone at it); by default its outdoor
+        temperature at 00:00 (the paper). In continuous operation only the first
+        day's is used: each later day starts from the previous day's optimal final
+        state, so the days are solved in one chain (one worker).
     feature_set : {"paper", "prices", "prices+forecast"}
         Which inputs to store besides the label (see :mod:`hvacil.features`).
     forecast : ForecastModel, optional
@@ -172,7 +172,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     if needs_forecast(feature_set) and forecast is None:
         raise DataError(f"feature set {feature_set!r} needs a forecast model")
     chained = params.horizon.mode == "continuous"
-    items = [(d.date, d.outdoor_temp_c, d.price_cents_per_kwh, s) for d, s in zip(days, starts)]
+    horizon = params.horizon
+    items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s) for d, s in zip(days, starts)]
     size = len(items) if chained else CHUNK_DAYS
     chunks = [(params, formulation, items[i:i + size], chained) for i in range(0, len(items), size)]
     results: list[dict] = []
@@ -188,43 +189,50 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                 results.extend(part)
                 bar.update(len(part))
     table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
-                            power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed)
+                            power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed,
+                            params=params)
     return LabelledDataset(table, params, formulation, feature_set)
 
 
 def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.ndarray, power_kw: np.ndarray,
-                    forecast: ForecastModel | None = None, seed: int = 0) -> pd.DataFrame:
-    """Rows of every hour of ``days`` given the indoor temperature and the label of each, shape (days, hours).
+                    params: Parameters, forecast: ForecastModel | None = None, seed: int = 0) -> pd.DataFrame:
+    """Rows of every step of ``days`` given the indoor temperature and the label of each, shape (days, steps).
 
-    Forecast features, if the set has them, are drawn for day ``i`` with
-    ``numpy.random.default_rng([seed, i])``, the seeding of closed-loop simulation.
+    Forecast features, if the set has them, are drawn hourly for day ``i`` with
+    ``numpy.random.default_rng([seed, i])``, the seeding of closed-loop simulation,
+    and held over each hour's steps.
     """
     days = list(days)
-    outdoor = np.stack([d.outdoor_temp_c for d in days])
-    forecasts = make_forecasts(forecast, outdoor, seed) if needs_forecast(feature_set) else None
-    hours = days[0].hours
+    horizon = params.horizon
+    inputs = [episode_inputs(d, horizon.hours, horizon.step_h) for d in days]
+    outdoor = np.stack([i[0] for i in inputs])
+    forecasts = None
+    if needs_forecast(feature_set):
+        hourly = make_forecasts(forecast, np.stack([d.outdoor_temp_c for d in days]), seed)[:, :horizon.hours]
+        forecasts = np.repeat(hourly, params.steps_per_hour, axis=1)
+    steps = outdoor.shape[1]
     return build_feature_table(
-        feature_set, dates=[d.date for d in days], hours=np.tile(np.arange(hours), (len(days), 1)),
+        feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
-        day_price_cents_per_kwh=np.stack([d.price_cents_per_kwh for d in days]), day_forecast_c=forecasts,
-        power_kw=np.asarray(power_kw))
+        day_price_cents_per_kwh=np.stack([i[1] for i in inputs]), day_forecast_c=forecasts,
+        power_kw=np.asarray(power_kw), step_h=horizon.step_h)
 
 
-def build_feature_table(feature_set: str, *, dates, hours: np.ndarray, outdoor_temp_c: np.ndarray,
+def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_temp_c: np.ndarray,
                         indoor_temp_c: np.ndarray, day_price_cents_per_kwh: np.ndarray,
-                        day_forecast_c: np.ndarray | None, power_kw: np.ndarray) -> pd.DataFrame:
+                        day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0
+                        ) -> pd.DataFrame:
     """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
 
-    ``hours`` gives the hour of each slot (slots may be fewer than 24 per day).
+    ``steps`` gives the step of the day of each slot (slots may be fewer than a day's steps).
     """
-    n_days, slots = hours.shape
+    n_days, slots = steps.shape
     row_day = np.repeat(np.arange(n_days), slots)
-    hour = hours.ravel().astype(int)
-    x = build_features(feature_set, hour, outdoor_temp_c[row_day, hour], indoor_temp_c.ravel(),
+    step = steps.ravel().astype(int)
+    x = build_features(feature_set, step, outdoor_temp_c[row_day, step], indoor_temp_c.ravel(),
                        day_price_cents_per_kwh[row_day],
-                       None if day_forecast_c is None else day_forecast_c[row_day])
+                       None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h)
     table = pd.DataFrame(x, columns=feature_names(feature_set))  # "hour" is always one of the features
     table.insert(0, "date", np.repeat(list(dates), slots))
     table[LABEL] = power_kw.ravel()
     return table
-

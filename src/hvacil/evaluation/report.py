@@ -8,13 +8,13 @@ from typing import Mapping
 import numpy as np
 import pandas as pd
 
-from .datasets import DaySet
-from .files import write_atomic
+from ..data import DaySet
+from ..files import write_atomic
+from ..objective import controlled_temps
+from ..params import Parameters
+from ..units import celsius_to_fahrenheit
 from .metrics import Metrics, compute_daily_costs, compute_daily_power_errors
-from .params import Parameters
 from .simulation import ClosedLoopResult
-from .thermal import controlled_temps
-from .units import celsius_to_fahrenheit
 
 #: The paper's Section V results (Jan-Mar 2016): method -> metric -> value.
 PAPER_RESULTS = {

@@ -1,8 +1,8 @@
 import pytest
 
 from hvacil import PAPER, load_default_test_days, load_default_train_days
-from hvacil.experiment import FORECAST_MILP, IMITATION, run_reproduce
-from hvacil.policy import TrainingSettings
+from hvacil.experiments.reproduce import FORECAST_MILP, IMITATION, run_reproduce
+from hvacil.learning.network import TrainingSettings
 
 
 @pytest.mark.slow

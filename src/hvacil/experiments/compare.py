@@ -9,18 +9,21 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from ._version import __version__
-from .controllers import Controller, ImitationController, MPCController, PlanController, forecast_milp_controller
-from .dagger import run_dagger
-from .dataset import label_days
-from .datasets import DaySet
-from .experiment import Evaluation, evaluate_controllers, train_policy
-from .files import write_json_atomic, write_text_atomic
-from .forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
-from .policy import TrainingSettings
-from .report import pyplot, save_figure
-from .rules import GreedyController, HysteresisThermostat, SafetyLayer
-from .scenarios import Scenario
+from .._version import __version__
+from ..control.base import Controller
+from ..control.imitation import ImitationController
+from ..control.planning import MPCController, PlanController, forecast_milp_controller
+from ..control.rules import GreedyController, HysteresisThermostat
+from ..control.safety import SafetyLayer
+from ..data import DaySet
+from ..evaluation.report import pyplot, save_figure
+from ..files import write_json_atomic, write_text_atomic
+from ..forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
+from ..learning.dagger import run_dagger
+from ..learning.labelling import label_days
+from ..learning.network import TrainingSettings
+from .reproduce import Evaluation, evaluate_controllers, train_policy
+from .scenario import Scenario
 
 IMITATION_PAPER = "imitation (paper inputs)"
 IMITATION_DAGGER = "imitation (+prices, DAgger)"
@@ -88,7 +91,9 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     share = float(np.mean(np.abs(greedy - optimum) < 1e-6))
     wall = time.perf_counter() - start
     log(f"[{scenario.name}] done in {wall:.0f} s")
-    return ScenarioOutcome(scenario, evaluation, dagger.history, best, safe.acted, safe.steps, share, wall)
+    acted = evaluation.results[IMITATION_SAFE].info["safety_acted"]
+    return ScenarioOutcome(scenario, evaluation, dagger.history, best, int(np.nansum(acted)), int(acted.size), share,
+                           wall)
 
 
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,

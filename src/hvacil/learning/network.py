@@ -10,12 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from ._version import __version__
+from .._version import __version__
+from ..errors import DataError, ModelMismatchError
+from ..files import write_atomic
+from ..params import Parameters, parameters_from_dict
+from ..progress import progress_bar
 from .features import FEATURE_UNITS, PAPER_FEATURES
-from .errors import DataError, ModelMismatchError
-from .files import write_atomic
-from .params import Parameters, parameters_from_dict
-from .progress import progress_bar
 
 POLICY_FORMAT = "hvacil-policy-1"
 LOSSES = ("mse", "l1", "huber")

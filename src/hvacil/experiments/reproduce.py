@@ -9,20 +9,23 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 
-from ._version import __version__
-from .controllers import Controller, ImitationController, forecast_milp_controller, reference_controller
-from .dataset import LabelledDataset, label_days
-from .datasets import DaySet
-from .files import write_json_atomic, write_text_atomic
-from .forecasts import ForecastModel, GaussianForecastError, make_forecasts
-from .metrics import Metrics, compute_metrics
-from .params import Parameters
-from .policy import MLPPolicy, TrainingSettings
-from .report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes, format_paper_table,
+from .._version import __version__
+from ..control.base import Controller
+from ..control.imitation import ImitationController
+from ..control.planning import forecast_milp_controller, reference_controller
+from ..data import DaySet
+from ..evaluation.metrics import Metrics, compute_metrics
+from ..evaluation.report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes,
+                                 format_paper_table,
                      plot_daily_errors, plot_forecast, plot_indoor_temperatures, plot_outdoor_temperatures,
                      plot_prices)
-from .simulation import ClosedLoopResult, simulate_controller
-from .sweep import AlphaSweepResult, run_alpha_sweep
+from ..evaluation.simulation import ClosedLoopResult, simulate_controller
+from ..files import write_json_atomic, write_text_atomic
+from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
+from ..learning.labelling import LabelledDataset, label_days
+from ..learning.network import MLPPolicy, TrainingSettings
+from ..params import Parameters
+from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
 
 IMITATION = "imitation learning"
 FORECAST_MILP = "forecast-based MILP"

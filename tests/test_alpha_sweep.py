@@ -1,7 +1,7 @@
 import pytest
 
 from hvacil.params import PAPER
-from hvacil.sweep import run_alpha_sweep
+from hvacil.experiments.alpha_sweep import run_alpha_sweep
 
 
 def test_alpha_sweep_monotone_in_comfort(test_days):

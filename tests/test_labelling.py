@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from hvacil.dataset import label_days, read_labelled_dataset
-from hvacil.features import PAPER_FEATURES
+from hvacil.learning.labelling import label_days, read_labelled_dataset
+from hvacil.learning.features import PAPER_FEATURES
 from hvacil.errors import DataError
 from hvacil.optimize import solve_day
 from hvacil.params import PAPER

@@ -3,7 +3,7 @@ import pytest
 
 from hvacil.errors import ConfigError
 from hvacil.params import PAPER, to_toml
-from hvacil.scenarios import PriceModel, packaged_scenarios, read_scenario
+from hvacil.experiments.scenario import PriceModel, packaged_scenarios, read_scenario
 
 
 def test_packaged_scenarios_load():

@@ -8,11 +8,11 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from .datasets import DaySet
-from .optimize import Formulation, solve_days
-from .params import Parameters
-from .thermal import compute_discomfort_k, controlled_temps
-from .units import per_fahrenheit_to_per_kelvin
+from ..data import DaySet
+from ..objective import compute_objective, controlled_temps
+from ..optimize import Formulation, solve_days
+from ..params import Parameters
+from ..units import per_fahrenheit_to_per_kelvin
 
 #: The paper's alpha values [cents/(°F·h)].
 PAPER_ALPHAS_CENTS_PER_F_H = (1.0, 2.0, 3.0, 4.0, 5.0)
@@ -60,15 +60,18 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
         alpha_k = per_fahrenheit_to_per_kelvin(alpha_f)
         # solve_days chains the days in continuous operation, as that convention means.
         schedules = solve_days(days, params.replace(alpha_cents_per_kh=alpha_k), formulation=formulation)
-        controlled = controlled_temps(np.stack([s.indoor_temp_c for s in schedules]), params)
+        temps = np.stack([s.indoor_temp_c for s in schedules])
+        controlled = controlled_temps(temps, params)
+        parts = compute_objective(np.stack([s.power_kw for s in schedules]),
+                                  np.stack([s.price_cents_per_kwh for s in schedules]), temps, params)
         paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan))
         rows.append({
             "alpha_cents_per_f_h": float(alpha_f),
             "alpha_cents_per_kh": alpha_k,
             "indoor_temp_min_c": float(controlled.min()),
             "indoor_temp_max_c": float(controlled.max()),
-            "energy_cost_cents": float(sum(s.cost_cents for s in schedules)),
-            "discomfort_kh": float(compute_discomfort_k(controlled, params.comfort).sum()),
+            "energy_cost_cents": float(parts.cost_cents.sum()),
+            "discomfort_kh": float(parts.discomfort_kh.sum()),
             "paper_indoor_temp_min_c": paper[0],
             "paper_indoor_temp_max_c": paper[1],
             "paper_energy_cost_cents": paper[2],

@@ -3,19 +3,19 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hvacil.controllers import (ImitationController, Observation,
+from hvacil.control import (ImitationController, Observation,
                                 PlanController, forecast_milp_controller)
 from hvacil.forecasts import GaussianForecastError, PerfectForecast
-from hvacil.datasets import Day
+from hvacil.data import Day
 from hvacil.errors import DataError
 from hvacil.params import PAPER
-from hvacil.policy import MLPPolicy, TrainingSettings
-from hvacil.simulation import simulate_controller
+from hvacil.learning.network import MLPPolicy, TrainingSettings
+from hvacil.evaluation.simulation import simulate_controller
 
 
 @pytest.fixture(scope="module")
 def tiny_policy(train_days):
-    from hvacil.dataset import label_days
+    from hvacil.learning.labelling import label_days
 
     data = label_days(train_days[:40], PAPER, progress=False)
     return MLPPolicy(settings=TrainingSettings(max_epochs=30, patience=10)).fit(
@@ -79,7 +79,9 @@ def test_observations_hold_only_the_present(test_days):
     assert [o.hour for o in observations] == list(range(24))
     assert [o.outdoor_temp_c for o in observations] == list(day.outdoor_temp_c)
     assert [f.name for f in dataclasses.fields(Observation)] == [
-        "hour", "indoor_temp_c", "outdoor_temp_c", "price_cents_per_kwh"]
+        "hour", "indoor_temp_c", "outdoor_temp_c", "price_cents_per_kwh", "step", "state"]
+    # The state is the present one: the indoor temperature is C x of it.
+    assert all(o.state[0] == o.indoor_temp_c for o in observations)
 
 
 def test_gaussian_forecast_error_has_the_papers_statistics():
@@ -102,14 +104,14 @@ def test_forecasts_are_seeded_per_day(test_days):
 
 def test_plan_controller_needs_a_forecast():
     controller = PlanController(PAPER, PerfectForecast())
-    from hvacil.controllers import DayContext
+    from hvacil.control import DayContext
 
     with pytest.raises(DataError, match=r"no forecast in the day context"):
         controller.reset(DayContext(date=None, price_cents_per_kwh=np.ones(24), initial_indoor_temp_c=0.0))
 
 
 def test_mpc_with_a_perfect_forecast_follows_the_optimum(test_days):
-    from hvacil.controllers import MPCController, optimum_controller
+    from hvacil.control import MPCController, optimum_controller
 
     days = test_days[:5]
     mpc = simulate_controller(MPCController(PAPER, PerfectForecast()), days, PAPER)
@@ -118,7 +120,7 @@ def test_mpc_with_a_perfect_forecast_follows_the_optimum(test_days):
 
 
 def test_mpc_does_not_look_at_the_real_future(test_days):
-    from hvacil.controllers import MPCController
+    from hvacil.control import MPCController
 
     forecast = FixedForecast(np.linspace(-5, 5, 24))
     rng = np.random.default_rng(4)
@@ -131,7 +133,7 @@ def test_mpc_does_not_look_at_the_real_future(test_days):
 
 
 def test_imitation_on_later_prices_does_not_look_at_the_real_future(train_days, test_days):
-    from hvacil.dataset import label_days
+    from hvacil.learning.labelling import label_days
 
     data = label_days(train_days[:10], PAPER, progress=False, feature_set="prices")
     policy = MLPPolicy(settings=TrainingSettings(max_epochs=5, patience=5),
@@ -145,8 +147,12 @@ def test_imitation_on_later_prices_does_not_look_at_the_real_future(train_days, 
 
 
 def test_period_optimum_is_no_worse_than_day_by_day_planning(test_days):
-    from hvacil.controllers import PeriodOptimumController, optimum_controller
-    from hvacil.metrics import compute_daily_objective
+    from hvacil.control import PeriodOptimumController, optimum_controller
+    from hvacil.objective import compute_objective
+
+    def compute_daily_objective(result, params):
+        return compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c,
+                                 params).objective_cents
     from hvacil.params import Horizon
 
     params = PAPER.replace(horizon=Horizon(mode="continuous"))
@@ -159,7 +165,7 @@ def test_period_optimum_is_no_worse_than_day_by_day_planning(test_days):
 
 @pytest.mark.parametrize("make", ["greedy", "thermostat", "safety"])
 def test_rule_controllers_do_not_look_at_the_real_future(make, tiny_policy, test_days):
-    from hvacil.rules import GreedyController, HysteresisThermostat, SafetyLayer
+    from hvacil.control import GreedyController, HysteresisThermostat, SafetyLayer
 
     build = {"greedy": lambda: GreedyController(PAPER), "thermostat": lambda: HysteresisThermostat(PAPER),
              "safety": lambda: SafetyLayer(ImitationController(tiny_policy), PAPER)}[make]

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hvacil.datasets import (build_days, load_default_days, packaged_path, read_kaggle_temperature, read_price_csv,
+from hvacil.data import (build_days, load_default_days, packaged_path, read_kaggle_temperature, read_price_csv,
                              read_temperature_csv, read_temperature_file)
 from hvacil.errors import DataError
 
@@ -226,7 +226,7 @@ def test_load_default_days_finds_a_packaged_date():
 
 
 def test_packaged_period_spans_both_files_and_pairings():
-    from hvacil.datasets import load_packaged_days
+    from hvacil.data import load_packaged_days
 
     days = load_packaged_days("2016-12-30", "2017-01-02")
     assert [d.date.isoformat() for d in days] == ["2016-12-30", "2016-12-31", "2017-01-01", "2017-01-02"]

@@ -3,7 +3,7 @@ import pytest
 
 from hvacil.errors import DataError, ModelMismatchError
 from hvacil.params import PAPER, Zone
-from hvacil.policy import MLPPolicy, TrainingSettings, load_policy
+from hvacil.learning.network import MLPPolicy, TrainingSettings, load_policy
 
 
 @pytest.fixture(scope="module")
@@ -95,7 +95,7 @@ def test_a_saved_policy_runs_without_torch(tmp_path, small_policy):
     script = (
         "import sys; sys.modules['torch'] = None\n"  # any 'import torch' now fails
         "import numpy as np\n"
-        "from hvacil.policy import load_policy\n"
+        "from hvacil.learning.network import load_policy\n"
         f"p = load_policy({str(path)!r})\n"
         f"print(repr(p.predict(np.load({str(tmp_path / 'x.npy')!r})).tolist()))\n"
     )

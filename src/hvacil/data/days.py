@@ -1,4 +1,4 @@
-"""Real hourly data in (Kaggle temperatures, long temperature CSVs, day-ahead prices) and out as Days."""
+"""Days: hourly series cut into 00:00-24:00 EST days, paired with price days; the packaged scenario's days."""
 
 from __future__ import annotations
 
@@ -7,59 +7,18 @@ import functools
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Iterable, Literal, Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
 
-from .errors import DataError
-from .units import kelvin_to_celsius, usd_per_mwh_to_cents_per_kwh
+from ..errors import ConfigError, DataError
+from .readers import (PACKAGED_FILES, HourlySeries, OnIncomplete, read_kaggle_temperature, read_price_csv,
+                      read_temperature_csv)
 
-OnIncomplete = Literal["raise", "drop"]
 HOURS_PER_DAY = 24
 #: Day-ahead prices and daily episodes run on Eastern Standard Time all year (UTC-5, no DST).
 EST = dt.timezone(dt.timedelta(hours=-5), "EST")
-
-# Plausible ranges, used to catch unit mix-ups. Outdoor air on Earth stays within
-# about -90..+57 °C; a Kelvin reading is then 183..330 K. Day-ahead LMPs in US
-# markets are capped at a few thousand $/MWh and rarely fall below -500 $/MWh.
-TEMP_C_RANGE = (-90.0, 60.0)
-TEMP_K_RANGE = (180.0, 335.0)
-PRICE_USD_PER_MWH_RANGE = (-1000.0, 10000.0)
-#: A year of real $/MWh prices has a median far above 1; $/kWh prices have one far below.
-PRICE_MEDIAN_FLOOR_USD_PER_MWH = 1.0
-
-PACKAGED_FILES = {
-    "kaggle": "kaggle_temperature_2016-12_2017-11.csv",
-    "detroit_2010": "detroit_temperature_hourly_2010.csv",
-    "prices": "michigan_dayahead_price_hourly.csv",
-}
-
-
-@dataclass(frozen=True, slots=True)
-class HourlySeries:
-    """One hourly quantity read from a file.
-
-    Attributes
-    ----------
-    values : pandas.Series
-        Indexed by UTC timestamps (hour starts), strictly increasing; NaN marks a
-        value missing in the file (kept only when the reader was asked to).
-    quantity : str
-        Column name with its unit, ``outdoor_temp_c`` or ``price_cents_per_kwh``.
-    source : str
-        Where it came from (file and column).
-    """
-
-    values: pd.Series
-    quantity: str
-    source: str
-
-    @property
-    def n_missing(self) -> int:
-        """Number of hours whose value was empty in the file."""
-        return int(self.values.isna().sum())
-
 
 @dataclass(frozen=True, slots=True)
 class Day:
@@ -166,175 +125,35 @@ class DaySet:
         })
 
 
-# --------------------------------------------------------------------------- readers
-
-def _read_table(path: Path) -> pd.DataFrame:
-    try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: not a readable CSV file: {exc}") from None
-    except pd.errors.EmptyDataError:
-        raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None
+def hold_hourly(values, step_h: float) -> np.ndarray:
+    """Hourly values held over every step of their hour, along the last axis (step_h divides an hour)."""
+    return np.repeat(np.asarray(values, dtype=float), int(round(1.0 / step_h)), axis=-1)
 
 
-def _line(row: int) -> int:
-    """File line number of data row ``row`` (line 1 is the header)."""
-    return int(row) + 2
+def episode_inputs(day: Day, hours: int, step_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Outdoor temperature [°C] and price [cents/kWh] per step of the first ``hours`` of ``day``.
 
-
-def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc: bool) -> pd.DatetimeIndex:
-    """Parse timestamps; ``naive_utc`` means the file writes UTC without an offset (Kaggle)."""
-    if naive_utc:
-        parsed = pd.to_datetime(text, format="%Y-%m-%d %H:%M:%S", errors="coerce")
-        bad = parsed.isna().to_numpy()
-        allowed = "YYYY-MM-DD HH:MM:SS (UTC, no offset)"
-    else:
-        has_offset = text.str.contains(r"(?:[+-]\d{2}:?\d{2}|Z)$", regex=True)
-        parsed = pd.to_datetime(text.where(has_offset), format="ISO8601", utc=True, errors="coerce")
-        bad = parsed.isna().to_numpy()
-        allowed = "ISO 8601 with an explicit UTC offset, e.g. 2019-01-01T00:00:00-05:00"
-    if bad.any():
-        row = int(np.flatnonzero(bad)[0])
-        raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {text.iloc[row]!r}; "
-            f"allowed: {allowed}")
-    index = pd.DatetimeIndex(parsed)
-    if naive_utc:
-        index = index.tz_localize("UTC")
-    else:
-        index = index.tz_convert("UTC")
-    off_hour = (index.minute != 0) | (index.second != 0) | (index.microsecond != 0)
-    if off_hour.any():
-        row = int(np.flatnonzero(off_hour)[0])
-        raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is not on the hour; "
-            "allowed: hourly timestamps (minutes and seconds 0)")
-    ns = index.asi8
-    step = np.diff(ns)
-    if (step <= 0).any():
-        row = int(np.flatnonzero(step <= 0)[0]) + 1
-        earlier = int(np.flatnonzero(ns[:row] == ns[row])[0]) if (ns[:row] == ns[row]).any() else None
-        if earlier is not None:
-            raise DataError(
-                f"{path}, line {_line(row)}, field {field_name}: duplicate timestamp {text.iloc[row]!r} "
-                f"(first at line {_line(earlier)}); allowed: each hour once")
-        raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is earlier than the "
-            f"line before ({text.iloc[row - 1]!r}); allowed: increasing timestamps")
-    return index
-
-
-def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing: bool,
-                  valid: tuple[float, float], unit: str, hint: str) -> np.ndarray:
-    stripped = text.str.strip()
-    missing = (stripped == "") | stripped.str.lower().isin(["nan", "na", "null"])
-    values = pd.to_numeric(stripped.where(~missing), errors="coerce").to_numpy(dtype=float)
-    unparsable = np.isnan(values) & ~missing.to_numpy()
-    unparsable |= np.isinf(values)
-    if unparsable.any():
-        row = int(np.flatnonzero(unparsable)[0])
-        raise DataError(f"{path}, line {_line(row)}, field {field_name}: unparsable number {text.iloc[row]!r}; "
-                        f"allowed: a decimal number in {unit}")
-    if missing.any() and not allow_missing:
-        rows = np.flatnonzero(missing.to_numpy())
-        raise DataError(
-            f"{path}, line {_line(rows[0])}, field {field_name}: missing value ({len(rows)} missing in all); "
-            "allowed: a number in every hour, or on_incomplete='drop' (--drop-incomplete) to drop the days "
-            "that contain missing values")
-    lo, hi = valid
-    out = (values < lo) | (values > hi)
-    if out.any():
-        row = int(np.flatnonzero(out)[0])
-        raise DataError(f"{path}, line {_line(row)}, field {field_name}: implausible value {text.iloc[row]!r}; "
-                        f"allowed: {lo:g} to {hi:g} {unit}{hint}")
-    return values
-
-
-def _check_columns(path: Path, table: pd.DataFrame, required: Sequence[str]) -> None:
-    missing = [c for c in required if c not in table.columns]
-    if missing:
-        raise DataError(f"{path}, line 1: missing column(s) {', '.join(missing)}; "
-                        f"found: {', '.join(map(str, table.columns))}")
-
-
-def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incomplete: OnIncomplete = "raise"
-                            ) -> HourlySeries:
-    """Read one city of Kaggle's ``temperature.csv`` ("Historical Hourly Weather Data 2012-2017").
-
-    Parameters
-    ----------
-    path : str or Path
-        The Kaggle file or a file in its layout: header ``datetime,<city>,...``,
-        timestamps ``YYYY-MM-DD HH:MM:SS`` in UTC, values in Kelvin [K].
-    city : str
-        Column to read.
-    on_incomplete : {"raise", "drop"}
-        An empty value is an error with ``"raise"``; with ``"drop"`` it is kept as
-        missing and :func:`build_days` drops (and reports) the days it falls in.
-
-    Returns
-    -------
-    HourlySeries
-        ``outdoor_temp_c`` [°C].
+    Raises
+    ------
+    ConfigError
+        If the horizon is longer than the day (join consecutive days with :func:`join_days`).
     """
-    path = Path(path)
-    table = _read_table(path)
-    _check_columns(path, table, ["datetime"])
-    if city not in table.columns:
-        cities = [c for c in table.columns if c != "datetime"]
-        raise DataError(f"{path}, line 1: no column for city {city!r}; allowed: {', '.join(cities)}")
-    index = _parse_timestamps(path, table["datetime"], "datetime", naive_utc=True)
-    kelvin = _parse_values(path, table[city], city, allow_missing=on_incomplete == "drop", valid=TEMP_K_RANGE,
-                           unit="K", hint=" (Kaggle temperatures are in Kelvin; is this column in °C?)")
-    return HourlySeries(pd.Series(kelvin_to_celsius(kelvin), index=index, name="outdoor_temp_c"),
-                        "outdoor_temp_c", f"{path} [{city}]")
+    if hours > day.hours:
+        raise ConfigError(f"horizon.hours={hours} is longer than day {day.date} ({day.hours} h); an episode "
+                          "longer than a day needs consecutive days joined (hvacil.data.join_days)")
+    return hold_hourly(day.outdoor_temp_c[:hours], step_h), hold_hourly(day.price_cents_per_kwh[:hours], step_h)
 
 
-def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
-    """Read a long CSV ``timestamp,outdoor_temp_c`` (ISO 8601 with offsets; °C).
-
-    Parameters
-    ----------
-    path : str or Path
-        File with columns ``timestamp`` and ``outdoor_temp_c`` [°C].
-    on_incomplete : {"raise", "drop"}
-        As in :func:`read_kaggle_temperature`.
-    """
-    path = Path(path)
-    table = _read_table(path)
-    _check_columns(path, table, ["timestamp", "outdoor_temp_c"])
-    index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
-    values = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=on_incomplete == "drop",
-                           valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
-    return HourlySeries(pd.Series(values, index=index, name="outdoor_temp_c"), "outdoor_temp_c", str(path))
-
-
-def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
-    """Read day-ahead prices ``timestamp,price_usd_per_mwh`` and convert them to [cents/kWh].
-
-    Parameters
-    ----------
-    path : str or Path
-        File with columns ``timestamp`` (ISO 8601 with offsets, hour beginning) and
-        ``price_usd_per_mwh`` [$/MWh].
-    on_incomplete : {"raise", "drop"}
-        As in :func:`read_kaggle_temperature`.
-    """
-    path = Path(path)
-    table = _read_table(path)
-    _check_columns(path, table, ["timestamp", "price_usd_per_mwh"])
-    index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
-    usd = _parse_values(path, table["price_usd_per_mwh"], "price_usd_per_mwh", allow_missing=on_incomplete == "drop",
-                        valid=PRICE_USD_PER_MWH_RANGE, unit="$/MWh", hint="")
-    median = float(np.nanmedian(np.abs(usd))) if np.isfinite(usd).any() else 0.0
-    if median < PRICE_MEDIAN_FLOOR_USD_PER_MWH:
-        raise DataError(
-            f"{path}, field price_usd_per_mwh: median |price| is {median:g} $/MWh; allowed: a median of at least "
-            f"{PRICE_MEDIAN_FLOOR_USD_PER_MWH:g} $/MWh (prices this small look like $/kWh: multiply by 1000)")
-    return HourlySeries(pd.Series(usd_per_mwh_to_cents_per_kwh(usd), index=index, name="price_cents_per_kwh"),
-                        "price_cents_per_kwh", str(path))
+def join_days(days: Sequence[Day]) -> Day:
+    """Consecutive days as one long Day (dated by the first), for horizons beyond 24 h."""
+    days = list(days)
+    for before, after in zip(days, days[1:]):
+        if after.date != before.date + dt.timedelta(days=1):
+            raise DataError(f"days {before.date} and {after.date} are not consecutive; a horizon beyond one day "
+                            "needs every day in between")
+    return Day(date=days[0].date, outdoor_temp_c=np.concatenate([d.outdoor_temp_c for d in days]),
+               price_cents_per_kwh=np.concatenate([d.price_cents_per_kwh for d in days]),
+               price_date=days[0].price_date)
 
 
 # --------------------------------------------------------------------------- days
@@ -446,29 +265,6 @@ def _as_date(value: dt.date | str | None, name: str) -> dt.date | None:
         return dt.date.fromisoformat(str(value))
     except ValueError:
         raise DataError(f"{name}={value!r} is not a date; allowed: YYYY-MM-DD") from None
-
-
-def read_temperature_file(path: str | Path, city: str | None = None, *,
-                          on_incomplete: OnIncomplete = "raise") -> HourlySeries:
-    """Read outdoor temperatures in either supported layout, told apart by the header.
-
-    A header starting with ``datetime`` is Kaggle's layout (Kelvin, UTC; ``city``
-    defaults to Detroit); a header ``timestamp,outdoor_temp_c`` is the long layout.
-    """
-    path = Path(path)
-    try:
-        with open(path, encoding="utf-8") as handle:
-            header = handle.readline().strip().split(",")
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: cannot read: {exc}") from None
-    if header and header[0].strip() == "datetime":
-        return read_kaggle_temperature(path, city or "Detroit", on_incomplete=on_incomplete)
-    if city is not None:
-        raise DataError(f"{path}, line 1: a city was given but the header is {','.join(header)!r}; "
-                        "allowed with a city: Kaggle's layout 'datetime,<city>,...'")
-    return read_temperature_csv(path, on_incomplete=on_incomplete)
 
 
 # --------------------------------------------------------------------------- packaged data

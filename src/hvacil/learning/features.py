@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ConfigError
+from ..errors import ConfigError
 
 #: The paper's four inputs (Algorithm 1, step 2), in order.
 PAPER_FEATURES: tuple[str, ...] = ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour")
@@ -18,7 +18,7 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "prices+forecast": PAPER_FEATURES + PRICE_AHEAD + FORECAST_AHEAD,
 }
 FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
-                 "hour": "h since 00:00 EST (slot - 1)",
+                 "hour": "h since 00:00 EST (start of the step)",
                  **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD}}
 
 
@@ -42,47 +42,51 @@ def needs_forecast(feature_set: str) -> bool:
     return feature_set == "prices+forecast"
 
 
-def _ahead(day_values: np.ndarray, hour: np.ndarray) -> np.ndarray:
-    # Later hours of the same day; past the day's last hour its last value is repeated,
-    # because a Day holds no later prices or forecasts. Those columns then carry no news.
+def _ahead(day_values: np.ndarray, step: np.ndarray, steps_per_hour: int) -> np.ndarray:
+    # The values 1..23 hours later in the same day; past the day's last step its last value
+    # is repeated, because a Day holds no later prices or forecasts. Those columns then carry no news.
     last = day_values.shape[1] - 1
-    index = np.minimum(hour[:, None] + np.arange(1, AHEAD_HOURS + 1)[None, :], last)
+    index = np.minimum(step[:, None] + steps_per_hour * np.arange(1, AHEAD_HOURS + 1)[None, :], last)
     return np.take_along_axis(day_values, index, axis=1)
 
 
-def build_features(feature_set: str, hour, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
-                   day_forecast_c=None) -> np.ndarray:
+def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
+                   day_forecast_c=None, *, step_h: float = 1.0) -> np.ndarray:
     """Input rows of ``feature_set``.
 
     Parameters
     ----------
     feature_set : str
-    hour : array_like of int, shape (rows,)
-        Hour of the day, 0..23 [h].
+    step : array_like of int, shape (rows,)
+        Step of the day (the hour, 0..23, with hourly steps); the ``hour`` input is
+        ``step * step_h`` [h].
     outdoor_temp_c, indoor_temp_c : array_like, shape (rows,)
         Measured now [°C].
-    day_price_cents_per_kwh : array_like, shape (rows, 24)
-        The day-ahead prices of each row's day [cents/kWh].
-    day_forecast_c : array_like, shape (rows, 24), optional
-        The outdoor forecast of each row's day [°C]; needed by ``prices+forecast``.
+    day_price_cents_per_kwh : array_like, shape (rows, steps)
+        The day-ahead prices per step of each row's day [cents/kWh].
+    day_forecast_c : array_like, shape (rows, steps), optional
+        The outdoor forecast per step of each row's day [°C]; needed by ``prices+forecast``.
+    step_h : float
+        Step length [h].
 
     Returns
     -------
     numpy.ndarray, shape (rows, len(feature_names(feature_set)))
     """
     names = feature_names(feature_set)
-    hour = np.asarray(hour, dtype=int)
+    step = np.asarray(step, dtype=int)
+    per_hour = int(round(1.0 / step_h))
     prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
     columns = [np.asarray(outdoor_temp_c, dtype=float), np.asarray(indoor_temp_c, dtype=float),
-               prices[np.arange(hour.size), hour], hour.astype(float)]
+               prices[np.arange(step.size), step], step * step_h]
     out = np.column_stack(columns)
     if feature_set == "paper":
         return out
-    parts = [out, _ahead(prices, hour)]
+    parts = [out, _ahead(prices, step, per_hour)]
     if needs_forecast(feature_set):
         if day_forecast_c is None:
             raise ConfigError(f"feature set {feature_set!r} needs a forecast")
-        parts.append(_ahead(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), hour))
+        parts.append(_ahead(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), step, per_hour))
     result = np.hstack(parts)
     if result.shape[1] != len(names):  # pragma: no cover - guards the tables above
         raise AssertionError("feature table and builder disagree")

@@ -8,50 +8,56 @@ from typing import Callable
 
 import numpy as np
 
-from .controllers import ImitationController, reference_controller
-from .dataset import LabelledDataset, build_day_table, label_days
-from .datasets import DaySet
+from ..control.imitation import ImitationController
+from ..control.planning import reference_controller
+from ..data import DaySet, episode_inputs
+from ..evaluation.metrics import Metrics, compute_metrics
+from ..evaluation.simulation import simulate_controller
+from ..forecasts import ForecastModel
+from ..optimize import DayOptimizer
+from ..params import Parameters
+from ..progress import progress_bar
 from .features import feature_names
-from .forecasts import ForecastModel
-from .metrics import Metrics, compute_metrics
-from .optimize import DayOptimizer
-from .params import Parameters
-from .policy import MLPPolicy, TrainingSettings
-from .progress import progress_bar
-from .simulation import simulate_controller
+from .labelling import LabelledDataset, build_day_table, label_days
+from .network import MLPPolicy, TrainingSettings
 
 
-def label_visited_states(days: DaySet, visited_temp_c: np.ndarray, params: Parameters, *, feature_set: str = "paper",
+def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parameters, *, feature_set: str = "paper",
                          forecast: ForecastModel | None = None, seed: int = 0, progress: bool = False
                          ) -> LabelledDataset:
-    """Label each visited state (day d, hour h, indoor temperature) with the optimal power from it.
+    """Label each visited state (day d, step k, model state) with the optimal power from it.
 
-    The label is the first hour of the optimum of the rest of day d (hours h..23,
+    The label is the first step of the optimum of the rest of day d (steps k..N-1,
     real outdoor temperatures and prices, the parameters' horizon convention)
-    starting from ``visited_temp_c[d, h]``: what the expert would do there.
+    starting from ``visited_state[d, k]``: what the expert would do there.
 
     Parameters
     ----------
     days : DaySet
-    visited_temp_c : numpy.ndarray, shape (days, hours)
-        Indoor temperature at the start of each hour of a closed-loop run [°C].
+    visited_state : numpy.ndarray, shape (days, steps, n) or (days, steps)
+        Model state (or, for a one-node zone, indoor temperature) at the start of each
+        step of a closed-loop run [°C].
     params : Parameters
     feature_set, forecast, seed
-        As in :func:`hvacil.dataset.label_days`.
+        As in :func:`hvacil.learning.labelling.label_days`.
     """
     days = list(days)
-    hours = days[0].hours
-    optimizers = [DayOptimizer(params, formulation="lp", hours=hours - h) for h in range(hours)]
-    labels = np.empty((len(days), hours))
+    model = params.model
+    visited = np.asarray(visited_state, dtype=float)
+    if visited.ndim == 2:
+        visited = model.uniform_state(visited)
+    steps = params.horizon.steps
+    optimizers = [DayOptimizer(params, formulation="lp", steps=steps - k) for k in range(steps)]
+    labels = np.empty((len(days), steps))
     with progress_bar(total=len(days), desc="labelling visited states", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
-            for h in range(hours):
-                plan = optimizers[h].solve(day.outdoor_temp_c[h:], day.price_cents_per_kwh[h:],
-                                           float(visited_temp_c[d, h]), date=day.date)
-                labels[d, h] = plan.power_kw[0]
+            outdoor, price = episode_inputs(day, params.horizon.hours, params.horizon.step_h)
+            for k in range(steps):
+                plan = optimizers[k].solve(outdoor[k:], price[k:], visited[d, k], date=day.date)
+                labels[d, k] = plan.power_kw[0]
             bar.update(1)
-    table = build_day_table(days, feature_set, indoor_temp_c=visited_temp_c, power_kw=labels, forecast=forecast,
-                            seed=seed)
+    table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,
+                            forecast=forecast, seed=seed, params=params)
     return LabelledDataset(table, params, "lp", feature_set)
 
 
@@ -99,7 +105,7 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         if iteration > 0:
             rollout = simulate_controller(ImitationController(result.policy, forecast=forecast), train, params,
                                           seed=seed)
-            visited = label_visited_states(train, rollout.indoor_temp_c[:, :-1], params, feature_set=feature_set,
+            visited = label_visited_states(train, rollout.state[:, :-1], params, feature_set=feature_set,
                                            forecast=forecast, seed=seed, progress=progress)
             dataset = dataset.concat(visited)
         start = time.perf_counter()

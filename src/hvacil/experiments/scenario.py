@@ -11,9 +11,9 @@ from typing import Any
 
 import numpy as np
 
-from .datasets import DaySet
-from .errors import ConfigError
-from .params import Parameters, parameters_from_dict
+from ..data import DaySet
+from ..errors import ConfigError
+from ..params import Parameters, parameters_from_dict
 
 PRICE_MODELS = ("real", "time-of-use")
 
@@ -102,7 +102,7 @@ def read_scenario(path: str | Path) -> Scenario:
 
 def packaged_scenarios() -> dict[str, Scenario]:
     """The scenarios shipped with hvacil, by name, in file-name order."""
-    folder = resources.files("hvacil") / "scenarios"
+    folder = resources.files("hvacil.experiments") / "scenarios"
     out = {}
     for entry in sorted(folder.iterdir(), key=lambda e: e.name):
         if entry.name.endswith(".toml"):

@@ -1,0 +1,30 @@
+"""Controllers behind one interface (``base``): learned, planning (MPC, plans, optimum), rules, safety layer.
+
+``hvacil.control.base`` needs neither HiGHS nor torch; the other modules are
+imported on first use of their names.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from .base import Controller, ControllerWrapper, DayContext, Decision, Observation, day_context, split_decision
+
+_LAZY = {
+    "ImitationController": "imitation",
+    "MPCController": "planning", "PlanController": "planning", "PeriodOptimumController": "planning",
+    "forecast_milp_controller": "planning", "optimum_controller": "planning", "reference_controller": "planning",
+    "GreedyController": "rules", "HysteresisThermostat": "rules", "compute_power_to_reach": "rules",
+    "SafetyLayer": "safety",
+}
+
+__all__ = ["Controller", "ControllerWrapper", "DayContext", "Decision", "Observation", "day_context",
+           "split_decision", *sorted(_LAZY)]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'hvacil.control' has no attribute {name!r}")

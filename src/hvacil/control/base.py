@@ -1,0 +1,147 @@
+"""The controller interface: what a controller may know (DayContext, Observation) and how it answers.
+
+Importable without HiGHS or torch: a building system, a gymnasium adapter or a
+user's own controller needs only this module.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..data import Day, episode_inputs
+from ..forecasts import ForecastModel
+from ..params import Parameters
+
+
+@dataclass(frozen=True, slots=True)
+class DayContext:
+    """What a controller may know before a day starts.
+
+    Attributes
+    ----------
+    date : datetime.date
+    price_cents_per_kwh : numpy.ndarray, shape (steps,)
+        The day-ahead prices per step, published the day before [cents/kWh].
+    initial_indoor_temp_c : float
+        Indoor temperature measured at 00:00 [°C].
+    outdoor_forecast_c : numpy.ndarray or None, shape (steps,)
+        The forecast the controller asked for, if any [°C]; never the real future
+        (except for the perfect-information optimum, whose forecast is exact by definition).
+    initial_state : numpy.ndarray or None, shape (n,)
+        The zone model's state at 00:00 [°C] (a perfect state estimate).
+    step_h : float
+        Control step [h].
+    """
+
+    date: object
+    price_cents_per_kwh: np.ndarray
+    initial_indoor_temp_c: float
+    outdoor_forecast_c: np.ndarray | None = None
+    initial_state: np.ndarray | None = None
+    step_h: float = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class Observation:
+    """The real-time measurements at the start of one step.
+
+    Attributes
+    ----------
+    hour : int or float
+        Time of day at the start of the step [h since 00:00 EST]: the step index
+        (an int) when steps are hours, ``step * step_h`` otherwise.
+    indoor_temp_c, outdoor_temp_c : float
+        Measured now [°C].
+    price_cents_per_kwh : float
+        Price of the current step [cents/kWh].
+    step : int, optional
+        Index of the step in the day; by default ``int(hour)`` (hourly steps).
+    state : numpy.ndarray or None
+        The zone model's full state (node temperatures [°C]), as a state estimator
+        would give it; model-based controllers (MPC, rules) read it, the learned
+        controller sees only the indoor temperature.
+    """
+
+    hour: float
+    indoor_temp_c: float
+    outdoor_temp_c: float
+    price_cents_per_kwh: float
+    step: int | None = None
+    state: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.step is None:
+            object.__setattr__(self, "step", int(self.hour))
+
+
+#: What ``decide`` returns: the power [kW], or the power and a dict of telemetry for this step.
+Decision = float | tuple[float, Mapping[str, Any]]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Chooses heating power step by step from what is known at decision time."""
+
+    name: str
+    #: The forecast it asks for before each day, or None.
+    forecast: ForecastModel | None
+
+    def reset(self, context: DayContext) -> None: ...
+
+    def decide(self, observation: Observation) -> Decision:
+        """Electric power for the coming step [kW] (the simulator clips it to [0, Pmax]), optionally with info."""
+
+
+def split_decision(decision: Decision) -> tuple[float, Mapping[str, Any]]:
+    """The power [kW] and the info dict of a decision (empty if the controller returned a number)."""
+    if isinstance(decision, tuple):
+        power, info = decision
+        return float(power), info
+    return float(decision), {}
+
+
+class ControllerWrapper:
+    """Base of layers around another controller (e.g. the safety layer).
+
+    Subclasses override :meth:`act`, which receives the observation, the inner
+    controller's power and its info, and returns the power and the merged info.
+    """
+
+    def __init__(self, inner: Controller, name: str | None = None) -> None:
+        self.inner = inner
+        self.forecast = inner.forecast
+        self.name = name or inner.name
+
+    def reset(self, context: DayContext) -> None:
+        self.inner.reset(context)
+
+    def decide(self, observation: Observation) -> tuple[float, Mapping[str, Any]]:
+        power, info = split_decision(self.inner.decide(observation))
+        return self.act(observation, power, info)
+
+    def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
+            ) -> tuple[float, Mapping[str, Any]]:
+        return power_kw, info
+
+
+def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np.random.Generator,
+                params: Parameters) -> DayContext:
+    """The context a controller gets before ``day``: prices, the measured start, and its forecast if any.
+
+    Forecasts are drawn hourly (one draw per hour, seeding as in earlier versions) and
+    held over the hour's steps, like the real inputs.
+    """
+    model = params.model
+    hours, step_h = params.horizon.hours, params.horizon.step_h
+    _, price = episode_inputs(day, hours, step_h)
+    made = None
+    if forecast is not None:
+        made = np.repeat(forecast.make(day.outdoor_temp_c, rng)[:hours], params.steps_per_hour)
+    state = np.asarray(initial_state, dtype=float)
+    state = model.uniform_state(state) if state.ndim == 0 else state
+    return DayContext(date=day.date, price_cents_per_kwh=price,
+                      initial_indoor_temp_c=float(model.indoor_temp_c(state)), outdoor_forecast_c=made,
+                      initial_state=state, step_h=step_h)

@@ -1,0 +1,126 @@
+"""Controllers that plan with the optimiser: receding-horizon MPC, open-loop plans, the perfect-information optimum."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..data import episode_inputs
+from ..errors import DataError
+from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
+from ..optimize import DayOptimizer, Formulation
+from ..params import Parameters
+from .base import Controller, DayContext, Observation
+
+
+class MPCController:
+    """Receding-horizon MPC: every step, re-plan the rest of the day from the measured state.
+
+    The plan uses the day-ahead prices, the measured outdoor temperature of the
+    current step and the forecast for the later steps; only its first step is
+    applied. The horizon shrinks to the end of the day and follows the parameters'
+    convention (in continuous operation the final temperature is penalised). The
+    state is the observation's (a perfect state estimate; for a one-node zone it is
+    the measured indoor temperature).
+    """
+
+    def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None) -> None:
+        self.params = params
+        self.forecast = forecast
+        self.name = name or f"MPC ({forecast.name} forecast)"
+        steps = params.horizon.steps
+        self._optimizers = [DayOptimizer(params, formulation="lp", steps=steps - k) for k in range(steps)]
+        self._context: DayContext | None = None
+
+    def reset(self, context: DayContext) -> None:
+        if context.outdoor_forecast_c is None:
+            raise DataError(f"{self.name}: no forecast in the day context")
+        self._context = context
+
+    def decide(self, observation: Observation) -> float:
+        k = observation.step
+        outdoor = np.array(self._context.outdoor_forecast_c[k:], dtype=float)
+        outdoor[0] = observation.outdoor_temp_c
+        start = observation.indoor_temp_c if observation.state is None else observation.state
+        plan = self._optimizers[k].solve(outdoor, self._context.price_cents_per_kwh[k:], start)
+        return float(plan.power_kw[0])
+
+
+class PlanController:
+    """Solves the day once on a forecast and applies the plan open loop, ignoring measurements.
+
+    With :class:`GaussianForecastError` this is the paper's forecast-based MILP; with
+    :class:`PerfectForecast` it is the perfect-information optimum.
+    """
+
+    def __init__(self, params: Parameters, forecast: ForecastModel, *, formulation: Formulation = "milp",
+                 name: str | None = None) -> None:
+        self.params = params
+        self.forecast = forecast
+        self.formulation = formulation
+        self.name = name or f"{forecast.name}-forecast {formulation}"
+        self._optimizer = DayOptimizer(params, formulation=formulation)
+        self._plan = np.zeros(params.horizon.steps)
+
+    def reset(self, context: DayContext) -> None:
+        if context.outdoor_forecast_c is None:
+            raise DataError(f"{self.name}: no forecast in the day context")
+        start = context.initial_indoor_temp_c if context.initial_state is None else context.initial_state
+        schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh, start,
+                                         date=context.date)
+        self._plan = schedule.power_kw
+
+    def decide(self, observation: Observation) -> float:
+        return float(self._plan[observation.step])
+
+
+def forecast_milp_controller(params: Parameters, forecast: ForecastModel | None = None,
+                             formulation: Formulation = "milp") -> PlanController:
+    """The paper's forecast-based MILP: plan on real + N(0.5 °F, 6 °F), apply the plan open loop."""
+    return PlanController(params, forecast or GaussianForecastError(), formulation=formulation,
+                          name="forecast-based MILP")
+
+
+def optimum_controller(params: Parameters, formulation: Formulation = "lp") -> PlanController:
+    """The perfect-information optimum (the reference every metric compares against)."""
+    return PlanController(params, PerfectForecast(), formulation=formulation, name="optimum")
+
+
+class PeriodOptimumController:
+    """The perfect-information optimum of a whole period in continuous operation.
+
+    One LP over every step of ``days`` (chained, the final temperature penalised),
+    starting with every node at the first day's outdoor temperature at 00:00; its plan
+    is then replayed day by day. This, not a day-by-day optimum, is the reference of
+    continuous operation: a day solved alone cannot see the next morning.
+    """
+
+    forecast = PerfectForecast()
+
+    def __init__(self, params: Parameters, days, *, initial_state=None, name: str = "optimum") -> None:
+        days = list(days)
+        self.params = params
+        self.name = name
+        steps = params.horizon.steps
+        optimizer = DayOptimizer(params, formulation="lp", steps=steps * len(days))
+        inputs = [episode_inputs(d, params.horizon.hours, params.horizon.step_h) for d in days]
+        start = float(days[0].outdoor_temp_c[0]) if initial_state is None else initial_state
+        schedule = optimizer.solve(np.concatenate([i[0] for i in inputs]), np.concatenate([i[1] for i in inputs]),
+                                   start)
+        self.schedule = schedule
+        self._plans = {d.date: schedule.power_kw[i * steps:(i + 1) * steps] for i, d in enumerate(days)}
+        self._plan = None
+
+    def reset(self, context: DayContext) -> None:
+        if context.date not in self._plans:
+            raise DataError(f"{self.name}: day {context.date} is not in the period it was solved for")
+        self._plan = self._plans[context.date]
+
+    def decide(self, observation: Observation) -> float:
+        return float(self._plan[observation.step])
+
+
+def reference_controller(params: Parameters, days) -> Controller:
+    """The perfect-information optimum for ``params``: per day (paper), or over the whole period (continuous)."""
+    if params.horizon.mode == "continuous":
+        return PeriodOptimumController(params, days)
+    return optimum_controller(params)

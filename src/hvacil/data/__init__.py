@@ -1,0 +1,14 @@
+"""Data in: real hourly series read from files, cut into Days, paired with prices; the packaged days."""
+
+from .days import (EST, HOURS_PER_DAY, Day, DayReport, DaySet, build_days, episode_inputs, hold_hourly, join_days,
+                   load_default_days, load_default_test_days, load_default_train_days, load_packaged_days,
+                   packaged_path)
+from .readers import (HourlySeries, read_kaggle_temperature, read_price_csv, read_temperature_csv,
+                      read_temperature_file)
+
+__all__ = [
+    "EST", "HOURS_PER_DAY", "Day", "DayReport", "DaySet", "HourlySeries", "build_days", "episode_inputs",
+    "hold_hourly", "join_days", "load_default_days", "load_default_test_days", "load_default_train_days",
+    "load_packaged_days", "packaged_path", "read_kaggle_temperature", "read_price_csv", "read_temperature_csv",
+    "read_temperature_file",
+]

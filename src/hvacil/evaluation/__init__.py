@@ -1,0 +1,1 @@
+"""Evaluation: closed-loop simulation, metrics against the optimum, tables and figures."""

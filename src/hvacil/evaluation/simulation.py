@@ -1,0 +1,174 @@
+"""Closed-loop simulation: a controller acts step by step on the zone model driven by the real outdoor temperatures."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..control.base import Controller, Observation, day_context, split_decision
+from ..data import Day, DaySet, episode_inputs
+from ..errors import DataError
+from ..forecasts import day_rng
+from ..params import Parameters
+from ..progress import progress_bar
+
+
+@dataclass(frozen=True, slots=True)
+class ClosedLoopResult:
+    """What a controller did over a set of days.
+
+    Attributes
+    ----------
+    name : str
+    dates : list
+    power_kw : numpy.ndarray, shape (days, steps)
+        Power applied, after clipping to [0, Pmax] [kW].
+    requested_power_kw : numpy.ndarray, shape (days, steps)
+        Power the controller asked for [kW].
+    indoor_temp_c : numpy.ndarray, shape (days, steps + 1)
+        T[1..N+1] [°C].
+    outdoor_temp_c, price_cents_per_kwh : numpy.ndarray, shape (days, steps)
+        Real outdoor temperature [°C] and price [cents/kWh] of each step.
+    clipped_steps : int
+        Steps whose requested power was outside [0, Pmax].
+    decision_time_s : numpy.ndarray, shape (days, steps)
+        Wall time of each ``decide`` call [s] (day planning in ``reset`` is in ``reset_time_s``).
+    reset_time_s : numpy.ndarray, shape (days,)
+    state : numpy.ndarray, shape (days, steps + 1, n)
+        The zone model's states [°C].
+    state_names : tuple of str
+    step_h : float
+        Step length [h].
+    info : dict of str to numpy.ndarray, shape (days, steps)
+        Numeric telemetry the controller returned with its decisions (e.g. the safety
+        layer's ``safety_acted``); NaN where a step reported none.
+    """
+
+    name: str
+    dates: list
+    power_kw: np.ndarray
+    requested_power_kw: np.ndarray
+    indoor_temp_c: np.ndarray
+    outdoor_temp_c: np.ndarray
+    price_cents_per_kwh: np.ndarray
+    clipped_steps: int
+    decision_time_s: np.ndarray
+    reset_time_s: np.ndarray
+    state: np.ndarray | None = None
+    state_names: tuple[str, ...] = ("indoor_temp_c",)
+    step_h: float = 1.0
+    info: dict = field(default_factory=dict)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The trajectory, one row per day and step: time, inputs, power, states and indoor temperature."""
+        n_days, steps = self.power_kw.shape
+        frame = pd.DataFrame({
+            "controller": self.name,
+            "date": np.repeat(self.dates, steps),
+            "step": np.tile(np.arange(steps), n_days),
+            "hour": np.tile(np.arange(steps) * self.step_h, n_days),
+            "outdoor_temp_c": self.outdoor_temp_c.ravel(),
+            "price_cents_per_kwh": self.price_cents_per_kwh.ravel(),
+            "requested_power_kw": self.requested_power_kw.ravel(),
+            "power_kw": self.power_kw.ravel(),
+            "indoor_temp_c": self.indoor_temp_c[:, :-1].ravel(),
+            "next_indoor_temp_c": self.indoor_temp_c[:, 1:].ravel(),
+        })
+        if self.state is not None:
+            for i, name in enumerate(self.state_names):
+                if name != "indoor_temp_c":
+                    frame[name] = self.state[:, :-1, i].ravel()
+        for key, values in self.info.items():
+            frame[f"info_{key}"] = values.ravel()
+        return frame
+
+
+def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], params: Parameters, *,
+                        seed: int = 0, carry_over: bool | None = None, initial_temp_c: float | None = None,
+                        initial_state=None, progress: bool = False) -> ClosedLoopResult:
+    """Run ``controller`` in closed loop over ``days``.
+
+    Parameters
+    ----------
+    controller : Controller
+    days : DaySet or sequence of Day
+    params : Parameters
+        The zone model, step and horizon (an episode is the first ``horizon.hours`` of each day).
+    seed : int
+        Seeds the forecasts; day ``i`` uses ``numpy.random.default_rng([seed, i])``, so a
+        day's forecast does not depend on which other days are simulated with it.
+    carry_over : bool, optional
+        Start each day from the previous day's final state (continuous operation). By
+        default: true when ``params.horizon.mode == "continuous"``.
+    initial_temp_c : float, optional
+        Indoor temperature at the start (every node at it) [°C]; by default each day
+        (or, carrying over, the first day) starts at its outdoor temperature at 00:00,
+        as in the paper.
+    initial_state : array_like, shape (n,), optional
+        The first day's full state instead [°C].
+    """
+    days = list(days)
+    if not days:
+        raise DataError(f"{controller.name}: no days to simulate")
+    carry = params.horizon.mode == "continuous" if carry_over is None else carry_over
+    model = params.model
+    horizon = params.horizon
+    n_days, steps, dt = len(days), horizon.steps, horizon.step_h
+    applied = np.zeros((n_days, steps))
+    requested = np.zeros((n_days, steps))
+    states = np.zeros((n_days, steps + 1, model.n_states))
+    outdoor_all = np.zeros((n_days, steps))
+    price_all = np.zeros((n_days, steps))
+    decision_time = np.zeros((n_days, steps))
+    reset_time = np.zeros(n_days)
+    info: dict[str, np.ndarray] = {}
+    clipped = 0
+    previous_end = None
+    first = initial_state if initial_state is not None else initial_temp_c
+    with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
+        for d, day in enumerate(days):
+            outdoor, price = episode_inputs(day, horizon.hours, dt)
+            outdoor_all[d], price_all[d] = outdoor, price
+            if carry and d > 0:
+                state = previous_end
+            else:
+                start = float(day.outdoor_temp_c[0]) if (first is None or d > 0) else first
+                state = np.asarray(start, dtype=float)
+                state = model.uniform_state(state) if state.ndim == 0 else state.copy()
+            t0 = time.perf_counter()
+            controller.reset(day_context(day, state, controller.forecast, day_rng(seed, d), params))
+            reset_time[d] = time.perf_counter() - t0
+            states[d, 0] = state
+            for k in range(steps):
+                obs = Observation(hour=k * dt if dt != 1.0 else k, step=k, indoor_temp_c=float(state @ model.c),
+                                  outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
+                                  state=state)
+                t0 = time.perf_counter()
+                decision = controller.decide(obs)
+                decision_time[d, k] = time.perf_counter() - t0
+                power, extra = split_decision(decision)
+                if not math.isfinite(power):
+                    raise DataError(f"{controller.name} asked for power {power!r} on {day.date} step {k}")
+                for key, value in extra.items():
+                    if key not in info:
+                        info[key] = np.full((n_days, steps), np.nan)
+                    info[key][d, k] = float(value)
+                requested[d, k] = power
+                if not 0.0 <= power <= model.max_power_kw:
+                    clipped += 1
+                    power = min(max(power, 0.0), model.max_power_kw)
+                applied[d, k] = power
+                state = model.step(state, outdoor[k], power)
+                states[d, k + 1] = state
+            previous_end = state
+            bar.update(1)
+    return ClosedLoopResult(
+        name=controller.name, dates=[d.date for d in days], power_kw=applied, requested_power_kw=requested,
+        indoor_temp_c=model.indoor_temp_c(states), outdoor_temp_c=outdoor_all, price_cents_per_kwh=price_all,
+        clipped_steps=clipped, decision_time_s=decision_time, reset_time_s=reset_time, state=states,
+        state_names=model.state_names, step_h=dt, info=info)

@@ -1,0 +1,419 @@
+"""The building: zone models as linear state-space systems x[k+1] = A x[k] + B q[k] + E d[k], T = C x.
+
+Every part of hvacil that needs the zone's dynamics (optimiser, closed-loop
+simulator, rules, safety layer, thermostat, DAgger) reads them from one
+:class:`ZoneModel`. Three descriptions of a building produce one:
+
+- :class:`SingleZone`, the paper's one-state zone (eq. formula_input_temperature);
+- :class:`TwoNode`, the 2R2C grey-box model of building MPC (air node + thermal mass);
+- :class:`LinearZone`, any discrete-time linear model a user brings as matrices.
+
+States are node temperatures [°C]; the heat input ``q`` [kW of heat] enters through
+``B``; the disturbance vector ``d`` holds the outdoor temperature [°C] (its first and,
+for now, only entry: solar gains would be further columns of ``E``). The heater is
+the paper's ideal one: heat = ``efficiency`` x electric power, power in
+[0, ``max_power_kw``].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError
+
+#: Names of the disturbance inputs d, in order (columns of E).
+DISTURBANCES: tuple[str, ...] = ("outdoor_temp_c",)
+ZONE_MODELS: tuple[str, ...] = ("single", "two-node", "linear")
+
+
+def _check_number(owner: str, name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f"{owner}.{name}={value!r} must be a number")
+    if not math.isfinite(value):
+        raise ConfigError(f"{owner}.{name}={value!r} must be a finite number")
+    return float(value)
+
+
+def _check_positive(owner: str, names: tuple[str, ...], obj: Any) -> None:
+    for name in names:
+        value = _check_number(owner, name, getattr(obj, name))
+        if value <= 0.0:
+            raise ConfigError(f"{owner}.{name}={value!r} is out of range; allowed: > 0")
+
+
+def check_step_h(step_h: Any, owner: str = "horizon") -> float:
+    """A time step [h] that divides an hour: 1, 0.5, 0.25, 1/6, ... (1/step_h an integer)."""
+    step = _check_number(owner, "step_h", step_h)
+    per_hour = 1.0 / step if step > 0 else 0.0
+    if not (0.0 < step <= 1.0 and abs(per_hour - round(per_hour)) < 1e-9):
+        raise ConfigError(f"{owner}.step_h={step_h!r} is out of range; allowed: a step that divides an hour "
+                          "(1, 0.5, 0.25, ...: 1/step_h an integer)")
+    return step
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class ZoneModel:
+    """A zone's discrete-time dynamics with an ideal heater.
+
+    ``x[k+1] = A x[k] + B q[k] + E d[k]``, indoor air temperature ``T = C x``,
+    heat ``q = efficiency * p`` for electric power ``p`` in [0, ``max_power_kw``].
+
+    Attributes
+    ----------
+    a : numpy.ndarray, shape (n, n)
+        State transition over one step [-].
+    b : numpy.ndarray, shape (n,)
+        Temperature change of each node per kW of heat held over one step [K/kW].
+    e : numpy.ndarray, shape (n, len(DISTURBANCES))
+        Effect of the disturbances (outdoor temperature) [K/K].
+    c : numpy.ndarray, shape (n,)
+        Indoor air temperature as a combination of the states [-].
+    step_h : float
+        Length of one step [h].
+    efficiency : float
+        Heat per unit of electric power [-].
+    max_power_kw : float
+        Largest electric power [kW].
+    state_names : tuple of str
+    name : str
+    """
+
+    a: np.ndarray
+    b: np.ndarray
+    e: np.ndarray
+    c: np.ndarray
+    step_h: float
+    efficiency: float
+    max_power_kw: float
+    state_names: tuple[str, ...] = ("indoor_temp_c",)
+    name: str = "zone"
+    b_power: np.ndarray = field(init=False, repr=False)
+    _cb: float = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        a = np.array(self.a, dtype=float, ndmin=2)
+        n = a.shape[0]
+        b = np.array(self.b, dtype=float).reshape(-1)
+        e = np.array(self.e, dtype=float)
+        e = e.reshape(n, -1) if e.size else e
+        c = np.array(self.c, dtype=float).reshape(-1)
+        where = f"zone model {self.name!r}"
+        if a.shape != (n, n) or n < 1:
+            raise ConfigError(f"{where}: A must be a square matrix, got shape {a.shape}")
+        if b.shape != (n,) or c.shape != (n,) or e.shape != (n, len(DISTURBANCES)):
+            raise ConfigError(f"{where}: with {n} states B and C need {n} entries and E shape ({n}, "
+                              f"{len(DISTURBANCES)}) (disturbances: {', '.join(DISTURBANCES)}); got B {b.shape}, "
+                              f"C {c.shape}, E {e.shape}")
+        for label, arr in (("A", a), ("B", b), ("E", e), ("C", c)):
+            if not np.isfinite(arr).all():
+                raise ConfigError(f"{where}: {label} has non-finite entries")
+        radius = float(np.max(np.abs(np.linalg.eigvals(a))))
+        if radius >= 1.0:
+            raise ConfigError(f"{where}: A has spectral radius {radius:.6g}; allowed: < 1 (a building that "
+                              "settles to the outdoor temperature when unheated)")
+        check_step_h(self.step_h, where)
+        _check_positive(where, ("efficiency", "max_power_kw"), self)
+        if len(self.state_names) != n:
+            raise ConfigError(f"{where}: {len(self.state_names)} state names for {n} states")
+        cb = float(c @ b)
+        if cb <= 0.0:
+            raise ConfigError(f"{where}: C·B = {cb:.6g}; allowed: > 0 (heat must raise the indoor temperature "
+                              "within one step, or no rule can act on the model)")
+        for name, arr in (("a", a), ("b", b), ("e", e), ("c", c)):
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        b_power = b * float(self.efficiency)
+        b_power.setflags(write=False)
+        object.__setattr__(self, "b_power", b_power)
+        object.__setattr__(self, "_cb", float(c @ b_power))
+        object.__setattr__(self, "step_h", float(self.step_h))
+
+    @property
+    def n_states(self) -> int:
+        return int(self.a.shape[0])
+
+    @property
+    def steps_per_hour(self) -> int:
+        return int(round(1.0 / self.step_h))
+
+    def uniform_state(self, temp_c) -> np.ndarray:
+        """The state with every node at ``temp_c`` [°C]; shape ``temp_c.shape + (n,)``."""
+        temp = np.asarray(temp_c, dtype=float)
+        return np.repeat(temp[..., None], self.n_states, axis=-1)
+
+    def indoor_temp_c(self, state) -> np.ndarray:
+        """Indoor air temperature ``C x`` of states of shape (..., n) [°C]."""
+        return np.asarray(state, dtype=float) @ self.c
+
+    def step(self, state, outdoor_temp_c, power_kw) -> np.ndarray:
+        """The state one step later, element-wise over leading axes.
+
+        Parameters
+        ----------
+        state : array_like, shape (..., n)
+            Node temperatures now [°C].
+        outdoor_temp_c : array_like, shape (...)
+            Outdoor temperature during the step [°C].
+        power_kw : array_like, shape (...)
+            Electric power during the step [kW] (not clipped here).
+        """
+        state = np.asarray(state, dtype=float)
+        outdoor = np.asarray(outdoor_temp_c, dtype=float)[..., None]
+        power = np.asarray(power_kw, dtype=float)[..., None]
+        return state @ self.a.T + outdoor * self.e[:, 0] + power * self.b_power
+
+    def free_indoor_temp_c(self, state, outdoor_temp_c) -> np.ndarray:
+        """Indoor temperature one step later with the heater off [°C]."""
+        return self.indoor_temp_c(self.step(state, outdoor_temp_c, 0.0))
+
+    def power_to_reach(self, target_c, state, outdoor_temp_c) -> np.ndarray:
+        """Electric power that brings the indoor temperature to ``target_c`` after one step [kW].
+
+        Solved from the model, ``C (A x + E d + B_p p) = target``; unclipped: negative
+        when the zone would overshoot without heat, above Pmax when out of reach.
+        """
+        return (np.asarray(target_c, dtype=float) - self.free_indoor_temp_c(state, outdoor_temp_c)) / self._cb
+
+    def simulate(self, initial_state, outdoor_temp_c, power_kw) -> np.ndarray:
+        """States over many days at once under given power.
+
+        Parameters
+        ----------
+        initial_state : array_like, shape (days, n) or (n,)
+            Node temperatures at the start [°C] (see :meth:`uniform_state` for a start from one temperature).
+        outdoor_temp_c, power_kw : array_like, shape (days, steps) or (steps,)
+            Outdoor temperature [°C] and electric power [kW] per step.
+
+        Returns
+        -------
+        numpy.ndarray, shape (days, steps + 1, n) or (steps + 1, n)
+        """
+        outdoor = np.asarray(outdoor_temp_c, dtype=float)
+        power = np.asarray(power_kw, dtype=float)
+        if outdoor.shape != power.shape:
+            raise ValueError(f"outdoor_temp_c has shape {outdoor.shape} but power_kw has shape {power.shape}")
+        squeeze = outdoor.ndim == 1
+        outdoor2, power2 = np.atleast_2d(outdoor), np.atleast_2d(power)
+        days, steps = outdoor2.shape
+        states = np.empty((days, steps + 1, self.n_states))
+        initial = np.asarray(initial_state, dtype=float)
+        if initial.shape[-1:] != (self.n_states,):
+            raise ValueError(f"initial_state has shape {initial.shape}; the model has {self.n_states} states")
+        states[:, 0] = np.broadcast_to(initial, (days, self.n_states))
+        for k in range(steps):
+            states[:, k + 1] = self.step(states[:, k], outdoor2[:, k], power2[:, k])
+        return states[0] if squeeze else states
+
+    def resample(self, step_h: float) -> "ZoneModel":
+        """The same building on another time step, through its continuous-time equivalent.
+
+        ``A_c = log(A)/dt``; ``[B_c E_c] = (A - I)^{-1} A_c [B E]``; then the exact
+        zero-order-hold discretisation for ``step_h``. For :class:`SingleZone` and
+        :class:`TwoNode` this equals discretising the physical model at ``step_h``. It
+        is ill-conditioned when a time constant is far below the model's own step
+        (an eigenvalue of A near 0): discretise the physical model directly then.
+        """
+        from scipy.linalg import logm
+
+        step_h = check_step_h(step_h, f"zone model {self.name!r}")
+        if step_h == self.step_h:
+            return self
+        ac = logm(self.a) / self.step_h
+        if np.iscomplexobj(ac):
+            if np.abs(ac.imag).max() > 1e-9:
+                raise ConfigError(f"zone model {self.name!r}: A has no real continuous-time equivalent "
+                                  "(negative or complex eigenvalues); it cannot be resampled")
+            ac = ac.real
+        inputs = np.column_stack([self.b, self.e])
+        inputs_c = np.linalg.solve(self.a - np.eye(self.n_states), ac @ inputs)
+        a, bd = zero_order_hold(ac, inputs_c, step_h)
+        return ZoneModel(a=a, b=bd[:, 0], e=bd[:, 1:], c=self.c, step_h=step_h, efficiency=self.efficiency,
+                         max_power_kw=self.max_power_kw, state_names=self.state_names, name=self.name)
+
+
+def zero_order_hold(a_c: np.ndarray, inputs_c: np.ndarray, step_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact discretisation of ``dx/dt = A_c x + B_c u`` with ``u`` held over ``step_h`` [h].
+
+    ``expm([[A_c, B_c], [0, 0]] dt) = [[A, B], [0, I]]``.
+    """
+    from scipy.linalg import expm
+
+    n, m = inputs_c.shape
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a_c
+    block[:n, n:] = inputs_c
+    full = expm(block * step_h)
+    return full[:n, :n], full[:n, n:]
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class SingleZone:
+    """The paper's zone (eq. formula_input_temperature): ``T[t+1] = eps*T[t] + (1-eps)*(Tout[t] + eta*p[t]/A)``.
+
+    Parameters
+    ----------
+    inertia : float
+        eps, the share of the indoor temperature kept over one hour [-], in (0, 1).
+    efficiency : float
+        eta, heat delivered per unit of electric power [-], > 0.
+    conductance_kw_per_k : float
+        A, overall thermal conductance of the envelope [kW/K], > 0.
+    max_power_kw : float
+        Pmax, rated electric power of the heater [kW], > 0.
+
+    Notes
+    -----
+    On a step ``dt`` [h] the exact discretisation of the same physics
+    (``C dT/dt = A (Tout - T) + q`` with time constant ``-1/ln(eps)`` hours) keeps
+    ``eps**dt``: ``T[k+1] = eps**dt T[k] + (1 - eps**dt)(Tout[k] + q[k]/A)``.
+    """
+
+    inertia: float = 0.7
+    efficiency: float = 2.5
+    conductance_kw_per_k: float = 0.252
+    max_power_kw: float = 15.0
+
+    model = "single"
+
+    def __post_init__(self) -> None:
+        eps = _check_number("zone", "inertia", self.inertia)
+        if not 0.0 < eps < 1.0:
+            raise ConfigError(f"zone.inertia={self.inertia!r} is out of range; allowed: 0 < inertia < 1")
+        _check_positive("zone", ("efficiency", "conductance_kw_per_k", "max_power_kw"), self)
+
+    @property
+    def heating_gain_k_per_kw(self) -> float:
+        """Steady-state indoor temperature rise per kW of electric power, eta/A [K/kW]."""
+        return self.efficiency / self.conductance_kw_per_k
+
+    @property
+    def time_constant_h(self) -> float:
+        """Time constant of the zone, ``-1/ln(eps)`` [h]."""
+        return -1.0 / math.log(self.inertia)
+
+    def discretise(self, step_h: float = 1.0) -> ZoneModel:
+        """The :class:`ZoneModel` of this zone on a step of ``step_h`` hours."""
+        step_h = check_step_h(step_h)
+        eps = self.inertia ** step_h  # eps**1.0 is eps exactly: hourly results are the paper's to the last bit
+        return ZoneModel(a=[[eps]], b=[(1.0 - eps) / self.conductance_kw_per_k], e=[[1.0 - eps]], c=[1.0],
+                         step_h=step_h, efficiency=self.efficiency, max_power_kw=self.max_power_kw,
+                         state_names=("indoor_temp_c",), name="single")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class TwoNode:
+    """A 2R2C zone: an air node and a thermal-mass node, heat into the air node.
+
+    ``Ca dTa/dt = (Tm - Ta)/Ram + (Tout - Ta)/Rao + q``, ``Cm dTm/dt = (Ta - Tm)/Ram``,
+    discretised exactly (zero-order hold, scipy ``expm``) for the step.
+
+    Parameters
+    ----------
+    air_capacity_kwh_per_k : float
+        Ca, heat capacity of the air and light contents [kWh/K], > 0.
+    mass_capacity_kwh_per_k : float
+        Cm, heat capacity of the building mass [kWh/K], > 0.
+    air_mass_resistance_k_per_kw : float
+        Ram, thermal resistance between air and mass [K/kW], > 0.
+    air_outdoor_resistance_k_per_kw : float
+        Rao, thermal resistance between air and outdoors [K/kW], > 0.
+    efficiency : float
+        Heat per unit of electric power [-], > 0.
+    max_power_kw : float
+        Largest electric power [kW], > 0.
+    """
+
+    air_capacity_kwh_per_k: float = 0.5
+    mass_capacity_kwh_per_k: float = 10.0
+    air_mass_resistance_k_per_kw: float = 0.5
+    air_outdoor_resistance_k_per_kw: float = 4.0
+    efficiency: float = 2.5
+    max_power_kw: float = 15.0
+
+    model = "two-node"
+
+    def __post_init__(self) -> None:
+        _check_positive("zone", ("air_capacity_kwh_per_k", "mass_capacity_kwh_per_k", "air_mass_resistance_k_per_kw",
+                                 "air_outdoor_resistance_k_per_kw", "efficiency", "max_power_kw"), self)
+
+    def continuous(self) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous-time ``A_c`` [1/h] and ``[B_c E_c]`` [K/(kWh), 1/h] of the states (Ta, Tm)."""
+        ca, cm = self.air_capacity_kwh_per_k, self.mass_capacity_kwh_per_k
+        ram, rao = self.air_mass_resistance_k_per_kw, self.air_outdoor_resistance_k_per_kw
+        a_c = np.array([[-(1.0 / ram + 1.0 / rao) / ca, 1.0 / (ram * ca)],
+                        [1.0 / (ram * cm), -1.0 / (ram * cm)]])
+        inputs_c = np.array([[1.0 / ca, 1.0 / (rao * ca)], [0.0, 0.0]])
+        return a_c, inputs_c
+
+    def discretise(self, step_h: float = 1.0) -> ZoneModel:
+        """The :class:`ZoneModel` of this zone on a step of ``step_h`` hours."""
+        step_h = check_step_h(step_h)
+        a, inputs = zero_order_hold(*self.continuous(), step_h)
+        return ZoneModel(a=a, b=inputs[:, 0], e=inputs[:, 1:], c=[1.0, 0.0], step_h=step_h,
+                         efficiency=self.efficiency, max_power_kw=self.max_power_kw,
+                         state_names=("indoor_temp_c", "mass_temp_c"), name="two-node")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class LinearZone:
+    """A user's own discrete-time linear zone model, given as matrices on the step ``step_h``.
+
+    Parameters
+    ----------
+    a : sequence of sequences, n x n
+        State transition per step [-]; spectral radius < 1.
+    b : sequence, n
+        Node temperature change per kW of heat over one step [K/kW].
+    e : sequence of sequences, n x 1
+        Effect of the outdoor temperature [-].
+    c : sequence, n
+        Indoor air temperature from the states [-].
+    step_h : float
+        The step the matrices are for [h]; another step is reached through
+        :meth:`ZoneModel.resample`.
+    efficiency, max_power_kw : float
+        The ideal heater [-], [kW].
+    """
+
+    a: tuple[tuple[float, ...], ...]
+    b: tuple[float, ...]
+    e: tuple[tuple[float, ...], ...]
+    c: tuple[float, ...]
+    step_h: float = 1.0
+    efficiency: float = 1.0
+    max_power_kw: float = 15.0
+
+    model = "linear"
+
+    def __post_init__(self) -> None:
+        for name in ("a", "e"):
+            rows = getattr(self, name)
+            if not isinstance(rows, (list, tuple)) or not all(isinstance(r, (list, tuple)) for r in rows):
+                raise ConfigError(f"zone.{name}={rows!r} must be a matrix (a list of rows)")
+            object.__setattr__(self, name, tuple(tuple(_check_number("zone", name, v) for v in r) for r in rows))
+        for name in ("b", "c"):
+            values = getattr(self, name)
+            if not isinstance(values, (list, tuple)):
+                raise ConfigError(f"zone.{name}={values!r} must be a list of numbers")
+            object.__setattr__(self, name, tuple(_check_number("zone", name, v) for v in values))
+        check_step_h(self.step_h, "zone")
+        self._model(self.step_h)  # validates shapes, stability and C·B > 0
+
+    def _model(self, step_h: float) -> ZoneModel:
+        n = len(self.a)
+        return ZoneModel(a=self.a, b=self.b, e=self.e, c=self.c, step_h=step_h, efficiency=self.efficiency,
+                         max_power_kw=self.max_power_kw, state_names=tuple(f"state_{i}_c" for i in range(n)),
+                         name="linear")
+
+    def discretise(self, step_h: float | None = None) -> ZoneModel:
+        """The :class:`ZoneModel` on ``step_h`` (default: the matrices' own step)."""
+        own = self._model(self.step_h)
+        return own if step_h is None else own.resample(step_h)
+
+
+ZoneDescription = SingleZone | TwoNode | LinearZone
+ZONE_KINDS: dict[str, type] = {"single": SingleZone, "two-node": TwoNode, "linear": LinearZone}

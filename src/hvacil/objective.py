@@ -1,0 +1,105 @@
+"""The objective (MOF_2) in one place: which slots count, energy cost, thermal discomfort, their sum.
+
+Counted slots. A day of ``N`` steps has indoor temperatures ``T[1..N+1]`` (index
+0..N here); ``T[1]`` is the given start, the same for every controller, so it never
+counts. In the paper's convention ``T[N+1]`` does not count either (the last step's
+power is free: nothing values the temperature after the day), so the counted
+temperatures are ``T[2..N]``; in continuous operation they are ``T[2..N+1]``. The
+paper's MOF_2 also sums TDC at slot 1: that constant is reported apart
+(:func:`compute_start_discomfort_kh`) and left out of every objective hvacil
+compares, because it only inflates the reference.
+
+Units: cost ``sum p*price*dt`` [cents] with p [kW], price [cents/kWh], dt [h];
+discomfort ``sum TDC*dt`` [K·h]; objective ``cost + alpha*discomfort`` [cents].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .params import ComfortBand, Parameters
+
+
+def compute_discomfort_k(indoor_temp_c, comfort: ComfortBand) -> np.ndarray:
+    """Thermal discomfort TDC (paper eq. formula_discomfort): distance outside the band [K], element-wise."""
+    temp = np.asarray(indoor_temp_c, dtype=float)
+    return np.maximum(np.maximum(comfort.lower_c - temp, 0.0), temp - comfort.upper_c)
+
+
+def counted_indices(steps: int, params: Parameters) -> np.ndarray:
+    """Indices into ``T[1..steps+1]`` (0-based) of the temperatures the objective counts."""
+    return np.arange(1, steps + 1) if params.horizon.penalises_terminal else np.arange(1, steps)
+
+
+def controlled_temps(indoor_temp_c, params: Parameters) -> np.ndarray:
+    """Indoor temperatures of the counted slots: 2..N (paper) or 2..N+1 (continuous) [°C].
+
+    Works on one day, shape (N + 1,), or many, shape (days, N + 1).
+    """
+    temps = np.asarray(indoor_temp_c, dtype=float)
+    return temps[..., 1:] if params.horizon.penalises_terminal else temps[..., 1:-1]
+
+
+@dataclass(frozen=True, slots=True)
+class ObjectiveBreakdown:
+    """Cost, discomfort and objective of one or many days (arrays of shape (days,) or scalars)."""
+
+    cost_cents: np.ndarray
+    discomfort_kh: np.ndarray
+    objective_cents: np.ndarray
+
+    def to_pandas(self) -> pd.DataFrame:
+        return pd.DataFrame({"cost_cents": np.atleast_1d(self.cost_cents),
+                             "discomfort_kh": np.atleast_1d(self.discomfort_kh),
+                             "objective_cents": np.atleast_1d(self.objective_cents)})
+
+
+def compute_cost_cents(power_kw, price_cents_per_kwh, step_h: float) -> np.ndarray:
+    """Energy cost per day, ``sum p*price*dt`` over the last axis [cents]."""
+    return (np.asarray(power_kw, dtype=float) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1) * step_h
+
+
+def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Parameters) -> ObjectiveBreakdown:
+    """The objective hvacil optimises and compares (MOF_2 over the counted slots).
+
+    Parameters
+    ----------
+    power_kw, price_cents_per_kwh : array_like, shape (days, N) or (N,)
+        Electric power [kW] and price [cents/kWh] per step.
+    indoor_temp_c : array_like, shape (days, N + 1) or (N + 1,)
+        ``T[1..N+1]`` [°C].
+    params : Parameters
+        Comfort band, alpha, horizon convention and step.
+    """
+    step_h = params.horizon.step_h
+    cost = compute_cost_cents(power_kw, price_cents_per_kwh, step_h)
+    discomfort = compute_discomfort_k(controlled_temps(indoor_temp_c, params), params.comfort).sum(axis=-1) * step_h
+    return ObjectiveBreakdown(cost, discomfort, cost + params.alpha_cents_per_kh * discomfort)
+
+
+def compute_start_discomfort_kh(initial_temp_c, params: Parameters) -> np.ndarray:
+    """TDC of the given start ``T[1]`` times one step [K·h]: the constant the paper's MOF_2 adds.
+
+    Only in the paper's convention (slots 1..N); zero in continuous operation.
+    """
+    if params.horizon.penalises_terminal:
+        return np.zeros_like(np.asarray(initial_temp_c, dtype=float))
+    return compute_discomfort_k(initial_temp_c, params.comfort) * params.horizon.step_h
+
+
+def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_state, params: Parameters
+                       ) -> ObjectiveBreakdown:
+    """Simulate given power through the zone model from ``initial_state`` and evaluate the objective.
+
+    ``initial_state`` is a state, shape (n,) for one day or (days, n), or a start
+    temperature, a scalar for one day or shape (days,), which puts every node at it.
+    """
+    model = params.model
+    initial = np.asarray(initial_state, dtype=float)
+    if initial.ndim < np.asarray(power_kw).ndim:
+        initial = model.uniform_state(initial)
+    states = model.simulate(initial, outdoor_temp_c, power_kw)
+    return compute_objective(power_kw, price_cents_per_kwh, model.indoor_temp_c(states), params)
