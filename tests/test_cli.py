@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -9,7 +10,7 @@ from hvacil.cli import main
 def test_solve_prints_the_hourly_table(capsys):
     assert main(["solve", "--date", "2017-01-15"]) == 0
     out = capsys.readouterr().out
-    assert "2017-01-15 (prices of 2020-01-15), LP, status optimal" in out
+    assert "2017-01-15 (prices of 2020-01-15), single zone, 1 h steps, LP, status optimal" in out
     assert "power_kw" in out and out.count("\n") > 24
 
 
@@ -18,7 +19,7 @@ def test_solve_json_is_clean_and_both_formulations_agree(capsys):
     for formulation in ("lp", "milp"):
         assert main(["solve", "--date", "2017-01-15", "--format", "json", "--formulation", formulation]) == 0
         results[formulation] = json.loads(capsys.readouterr().out)
-    assert len(results["lp"]["hours"]) == 24
+    assert len(results["lp"]["steps"]) == 24
     assert results["lp"]["objective_cents"] == pytest.approx(results["milp"]["objective_cents"], rel=1e-7)
 
 
@@ -33,8 +34,8 @@ def test_solve_on_user_files(tmp_path, capsys):
                  "--prices", str(prices), "--format", "json"])
     assert code == 0
     result = json.loads(capsys.readouterr().out)
-    assert result["hours"][0]["outdoor_temp_c"] == pytest.approx(270 - 273.15)
-    assert result["hours"][3]["price_cents_per_kwh"] == pytest.approx(2.3)
+    assert result["steps"][0]["outdoor_temp_c"] == pytest.approx(270 - 273.15)
+    assert result["steps"][3]["price_cents_per_kwh"] == pytest.approx(2.3)
 
 
 def test_alpha_sweep_writes_csv_and_json(tmp_path, capsys):
@@ -60,7 +61,7 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
 
 
 def test_help_explains_each_command(capsys):
-    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "compare")
+    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "compare", "fit-zone")
     for argv in (["--help"], *([c, "--help"] for c in commands)):
         with pytest.raises(SystemExit) as exit_info:
             main(argv)
@@ -120,18 +121,27 @@ def test_reproduce_writes_every_output(tmp_path, capsys):
 
 def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
     out = tmp_path / "cmp"
+    example = Path(__file__).resolve().parent.parent / "examples" / "custom_controller.py"
     assert main(["compare", "--scenario", "paper", "--epochs", "2", "--dagger-iterations", "1", "--out", str(out),
-                 "--quiet"]) == 0
+                 "--controller", f"{example}:FixedSetpoint", "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "Objective regret [%] against the perfect-information optimum" in printed
     results = json.loads((out / "results.json").read_text())
     methods = results["scenarios"]["paper"]["methods"]
     assert {"imitation (paper inputs)", "imitation (+prices, DAgger)", "imitation (+prices, DAgger) + safety",
-            "MPC (ar1-high)", "thermostat (hysteresis)", "greedy one-step", "optimum"} <= set(methods)
+            "MPC (ar1-high)", "thermostat (hysteresis)", "greedy one-step", "optimum",
+            "setpoint 19.5 °C (example)"} <= set(methods)
     assert all(m["objective_regret_pct"] >= -1e-9 for m in methods.values())
     assert (out / "figures" / "regret.png").exists()
     assert main(["compare", "--scenario", "nowhere", "--out", str(out)]) == 2
     assert "unknown scenario 'nowhere'" in capsys.readouterr().err
+    for spec, message in ((f"{example}:Nope", "has no attribute 'Nope'"),
+                          ("no/such/file.py:X", "file no/such/file.py not found"),
+                          ("no_such_module_xyz:X", "importing no_such_module_xyz failed: ModuleNotFoundError"),
+                          ("not-an-entry-point", "no installed entry point of that name in group "
+                                                 "'hvacil.controllers'")):
+        assert main(["compare", "--scenario", "paper", "--controller", spec, "--out", str(out)]) == 2
+        assert message in capsys.readouterr().err
 
 
 def test_richer_inputs_through_the_cli(tmp_path, capsys):
@@ -147,3 +157,130 @@ def test_richer_inputs_through_the_cli(tmp_path, capsys):
     assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
                  "--out", str(out), "--quiet"]) == 2
     assert "the policy uses forecast temperatures; give a forecast model" in capsys.readouterr().err
+
+
+def _fitted_two_node_toml(tmp_path, test_days, capsys):
+    from test_fitting import TRUE_TWO_NODE, make_log
+
+    log = make_log(tmp_path, TRUE_TWO_NODE, test_days, days=8, step_h=0.5)
+    toml = tmp_path / "two_node.toml"
+    assert main(["fit-zone", "--log", str(log), "--efficiency", "2.5", "--out", str(toml)]) == 0
+    printed = capsys.readouterr().out
+    assert "| air_outdoor_resistance_k_per_kw |" in printed and "held-out 24 h" in printed
+    assert (tmp_path / "two_node_fit.png").exists()
+    report = json.loads((tmp_path / "two_node_fit.json").read_text())
+    assert report["parameters"]["air_outdoor_resistance_k_per_kw"] == pytest.approx(4.0, rel=0.05)
+    return toml
+
+
+def _rk4_step(zone, state, outdoor, power, substeps=2000):
+    """The 2R2C equations integrated numerically: a reference independent of hvacil's exact discretisation."""
+    ca, cm = zone["air_capacity_kwh_per_k"], zone["mass_capacity_kwh_per_k"]
+    ram, rao = zone["air_mass_resistance_k_per_kw"], zone["air_outdoor_resistance_k_per_kw"]
+    q = zone["efficiency"] * power
+
+    def f(x):
+        ta, tm = x
+        return [((tm - ta) / ram + (outdoor - ta) / rao + q) / ca, (ta - tm) / (ram * cm)]
+
+    h = 1.0 / substeps
+    x = list(state)
+    for _ in range(substeps):
+        k1 = f(x)
+        k2 = f([x[i] + h / 2 * k1[i] for i in range(2)])
+        k3 = f([x[i] + h / 2 * k2[i] for i in range(2)])
+        k4 = f([x[i] + h * k3[i] for i in range(2)])
+        x = [x[i] + h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]) for i in range(2)]
+    return x
+
+
+def test_fit_zone_toml_drives_solve_and_the_optimum_checks_out(tmp_path, test_days, capsys):
+    import tomllib
+
+    toml = _fitted_two_node_toml(tmp_path, test_days, capsys)
+    assert main(["solve", "--params", str(toml), "--date", "2017-01-15", "--format", "json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["zone_model"] == "two-node" and result["state_names"] == ["indoor_temp_c", "mass_temp_c"]
+    zone = tomllib.loads(toml.read_text())["zone"]
+    steps = result["steps"]
+    power = [s["power_kw"] for s in steps]
+    assert all(-1e-9 <= p <= 15.0 + 1e-9 for p in power)
+    # Independent check: integrate the ODE under the returned power and evaluate MOF_2 by hand.
+    state = result["initial_state_c"]
+    temps = [state[0]]
+    for s in steps:
+        state = _rk4_step(zone, state, s["outdoor_temp_c"], s["power_kw"])
+        temps.append(state[0])
+    cost = sum(s["power_kw"] * s["price_cents_per_kwh"] for s in steps)
+    discomfort = sum(max(19.0 - t, 0.0, t - 24.0) for t in temps[1:-1])  # slots 2..24
+    assert cost == pytest.approx(result["cost_cents"], rel=1e-9)
+    assert discomfort == pytest.approx(result["discomfort_kh"], rel=1e-6, abs=1e-6)
+    assert cost + 7.2 * discomfort == pytest.approx(result["objective_cents"], rel=1e-6)
+    assert temps[-1] == pytest.approx(result["final_indoor_temp_c"], abs=1e-6)
+
+
+def test_fitted_toml_runs_the_whole_pipeline(tmp_path, test_days, capsys):
+    toml = _fitted_two_node_toml(tmp_path, test_days, capsys)
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--params", str(toml), "--out", str(out), "--epochs", "1", "--quiet"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["params"]["zone"]["model"] == "two-node"
+    assert results["methods"]["optimum"]["objective_regret_pct"] == 0.0
+    trajectories = pd.read_parquet(out / "trajectories.parquet")
+    assert "mass_temp_c" in trajectories and set(trajectories["controller"]) == {
+        "imitation learning", "forecast-based MILP", "optimum"}
+    assert len(trajectories) == 3 * 90 * 24
+
+
+def test_fit_zone_bad_input_is_one_line(tmp_path, capsys):
+    log = tmp_path / "log.csv"
+    log.write_text("timestamp,indoor_temp_c,outdoor_temp_c,heat_kw\n2017-01-01T00:00:00-05:00,20,0,1\n")
+    assert main(["fit-zone", "--log", str(log), "--out", str(tmp_path / "z.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hvacil: error: ") and err.count("\n") == 1
+    assert main(["fit-zone", "--log", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "z.toml")]) == 2
+    assert "missing.csv: file not found" in capsys.readouterr().err
+    assert not (tmp_path / "z.toml").exists()
+
+
+@pytest.mark.parametrize("horizon, steps", [('hours = 12', 12), ('hours = 48', 48), ('hours = 24\nstep_h = 0.25', 96)])
+def test_solve_any_horizon_and_step(tmp_path, capsys, horizon, steps):
+    from hvacil.params import PAPER, to_toml
+
+    path = tmp_path / "h.toml"
+    path.write_text(to_toml(PAPER).replace("hours = 24\nstep_h = 1.0", horizon))
+    assert main(["solve", "--params", str(path), "--date", "2017-01-15", "--format", "json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert len(result["steps"]) == steps and result["status"] == "optimal"
+    assert main(["solve", "--params", str(path), "--date", "2017-01-15"]) == 0
+    assert "status optimal" in capsys.readouterr().out
+
+
+def test_a_horizon_past_the_data_is_a_clear_error(tmp_path, capsys):
+    from hvacil.params import PAPER, to_toml
+
+    path = tmp_path / "h.toml"
+    path.write_text(to_toml(PAPER).replace("hours = 24", "hours = 48"))
+    assert main(["solve", "--params", str(path), "--date", "2017-11-29"]) == 2
+    assert "no 2 consecutive packaged days from 2017-11-29 (horizon.hours=48)" in capsys.readouterr().err
+
+
+def test_faults_end_in_one_line_not_a_traceback(monkeypatch, capsys):
+    import hvacil.cli as cli
+
+    def boom(args):
+        raise RuntimeError("something broke")
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+
+    def full_disk(args):
+        raise OSError(28, "No space left on device", "out/results.json")
+
+    for fault, code, text in ((boom, 3, "hvacil: internal error: RuntimeError: something broke"),
+                              (interrupted, 130, "hvacil: interrupted"),
+                              (full_disk, 1, "hvacil: error: No space left on device (out/results.json)")):
+        monkeypatch.setattr(cli, "_cmd_solve", fault)
+        assert cli.main(["solve", "--date", "2017-01-15"]) == code
+        err = capsys.readouterr().err
+        assert err.startswith(text) and err.count("\n") == 1

@@ -97,3 +97,61 @@ def test_toml_syntax_error_and_missing_file(tmp_path):
         read_parameters(path)
     with pytest.raises(ConfigError, match=r"nope.toml: cannot read parameter file"):
         read_parameters(tmp_path / "nope.toml")
+
+
+OLD_LAYOUT = """[zone]
+inertia = 0.7
+efficiency = 2.5
+conductance_kw_per_k = 0.252
+max_power_kw = 15.0
+
+[comfort]
+lower_c = 19.0
+upper_c = 24.0
+
+[objective]
+alpha_cents_per_kh = 7.2
+
+[horizon]
+mode = "paper"
+hours = 24
+"""
+
+
+def test_files_of_earlier_versions_stay_valid(tmp_path):
+    path = tmp_path / "old.toml"
+    path.write_text(OLD_LAYOUT)
+    assert read_parameters(path) == PAPER
+
+
+def test_two_node_and_linear_zones_round_trip(tmp_path):
+    from hvacil.model import LinearZone, TwoNode
+
+    for zone in (TwoNode(air_capacity_kwh_per_k=0.7, mass_capacity_kwh_per_k=9.0),
+                 LinearZone(a=[[0.8, 0.1], [0.05, 0.9]], b=[0.3, 0.0], e=[[0.1], [0.05]], c=[1.0, 0.0],
+                            efficiency=3.0)):
+        params = PAPER.replace(zone=zone, horizon=Horizon(mode="continuous", step_h=0.5))
+        path = tmp_path / "p.toml"
+        path.write_text(to_toml(params))
+        assert read_parameters(path) == params
+        assert read_parameters(path).model.n_states == 2
+
+
+def test_zone_model_keys_are_checked():
+    data = _layout()
+    data["zone"]["model"] = "three-node"
+    with pytest.raises(ConfigError, match=r"zone.model='three-node' is not allowed; allowed: single, two-node, linear"):
+        parameters_from_dict(data)
+    data["zone"]["model"] = "two-node"
+    with pytest.raises(ConfigError, match=r"unknown key zone.inertia; allowed: air_capacity_kwh_per_k"):
+        parameters_from_dict(data)
+    data["zone"] = {"model": "two-node", "air_capacity_kwh_per_k": 0.5}
+    with pytest.raises(ConfigError, match=r"missing value zone.mass_capacity_kwh_per_k"):
+        parameters_from_dict(data)
+
+
+def test_horizon_step_must_divide_an_hour():
+    assert Horizon(step_h=0.25).steps == 96
+    assert Horizon(hours=12, step_h=0.5).steps == 24
+    with pytest.raises(ConfigError, match=r"horizon.step_h=0.4 is out of range; allowed: a step that divides an hour"):
+        Horizon(step_h=0.4)

@@ -5,14 +5,16 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import os
 import sys
 import time
 from pathlib import Path
 from typing import Sequence
 
 from ._version import __version__
-from .data import (DaySet, build_days, load_default_days, load_default_test_days, load_default_train_days,
-                   load_packaged_days, read_price_csv, read_temperature_file)
+from .data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
+                   load_packaged_days, read_price_csv, read_temperature_file, read_zone_log)
+from .control.base import load_controller_factory
 from .errors import ConfigError, DataError, HvacilError
 from .evaluation.report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from .experiments.alpha_sweep import run_alpha_sweep
@@ -26,7 +28,8 @@ from .learning.features import FEATURE_SETS
 from .learning.labelling import label_days, read_labelled_dataset
 from .learning.network import LOSSES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
-from .params import PAPER, Parameters, read_parameters
+from .fitting import FIT_MODELS, fit_zone
+from .params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
 #: Days of 2017 the default experiment does not use (June-August left out): DAgger's validation days.
@@ -88,30 +91,41 @@ def _packaged_period(start, end) -> DaySet:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     params = _params(args)
-    days = _user_days(args, start=args.date, end=args.date, exclude_months=())
-    if days is None:
-        days = load_default_days(args.date)
-        if not len(days):
-            raise DataError(f"no packaged day {args.date}; the packaged data cover 2010-01-02..2011-01-03 "
-                            "and 2016-12-01..2017-11-29")
-    day = days[0]
+    hours = params.horizon.hours
+    span = max(1, -(-hours // HOURS_PER_DAY))  # whole days the horizon needs
+    last = args.date + dt.timedelta(days=span - 1)
+    days = _user_days(args, start=args.date, end=last, exclude_months=())
+    packaged = days is None
+    if packaged:
+        days = load_packaged_days(args.date, last, exclude_months=())
+    if len(days) < span or days[0].date != args.date:
+        what = f"no {'packaged ' if packaged else ''}day {args.date}" if span == 1 else (
+            f"no {span} consecutive {'packaged ' if packaged else ''}days from {args.date} (horizon.hours={hours})")
+        raise DataError(what + ("; the packaged data cover 2010-01-02..2011-01-03 and 2016-12-01..2017-11-29"
+                                if packaged else ""))
+    day = join_days(list(days)[:span]) if span > 1 else days[0]
     schedule = DayOptimizer(params, formulation=args.formulation).solve_day(day, args.initial_temp)
     table = schedule.to_pandas()
     summary = {
         "date": day.date.isoformat(), "price_date": day.price_date.isoformat() if day.price_date else None,
+        "zone_model": params.zone.model, "state_names": list(schedule.state_names), "step_h": schedule.step_h,
+        "horizon_hours": hours, "horizon_mode": params.horizon.mode,
         "formulation": args.formulation, "status": schedule.status.value,
         "cost_cents": schedule.cost_cents, "discomfort_kh": schedule.discomfort_kh,
-        "objective_cents": schedule.objective_cents, "solve_time_ms": schedule.solve_time_s * 1e3,
+        "objective_cents": schedule.objective_cents, "paper_objective_cents": schedule.paper_objective_cents,
+        "solve_time_ms": schedule.solve_time_s * 1e3,
+        "initial_state_c": schedule.state[0].tolist(), "final_state_c": schedule.state[-1].tolist(),
         "final_indoor_temp_c": float(schedule.indoor_temp_c[-1]),
     }
     if args.format == "json":
-        print(json.dumps({**summary, "hours": table.to_dict(orient="records")}, indent=2))
+        print(json.dumps({**summary, "steps": table.to_dict(orient="records")}, indent=2))
         return 0
-    print(f"{day.date} (prices of {summary['price_date']}), {args.formulation.upper()}, "
-          f"status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms")
+    print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {schedule.step_h:g} h steps, "
+          f"{args.formulation.upper()}, status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms")
     print(table.to_string(index=False, float_format=lambda v: f"{v:9.3f}"))
     print(f"cost {schedule.cost_cents:.3f} cents, discomfort {schedule.discomfort_kh:.3f} K·h, "
-          f"objective {schedule.objective_cents:.3f} cents, T[25] {summary['final_indoor_temp_c']:.2f} °C")
+          f"objective {schedule.objective_cents:.3f} cents (counted slots; the paper's MOF_2 with slot 1: "
+          f"{schedule.paper_objective_cents:.3f}), final indoor {summary['final_indoor_temp_c']:.2f} °C")
     return 0
 
 
@@ -227,14 +241,42 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     log(f"{len(chosen)} scenario(s); {len(train)} training, {len(validation)} validation "
         f"(Apr-May, Sep-Nov 2017) and {len(test)} test days")
     start = time.perf_counter()
+    user = {spec: load_controller_factory(spec) for spec in args.controller or []}
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
-                         dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log)
+                         dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
+                         user_controllers=user)
     written = write_compare(Path(args.out), result)
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
     print("\n" + format_compare_table(result))
     print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {args.out}/: "
           + ", ".join(str(Path(p).relative_to(args.out)) for p in written))
+    return 0
+
+
+def _cmd_fit_zone(args: argparse.Namespace) -> int:
+    base = _params(args)
+    log = read_zone_log(args.log, efficiency=args.efficiency)
+    result = fit_zone(log, args.model, efficiency=args.efficiency or 1.0, max_power_kw=args.max_power_kw,
+                      held_out_days=args.held_out_days)
+    params = base.replace(zone=result.zone)
+    out = Path(args.out)
+    header = (f"# hvacil fit-zone: {result.kind} model fitted to {log.source} ({log.n_days:.1f} days, "
+              f"{log.step_h * 60:g}-min steps); held-out RMSE 1 step {result.rmse_1step_c:.4f} K, "
+              f"24 h {result.rmse_24h_c:.4f} K.\n# Comfort, objective and horizon from "
+              f"{args.params or 'the paper'}.\n")
+    write_text_atomic(out, header + to_toml(params))
+    stem = out.with_suffix("")
+    report = write_json_atomic(Path(f"{stem}_fit.json"), {**result.summary(), "params_file": str(out)})
+    figure = result.plot(Path(f"{stem}_fit.png"))
+    print(f"{result.kind} model fitted to {log.source}: {log.n_days:.1f} days at {log.step_h * 60:g} min, "
+          f"{result.train_steps} steps to fit, {result.held_out_steps} held out")
+    print("| parameter | value | std |\n|---|---:|---:|")
+    for name, value in result.parameters.items():
+        print(f"| {name} | {value:.6g} | {result.std[name]:.2g} |")
+    print(f"RMSE [K]: training simulation {result.rmse_train_sim_c:.4f}, held-out 1 step {result.rmse_1step_c:.4f}, "
+          f"held-out 24 h {result.rmse_24h_c:.4f}")
+    print(f"written: {out} (parameters for --params), {report}, {figure}")
     return 0
 
 
@@ -351,6 +393,26 @@ def build_parser() -> argparse.ArgumentParser:
     _add_data_options(evaluate)
     evaluate.set_defaults(func=_cmd_evaluate)
 
+    fit = sub.add_parser(
+        "fit-zone", help="fit a zone model (single or two-node) to a building's log",
+        description="Fit SingleZone or TwoNode to a log 'timestamp,indoor_temp_c,outdoor_temp_c,heat_kw' (or "
+                    "power_kw with --efficiency) at any regular step, by least squares on simulation error; "
+                    "report held-out 1-step and 24-h RMSE and the parameters with their uncertainty; write a "
+                    "parameter TOML that every command accepts (--params), a JSON report and a plot of measured "
+                    "vs simulated indoor temperature.")
+    fit.add_argument("--log", required=True, type=Path, metavar="CSV", help="the building's log")
+    fit.add_argument("--model", choices=FIT_MODELS, default="two-node", help="zone model (default %(default)s)")
+    fit.add_argument("--efficiency", type=float, metavar="ETA",
+                     help="heat per unit of electric power: converts power_kw, and is stored in the TOML "
+                          "(default 1 with heat_kw)")
+    fit.add_argument("--max-power-kw", type=float, default=15.0, help="the heater's Pmax for the TOML [kW]")
+    fit.add_argument("--held-out-days", type=int, default=1, help="days at the end kept out of the fit (default 1)")
+    fit.add_argument("--params", metavar="TOML", type=Path,
+                     help="comfort, objective and horizon for the written file (default: the paper's)")
+    fit.add_argument("--out", required=True, type=Path, metavar="TOML",
+                     help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
+    fit.set_defaults(func=_cmd_fit_zone)
+
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",
         description="Trains the imitation variants (paper inputs; later prices with DAgger; with a safety "
@@ -361,6 +423,10 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"a packaged scenario (repeatable; default all): {', '.join(packaged_scenarios())}")
     compare.add_argument("--scenario-file", action="append", type=Path, metavar="TOML",
                          help="a scenario file of your own (repeatable)")
+    compare.add_argument("--controller", action="append", metavar="SPEC",
+                         help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
+                              "or 'path/to/file.py:Name' (called with the scenario's Parameters), or an entry point "
+                              "of the group 'hvacil.controllers'")
     compare.add_argument("--dagger-iterations", type=int, default=2, help="DAgger rounds after the first (default 2)")
     compare.add_argument("--out", default=DEFAULT_OUT + "/compare", metavar="DIR",
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
@@ -371,7 +437,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``hvacil``; returns the exit status (0 ok, 2 bad input or solver failure)."""
+    """Run ``hvacil``; returns the exit status.
+
+    0 ok; 1 the operating system refused (disk full, permission); 2 bad input or solver
+    failure (a typed hvacil error); 3 an internal error; 130 interrupted (Ctrl-C).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
@@ -379,6 +449,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except HvacilError as exc:
         print(f"hvacil: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("hvacil: interrupted; files already written are complete, none is half-written", file=sys.stderr)
+        return 130
+    except OSError as exc:  # a full disk, a folder without write permission, ...
+        where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        print(f"hvacil: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
+    except Exception as exc:  # a bug in hvacil: one line, not a traceback, and how to see more
+        print(f"hvacil: internal error: {type(exc).__name__}: {exc} (please report it; run with "
+              "HVACIL_TRACEBACK=1 for the traceback)", file=sys.stderr)
+        if os.environ.get("HVACIL_TRACEBACK"):
+            raise
+        return 3
 
 
 if __name__ == "__main__":  # pragma: no cover

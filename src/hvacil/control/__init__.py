@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Controller, ControllerWrapper, DayContext, Decision, Observation, day_context, split_decision
+from .base import (Controller, ControllerWrapper, DayContext, Decision, Observation, day_context,
+                   load_controller_factory, make_controller, split_decision)
 
 _LAZY = {
     "ImitationController": "imitation",
@@ -19,7 +20,7 @@ _LAZY = {
 }
 
 __all__ = ["Controller", "ControllerWrapper", "DayContext", "Decision", "Observation", "day_context",
-           "split_decision", *sorted(_LAZY)]
+           "load_controller_factory", "make_controller", "split_decision", *sorted(_LAZY)]
 
 
 def __getattr__(name: str):

@@ -74,7 +74,8 @@ def _line(row: int) -> int:
     return int(row) + 2
 
 
-def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc: bool) -> pd.DatetimeIndex:
+def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc: bool,
+                      on_the_hour: bool = True) -> pd.DatetimeIndex:
     """Parse timestamps; ``naive_utc`` means the file writes UTC without an offset (Kaggle)."""
     if naive_utc:
         parsed = pd.to_datetime(text, format="%Y-%m-%d %H:%M:%S", errors="coerce")
@@ -96,7 +97,7 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
     else:
         index = index.tz_convert("UTC")
     off_hour = (index.minute != 0) | (index.second != 0) | (index.microsecond != 0)
-    if off_hour.any():
+    if on_the_hour and off_hour.any():
         row = int(np.flatnonzero(off_hour)[0])
         raise DataError(
             f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is not on the hour; "
@@ -109,7 +110,7 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
         if earlier is not None:
             raise DataError(
                 f"{path}, line {_line(row)}, field {field_name}: duplicate timestamp {text.iloc[row]!r} "
-                f"(first at line {_line(earlier)}); allowed: each hour once")
+                f"(first at line {_line(earlier)}); allowed: each {'hour' if on_the_hour else 'time'} once")
         raise DataError(
             f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is earlier than the "
             f"line before ({text.iloc[row - 1]!r}); allowed: increasing timestamps")
@@ -250,3 +251,101 @@ def read_temperature_file(path: str | Path, city: str | None = None, *,
     return read_temperature_csv(path, on_incomplete=on_incomplete)
 
 
+
+
+# --------------------------------------------------------------------------- building logs
+
+#: Heat delivered by a residential heating system stays within this range [kW].
+HEAT_KW_RANGE = (0.0, 1000.0)
+#: Indoor air of an occupied or vacant building [°C].
+INDOOR_TEMP_C_RANGE = (-40.0, 60.0)
+
+
+@dataclass(frozen=True, slots=True)
+class ZoneLog:
+    """A building's measured log on a regular step: indoor and outdoor temperature and heat delivered.
+
+    Attributes
+    ----------
+    timestamps : pandas.DatetimeIndex
+        Start of each step, UTC.
+    step_h : float
+        The log's step [h].
+    indoor_temp_c, outdoor_temp_c : numpy.ndarray
+        Measured at the start of each step [°C].
+    heat_kw : numpy.ndarray
+        Heat delivered into the zone during each step [kW].
+    source : str
+    """
+
+    timestamps: pd.DatetimeIndex
+    step_h: float
+    indoor_temp_c: np.ndarray
+    outdoor_temp_c: np.ndarray
+    heat_kw: np.ndarray
+    source: str
+
+    @property
+    def n_days(self) -> float:
+        """Length of the log [days]."""
+        return self.indoor_temp_c.size * self.step_h / 24.0
+
+    def to_pandas(self) -> pd.DataFrame:
+        return pd.DataFrame({"indoor_temp_c": self.indoor_temp_c, "outdoor_temp_c": self.outdoor_temp_c,
+                             "heat_kw": self.heat_kw}, index=self.timestamps)
+
+
+def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneLog:
+    """Read a building log ``timestamp,indoor_temp_c,outdoor_temp_c,heat_kw`` (or ``power_kw``).
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV with ISO 8601 timestamps with UTC offsets at a regular step that divides
+        an hour (1 h, 30 min, 15 min, ...), indoor and outdoor temperature [°C] and
+        either ``heat_kw`` (heat delivered [kW]) or ``power_kw`` (electric power [kW]).
+    efficiency : float, optional
+        Heat per unit of electric power [-]; required with ``power_kw`` (heat = efficiency x power),
+        not used with ``heat_kw``.
+
+    Raises
+    ------
+    DataError
+        Unreadable file, missing columns or values, unparsable or implausible values,
+        duplicate, decreasing or irregular timestamps (gaps), a step that does not divide an hour.
+    """
+    path = Path(path)
+    table = _read_table(path)
+    _check_columns(path, table, ["timestamp", "indoor_temp_c", "outdoor_temp_c"])
+    if ("heat_kw" in table.columns) == ("power_kw" in table.columns):
+        raise DataError(f"{path}, line 1: need exactly one of the columns heat_kw or power_kw; "
+                        f"found: {', '.join(map(str, table.columns))}")
+    if len(table) < 3:
+        raise DataError(f"{path}: {len(table)} data rows; a log needs many days of rows")
+    index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False, on_the_hour=False)
+    steps = np.asarray((index[1:] - index[:-1]).total_seconds(), dtype=float) / 3600.0
+    step_h = float(steps[0])
+    irregular = np.flatnonzero(np.abs(steps - step_h) > 1e-9)
+    if irregular.size:
+        row = int(irregular[0]) + 1
+        raise DataError(f"{path}, line {_line(row)}, field timestamp: step of {steps[row - 1] * 60:g} min after "
+                        f"line {_line(row - 1)}, but the log starts with {step_h * 60:g} min steps; allowed: one "
+                        "regular step, no gaps (fill or cut the log)")
+    per_hour = 1.0 / step_h
+    if step_h > 1.0 or abs(per_hour - round(per_hour)) > 1e-9:
+        raise DataError(f"{path}: step of {step_h * 60:g} min; allowed: a step that divides an hour "
+                        "(60, 30, 20, 15, 10, ... min)")
+    indoor = _parse_values(path, table["indoor_temp_c"], "indoor_temp_c", allow_missing=False,
+                           valid=INDOOR_TEMP_C_RANGE, unit="°C", hint="")
+    outdoor = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=False,
+                            valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
+    if "heat_kw" in table.columns:
+        heat = _parse_values(path, table["heat_kw"], "heat_kw", allow_missing=False, valid=HEAT_KW_RANGE,
+                             unit="kW", hint="")
+    else:
+        if efficiency is None or not efficiency > 0:
+            raise DataError(f"{path}: the log gives power_kw; give the heater's efficiency (> 0, heat per unit of "
+                            f"electric power), got {efficiency!r}")
+        heat = efficiency * _parse_values(path, table["power_kw"], "power_kw", allow_missing=False,
+                                          valid=HEAT_KW_RANGE, unit="kW", hint="")
+    return ZoneLog(index, step_h, indoor, outdoor, heat, str(path))

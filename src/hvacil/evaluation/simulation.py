@@ -140,8 +140,9 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 start = float(day.outdoor_temp_c[0]) if (first is None or d > 0) else first
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
+            context = day_context(day, state, controller.forecast, day_rng(seed, d), params)
             t0 = time.perf_counter()
-            controller.reset(day_context(day, state, controller.forecast, day_rng(seed, d), params))
+            controller.reset(context)
             reset_time[d] = time.perf_counter() - t0
             states[d, 0] = state
             for k in range(steps):

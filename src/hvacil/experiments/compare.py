@@ -5,18 +5,19 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from .._version import __version__
-from ..control.base import Controller
+from ..control.base import Controller, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
 from ..control.safety import SafetyLayer
 from ..data import DaySet
 from ..evaluation.report import pyplot, save_figure
+from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
 from ..forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
 from ..learning.dagger import run_dagger
@@ -68,8 +69,13 @@ def build_baselines(params) -> dict[str, Controller]:
 
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
-                 log: Callable[[str], None]) -> ScenarioOutcome:
-    """Train the imitation variants for one scenario and evaluate every controller on its test days."""
+                 log: Callable[[str], None], user_controllers: Mapping[str, Callable] | None = None
+                 ) -> ScenarioOutcome:
+    """Train the imitation variants for one scenario and evaluate every controller on its test days.
+
+    ``user_controllers`` maps a spec (for messages) to a factory called with the scenario's
+    parameters; the controllers it makes are evaluated beside hvacil's own.
+    """
     start = time.perf_counter()
     params = scenario.params
     train, test, validation = scenario.apply(train), scenario.apply(test), scenario.apply(validation)
@@ -85,6 +91,11 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
         IMITATION_SAFE: safe,
         **build_baselines(params),
     }
+    for spec, factory in (user_controllers or {}).items():
+        controller = make_controller(factory, params, spec)
+        if controller.name in controllers or controller.name == "optimum":
+            raise ConfigError(f"controller {spec!r}: its name {controller.name!r} is taken by a built-in controller")
+        controllers[controller.name] = controller
     evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
     greedy = evaluation.results["greedy one-step"].power_kw
     optimum = evaluation.results["optimum"].power_kw
@@ -98,14 +109,15 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
 
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
-                progress: bool = True, log: Callable[[str], None] = print) -> CompareResult:
+                progress: bool = True, log: Callable[[str], None] = print,
+                user_controllers: Mapping[str, Callable] | None = None) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration."""
     result = CompareResult()
     for scenario in scenarios:
         log(f"[{scenario.name}] {scenario.description}")
         result.outcomes.append(run_scenario(scenario, train, test, validation, settings=settings,
                                             dagger_iterations=dagger_iterations, seed=seed, progress=progress,
-                                            log=log))
+                                            log=log, user_controllers=user_controllers))
     return result
 
 

@@ -20,7 +20,7 @@ from ..evaluation.report import (PAPER_RESULTS, format_alpha_table, format_exten
                      plot_daily_errors, plot_forecast, plot_indoor_temperatures, plot_outdoor_temperatures,
                      plot_prices)
 from ..evaluation.simulation import ClosedLoopResult, simulate_controller
-from ..files import write_json_atomic, write_text_atomic
+from ..files import write_atomic, write_json_atomic, write_text_atomic
 from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
 from ..learning.labelling import LabelledDataset, label_days
 from ..learning.network import MLPPolicy, TrainingSettings
@@ -109,6 +109,18 @@ def run_reproduce(train: DaySet, test: DaySet, params: Parameters, *, settings: 
     return ReproduceResult(evaluation, dataset, policy, sweep, timer.times)
 
 
+def write_trajectories(path: Path, results: Mapping[str, ClosedLoopResult]) -> Path:
+    """Every controller's closed-loop trajectory as one Parquet file, written atomically.
+
+    One row per controller (named as in the tables), day and step; columns as in
+    :meth:`ClosedLoopResult.to_pandas`.
+    """
+    import pandas as pd
+
+    frame = pd.concat([r.to_pandas().assign(controller=name) for name, r in results.items()], ignore_index=True)
+    return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
+
+
 def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = None, test: DaySet | None = None,
                  alpha_sweep: AlphaSweepResult | None = None, policy: MLPPolicy | None = None,
                  extra: dict | None = None) -> list[Path]:
@@ -135,6 +147,7 @@ def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = No
     if extra:
         payload.update(extra)
     written.append(write_json_atomic(out / "results.json", payload))
+    written.append(write_trajectories(out / "trajectories.parquet", evaluation.results))
     sections = ["# hvacil results", "",
                 f"{payload['test_days']['n']} test days, {payload['test_days']['first']} to "
                 f"{payload['test_days']['last']}; forecast seed {evaluation.seed}.", "",

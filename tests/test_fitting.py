@@ -1,0 +1,110 @@
+import numpy as np
+import pandas as pd
+import pytest
+
+from hvacil.data import hold_hourly, read_zone_log
+from hvacil.errors import DataError
+from hvacil.fitting import fit_zone, simulate_zone_log
+from hvacil.model import SingleZone, TwoNode
+
+TRUE_TWO_NODE = TwoNode(air_capacity_kwh_per_k=0.6, mass_capacity_kwh_per_k=8.0, air_mass_resistance_k_per_kw=0.3,
+                        air_outdoor_resistance_k_per_kw=4.0, efficiency=2.5, max_power_kw=15.0)
+START = pd.Timestamp("2017-01-01", tz="EST")
+
+
+def heating_blocks(steps: int, step_h: float, rng) -> np.ndarray:
+    """Heat held in blocks of 1-6 hours, off or at a random level: a modulating heat pump's log."""
+    heat = np.zeros(steps)
+    k = 0
+    per_hour = int(round(1 / step_h))
+    while k < steps:
+        length = int(rng.integers(per_hour, 6 * per_hour + 1))
+        heat[k:k + length] = rng.choice([0.0, rng.uniform(2.0, 12.0)])
+        k += length
+    return heat
+
+
+def make_log(tmp_path, zone, test_days, *, days=10, step_h=0.25, noise_k=0.05, seed=1, name="log.csv"):
+    rng = np.random.default_rng(seed)
+    outdoor = hold_hourly(np.concatenate([d.outdoor_temp_c for d in test_days[:days]]), step_h)
+    heat = heating_blocks(outdoor.size, step_h, rng)
+    frame = simulate_zone_log(zone, outdoor, heat, step_h=step_h, start=START, noise_k=noise_k, rng=rng)
+    path = tmp_path / name
+    frame.to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("step_h, loose", [(0.25, ()), (1.0, ("air_capacity_kwh_per_k",))])
+def test_two_node_parameters_are_recovered_from_a_noisy_log(tmp_path, test_days, step_h, loose):
+    path = make_log(tmp_path, TRUE_TWO_NODE, test_days, days=14, step_h=step_h)
+    result = fit_zone(read_zone_log(path), "two-node", efficiency=2.5)
+    truth = {"air_capacity_kwh_per_k": 0.6, "mass_capacity_kwh_per_k": 8.0, "air_mass_resistance_k_per_kw": 0.3,
+             "air_outdoor_resistance_k_per_kw": 4.0}
+    for name, value in truth.items():
+        assert result.parameters[name] == pytest.approx(value, rel=0.05), name
+        # The air node's time constant (about 10 min) is far below an hourly log's step: its capacity is
+        # still found, but the uncertainty says how little an hourly log pins it down.
+        if name in loose:
+            assert result.std[name] > 0.1 * value, name
+        else:
+            assert result.std[name] < (0.05 if step_h < 1 else 0.1) * value, name
+    # The held-out errors are those of the measurement noise (0.05 K), no more.
+    assert result.rmse_1step_c < 0.07 and result.rmse_24h_c < 0.1
+    assert result.zone.efficiency == 2.5
+
+
+def test_single_zone_parameters_are_recovered(tmp_path, test_days):
+    truth = SingleZone(inertia=0.85, efficiency=1.0, conductance_kw_per_k=0.3, max_power_kw=10.0)
+    path = make_log(tmp_path, truth, test_days, days=8, step_h=0.5, noise_k=0.05)
+    result = fit_zone(read_zone_log(path), "single")
+    assert result.parameters["inertia"] == pytest.approx(0.85, rel=0.01)
+    assert result.parameters["conductance_kw_per_k"] == pytest.approx(0.3, rel=0.05)
+    assert result.rmse_1step_c < 0.1
+
+
+def test_a_single_zone_cannot_explain_a_two_node_house(tmp_path, test_days):
+    log = read_zone_log(make_log(tmp_path, TRUE_TWO_NODE, test_days, days=10))
+    single, double = fit_zone(log, "single"), fit_zone(log, "two-node")
+    assert single.rmse_24h_c > 5 * double.rmse_24h_c
+    frame = double.to_pandas()
+    assert list(frame["part"].unique()) == ["train", "held-out"]
+    assert frame["simulated_indoor_temp_c"].notna().all()
+
+
+def test_fit_refuses_what_cannot_be_fitted(tmp_path, test_days):
+    path = make_log(tmp_path, TRUE_TWO_NODE, test_days, days=6)
+    frame = pd.read_csv(path)
+    constant = frame.assign(heat_kw=3.0)
+    constant.to_csv(tmp_path / "constant.csv", index=False)
+    with pytest.raises(DataError, match=r"heat_kw does not vary \(all 3 kW\); a log without heating variation"):
+        fit_zone(read_zone_log(tmp_path / "constant.csv"))
+    frame.iloc[:96 * 3].to_csv(tmp_path / "short.csv", index=False)
+    with pytest.raises(DataError, match=r"the log covers 3.00 days; allowed: at least 4 days"):
+        fit_zone(read_zone_log(tmp_path / "short.csv"))
+    with pytest.raises(DataError, match=r"model 'three-node' cannot be fitted; allowed: single, two-node"):
+        fit_zone(read_zone_log(path), "three-node")
+
+
+def test_log_reader_refuses_gaps_and_bad_steps(tmp_path, test_days):
+    path = make_log(tmp_path, TRUE_TWO_NODE, test_days, days=5)
+    frame = pd.read_csv(path)
+    frame.drop(index=[100]).to_csv(tmp_path / "gap.csv", index=False)
+    with pytest.raises(DataError, match=r"gap.csv, line 102, field timestamp: step of 30 min after line 101, but the "
+                                        r"log starts with 15 min steps"):
+        read_zone_log(tmp_path / "gap.csv")
+    seven = frame.assign(timestamp=pd.date_range(START, periods=len(frame), freq="7min").strftime(
+        "%Y-%m-%dT%H:%M:%S-05:00"))
+    seven.to_csv(tmp_path / "seven.csv", index=False)
+    with pytest.raises(DataError, match=r"step of 7 min; allowed: a step that divides an hour"):
+        read_zone_log(tmp_path / "seven.csv")
+    frame.rename(columns={"heat_kw": "power_kw"}).to_csv(tmp_path / "power.csv", index=False)
+    with pytest.raises(DataError, match=r"the log gives power_kw; give the heater's efficiency"):
+        read_zone_log(tmp_path / "power.csv")
+    np.testing.assert_allclose(read_zone_log(tmp_path / "power.csv", efficiency=2.0).heat_kw, 2.0 * frame.heat_kw)
+    frame.assign(indoor_temp_c=frame.indoor_temp_c.astype(str).where(frame.index != 7, "")).to_csv(
+        tmp_path / "hole.csv", index=False)
+    with pytest.raises(DataError, match=r"hole.csv, line 9, field indoor_temp_c: missing value"):
+        read_zone_log(tmp_path / "hole.csv")
+    frame.drop(columns=["heat_kw"]).to_csv(tmp_path / "noheat.csv", index=False)
+    with pytest.raises(DataError, match=r"need exactly one of the columns heat_kw or power_kw"):
+        read_zone_log(tmp_path / "noheat.csv")
