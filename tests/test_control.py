@@ -8,6 +8,7 @@ from hvacil.control import (ImitationController, Observation,
 from hvacil.forecasts import GaussianForecastError, PerfectForecast
 from hvacil.data import Day
 from hvacil.errors import DataError
+from hvacil.objective import compute_objective
 from hvacil.params import PAPER
 from hvacil.learning.network import MLPPolicy, TrainingSettings
 from hvacil.evaluation.simulation import simulate_controller
@@ -176,3 +177,32 @@ def test_rule_controllers_do_not_look_at_the_real_future(make, tiny_policy, test
         a = simulate_controller(build(), [day], PAPER)
         b = simulate_controller(build(), [swapped], PAPER)
         np.testing.assert_array_equal(a.requested_power_kw[0, :hour + 1], b.requested_power_kw[0, :hour + 1])
+
+
+def test_every_controller_runs_on_a_users_own_linear_model(test_days):
+    # A three-node model given only as matrices (not one of hvacil's), on half-hour steps.
+    from hvacil.control import SafetyLayer
+    from hvacil.evaluation.simulation import simulate_controller
+    from hvacil.experiments.compare import build_baselines
+    from hvacil.control import reference_controller
+    from hvacil.model import LinearZone
+    from hvacil.params import PAPER, Horizon
+
+    zone = LinearZone(a=[[0.6, 0.25, 0.05], [0.1, 0.85, 0.02], [0.02, 0.03, 0.9]], b=[0.45, 0.05, 0.0],
+                      e=[[0.1], [0.03], [0.05]], c=[1.0, 0.0, 0.0], step_h=1.0, efficiency=2.5, max_power_kw=15.0)
+    params = PAPER.replace(zone=zone, horizon=Horizon(mode="continuous", step_h=0.5))
+    days = test_days[:2]
+    controllers = build_baselines(params)
+    controllers["greedy + safety"] = SafetyLayer(controllers["greedy one-step"], params)
+    reference = simulate_controller(reference_controller(params, days), days, params)
+    best = compute_objective(reference.power_kw, reference.price_cents_per_kwh, reference.indoor_temp_c,
+                             params).objective_cents.sum()
+    for name, controller in controllers.items():
+        result = simulate_controller(controller, days, params)
+        assert result.state.shape == (2, 49, 3), name
+        total = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c,
+                                  params).objective_cents.sum()
+        assert total >= best - 1e-6, name
+    mpc = simulate_controller(controllers["MPC (perfect forecast)"], days, params)
+    mpc_total = compute_objective(mpc.power_kw, mpc.price_cents_per_kwh, mpc.indoor_temp_c, params).objective_cents
+    assert mpc_total.sum() == pytest.approx(best, rel=0.02)

@@ -1,4 +1,6 @@
 import runpy
+
+import pytest
 from pathlib import Path
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -23,3 +25,21 @@ def test_numpy_deployment_example_runs(tmp_path, capsys, monkeypatch, train_days
     monkeypatch.setattr(sys, "argv", ["run_policy_without_torch.py", str(path)])
     runpy.run_path(str(EXAMPLES / "run_policy_without_torch.py"), run_name="__main__")
     assert "heat pump power for the coming hour:" in capsys.readouterr().out
+
+
+def test_zone_log_example_is_fitted_as_the_readme_says(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from hvacil.cli import main
+
+    log = tmp_path / "zone_log.csv"
+    monkeypatch.setattr(sys, "argv", ["make_zone_log.py", str(log)])
+    runpy.run_path(str(EXAMPLES / "make_zone_log.py"), run_name="__main__")
+    assert main(["fit-zone", "--log", str(log), "--efficiency", "2.5", "--out", str(tmp_path / "my_house.toml")]) == 0
+    import json
+
+    fitted = json.loads((tmp_path / "my_house_fit.json").read_text())["parameters"]
+    truth = {"air_capacity_kwh_per_k": 0.6, "mass_capacity_kwh_per_k": 8.0, "air_mass_resistance_k_per_kw": 0.3,
+             "air_outdoor_resistance_k_per_kw": 4.0}
+    for name, value in truth.items():
+        assert fitted[name] == pytest.approx(value, rel=0.05), name

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+import pandas as pd
 
 from ..objective import compute_cost_cents, compute_objective, controlled_temps
 from ..params import Parameters
@@ -42,6 +43,10 @@ class Metrics:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row: every metric as a column."""
+        return pd.DataFrame([self.to_dict()])
 
 
 def compute_daily_power_errors(power_kw: np.ndarray, optimal_power_kw: np.ndarray

@@ -34,7 +34,7 @@ IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 COMPARE_SETTINGS = TrainingSettings(batch_size=256, learning_rate=2e-3, max_epochs=400, patience=60)
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class ScenarioOutcome:
     scenario: Scenario
     evaluation: Evaluation
@@ -46,9 +46,16 @@ class ScenarioOutcome:
     wall_time_s: float
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class CompareResult:
     outcomes: list[ScenarioOutcome] = field(default_factory=list)
+
+    def to_pandas(self):
+        """Objective regret [%], one row per controller, one column per scenario."""
+        import pandas as pd
+
+        return pd.DataFrame({o.scenario.name: {n: m.objective_regret_pct for n, m in o.evaluation.metrics.items()}
+                             for o in self.outcomes})
 
 
 def build_baselines(params) -> dict[str, Controller]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import platform
 import time
 from dataclasses import dataclass, field
@@ -10,6 +11,8 @@ from typing import Callable, Mapping
 
 
 from .._version import __version__
+import pandas as pd
+
 from ..control.base import Controller
 from ..control.imitation import ImitationController
 from ..control.planning import forecast_milp_controller, reference_controller
@@ -32,7 +35,7 @@ FORECAST_MILP = "forecast-based MILP"
 OPTIMUM = "optimum"
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class Evaluation:
     """Closed-loop runs of several controllers on the same days, and their metrics against the optimum."""
 
@@ -41,6 +44,11 @@ class Evaluation:
     params: Parameters
     seed: int
     phase_times_s: dict[str, float] = field(default_factory=dict)
+
+    def to_pandas(self) -> pd.DataFrame:
+        """One row per controller, every metric as a column."""
+        return pd.DataFrame([m.to_dict() for m in self.metrics.values()], index=pd.Index(list(self.metrics),
+                                                                                         name="controller"))
 
 
 class PhaseTimer:
@@ -85,7 +93,7 @@ def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress:
         dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, progress=progress)
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class ReproduceResult:
     evaluation: Evaluation
     dataset: LabelledDataset
@@ -105,7 +113,7 @@ def run_reproduce(train: DaySet, test: DaySet, params: Parameters, *, settings: 
     policy = timer.run("training", train_policy, dataset, settings, progress)
     evaluation = timer.run("evaluation", evaluate_controllers, paper_controllers(policy, params), test, params,
                            seed=seed, progress=progress)
-    evaluation.phase_times_s = timer.times
+    evaluation = dataclasses.replace(evaluation, phase_times_s=timer.times)
     return ReproduceResult(evaluation, dataset, policy, sweep, timer.times)
 
 
@@ -115,8 +123,6 @@ def write_trajectories(path: Path, results: Mapping[str, ClosedLoopResult]) -> P
     One row per controller (named as in the tables), day and step; columns as in
     :meth:`ClosedLoopResult.to_pandas`.
     """
-    import pandas as pd
-
     frame = pd.concat([r.to_pandas().assign(controller=name) for name, r in results.items()], ignore_index=True)
     return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
 

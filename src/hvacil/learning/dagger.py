@@ -61,7 +61,7 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
     return LabelledDataset(table, params, "lp", feature_set)
 
 
-@dataclass(slots=True)
+@dataclass(frozen=True, slots=True)
 class DaggerResult:
     """The final policy, the aggregated data set, and metrics after every iteration (0 = expert data only)."""
 
@@ -97,13 +97,14 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
     """
     settings = settings or TrainingSettings()
     dataset = label_days(train, params, feature_set=feature_set, forecast=forecast, seed=seed, progress=False)
-    result = DaggerResult(policy=None, dataset=dataset)
+    history: list[dict] = []
+    policies: list[MLPPolicy] = []
     reference = None
     if validation is not None:
         reference = simulate_controller(reference_controller(params, validation), validation, params, seed=seed)
     for iteration in range(iterations + 1):
         if iteration > 0:
-            rollout = simulate_controller(ImitationController(result.policy, forecast=forecast), train, params,
+            rollout = simulate_controller(ImitationController(policies[-1], forecast=forecast), train, params,
                                           seed=seed)
             visited = label_visited_states(train, rollout.state[:, :-1], params, feature_set=feature_set,
                                            forecast=forecast, seed=seed, progress=progress)
@@ -119,8 +120,6 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
                                    "discomfort_kh", "indoor_temp_std_c")})
         log(f"DAgger iteration {iteration}: " + ", ".join(
             f"{k} {v:.4g}" for k, v in entry.items() if k != "iteration"))
-        result.history.append(entry)
-        result.policies.append(policy)
-        result.policy = policy
-        result.dataset = dataset
-    return result
+        history.append(entry)
+        policies.append(policy)
+    return DaggerResult(policy=policies[-1], dataset=dataset, history=history, policies=policies)

@@ -1,0 +1,59 @@
+"""Regression guard: the building-model redesign left the paper's numbers where they were.
+
+The golden files were written by hvacil 4b724d5, the last commit before the
+redesign (tests/golden/): every default day's optimum, and the tables of
+``hvacil reproduce`` (seed 0, this project's default thread count).
+"""
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hvacil.optimize import DayOptimizer, solve_days
+from hvacil.params import PAPER, Horizon
+
+GOLDEN = Path(__file__).resolve().parent / "golden"
+
+
+def test_every_default_days_optimum_is_unchanged(train_days, test_days):
+    golden = json.loads((GOLDEN / "optimum_before_redesign.json").read_text())
+    optimizer = DayOptimizer(PAPER)
+    days = list(train_days) + list(test_days)
+    assert len(days) == len(golden["paper"]) == 396
+    for day in days:
+        before = golden["paper"][str(day.date)]
+        schedule = optimizer.solve_day(day)
+        assert schedule.cost_cents == pytest.approx(before["cost_cents"], rel=1e-9, abs=1e-9), day.date
+        assert schedule.objective_cents == pytest.approx(before["counted_objective_cents"], rel=1e-9), day.date
+        np.testing.assert_allclose(schedule.power_kw, before["power_kw"], atol=1e-6, err_msg=str(day.date))
+    chained = solve_days(test_days, PAPER.replace(horizon=Horizon(mode="continuous")))
+    for schedule in chained:
+        before = golden["continuous_first_day_chain"][str(schedule.date)]["objective_cents"]
+        assert schedule.objective_cents == pytest.approx(before, rel=1e-9), schedule.date
+
+
+def _quality_rows(text: str) -> list[str]:
+    """Table rows without the columns that are wall times (decision µs, planning ms) and without phase times."""
+    rows = []
+    for line in text.splitlines():
+        if not line.startswith("|") or line.startswith("|---") or re.match(r"\| (phase|alpha sweep|labelling|training|"
+                                                                          r"evaluation|total) \|", line):
+            continue
+        cells = line.strip("|").split("|")
+        if len(cells) == 9 and "discomfort" not in line:  # totals table: drop the two timing columns
+            cells = cells[:6] + cells[8:]
+        rows.append("|".join(c.strip() for c in cells))
+    return rows
+
+
+@pytest.mark.slow
+def test_reproduce_tables_are_unchanged(tmp_path):
+    from hvacil.cli import main
+
+    assert main(["reproduce", "--out", str(tmp_path), "--quiet"]) == 0
+    now = _quality_rows((tmp_path / "tables.md").read_text())
+    before = _quality_rows((GOLDEN / "reproduce_tables_before_redesign.md").read_text())
+    assert now == before
