@@ -33,3 +33,15 @@ def test_feature_set_names_round_trip():
         assert feature_set_of(feature_names(name)) == name
     with pytest.raises(ConfigError, match=r"unknown feature set 'weather'"):
         feature_names("weather")
+
+
+def test_later_prices_are_hours_ahead_on_sub_hourly_steps():
+    hourly = np.arange(24, dtype=float)
+    per_step = np.repeat(hourly, 2)[None, :]  # half-hour steps
+    x = build_features("prices", [5], [0.0], [20.0], per_step, step_h=0.5)  # 02:30
+    names = feature_names("prices")
+    assert x[0, names.index("hour")] == 2.5
+    assert x[0, names.index("price_cents_per_kwh")] == 2.0
+    assert x[0, names.index("price_ahead_1h_cents_per_kwh")] == 3.0
+    assert x[0, names.index("price_ahead_21h_cents_per_kwh")] == 23.0
+    assert x[0, names.index("price_ahead_22h_cents_per_kwh")] == 23.0  # past the day: the last price repeated

@@ -58,15 +58,17 @@ def test_two_node_matches_a_fine_numerical_integration():
     zone = TwoNode(air_capacity_kwh_per_k=0.8, mass_capacity_kwh_per_k=12.0, air_mass_resistance_k_per_kw=0.4,
                    air_outdoor_resistance_k_per_kw=5.0, efficiency=2.0, max_power_kw=10.0)
     model = zone.discretise(1.0)
-    a_c, inputs_c = zone.continuous()
     x = np.array([15.0, 10.0])
     outdoor, power = -4.0, 3.0
-    u = np.array([zone.efficiency * power, outdoor])
+
+    def f(s):  # the 2R2C equations written out here, not taken from hvacil
+        ta, tm = s
+        return np.array([((tm - ta) / 0.4 + (outdoor - ta) / 5.0 + 2.0 * power) / 0.8, (ta - tm) / (0.4 * 12.0)])
+
     # Classic RK4 on 20000 sub-steps of the ODE.
     h = 1.0 / 20000
     y = x.copy()
     for _ in range(20000):
-        f = lambda s: a_c @ s + inputs_c @ u  # noqa: E731
         k1 = f(y)
         k2 = f(y + h / 2 * k1)
         k3 = f(y + h / 2 * k2)
@@ -142,3 +144,17 @@ def test_model_matrices_are_read_only():
     with pytest.raises(ValueError):
         MODEL.a[0, 0] = 0.5
     assert isinstance(MODEL, ZoneModel)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.floats(-30, 40), min_size=3, max_size=3), st.floats(-30, 30), st.floats(0, 15))
+def test_one_state_fast_paths_equal_the_vectorised_model(state, outdoor, power):
+    zone = LinearZone(a=[[0.6, 0.25, 0.05], [0.1, 0.85, 0.02], [0.02, 0.03, 0.9]], b=[0.45, 0.05, 0.0],
+                      e=[[0.1], [0.03], [0.05]], c=[0.8, 0.2, 0.0])
+    for model in (zone.discretise(), MODEL, TwoNode().discretise(0.25)):
+        x = np.array(state[:model.n_states])
+        np.testing.assert_allclose(model.step_one(x, outdoor, power), model.step(x, outdoor, power), rtol=1e-12,
+                                   atol=1e-12)
+        assert model.indoor_one(x) == pytest.approx(float(model.indoor_temp_c(x)), rel=1e-12, abs=1e-12)
+        assert model.power_to_reach_one(20.0, x, outdoor) == pytest.approx(
+            float(model.power_to_reach(20.0, x, outdoor)), rel=1e-10, abs=1e-10)

@@ -57,3 +57,17 @@ def test_reproduce_tables_are_unchanged(tmp_path):
     now = _quality_rows((tmp_path / "tables.md").read_text())
     before = _quality_rows((GOLDEN / "reproduce_tables_before_redesign.md").read_text())
     assert now == before
+
+
+@pytest.mark.slow
+def test_compare_tables_are_unchanged(tmp_path):
+    from hvacil.cli import main
+
+    before_text = (GOLDEN / "compare_tables_before_redesign.md").read_text()
+    scenarios = re.findall(r"^### (.+)$", before_text, flags=re.M)
+    argv = ["compare", "--out", str(tmp_path), "--quiet"]
+    for name in scenarios:
+        argv += ["--scenario", name]
+    assert main(argv) == 0
+    rows = [line for line in (tmp_path / "tables.md").read_text().splitlines() if line.startswith("|")]
+    assert rows == [line for line in before_text.splitlines() if line.startswith("|")]

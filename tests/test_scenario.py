@@ -9,10 +9,14 @@ from hvacil.experiments.scenario import PriceModel, packaged_scenarios, read_sce
 def test_packaged_scenarios_load():
     scenarios = packaged_scenarios()
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
-                               "heavy-0.95 + time-of-use", "small heater"]
+                               "heavy-0.95 + time-of-use", "small heater", "two-node"]
     assert scenarios["paper"].params == PAPER
     assert scenarios["heavy-0.95 + time-of-use"].params.zone.inertia == 0.95
     assert scenarios["small heater"].params.zone.max_power_kw == 3.5
+    two = scenarios["two-node"].params
+    assert two.model.n_states == 2 and two.horizon.mode == "continuous"
+    # The same steady-state envelope conductance as the paper's house: 1/Rao = 0.25 kW/K.
+    assert 1 / two.zone.air_outdoor_resistance_k_per_kw == pytest.approx(0.25)
 
 
 def test_time_of_use_adds_the_peak_to_the_real_price(test_days):

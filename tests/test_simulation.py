@@ -117,3 +117,15 @@ def test_controller_info_is_collected(test_days):
     acted = result.info["safety_acted"]
     assert acted.shape == (2, 24) and acted[:, -1].sum() == 0 and acted.sum() > 10
     np.testing.assert_allclose(result.info["safety_change_kw"], result.power_kw)
+
+
+def test_mpc_with_a_perfect_forecast_is_optimal_on_quarter_hours_and_two_nodes(test_days):
+    from hvacil.control import MPCController
+    from hvacil.forecasts import PerfectForecast
+
+    params = PAPER.replace(zone=TwoNode(), horizon=Horizon(step_h=0.25))
+    days = test_days[:2]
+    mpc = simulate_controller(MPCController(params, PerfectForecast()), days, params)
+    optimum = simulate_controller(optimum_controller(params), days, params)
+    np.testing.assert_allclose(compute_daily_objective(mpc, params), compute_daily_objective(optimum, params),
+                               rtol=1e-7)

@@ -139,7 +139,7 @@ def _cmd_alpha_sweep(args: argparse.Namespace) -> int:
     out = Path(args.out)
     write_text_atomic(out / "alpha_sweep.csv", table.to_csv(index=False))
     write_json_atomic(out / "alpha_sweep.json", {"n_days": result.n_days, "rows": table.to_dict(orient="records")})
-    print(format_alpha_table(table, result.n_days))
+    print(format_alpha_table(table, result.n_days, params))
     print(f"\nwritten: {out / 'alpha_sweep.csv'}, {out / 'alpha_sweep.json'}")
     return 0
 
@@ -156,7 +156,7 @@ def _settings(args: argparse.Namespace) -> TrainingSettings:
 def _print_evaluation(evaluation, out: Path, written) -> None:
     print("\nThe paper's comparison (test days, against the perfect-information optimum)\n")
     print(format_paper_table(evaluation.metrics))
-    print("\n" + format_mape_notes(evaluation.metrics) + "\n")
+    print("\n" + format_mape_notes(evaluation.metrics, evaluation.params) + "\n")
     print(format_extended_table(evaluation.metrics))
     if evaluation.phase_times_s:
         print("\nwall time: " + ", ".join(f"{k} {v:.1f} s" for k, v in evaluation.phase_times_s.items()))
@@ -179,7 +179,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     evaluation.phase_times_s["total"] = time.perf_counter() - start
     written = write_report(out, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
                            policy=result.policy)
-    print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days))
+    print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days, params))
     _print_evaluation(evaluation, out, [out / "policy.npz", out / "dataset.parquet", *written])
     return 0
 

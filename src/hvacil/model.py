@@ -93,6 +93,10 @@ class ZoneModel:
     name: str = "zone"
     b_power: np.ndarray = field(init=False, repr=False)
     _cb: float = field(init=False, repr=False)
+    _ca: np.ndarray = field(init=False, repr=False)
+    _ce: float = field(init=False, repr=False)
+    _e0: np.ndarray = field(init=False, repr=False)
+    _lists: tuple = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         a = np.array(self.a, dtype=float, ndmin=2)
@@ -130,6 +134,13 @@ class ZoneModel:
         b_power.setflags(write=False)
         object.__setattr__(self, "b_power", b_power)
         object.__setattr__(self, "_cb", float(c @ b_power))
+        # Rows of C A and C E: the indoor temperature one step ahead without forming the next state.
+        object.__setattr__(self, "_ca", c @ a)
+        object.__setattr__(self, "_ce", float(c @ e[:, 0]))
+        object.__setattr__(self, "_e0", e[:, 0].copy())
+        # The same numbers as Python floats: one state at a time, float arithmetic beats numpy's per-call cost.
+        object.__setattr__(self, "_lists", (a.tolist(), e[:, 0].tolist(), b_power.tolist(), (c @ a).tolist(),
+                                            c.tolist()))
         object.__setattr__(self, "step_h", float(self.step_h))
 
     @property
@@ -166,9 +177,25 @@ class ZoneModel:
         power = np.asarray(power_kw, dtype=float)[..., None]
         return state @ self.a.T + outdoor * self.e[:, 0] + power * self.b_power
 
+    def step_one(self, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> np.ndarray:
+        """:meth:`step` for one state (n,) and two numbers: the closed loop's hot path."""
+        rows, e0, bp, _, _ = self._lists
+        x = state.tolist()
+        return np.array([sum(a_ij * x_j for a_ij, x_j in zip(row, x)) + outdoor_temp_c * e_i + power_kw * b_i
+                         for row, e_i, b_i in zip(rows, e0, bp)])
+
+    def indoor_one(self, state: np.ndarray) -> float:
+        """:meth:`indoor_temp_c` of one state (n,), as a float [°C]."""
+        return sum(c_i * x_i for c_i, x_i in zip(self._lists[4], state.tolist()))
+
+    def power_to_reach_one(self, target_c: float, state: np.ndarray, outdoor_temp_c: float) -> float:
+        """:meth:`power_to_reach` for one state (n,) and numbers, as a float [kW]."""
+        free = sum(r_i * x_i for r_i, x_i in zip(self._lists[3], state.tolist())) + outdoor_temp_c * self._ce
+        return (target_c - free) / self._cb
+
     def free_indoor_temp_c(self, state, outdoor_temp_c) -> np.ndarray:
         """Indoor temperature one step later with the heater off [°C]."""
-        return self.indoor_temp_c(self.step(state, outdoor_temp_c, 0.0))
+        return np.asarray(state, dtype=float) @ self._ca + np.asarray(outdoor_temp_c, dtype=float) * self._ce
 
     def power_to_reach(self, target_c, state, outdoor_temp_c) -> np.ndarray:
         """Electric power that brings the indoor temperature to ``target_c`` after one step [kW].
@@ -176,7 +203,7 @@ class ZoneModel:
         Solved from the model, ``C (A x + E d + B_p p) = target``; unclipped: negative
         when the zone would overshoot without heat, above Pmax when out of reach.
         """
-        return (np.asarray(target_c, dtype=float) - self.free_indoor_temp_c(state, outdoor_temp_c)) / self._cb
+        return (target_c - self.free_indoor_temp_c(state, outdoor_temp_c)) / self._cb
 
     def simulate(self, initial_state, outdoor_temp_c, power_kw) -> np.ndarray:
         """States over many days at once under given power.

@@ -48,8 +48,8 @@ class GreedyController:
         pass
 
     def decide(self, observation: Observation) -> float:
-        power = float(self.model.power_to_reach(self.params.comfort.lower_c, observed_state(self.model, observation),
-                                                observation.outdoor_temp_c))
+        power = self.model.power_to_reach_one(self.params.comfort.lower_c, observed_state(self.model, observation),
+                                              observation.outdoor_temp_c)
         return float(min(max(power, 0.0), self.model.max_power_kw))
 
 
@@ -95,11 +95,11 @@ class HysteresisThermostat:
         on_steps = 0
         lo, hi = self.setpoint_c - self.hysteresis_k, self.setpoint_c + self.hysteresis_k
         for _ in range(self.substeps):
-            temp = float(state @ fine.c)
+            temp = fine.indoor_one(state)
             if temp < lo:
                 self._on = True
             elif temp > hi:
                 self._on = False
             on_steps += self._on
-            state = fine.step(state, observation.outdoor_temp_c, fine.max_power_kw * self._on)
+            state = fine.step_one(state, observation.outdoor_temp_c, fine.max_power_kw * self._on)
         return fine.max_power_kw * on_steps / self.substeps

@@ -38,8 +38,8 @@ class SafetyLayer(ControllerWrapper):
             return power_kw, {**info, "safety_change_kw": 0.0, "safety_acted": False}
         model, comfort = self.model, self.params.comfort
         state = observed_state(model, observation)
-        need = float(model.power_to_reach(comfort.lower_c, state, observation.outdoor_temp_c))
-        most = float(model.power_to_reach(comfort.upper_c, state, observation.outdoor_temp_c))
+        need = model.power_to_reach_one(comfort.lower_c, state, observation.outdoor_temp_c)
+        most = model.power_to_reach_one(comfort.upper_c, state, observation.outdoor_temp_c)
         lo = min(max(need, 0.0), model.max_power_kw)
         hi = min(max(most, 0.0), model.max_power_kw)
         safe = min(max(power_kw, lo), max(lo, hi))

@@ -64,17 +64,27 @@ def format_extended_table(metrics: Mapping[str, Metrics]) -> str:
     return "\n".join(lines)
 
 
-def format_mape_notes(metrics: Mapping[str, Metrics]) -> str:
-    """How many hours/days MAPE had to skip because the optimum was zero there."""
+def counted_slots_text(params: Parameters | None = None) -> str:
+    """Which indoor temperatures count, in words: ``slots 2..24`` for the paper's hourly day."""
+    steps = 24 if params is None else params.horizon.steps
+    if params is not None and params.horizon.penalises_terminal:
+        return f"slots 2..{steps + 1}"
+    return f"slots 2..{steps}"
+
+
+def format_mape_notes(metrics: Mapping[str, Metrics], params: Parameters | None = None) -> str:
+    """How many steps/days MAPE had to skip because the optimum was zero there."""
     first = next(iter(metrics.values()))
+    where = (f"the counted {counted_slots_text(params)}" if params is not None
+             else "the controlled slots 2..24 (2..25 in continuous operation)")
     return (f"MAPE of hourly power skips the {first.hourly_power_mape_skipped_hours} hours whose optimal power "
             f"is 0; MAPE of daily cost skips {first.daily_cost_mape_skipped_days} days whose optimal cost is 0. "
-            "Indoor temperatures are those of the controlled slots 2..24 (2..25 in continuous operation).")
+            f"Indoor temperatures are those of {where}.")
 
 
-def format_alpha_table(table, n_days: int) -> str:
+def format_alpha_table(table, n_days: int, params: Parameters | None = None) -> str:
     """The alpha sweep as a Markdown table beside the paper's values."""
-    lines = [f"Effects of alpha over {n_days} days (indoor temperature of slots 2..24)", "",
+    lines = [f"Effects of alpha over {n_days} days (indoor temperature of {counted_slots_text(params)})", "",
              "| alpha [c/(°F·h)] | alpha [c/(K·h)] | indoor °C (°F) min-max | energy cost [cents] | "
              "discomfort [K·h] | paper °C min-max | paper cost [cents] |",
              "|---:|---:|---|---:|---:|---|---:|"]

@@ -129,6 +129,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     info: dict[str, np.ndarray] = {}
     clipped = 0
     previous_end = None
+    hourly = dt == 1.0
     first = initial_state if initial_state is not None else initial_temp_c
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
@@ -146,7 +147,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
             reset_time[d] = time.perf_counter() - t0
             states[d, 0] = state
             for k in range(steps):
-                obs = Observation(hour=k * dt if dt != 1.0 else k, step=k, indoor_temp_c=float(state @ model.c),
+                obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(state),
                                   outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
                                   state=state)
                 t0 = time.perf_counter()
@@ -164,7 +165,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                     clipped += 1
                     power = min(max(power, 0.0), model.max_power_kw)
                 applied[d, k] = power
-                state = model.step(state, outdoor[k], power)
+                state = model.step_one(state, outdoor[k], power)
                 states[d, k + 1] = state
             previous_end = state
             bar.update(1)

@@ -158,10 +158,10 @@ def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = No
                 f"{payload['test_days']['n']} test days, {payload['test_days']['first']} to "
                 f"{payload['test_days']['last']}; forecast seed {evaluation.seed}.", "",
                 "## The paper's comparison", "", format_paper_table(evaluation.metrics), "",
-                format_mape_notes(evaluation.metrics), "", "## Totals and regret", "",
+                format_mape_notes(evaluation.metrics, evaluation.params), "", "## Totals and regret", "",
                 format_extended_table(evaluation.metrics), ""]
     if alpha_sweep is not None:
-        sections += ["## " + format_alpha_table(alpha_sweep.to_pandas(), alpha_sweep.n_days), ""]
+        sections += ["## " + format_alpha_table(alpha_sweep.to_pandas(), alpha_sweep.n_days, evaluation.params), ""]
     if evaluation.phase_times_s:
         sections += ["## Wall time per phase", "", "| phase | s |", "|---|---:|"]
         sections += [f"| {k} | {v:.1f} |" for k, v in evaluation.phase_times_s.items()] + [""]
