@@ -206,3 +206,24 @@ def test_every_controller_runs_on_a_users_own_linear_model(test_days):
     mpc = simulate_controller(controllers["MPC (perfect forecast)"], days, params)
     mpc_total = compute_objective(mpc.power_kw, mpc.price_cents_per_kwh, mpc.indoor_temp_c, params).objective_cents
     assert mpc_total.sum() == pytest.approx(best, rel=0.02)
+
+
+def test_the_controller_interface_imports_without_highspy_or_torch():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('highspy', 'torch'):\n"
+        "            raise ImportError('blocked: ' + name)\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "import hvacil\n"
+        "from hvacil.control.base import Controller, ControllerWrapper, DayContext, Observation, day_context\n"
+        "from hvacil.control import GreedyController, SafetyLayer\n"
+        "from hvacil.model import TwoNode\n"
+        "print(hvacil.PAPER.model.n_states, 'ok')\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "1 ok"

@@ -9,8 +9,7 @@ Names below are imported on first use, so ``import hvacil`` loads neither HiGHS 
 
 from __future__ import annotations
 
-import importlib
-
+from ._lazy import lazy_getattr
 from ._version import __version__
 from .errors import ConfigError, DataError, HvacilError, ModelMismatchError, SolverError
 
@@ -30,9 +29,4 @@ __all__ = ["__version__", "ConfigError", "DataError", "HvacilError", "ModelMisma
            *sorted(_LAZY)]
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'hvacil' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())

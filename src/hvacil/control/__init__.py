@@ -6,8 +6,7 @@ imported on first use of their names.
 
 from __future__ import annotations
 
-import importlib
-
+from .._lazy import lazy_getattr
 from .base import (Controller, ControllerWrapper, DayContext, Decision, Observation, day_context,
                    load_controller_factory, make_controller, split_decision)
 
@@ -23,9 +22,4 @@ __all__ = ["Controller", "ControllerWrapper", "DayContext", "Decision", "Observa
            "load_controller_factory", "make_controller", "split_decision", *sorted(_LAZY)]
 
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'hvacil.control' has no attribute {name!r}")
+__getattr__ = lazy_getattr(__name__, _LAZY, globals())
