@@ -57,18 +57,17 @@ def time_per_day(function, days, repeat=1):
     return best / len(days) * 1e3, results
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--days", type=int, default=90, help="number of real days (default 90)")
-    args = parser.parse_args()
-    days = (list(load_default_test_days()) + list(load_default_train_days()))[: args.days]
+def run(smoke: bool = False, days_n: int = 90) -> dict:
+    """Per-day solve time of each formulation; ratios against the modelling layer (or the fresh MILP)."""
+    days = (list(load_default_test_days()) + list(load_default_train_days()))[: 5 if smoke else days_n]
     lp = DayOptimizer(PAPER, formulation="lp")
     milp = DayOptimizer(PAPER, formulation="milp")
     rows = []
-    rows.append(("LP, one reused HiGHS model",) + time_per_day(lp.solve_day, days, repeat=5))
-    rows.append(("MILP, one reused HiGHS model",) + time_per_day(milp.solve_day, days, repeat=2))
+    rows.append(("LP, one reused HiGHS model",) + time_per_day(lp.solve_day, days, repeat=1 if smoke else 5))
+    rows.append(("MILP, one reused HiGHS model",) + time_per_day(milp.solve_day, days, repeat=1 if smoke else 2))
     rows.append(("MILP, HiGHS model built per day",)
                 + time_per_day(lambda d: DayOptimizer(PAPER, formulation="milp").solve_day(d), days))
+    notes = []
     try:
         import pulp
 
@@ -76,19 +75,37 @@ def main() -> None:
         rows.append(("MILP in PuLP + CBC (modelling layer)",)
                     + time_per_day(lambda d: solve_with_pulp(d, PAPER, solver), days))
     except ImportError:
-        print("PuLP not installed (pip install '.[bench]'): modelling-layer row skipped")
-    reference = np.array([s.objective_cents for s in rows[0][2]])
-    baseline = rows[-1][1]
-    cores = len(os.sched_getaffinity(0))
-    print(f"{len(days)} real days, paper parameters, {cores} core(s) available to this process\n")
-    print(f"| formulation | ms per day | speed-up vs {rows[-1][0].split(' (')[0]} | max rel. objective gap vs LP |")
-    print("|---|---:|---:|---:|")
+        notes.append("PuLP not installed (pip install '.[bench]'): modelling-layer row skipped")
+    # PuLP's model sums MOF_2 over slots 1..24 as the paper writes it: compare the paper's sum.
+    reference = np.array([s.paper_objective_cents for s in rows[0][2]])
+    baseline_name, baseline = rows[-1][0], rows[-1][1]
+    out = []
     for name, ms, results in rows:
-        objectives = np.array([r if isinstance(r, float) else r.objective_cents for r in results])
-        gap = np.max(np.abs(objectives - reference) / np.abs(reference))
-        print(f"| {name} | {ms:.3f} | {baseline / ms:.1f}x | {gap:.1e} |")
+        objectives = np.array([r if isinstance(r, float) else r.paper_objective_cents for r in results])
+        gap = float(np.max(np.abs(objectives - reference) / np.abs(reference)))
         if gap > 1e-6:
             raise SystemExit(f"{name}: objective differs from the LP by {gap:.1e} (relative)")
+        out.append({"formulation": name, "ms_per_day": ms, "speedup_vs_baseline": baseline / ms,
+                    "max_rel_objective_gap_vs_lp": gap})
+    return {"title": f"day optimiser, {len(days)} real days, paper parameters", "baseline": baseline_name,
+            "rows": out, "notes": notes}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--days", type=int, default=90, help="number of real days (default 90)")
+    args = parser.parse_args()
+    result = run(days_n=args.days)
+    cores = len(os.sched_getaffinity(0))
+    print(f"{result['title']}, {cores} core(s) available to this process\n")
+    for note in result["notes"]:
+        print(note)
+    baseline = result["baseline"].split(" (")[0]
+    print(f"| formulation | ms per day | speed-up vs {baseline} | max rel. objective gap vs LP |")
+    print("|---|---:|---:|---:|")
+    for r in result["rows"]:
+        print(f"| {r['formulation']} | {r['ms_per_day']:.3f} | {r['speedup_vs_baseline']:.1f}x | "
+              f"{r['max_rel_objective_gap_vs_lp']:.1e} |")
 
 
 if __name__ == "__main__":

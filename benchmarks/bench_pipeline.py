@@ -17,7 +17,7 @@ import numpy as np
 
 from hvacil import PAPER, DayOptimizer, load_default_test_days, load_default_train_days
 from hvacil.learning.labelling import label_days
-from hvacil.learning.network import MLPPolicy, load_policy
+from hvacil.learning.network import MLPPolicy, TrainingSettings, load_policy
 
 
 def per_call_us(function, calls: int) -> float:
@@ -30,19 +30,18 @@ def per_call_us(function, calls: int) -> float:
     return best * 1e6
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--model", help="a trained policy (.npz); default: train one now")
-    parser.add_argument("--skip-reproduce", action="store_true", help="do not time `hvacil reproduce`")
-    args = parser.parse_args()
+def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -> dict:
     test = load_default_test_days()
-    if args.model:
-        policy = load_policy(args.model, PAPER)
+    if model:
+        policy = load_policy(model, PAPER)
     else:
-        data = label_days(load_default_train_days(), PAPER, progress=False)
-        policy = MLPPolicy().fit(data.features(), data.labels, groups=data.groups, params=PAPER)
+        data = label_days(load_default_train_days()[: 20 if smoke else 306], PAPER, progress=False)
+        settings = TrainingSettings(max_epochs=2) if smoke else TrainingSettings()
+        start = time.perf_counter()
+        policy = MLPPolicy(settings=settings).fit(data.features(), data.labels, groups=data.groups, params=PAPER)
+        fit_s = time.perf_counter() - start
     x = np.array([-5.0, 19.0, 2.5, 7.0])
-    numpy_us = per_call_us(lambda: policy.decide(x), 20000)
+    numpy_us = per_call_us(lambda: policy.decide(x), 200 if smoke else 20000)
 
     import torch
 
@@ -62,23 +61,43 @@ def main() -> None:
         with torch.no_grad():
             return float(net(net_in)) * policy.output_scale_ + policy.output_mean_
 
-    torch_us = per_call_us(torch_decision, 5000)
+    torch_us = per_call_us(torch_decision, 100 if smoke else 5000)
+    days = test[:3] if smoke else test
     lp, milp = DayOptimizer(PAPER), DayOptimizer(PAPER, formulation="milp")
-    lp_us = per_call_us(lambda: [lp.solve_day(d) for d in test], 3) / len(test)
-    milp_us = per_call_us(lambda: [milp.solve_day(d) for d in test], 1) / len(test)
-    print(f"{len(os.sched_getaffinity(0))} core(s) available\n")
-    print("| step | µs per call | numpy decision is faster by |")
-    print("|---|---:|---:|")
-    for name, us in (("policy decision, numpy", numpy_us), ("policy decision, torch (1 thread, no grad)", torch_us),
-                     ("solve the day's LP (reused HiGHS model)", lp_us),
-                     ("solve the day's MILP (reused HiGHS model)", milp_us)):
-        print(f"| {name} | {us:.1f} | {us / numpy_us:.0f}x |")
-    if not args.skip_reproduce:
+    lp_us = per_call_us(lambda: [lp.solve_day(d) for d in days], 1 if smoke else 3) / len(days)
+    milp_us = per_call_us(lambda: [milp.solve_day(d) for d in days], 1) / len(days)
+    rows = [{"step": name, "us_per_call": us, "vs_numpy_decision": us / numpy_us}
+            for name, us in (("policy decision, numpy", numpy_us),
+                             ("policy decision, torch (1 thread, no grad)", torch_us),
+                             ("solve the day's LP (reused HiGHS model)", lp_us),
+                             ("solve the day's MILP (reused HiGHS model)", milp_us))]
+    result = {"title": "one decision against solving the day", "baseline": "policy decision, numpy", "rows": rows}
+    if not model:
+        result["training_s"] = fit_s
+    if reproduce and not smoke:
         with tempfile.TemporaryDirectory() as out:
             start = time.perf_counter()
             subprocess.run([sys.executable, "-m", "hvacil.cli", "reproduce", "--quiet", "--out", out],
                            check=True, stdout=subprocess.DEVNULL)
-            print(f"\n`hvacil reproduce` wall time: {time.perf_counter() - start:.1f} s")
+            result["reproduce_wall_s"] = time.perf_counter() - start
+    return result
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--model", help="a trained policy (.npz); default: train one now")
+    parser.add_argument("--skip-reproduce", action="store_true", help="do not time `hvacil reproduce`")
+    args = parser.parse_args()
+    result = run(model=args.model, reproduce=not args.skip_reproduce)
+    print(f"{len(os.sched_getaffinity(0))} core(s) available\n")
+    print("| step | µs per call | numpy decision is faster by |")
+    print("|---|---:|---:|")
+    for r in result["rows"]:
+        print(f"| {r['step']} | {r['us_per_call']:.1f} | {r['vs_numpy_decision']:.0f}x |")
+    if "training_s" in result:
+        print(f"\ntraining the paper network (default settings, 1 thread): {result['training_s']:.1f} s")
+    if "reproduce_wall_s" in result:
+        print(f"`hvacil reproduce` wall time: {result['reproduce_wall_s']:.1f} s")
 
 
 if __name__ == "__main__":

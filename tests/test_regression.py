@@ -2,7 +2,9 @@
 
 The golden files were written by hvacil 4b724d5, the last commit before the
 redesign (tests/golden/): every default day's optimum, and the tables of
-``hvacil reproduce`` (seed 0, this project's default thread count).
+``hvacil reproduce`` and ``hvacil compare`` (seed 0, torch's default of 2 threads
+on the 2-core machine they were made on). The slow tests ask for that training
+explicitly; on a machine with another thread count or BLAS the digits may differ.
 """
 
 import json
@@ -53,7 +55,9 @@ def _quality_rows(text: str) -> list[str]:
 def test_reproduce_tables_are_unchanged(tmp_path):
     from hvacil.cli import main
 
-    assert main(["reproduce", "--out", str(tmp_path), "--quiet"]) == 0
+    # The training of 4b724d5: plateau schedule, batch 128, 1e-3, up to 1000 epochs, torch's default 2 threads here.
+    assert main(["reproduce", "--out", str(tmp_path), "--quiet", "--schedule", "plateau", "--batch-size", "128",
+                 "--learning-rate", "0.001", "--epochs", "1000", "--patience", "100", "--threads", "2"]) == 0
     now = _quality_rows((tmp_path / "tables.md").read_text())
     before = _quality_rows((GOLDEN / "reproduce_tables_before_redesign.md").read_text())
     assert now == before
@@ -65,7 +69,10 @@ def test_compare_tables_are_unchanged(tmp_path):
 
     before_text = (GOLDEN / "compare_tables_before_redesign.md").read_text()
     scenarios = re.findall(r"^### (.+)$", before_text, flags=re.M)
-    argv = ["compare", "--out", str(tmp_path), "--quiet"]
+    # The comparison's training of 4b724d5 (plateau, batch 256, 2e-3, 400 epochs, patience 60, DAgger from scratch).
+    argv = ["compare", "--out", str(tmp_path), "--quiet", "--schedule", "plateau", "--batch-size", "256",
+            "--learning-rate", "0.002", "--epochs", "400", "--patience", "60", "--threads", "2",
+            "--dagger-warm-epochs", "0"]
     for name in scenarios:
         argv += ["--scenario", name]
     assert main(argv) == 0

@@ -26,7 +26,7 @@ from .files import write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
 from .learning.features import FEATURE_SETS
 from .learning.labelling import label_days, read_labelled_dataset
-from .learning.network import LOSSES, TrainingSettings, load_policy
+from .learning.network import LOSSES, SCHEDULES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
 from .fitting import FIT_MODELS, fit_zone
 from .params import PAPER, Parameters, read_parameters, to_toml
@@ -150,7 +150,8 @@ def _log(args: argparse.Namespace):
 
 def _settings(args: argparse.Namespace) -> TrainingSettings:
     return TrainingSettings(max_epochs=args.epochs, patience=args.patience, batch_size=args.batch_size,
-                            learning_rate=args.learning_rate, seed=args.seed, loss=args.loss)
+                            learning_rate=args.learning_rate, seed=args.seed, loss=args.loss,
+                            schedule=args.schedule, threads=args.threads)
 
 
 def _print_evaluation(evaluation, out: Path, written) -> None:
@@ -241,10 +242,14 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     log(f"{len(chosen)} scenario(s); {len(train)} training, {len(validation)} validation "
         f"(Apr-May, Sep-Nov 2017) and {len(test)} test days")
     start = time.perf_counter()
-    user = {spec: load_controller_factory(spec) for spec in args.controller or []}
+    specs = args.controller or []
+    for spec in specs:  # refuse a bad controller before minutes of training
+        load_controller_factory(spec)
+    if args.workers < 1:
+        raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
-                         user_controllers=user)
+                         user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs)
     written = write_compare(Path(args.out), result)
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
@@ -283,11 +288,20 @@ def _cmd_fit_zone(args: argparse.Namespace) -> int:
 def _add_training_options(parser: argparse.ArgumentParser, defaults: TrainingSettings | None = None) -> None:
     defaults = defaults or TrainingSettings()
     group = parser.add_argument_group("training (4:100:100:1 ReLU network, Adam)")
-    group.add_argument("--epochs", type=int, default=defaults.max_epochs, help="most epochs (default %(default)s)")
+    group.add_argument("--epochs", type=int, default=defaults.max_epochs,
+                       help="epochs (one-cycle: exactly, plateau: at most; default %(default)s)")
+    group.add_argument("--schedule", choices=SCHEDULES, default=defaults.schedule,
+                       help="learning-rate schedule (default %(default)s; 'plateau' with --batch-size 128 "
+                            "--learning-rate 0.001 --epochs 1000 is the schedule of hvacil before 0.2)")
     group.add_argument("--patience", type=int, default=defaults.patience,
-                       help="stop after this many epochs without a better validation loss (default %(default)s)")
+                       help="plateau schedule: stop after this many epochs without a better validation loss "
+                            "(default %(default)s)")
     group.add_argument("--batch-size", type=int, default=defaults.batch_size, help="default %(default)s")
-    group.add_argument("--learning-rate", type=float, default=defaults.learning_rate, help="default %(default)s")
+    group.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
+                       help="peak (one-cycle) or initial (plateau) Adam step size (default %(default)s)")
+    group.add_argument("--threads", type=int, default=defaults.threads,
+                       help="torch threads for training (default %(default)s: one thread is as fast for this "
+                            "small network and never thrashes on a busy machine; results depend on the count)")
     group.add_argument("--loss", choices=LOSSES, default=defaults.loss, help="training loss (default %(default)s)")
     group.add_argument("--seed", type=int, default=defaults.seed,
                        help="seeds training and the forecast errors (default %(default)s)")
@@ -427,6 +441,12 @@ def build_parser() -> argparse.ArgumentParser:
                          help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
                               "or 'path/to/file.py:Name' (called with the scenario's Parameters), or an entry point "
                               "of the group 'hvacil.controllers'")
+    compare.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)),
+                         help="processes that run scenarios side by side (default: the cores available, "
+                              "%(default)s here); the tables do not depend on it")
+    compare.add_argument("--dagger-warm-epochs", type=int, default=50,
+                         help="epochs of each later DAgger round, started from the previous round's network "
+                              "(default %(default)s; 0 retrains every round from scratch)")
     compare.add_argument("--dagger-iterations", type=int, default=2, help="DAgger rounds after the first (default 2)")
     compare.add_argument("--out", default=DEFAULT_OUT + "/compare", metavar="DIR",
                          help=f"output folder (default {DEFAULT_OUT}/compare)")

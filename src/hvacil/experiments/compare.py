@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from .._version import __version__
-from ..control.base import Controller, make_controller
+from ..control.base import Controller, load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
@@ -29,9 +30,8 @@ from .scenario import Scenario
 IMITATION_PAPER = "imitation (paper inputs)"
 IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
-#: Training settings of the comparison: fewer, larger batches than the reproduction, so that the
-#: 2 + DAgger trainings of each of the seven scenarios fit in minutes.
-COMPARE_SETTINGS = TrainingSettings(batch_size=256, learning_rate=2e-3, max_epochs=400, patience=60)
+#: Training settings of the comparison: the reproduction's (one-cycle, 200 epochs, one thread).
+COMPARE_SETTINGS = TrainingSettings()
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,19 +76,21 @@ def build_baselines(params) -> dict[str, Controller]:
 
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
-                 log: Callable[[str], None], user_controllers: Mapping[str, Callable] | None = None
-                 ) -> ScenarioOutcome:
+                 log: Callable[[str], None], user_controllers: Sequence[str] = (),
+                 dagger_warm_epochs: int = 50) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
-    ``user_controllers`` maps a spec (for messages) to a factory called with the scenario's
-    parameters; the controllers it makes are evaluated beside hvacil's own.
+    ``user_controllers`` are specs for :func:`hvacil.control.base.load_controller_factory`;
+    the controllers their factories make with the scenario's parameters are evaluated
+    beside hvacil's own.
     """
     start = time.perf_counter()
     params = scenario.params
     train, test, validation = scenario.apply(train), scenario.apply(test), scenario.apply(validation)
     paper_policy = train_policy(label_days(train, params, progress=False), settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
-                        validation=validation, seed=seed, progress=progress, log=log)
+                        validation=validation, seed=seed, progress=progress, log=log,
+                        warm_epochs=dagger_warm_epochs or None)
     # Model selection on the validation days, never on the test days.
     best = int(np.argmin([h["objective_regret_pct"] for h in dagger.history]))
     safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
@@ -98,8 +100,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
         IMITATION_SAFE: safe,
         **build_baselines(params),
     }
-    for spec, factory in (user_controllers or {}).items():
-        controller = make_controller(factory, params, spec)
+    for spec in user_controllers:
+        controller = make_controller(load_controller_factory(spec), params, spec)
         if controller.name in controllers or controller.name == "optimum":
             raise ConfigError(f"controller {spec!r}: its name {controller.name!r} is taken by a built-in controller")
         controllers[controller.name] = controller
@@ -116,16 +118,36 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
 
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
-                progress: bool = True, log: Callable[[str], None] = print,
-                user_controllers: Mapping[str, Callable] | None = None) -> CompareResult:
-    """Every controller × scenario. ``validation`` days choose the DAgger iteration."""
-    result = CompareResult()
-    for scenario in scenarios:
-        log(f"[{scenario.name}] {scenario.description}")
-        result.outcomes.append(run_scenario(scenario, train, test, validation, settings=settings,
-                                            dagger_iterations=dagger_iterations, seed=seed, progress=progress,
-                                            log=log, user_controllers=user_controllers))
-    return result
+                progress: bool = True, log: Callable[[str], None] = print, user_controllers: Sequence[str] = (),
+                workers: int = 1, dagger_warm_epochs: int = 50) -> CompareResult:
+    """Every controller × scenario. ``validation`` days choose the DAgger iteration.
+
+    ``workers`` > 1 runs scenarios in that many processes; every scenario is computed
+    the same way in any process (one torch thread, its own seeds), so the tables do not
+    depend on the number of workers.
+    """
+    kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
+                  user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs)
+    if workers <= 1 or len(scenarios) <= 1:
+        outcomes = []
+        for scenario in scenarios:
+            log(f"[{scenario.name}] {scenario.description}")
+            outcomes.append(run_scenario(scenario, train, test, validation, progress=progress, log=log, **kwargs))
+        return CompareResult(outcomes)
+    log(f"{len(scenarios)} scenarios on {min(workers, len(scenarios))} processes")
+    with ProcessPoolExecutor(max_workers=min(workers, len(scenarios))) as pool:
+        futures = [pool.submit(run_scenario, scenario, train, test, validation, progress=False, log=_quiet,
+                               **kwargs) for scenario in scenarios]
+        outcomes = []
+        for future in futures:
+            outcome = future.result()
+            log(f"[{outcome.scenario.name}] done in {outcome.wall_time_s:.0f} s")
+            outcomes.append(outcome)
+    return CompareResult(outcomes)
+
+
+def _quiet(message: str) -> None:
+    """The log of a worker process: messages come back with the results instead."""
 
 
 def _pct(value: float) -> str:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -71,23 +72,25 @@ class DaggerResult:
     policies: list[MLPPolicy] = field(default_factory=list)
 
 
-def _fit(dataset: LabelledDataset, settings: TrainingSettings) -> MLPPolicy:
+def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPolicy | None = None) -> MLPPolicy:
     # Rows are grouped by date, so a day's expert rows and every round's visited rows
     # fall on the same side of the validation split.
     return MLPPolicy(settings=settings, feature_names=feature_names(dataset.feature_set)).fit(
-        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params)
+        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, warm_start=warm_start)
 
 
 def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper", iterations: int = 2,
                settings: TrainingSettings | None = None, validation: DaySet | None = None,
                forecast: ForecastModel | None = None, seed: int = 0, progress: bool = False,
-               log: Callable[[str], None] = lambda message: None) -> DaggerResult:
+               log: Callable[[str], None] = lambda message: None, warm_epochs: int | None = 50) -> DaggerResult:
     """DAgger (Ross et al., 2011) with the optimiser as the expert.
 
     Iteration 0 trains on the expert's own trajectories (the paper's data set).
     Each further iteration runs the current policy in closed loop on the training
     days, labels every visited state with :func:`label_visited_states`, adds those
-    rows to the data set (the expert rows are kept) and retrains from scratch.
+    rows to the data set (the expert rows are kept) and retrains: from the previous
+    round's network for ``warm_epochs`` epochs at a third of the peak learning rate,
+    or from scratch with ``warm_epochs=None``.
 
     Returns
     -------
@@ -110,7 +113,12 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
                                            forecast=forecast, seed=seed, progress=progress)
             dataset = dataset.concat(visited)
         start = time.perf_counter()
-        policy = _fit(dataset, settings)
+        if iteration > 0 and warm_epochs:
+            # Later rounds start from the previous network: a short, gentler cycle adapts it to the new rows.
+            warm = dataclasses.replace(settings, max_epochs=warm_epochs, learning_rate=settings.learning_rate / 3)
+            policy = _fit(dataset, warm, warm_start=policies[-1])
+        else:
+            policy = _fit(dataset, settings)
         entry = {"iteration": iteration, "rows": len(dataset.table), "fit_time_s": time.perf_counter() - start}
         if validation is not None:
             run = simulate_controller(ImitationController(policy, forecast=forecast), validation, params, seed=seed)

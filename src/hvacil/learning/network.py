@@ -19,6 +19,10 @@ from .features import FEATURE_UNITS, PAPER_FEATURES
 
 POLICY_FORMAT = "hvacil-policy-1"
 LOSSES = ("mse", "l1", "huber")
+SCHEDULES = ("one-cycle", "plateau")
+#: Rows per block in batched inference: 100 hidden float64 values x 2048 rows stay within a core's cache.
+PREDICT_CHUNK_ROWS = 2048
+FLOAT64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,17 +34,32 @@ class TrainingSettings:
     hidden_sizes : tuple of int
         Neurons per hidden layer (ReLU).
     learning_rate : float
-        Adam's initial step size; it is divided by 10 each time the validation loss
-        stalls for ``patience // 2`` epochs.
+        Adam's step size: the peak of the one-cycle schedule, or the start of the
+        plateau schedule (divided by 10 each time the validation loss stalls for
+        ``patience // 2`` epochs).
     batch_size : int
     max_epochs : int
+        Epochs to run (one-cycle: exactly these; plateau: at most these).
     patience : int
-        Epochs without a better validation loss before training stops; the best
-        weights are kept.
+        Plateau schedule only: epochs without a better validation loss before
+        training stops. Either way the weights of the best validation loss are kept.
     validation_fraction : float
         Share of days (not rows) held out for early stopping.
     seed : int
         Seeds the split, the initial weights and the batch order.
+    schedule : {"one-cycle", "plateau"}
+        ``"one-cycle"`` (default): the learning rate rises to ``learning_rate`` and
+        anneals to nearly 0 over ``max_epochs`` (Smith's one-cycle policy, torch's
+        ``OneCycleLR``). Chosen by measurement on the default scenario (seeds 0-3):
+        batch 256, peak 1e-2, 200 epochs reach hourly-power MAE 0.0066-0.0071 kW and
+        regret 0.29-0.39 % in about 6 s on one thread, where the plateau schedule
+        (batch 128, 1e-3, up to 1000 epochs, patience 100) needed 57 s for 0.0063 kW
+        and 0.25 % (seed 0). ``"plateau"`` is that earlier schedule.
+    threads : int
+        torch threads while training (default 1). A network this small gains nothing
+        from more threads on a quiet machine and loses many times its time when the
+        cores are shared (each thread spins waiting for the others); results also
+        depend on the thread count, so the default keeps them reproducible.
     loss : {"mse", "l1", "huber"}
         Training loss on the standardised power. The paper names none; its headline
         metric is the mean absolute error, which ``"l1"`` (the default) targets
@@ -51,13 +70,15 @@ class TrainingSettings:
     """
 
     hidden_sizes: tuple[int, ...] = (100, 100)
-    learning_rate: float = 1e-3
-    batch_size: int = 128
-    max_epochs: int = 1000
+    learning_rate: float = 1e-2
+    batch_size: int = 256
+    max_epochs: int = 200
     patience: int = 100
     validation_fraction: float = 0.15
     seed: int = 0
     loss: str = "l1"
+    schedule: str = "one-cycle"
+    threads: int = 1
 
     def __post_init__(self) -> None:
         if self.loss not in LOSSES:
@@ -66,9 +87,15 @@ class TrainingSettings:
             raise DataError(f"hidden_sizes={self.hidden_sizes!r}: every layer needs at least one neuron")
         if not 0.0 <= self.validation_fraction < 1.0:
             raise DataError(f"validation_fraction={self.validation_fraction!r}; allowed: 0 <= value < 1")
-        for name in ("batch_size", "max_epochs", "patience"):
-            if int(getattr(self, name)) < 1:
-                raise DataError(f"{name}={getattr(self, name)!r}; allowed: >= 1")
+        for name in ("batch_size", "max_epochs", "patience", "threads"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise DataError(f"{name}={value!r}; allowed: an integer >= 1")
+        if self.schedule not in SCHEDULES:
+            raise DataError(f"schedule={self.schedule!r} is not allowed; allowed: {', '.join(SCHEDULES)}")
+        if not (isinstance(self.learning_rate, (int, float)) and np.isfinite(self.learning_rate)
+                and self.learning_rate > 0):
+            raise DataError(f"learning_rate={self.learning_rate!r}; allowed: a number > 0")
 
 
 @dataclass(slots=True)
@@ -89,11 +116,12 @@ class MLPPolicy:
     output_mean_: float = 0.0
     output_scale_: float = 1.0
     history_: dict[str, Any] = field(default_factory=dict)
-    _folded: tuple | None = None
+    _folded: dict | None = None
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray, labels: np.ndarray, *, groups: np.ndarray | None = None,
-            params: Parameters | None = None, progress: bool = False) -> "MLPPolicy":
+            params: Parameters | None = None, progress: bool = False,
+            warm_start: "MLPPolicy | None" = None) -> "MLPPolicy":
         """Train on ``inputs`` (rows x features) and ``labels`` [kW].
 
         Parameters
@@ -107,9 +135,27 @@ class MLPPolicy:
             The parameters the labels were made with; stored with the model.
         progress : bool
             Show a progress bar over epochs.
+        warm_start : MLPPolicy, optional
+            A trained policy with the same inputs and layers to start from: its weights
+            and its input and output scaling are taken over (DAgger's later rounds).
         """
         import torch
 
+        if warm_start is not None:
+            warm_start._check_fitted()
+            if (tuple(warm_start.feature_names) != tuple(self.feature_names)
+                    or [w.shape for w in warm_start.weights_]
+                    != [(a, b) for a, b in zip([len(self.feature_names), *self.settings.hidden_sizes],
+                                               [*self.settings.hidden_sizes, 1])]):
+                raise DataError("warm_start: the policy has other inputs or layers than this one")
+        previous_threads = torch.get_num_threads()
+        torch.set_num_threads(self.settings.threads)
+        try:
+            return self._fit(torch, inputs, labels, groups, params, progress, warm_start)
+        finally:
+            torch.set_num_threads(previous_threads)
+
+    def _fit(self, torch, inputs, labels, groups, params, progress, warm_start) -> "MLPPolicy":
         s = self.settings
         x = np.asarray(inputs, dtype=np.float64)
         y = np.asarray(labels, dtype=np.float64).reshape(-1)
@@ -126,11 +172,15 @@ class MLPPolicy:
         val_groups = rng.choice(unique, size=n_val, replace=False) if n_val else np.array([], dtype=unique.dtype)
         is_val = np.isin(groups, val_groups)
         train_x, train_y = x[~is_val], y[~is_val]
-        self.input_mean_ = train_x.mean(axis=0)
-        scale = train_x.std(axis=0)
-        self.input_scale_ = np.where(scale > 0, scale, 1.0)
-        self.output_mean_ = float(train_y.mean())
-        self.output_scale_ = float(train_y.std()) or 1.0
+        if warm_start is None:
+            self.input_mean_ = train_x.mean(axis=0)
+            scale = train_x.std(axis=0)
+            self.input_scale_ = np.where(scale > 0, scale, 1.0)
+            self.output_mean_ = float(train_y.mean())
+            self.output_scale_ = float(train_y.std()) or 1.0
+        else:  # keep the scaling the warm weights were trained for
+            self.input_mean_, self.input_scale_ = warm_start.input_mean_.copy(), warm_start.input_scale_.copy()
+            self.output_mean_, self.output_scale_ = warm_start.output_mean_, warm_start.output_scale_
 
         def scaled(a, b):
             return (torch.tensor((a - self.input_mean_) / self.input_scale_, dtype=torch.float32),
@@ -146,9 +196,20 @@ class MLPPolicy:
             if i < len(sizes) - 2:
                 layers.append(torch.nn.ReLU())
         net = torch.nn.Sequential(*layers)
-        optimiser = torch.optim.Adam(net.parameters(), lr=s.learning_rate)
-        scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.1,
-                                                               patience=max(1, s.patience // 2))
+        if warm_start is not None:
+            with torch.no_grad():
+                for module, w, b in zip([m for m in net if isinstance(m, torch.nn.Linear)], warm_start.weights_,
+                                        warm_start.biases_):
+                    module.weight.copy_(torch.tensor(w.T, dtype=torch.float32))
+                    module.bias.copy_(torch.tensor(b, dtype=torch.float32))
+        optimiser = torch.optim.Adam(net.parameters(), lr=s.learning_rate, foreach=True)
+        if s.schedule == "one-cycle":
+            steps_per_epoch = -(-tx.shape[0] // s.batch_size)
+            scheduler = torch.optim.lr_scheduler.OneCycleLR(optimiser, max_lr=s.learning_rate, epochs=s.max_epochs,
+                                                            steps_per_epoch=steps_per_epoch)
+        else:
+            scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(optimiser, factor=0.1,
+                                                                   patience=max(1, s.patience // 2))
         loss_fn = {"mse": torch.nn.MSELoss, "l1": torch.nn.L1Loss, "huber": torch.nn.HuberLoss}[s.loss]()
         generator = torch.Generator().manual_seed(s.seed)
         best, best_state, best_epoch, stale = np.inf, None, 0, 0
@@ -165,11 +226,14 @@ class MLPPolicy:
                     loss = loss_fn(net(tx[batch]), ty[batch])
                     loss.backward()
                     optimiser.step()
+                    if s.schedule == "one-cycle":
+                        scheduler.step()
                     total += loss.item() * batch.numel()
                 net.eval()
                 with torch.no_grad():
                     val = float(loss_fn(net(vx), vy))
-                scheduler.step(val)
+                if s.schedule != "one-cycle":
+                    scheduler.step(val)
                 train_curve.append(total / tx.shape[0])
                 val_curve.append(val)
                 bar.update(1)
@@ -178,7 +242,7 @@ class MLPPolicy:
                     best_state = {k: v.detach().clone() for k, v in net.state_dict().items()}
                 else:
                     stale += 1
-                    if stale >= s.patience:
+                    if s.schedule == "plateau" and stale >= s.patience:
                         break
         net.load_state_dict(best_state)
         linear = [m for m in net if isinstance(m, torch.nn.Linear)]
@@ -196,8 +260,8 @@ class MLPPolicy:
         if not self.weights_:
             raise DataError("policy is not trained: call fit() or load_policy() first")
 
-    def _fold(self) -> tuple:
-        """Weights with the input and output scaling folded in, for fast inference."""
+    def _fold(self, dtype=FLOAT64) -> tuple:
+        """Weights with the input and output scaling folded in, for fast inference (kept per dtype)."""
         if self._folded is None:
             self._check_fitted()
             w = [w.copy() for w in self.weights_]
@@ -206,19 +270,32 @@ class MLPPolicy:
             w[0] = w[0] / self.input_scale_[:, None]
             w[-1] = w[-1] * self.output_scale_
             b[-1] = b[-1] * self.output_scale_ + self.output_mean_
-            self._folded = (tuple(w), tuple(b))
-        return self._folded
+            self._folded = {FLOAT64: (tuple(w), tuple(b))}
+        if dtype not in self._folded:
+            w, b = self._folded[FLOAT64]
+            self._folded[dtype] = (tuple(x.astype(dtype) for x in w), tuple(x.astype(dtype) for x in b))
+        return self._folded[dtype]
 
-    def predict(self, inputs: np.ndarray) -> np.ndarray:
-        """Power for each row of ``inputs`` [kW] (unclipped), computed in numpy."""
-        weights, biases = self._fold()
-        h = np.asarray(inputs, dtype=np.float64)
-        if h.ndim != 2 or h.shape[1] != len(self.feature_names):
+    def predict(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
+        """Power for each row of ``inputs`` [kW] (unclipped), computed in numpy.
+
+        ``dtype=numpy.float32`` halves the work per decision for large batches; its
+        results differ from float64 by about 1e-6 kW.
+        """
+        weights, biases = self._fold(np.dtype(dtype))
+        x = np.asarray(inputs)
+        if x.ndim != 2 or x.shape[1] != len(self.feature_names):
             raise DataError(f"inputs must have shape (rows, {len(self.feature_names)}): "
                             f"{', '.join(self.feature_names)}")
-        for w, b in zip(weights[:-1], biases[:-1]):
-            h = np.maximum(h @ w + b, 0.0)
-        return (h @ weights[-1] + biases[-1])[:, 0]
+        out = np.empty(x.shape[0], dtype=np.float64)
+        for i in range(0, x.shape[0], PREDICT_CHUNK_ROWS):  # blocks keep each layer's activations in cache
+            h = x[i:i + PREDICT_CHUNK_ROWS].astype(dtype, copy=False)
+            for w, b in zip(weights[:-1], biases[:-1]):
+                h = h @ w
+                h += b
+                np.maximum(h, 0.0, out=h)
+            out[i:i + PREDICT_CHUNK_ROWS] = (h @ weights[-1] + biases[-1])[:, 0]
+        return out
 
     def decide(self, features: np.ndarray) -> float:
         """Power for one input vector [kW] (unclipped): the real-time path."""

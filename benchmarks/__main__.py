@@ -1,0 +1,61 @@
+"""Run every benchmark and write ``benchmarks/results.json`` (machine, versions, figures, ratios).
+
+Run from the repository root: ``python -m benchmarks`` (a few minutes), or
+``python -m benchmarks --smoke`` (seconds; run by the test suite so that the
+benchmarks keep working). Every ratio is against a baseline measured in the same
+process; see each module's docstring for its baseline.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import importlib
+import importlib.metadata as metadata
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet")
+
+
+def machine() -> dict:
+    versions = {}
+    for name in ("hvacil", "numpy", "scipy", "highspy", "torch", "pandas"):
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return {"platform": platform.platform(), "python": platform.python_version(), "processor": platform.processor(),
+            "cores_available": len(os.sched_getaffinity(0)), "versions": versions,
+            "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    parser.add_argument("--smoke", action="store_true", help="tiny sizes: checks that every benchmark runs")
+    parser.add_argument("--out", default=str(Path(__file__).resolve().parent / "results.json"),
+                        help="JSON file to write (default benchmarks/results.json)")
+    parser.add_argument("--only", action="append", choices=MODULES, help="run only these (repeatable)")
+    args = parser.parse_args(argv)
+    results = {"machine": machine(), "smoke": args.smoke, "benchmarks": {}}
+    for name in args.only or MODULES:
+        module = importlib.import_module(f"benchmarks.{name}")
+        start = time.perf_counter()
+        kwargs = {"reproduce": not args.smoke} if name == "bench_pipeline" else {}
+        results["benchmarks"][name] = {**module.run(smoke=args.smoke, **kwargs),
+                                       "wall_s": time.perf_counter() - start}
+        print(f"{name}: done in {results['benchmarks'][name]['wall_s']:.1f} s", file=sys.stderr)
+    out = Path(args.out)
+    tmp = out.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(results, indent=2) + "\n")
+    tmp.replace(out)
+    print(f"written {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

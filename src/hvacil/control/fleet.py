@@ -1,0 +1,103 @@
+"""Controllers for many buildings at once: N observations in, N decisions out, one batched call per step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, Sequence, runtime_checkable
+
+import numpy as np
+
+from ..learning.features import build_features, feature_set_of, needs_forecast
+from ..learning.network import MLPPolicy
+from ..model import ZoneModel
+from .base import DayContext
+
+
+@dataclass(frozen=True, slots=True)
+class FleetObservation:
+    """The measurements of N buildings at the start of the same step.
+
+    Attributes
+    ----------
+    step : int
+        Step of the day.
+    hour : float
+        Time of day [h since 00:00 EST].
+    indoor_temp_c, outdoor_temp_c, price_cents_per_kwh : numpy.ndarray, shape (N,)
+        [°C], [°C], [cents/kWh].
+    state : numpy.ndarray, shape (N, n)
+        Each building's model state (a perfect state estimate) [°C].
+    """
+
+    step: int
+    hour: float
+    indoor_temp_c: np.ndarray
+    outdoor_temp_c: np.ndarray
+    price_cents_per_kwh: np.ndarray
+    state: np.ndarray
+
+
+@runtime_checkable
+class FleetController(Protocol):
+    """Chooses the power of N buildings per step in one call."""
+
+    name: str
+
+    def reset(self, contexts: Sequence[DayContext]) -> None: ...
+
+    def decide(self, observation: FleetObservation) -> np.ndarray:
+        """Electric power of each building for the coming step, shape (N,) [kW] (clipped by the simulator)."""
+
+
+class ImitationFleet:
+    """The trained network for N buildings: one batched numpy evaluation per step.
+
+    The same decisions as N :class:`~hvacil.control.imitation.ImitationController`
+    (to round-off) with ``dtype=numpy.float64``; ``numpy.float32`` is about twice as
+    fast on large fleets and differs by about 1e-6 kW. Forecast feature sets are not
+    supported here.
+    """
+
+    def __init__(self, policy: MLPPolicy, name: str = "imitation", dtype=np.float64) -> None:
+        self.policy = policy
+        self.name = name
+        self.dtype = dtype
+        self.feature_set = feature_set_of(policy.feature_names)
+        if needs_forecast(self.feature_set):
+            raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
+        self._prices: np.ndarray | None = None
+        self._step_h = 1.0
+
+    def reset(self, contexts: Sequence[DayContext]) -> None:
+        self._prices = np.stack([c.price_cents_per_kwh for c in contexts])
+        self._step_h = contexts[0].step_h
+
+    def decide(self, observation: FleetObservation) -> np.ndarray:
+        n = observation.indoor_temp_c.size
+        if self.feature_set == "paper":
+            x = np.column_stack([observation.outdoor_temp_c, observation.indoor_temp_c,
+                                 observation.price_cents_per_kwh, np.full(n, float(observation.hour))])
+        else:
+            x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
+                               observation.indoor_temp_c, self._prices, step_h=self._step_h)
+        return self.policy.predict(x, dtype=self.dtype)
+
+
+class GreedyFleet:
+    """The one-step greedy rule for N buildings (each with its own zone model): the least power to reach Tmin."""
+
+    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float],
+                 name: str = "greedy one-step") -> None:
+        self.name = name
+        self._ca = np.stack([m.c @ m.a for m in models])
+        self._ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
+        self._cb = np.array([float(m.c @ m.b_power) for m in models])
+        self._pmax = np.array([m.max_power_kw for m in models])
+        self._lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self._cb.shape)
+
+    def reset(self, contexts: Sequence[DayContext]) -> None:
+        pass
+
+    def decide(self, observation: FleetObservation) -> np.ndarray:
+        free = np.einsum("bn,bn->b", self._ca, observation.state) + self._ce * observation.outdoor_temp_c
+        return np.clip((self._lower - free) / self._cb, 0.0, self._pmax)

@@ -1,0 +1,114 @@
+"""Closed loop for many days and buildings in lockstep: one batched decision and one vectorised model step per step."""
+
+from __future__ import annotations
+
+import time
+from typing import Sequence
+
+import numpy as np
+
+from ..control.base import DayContext
+from ..control.fleet import FleetController, FleetObservation
+from ..data import Day, DaySet, episode_inputs, hold_hourly
+from ..errors import ConfigError, DataError
+from ..params import Parameters
+from .simulation import ClosedLoopResult
+
+
+def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildings: Sequence[Parameters]
+                   ) -> list[ClosedLoopResult]:
+    """Run ``fleet`` on every building over ``days``, all episodes of a step in one batch.
+
+    In the paper's convention every (building, day) episode is independent and all of
+    them run in lockstep (batch = buildings x days). In continuous operation the days
+    are chained, so the batch is the buildings and the days follow one another.
+    Buildings may differ in zone model and comfort band but must share the horizon
+    (mode, hours, step) and the number of model states. Fleet controllers get no
+    forecasts (their contexts hold prices and start states).
+
+    Returns
+    -------
+    list of ClosedLoopResult
+        One per building, with the same numbers as :func:`~hvacil.evaluation.simulation.simulate_controller`
+        run on each building alone (to round-off); decision time is the batched call's
+        time divided by the batch size.
+    """
+    days = list(days)
+    buildings = list(buildings)
+    if not days or not buildings:
+        raise DataError(f"{fleet.name}: no days or no buildings to simulate")
+    horizon = buildings[0].horizon
+    models = [b.model for b in buildings]
+    if any(b.horizon != horizon for b in buildings) or len({m.n_states for m in models}) != 1:
+        raise ConfigError("simulate_fleet: every building needs the same horizon (mode, hours, step_h) and the "
+                          "same number of model states")
+    n_b, n_d, steps, dt = len(buildings), len(days), horizon.steps, horizon.step_h
+    n_s = models[0].n_states
+    a = np.stack([m.a for m in models])
+    e0 = np.stack([m.e[:, 0] for m in models])
+    bp = np.stack([m.b_power for m in models])
+    c = np.stack([m.c for m in models])
+    pmax = np.array([m.max_power_kw for m in models])
+    if any(d.hours < horizon.hours for d in days):
+        episode_inputs(next(d for d in days if d.hours < horizon.hours), horizon.hours, dt)  # raises, naming it
+    outdoor = hold_hourly(np.stack([d.outdoor_temp_c[:horizon.hours] for d in days]), dt)   # (days, steps)
+    price = hold_hourly(np.stack([d.price_cents_per_kwh[:horizon.hours] for d in days]), dt)
+    power = np.zeros((n_b, n_d, steps))
+    requested = np.zeros((n_b, n_d, steps))
+    states = np.zeros((n_b, n_d, steps + 1, n_s))
+    decision_time = np.zeros((n_b, n_d, steps))
+    reset_time = np.zeros((n_b, n_d))
+    carry = horizon.mode == "continuous"
+    # Episodes of one batch: all (building, day) pairs, or per day all buildings when days are chained.
+    groups = [list(range(n_d))] if not carry else [[d] for d in range(n_d)]
+    end_state = None
+    for day_ids in groups:
+        b_idx = np.repeat(np.arange(n_b), len(day_ids))
+        d_idx = np.tile(np.array(day_ids), n_b)
+        if carry and end_state is not None:
+            x = end_state.copy()
+        else:
+            x = np.repeat(outdoor[d_idx, 0][:, None], n_s, axis=1)
+        indoor0 = np.einsum("bn,bn->b", c[b_idx], x)
+        contexts = [DayContext(date=days[d].date, price_cents_per_kwh=price[d], initial_indoor_temp_c=float(t0_c),
+                               initial_state=x[i], step_h=dt)
+                    for i, (d, t0_c) in enumerate(zip(d_idx, indoor0))]
+        t0 = time.perf_counter()
+        fleet.reset(contexts)
+        reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(contexts)
+        a_b, e_b, bp_b, c_b, pmax_b = a[b_idx], e0[b_idx], bp[b_idx], c[b_idx], pmax[b_idx]
+        same_a = bool((a_b == a_b[:1]).all())  # one building type: a plain matrix product
+        out_g, price_g = outdoor[d_idx], price[d_idx]
+        x_g = np.empty((len(b_idx), steps + 1, n_s))
+        p_g = np.empty((len(b_idx), steps))
+        r_g = np.empty((len(b_idx), steps))
+        t_g = np.empty(steps)
+        x_g[:, 0] = x
+        for k in range(steps):
+            out_k = out_g[:, k]
+            obs = FleetObservation(step=k, hour=k * dt, indoor_temp_c=np.einsum("bn,bn->b", c_b, x),
+                                   outdoor_temp_c=out_k, price_cents_per_kwh=price_g[:, k], state=x)
+            t0 = time.perf_counter()
+            p = np.asarray(fleet.decide(obs), dtype=float)
+            t_g[k] = (time.perf_counter() - t0) / len(b_idx)
+            if p.shape != (len(b_idx),) or not np.isfinite(p).all():
+                raise DataError(f"{fleet.name} returned {p.shape} powers (finite: {bool(np.isfinite(p).all())}) "
+                                f"for {len(b_idx)} buildings at step {k}")
+            r_g[:, k] = p
+            p = np.minimum(np.maximum(p, 0.0), pmax_b)
+            p_g[:, k] = p
+            ax = x @ a_b[0].T if same_a else np.einsum("bij,bj->bi", a_b, x)
+            x = ax + e_b * out_k[:, None] + bp_b * p[:, None]
+            x_g[:, k + 1] = x
+        power[b_idx, d_idx], requested[b_idx, d_idx], states[b_idx, d_idx] = p_g, r_g, x_g
+        decision_time[b_idx, d_idx] = t_g
+        end_state = x
+    results = []
+    for b, model in enumerate(models):
+        clipped = int(((requested[b] < 0.0) | (requested[b] > model.max_power_kw)).sum())
+        results.append(ClosedLoopResult(
+            name=fleet.name, dates=[d.date for d in days], power_kw=power[b], requested_power_kw=requested[b],
+            indoor_temp_c=states[b] @ model.c, outdoor_temp_c=outdoor, price_cents_per_kwh=price,
+            clipped_steps=clipped, decision_time_s=decision_time[b], reset_time_s=reset_time[b], state=states[b],
+            state_names=model.state_names, step_h=dt))
+    return results

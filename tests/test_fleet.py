@@ -1,0 +1,54 @@
+import numpy as np
+import pytest
+
+from hvacil.control import GreedyController, ImitationController
+from hvacil.control.fleet import GreedyFleet, ImitationFleet
+from hvacil.errors import ConfigError
+from hvacil.evaluation.fleet import simulate_fleet
+from hvacil.evaluation.simulation import simulate_controller
+from hvacil.learning.labelling import label_days
+from hvacil.learning.network import MLPPolicy, TrainingSettings
+from hvacil.model import TwoNode
+from hvacil.params import PAPER, Horizon
+
+
+@pytest.fixture(scope="module")
+def policies(train_days):
+    out = {}
+    for feature_set in ("paper", "prices"):
+        data = label_days(train_days[:40], PAPER, progress=False, feature_set=feature_set)
+        out[feature_set] = MLPPolicy(settings=TrainingSettings(max_epochs=5),
+                                     feature_names=data.feature_names).fit(data.features(), data.labels,
+                                                                           groups=data.groups, params=PAPER)
+    return out
+
+
+@pytest.mark.parametrize("feature_set", ["paper", "prices"])
+def test_batched_imitation_equals_the_one_at_a_time_loop(policies, test_days, feature_set):
+    policy = policies[feature_set]
+    days = test_days[:15]
+    [batched] = simulate_fleet(ImitationFleet(policy), days, [PAPER])
+    alone = simulate_controller(ImitationController(policy), days, PAPER)
+    np.testing.assert_allclose(batched.requested_power_kw, alone.requested_power_kw, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(batched.indoor_temp_c, alone.indoor_temp_c, rtol=1e-9, atol=1e-9)
+    assert batched.clipped_steps == alone.clipped_steps
+
+
+def test_many_different_buildings_in_continuous_operation(test_days):
+    houses = [PAPER.replace(zone=TwoNode(air_capacity_kwh_per_k=ca, mass_capacity_kwh_per_k=cm),
+                            horizon=Horizon(mode="continuous"))
+              for ca, cm in ((0.4, 5.0), (0.6, 8.0), (1.0, 20.0))]
+    days = test_days[:4]
+    fleet = GreedyFleet([h.model for h in houses], 19.0)
+    results = simulate_fleet(fleet, days, houses)
+    for house, batched in zip(houses, results):
+        alone = simulate_controller(GreedyController(house), days, house)
+        np.testing.assert_allclose(batched.power_kw, alone.power_kw, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(batched.state, alone.state, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(results[0].power_kw, results[2].power_kw)  # the houses really differ
+
+
+def test_fleet_buildings_must_share_the_horizon(test_days):
+    with pytest.raises(ConfigError, match=r"same horizon"):
+        simulate_fleet(GreedyFleet([PAPER.model] * 2, 19.0), test_days[:1],
+                       [PAPER, PAPER.replace(horizon=Horizon(step_h=0.5))])
