@@ -23,8 +23,10 @@ MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet")
 
 
 def machine() -> dict:
-    versions = {}
-    for name in ("hvacil", "numpy", "scipy", "highspy", "torch", "pandas"):
+    import hvacil
+
+    versions = {"hvacil": hvacil.__version__}
+    for name in ("numpy", "scipy", "highspy", "torch", "pandas"):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:

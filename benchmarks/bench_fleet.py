@@ -1,12 +1,17 @@
 """Decisions for many buildings at once, and the batched closed loop against the one-at-a-time loop.
 
-Run: ``python benchmarks/bench_fleet.py``. Baselines run in the same process: one
+Run: ``python benchmarks/bench_fleet.py`` (from the repository root). Baselines run in the same process: one
 ``ImitationController.decide`` call per building, and ``simulate_controller`` day by day.
 """
 
 from __future__ import annotations
 
+import json
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +33,23 @@ def median_time(function, repeats: int) -> float:
     return float(np.median(times))
 
 
+ONE_CORE_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+                "HVACIL_BENCH_ONE_CORE": "1"}
+
+
 def run(smoke: bool = False) -> dict:
+    """Measured on one core: in a child process pinned to one CPU with single-threaded BLAS."""
+    if os.environ.get("HVACIL_BENCH_ONE_CORE") != "1":
+        core = min(os.sched_getaffinity(0))
+        code = f"import json; from benchmarks.bench_fleet import run; print(json.dumps(run(smoke={smoke!r})))"
+        done = subprocess.run([sys.executable, "-c", code], env={**os.environ, **ONE_CORE_ENV},
+                              preexec_fn=lambda: os.sched_setaffinity(0, {core}), capture_output=True, text=True,
+                              cwd=Path(__file__).resolve().parent.parent, check=True)
+        return {**json.loads(done.stdout.strip().splitlines()[-1]), "pinned_to_core": core}
+    return _run(smoke)
+
+
+def _run(smoke: bool) -> dict:
     data = label_days(load_default_train_days()[: 20 if smoke else 306], PAPER, progress=False)
     policy = MLPPolicy(settings=TrainingSettings(max_epochs=2 if smoke else 30)).fit(
         data.features(), data.labels, groups=data.groups, params=PAPER)
