@@ -52,3 +52,22 @@ def test_fleet_buildings_must_share_the_horizon(test_days):
     with pytest.raises(ConfigError, match=r"same horizon"):
         simulate_fleet(GreedyFleet([PAPER.model] * 2, 19.0), test_days[:1],
                        [PAPER, PAPER.replace(horizon=Horizon(step_h=0.5))])
+
+
+def test_a_non_finite_fleet_decision_is_named(test_days):
+    from hvacil.errors import DataError
+
+    class Broken:
+        name = "broken fleet"
+
+        def reset(self, contexts):
+            pass
+
+        def decide(self, observation):
+            out = np.zeros(observation.indoor_temp_c.size)
+            if observation.step == 5:
+                out[1] = np.nan
+            return out
+
+    with pytest.raises(DataError, match=r"broken fleet asked for power nan on 2017-01-02 step 5"):
+        simulate_fleet(Broken(), test_days[:3], [PAPER])

@@ -67,6 +67,7 @@ class ImitationFleet:
             raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
+        self._x: np.ndarray | None = None
 
     def reset(self, contexts: Sequence[DayContext]) -> None:
         self._prices = np.stack([c.price_cents_per_kwh for c in contexts])
@@ -75,8 +76,12 @@ class ImitationFleet:
     def decide(self, observation: FleetObservation) -> np.ndarray:
         n = observation.indoor_temp_c.size
         if self.feature_set == "paper":
-            x = np.column_stack([observation.outdoor_temp_c, observation.indoor_temp_c,
-                                 observation.price_cents_per_kwh, np.full(n, float(observation.hour))])
+            x = self._x if self._x is not None and self._x.shape[0] == n else np.empty((n, 4), dtype=self.dtype)
+            self._x = x
+            x[:, 0] = observation.outdoor_temp_c
+            x[:, 1] = observation.indoor_temp_c
+            x[:, 2] = observation.price_cents_per_kwh
+            x[:, 3] = observation.hour
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)

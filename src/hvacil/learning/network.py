@@ -287,15 +287,21 @@ class MLPPolicy:
         if x.ndim != 2 or x.shape[1] != len(self.feature_names):
             raise DataError(f"inputs must have shape (rows, {len(self.feature_names)}): "
                             f"{', '.join(self.feature_names)}")
+        if x.shape[0] <= PREDICT_CHUNK_ROWS:
+            return self._forward(x.astype(dtype, copy=False), weights, biases).astype(np.float64, copy=False)
         out = np.empty(x.shape[0], dtype=np.float64)
         for i in range(0, x.shape[0], PREDICT_CHUNK_ROWS):  # blocks keep each layer's activations in cache
-            h = x[i:i + PREDICT_CHUNK_ROWS].astype(dtype, copy=False)
-            for w, b in zip(weights[:-1], biases[:-1]):
-                h = h @ w
-                h += b
-                np.maximum(h, 0.0, out=h)
-            out[i:i + PREDICT_CHUNK_ROWS] = (h @ weights[-1] + biases[-1])[:, 0]
+            out[i:i + PREDICT_CHUNK_ROWS] = self._forward(x[i:i + PREDICT_CHUNK_ROWS].astype(dtype, copy=False),
+                                                          weights, biases)
         return out
+
+    @staticmethod
+    def _forward(h: np.ndarray, weights, biases) -> np.ndarray:
+        for w, b in zip(weights[:-1], biases[:-1]):
+            h = h @ w
+            h += b
+            np.maximum(h, 0.0, out=h)
+        return (h @ weights[-1] + biases[-1])[:, 0]
 
     def decide(self, features: np.ndarray) -> float:
         """Power for one input vector [kW] (unclipped): the real-time path."""
