@@ -1,4 +1,5 @@
 import numpy as np
+import pandas as pd
 import pytest
 
 from hvacil.learning.labelling import label_days, read_labelled_dataset
@@ -54,3 +55,22 @@ def test_unknown_feature_is_named(train_days):
     dataset = label_days(train_days[:1], PAPER, progress=False)
     with pytest.raises(DataError, match=r"data set has no column\(s\) humidity"):
         dataset.features(["humidity"])
+
+
+def test_labelled_data_sets_are_cached_by_content(tmp_path, train_days):
+    from hvacil.learning.labelling import dataset_key
+
+    days = train_days[:6]
+    first = label_days(days, PAPER, progress=False, cache_dir=tmp_path)
+    files = list(tmp_path.glob("labels-*.parquet"))
+    assert len(files) == 1
+    again = label_days(days, PAPER, progress=False, cache_dir=tmp_path)
+    pd.testing.assert_frame_equal(again.table, first.table)
+    # Anything the labels depend on changes the key: parameters, days, feature set.
+    keys = {dataset_key(list(days), PAPER, "lp", "paper", None, 0, None),
+            dataset_key(list(days), PAPER.replace(alpha_cents_per_kh=3.6), "lp", "paper", None, 0, None),
+            dataset_key(list(days)[:5], PAPER, "lp", "paper", None, 0, None),
+            dataset_key(list(days), PAPER, "lp", "prices", None, 0, None)}
+    assert len(keys) == 4
+    label_days(days, PAPER.replace(alpha_cents_per_kh=3.6), progress=False, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("labels-*.parquet"))) == 2

@@ -193,6 +193,7 @@ def _cmd_label(args: argparse.Namespace) -> int:
                 else _packaged_period(args.start, args.end))
     forecast = forecast_model(args.forecast) if args.forecast else None
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
+                         cache_dir=args.cache_dir,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
     print(f"labelled {dataset.n_days} days ({len(dataset.table)} rows) -> {path}")
@@ -249,7 +250,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
-                         user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs)
+                         user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
+                         cache_dir=args.cache_dir)
     written = write_compare(Path(args.out), result)
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
@@ -378,6 +380,9 @@ def build_parser() -> argparse.ArgumentParser:
                             "plus forecast temperatures")
     label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
     label.add_argument("--seed", type=int, default=0, help="seeds the forecasts (default 0)")
+    label.add_argument("--cache-dir", type=Path, metavar="DIR",
+                       help="reuse a data set labelled before with the same days, parameters and options "
+                            "(kept here by content hash)")
     label.add_argument("--quiet", **quiet)
     _add_period_options(label)
     _add_data_options(label)
@@ -444,6 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
+    compare.add_argument("--cache-dir", type=Path, metavar="DIR",
+                         help="keep the labelled expert data sets here by content hash and reuse them in later runs")
     compare.add_argument("--dagger-warm-epochs", type=int, default=50,
                          help="epochs of each later DAgger round, started from the previous round's network "
                               "(default %(default)s; 0 retrains every round from scratch)")

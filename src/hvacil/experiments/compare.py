@@ -77,7 +77,7 @@ def build_baselines(params) -> dict[str, Controller]:
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
                  log: Callable[[str], None], user_controllers: Sequence[str] = (),
-                 dagger_warm_epochs: int = 50) -> ScenarioOutcome:
+                 dagger_warm_epochs: int = 50, cache_dir=None) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
     ``user_controllers`` are specs for :func:`hvacil.control.base.load_controller_factory`;
@@ -87,10 +87,10 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     start = time.perf_counter()
     params = scenario.params
     train, test, validation = scenario.apply(train), scenario.apply(test), scenario.apply(validation)
-    paper_policy = train_policy(label_days(train, params, progress=False), settings)
+    paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir), settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
                         validation=validation, seed=seed, progress=progress, log=log,
-                        warm_epochs=dagger_warm_epochs or None)
+                        warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
     # Model selection on the validation days, never on the test days.
     best = int(np.argmin([h["objective_regret_pct"] for h in dagger.history]))
     safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
@@ -119,15 +119,18 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
                 progress: bool = True, log: Callable[[str], None] = print, user_controllers: Sequence[str] = (),
-                workers: int = 1, dagger_warm_epochs: int = 50) -> CompareResult:
+                workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration.
 
-    ``workers`` > 1 runs scenarios in that many processes; every scenario is computed
+    ``cache_dir`` keeps the expert data sets by content hash (see
+    :func:`hvacil.learning.labelling.label_days`). ``workers`` > 1 runs scenarios in
+    that many processes; every scenario is computed
     the same way in any process (one torch thread, its own seeds), so the tables do not
     depend on the number of workers.
     """
     kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
-                  user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs)
+                  user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs,
+                  cache_dir=cache_dir)
     if workers <= 1 or len(scenarios) <= 1:
         outcomes = []
         for scenario in scenarios:

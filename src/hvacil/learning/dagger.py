@@ -82,7 +82,8 @@ def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPo
 def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper", iterations: int = 2,
                settings: TrainingSettings | None = None, validation: DaySet | None = None,
                forecast: ForecastModel | None = None, seed: int = 0, progress: bool = False,
-               log: Callable[[str], None] = lambda message: None, warm_epochs: int | None = 50) -> DaggerResult:
+               log: Callable[[str], None] = lambda message: None, warm_epochs: int | None = 50,
+               cache_dir=None) -> DaggerResult:
     """DAgger (Ross et al., 2011) with the optimiser as the expert.
 
     Iteration 0 trains on the expert's own trajectories (the paper's data set).
@@ -99,7 +100,8 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         if ``validation`` days are given, the metrics there against the optimum.
     """
     settings = settings or TrainingSettings()
-    dataset = label_days(train, params, feature_set=feature_set, forecast=forecast, seed=seed, progress=False)
+    dataset = label_days(train, params, feature_set=feature_set, forecast=forecast, seed=seed, progress=False,
+                         cache_dir=cache_dir)
     history: list[dict] = []
     policies: list[MLPPolicy] = []
     reference = None

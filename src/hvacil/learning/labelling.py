@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -130,10 +131,26 @@ def _label_chunk(args) -> list[dict]:
     return out
 
 
+def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, feature_set: str,
+                forecast: ForecastModel | None, seed: int, initial_temp_c: Sequence[float] | None) -> str:
+    """A content hash of everything a labelled data set depends on (inputs, parameters, options, version)."""
+    digest = hashlib.sha256()
+    for day in days:
+        digest.update(str(day.date).encode())
+        digest.update(np.ascontiguousarray(day.outdoor_temp_c, dtype=np.float64).tobytes())
+        digest.update(np.ascontiguousarray(day.price_cents_per_kwh, dtype=np.float64).tobytes())
+    if initial_temp_c is not None:
+        digest.update(np.asarray(initial_temp_c, dtype=np.float64).tobytes())
+    digest.update(json.dumps({"params": params.to_dict(), "formulation": formulation, "feature_set": feature_set,
+                              "forecast": repr(forecast), "seed": seed, "version": __version__},
+                             sort_keys=True).encode())
+    return digest.hexdigest()[:32]
+
+
 def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation: Formulation = "lp",
                workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
-               feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0
-               ) -> LabelledDataset:
+               feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0,
+               cache_dir: str | Path | None = None) -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
     Parameters
@@ -157,6 +174,10 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         Needed by ``prices+forecast``: day ``i`` gets the forecast drawn with
         ``numpy.random.default_rng([seed, i])``, as in closed-loop simulation.
     seed : int
+    cache_dir : str or Path, optional
+        A folder of labelled data sets by content hash (:func:`dataset_key`): a data set
+        labelled before with the same days, parameters and options is read from there
+        instead of solved again; a new one is written there (atomically).
 
     Returns
     -------
@@ -165,6 +186,15 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     days = list(days)
     if not days:
         raise DataError("no days to label")
+    if cache_dir is not None:
+        key = dataset_key(days, params, formulation, feature_set, forecast, seed, initial_temp_c)
+        path = Path(cache_dir) / f"labels-{key}.parquet"
+        if path.exists():
+            return read_labelled_dataset(path)
+        dataset = label_days(days, params, formulation=formulation, workers=workers, progress=progress,
+                             initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed)
+        dataset.save(path)
+        return dataset
     starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
               else [float(t) for t in initial_temp_c])
     if len(starts) != len(days):
