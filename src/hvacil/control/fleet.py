@@ -10,7 +10,6 @@ import numpy as np
 from ..learning.features import build_features, feature_set_of, needs_forecast
 from ..learning.network import MLPPolicy
 from ..model import ZoneModel
-from .base import DayContext
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,13 +36,34 @@ class FleetObservation:
     state: np.ndarray
 
 
+@dataclass(frozen=True, slots=True)
+class FleetContext:
+    """What N episodes may know before their day starts (the batched :class:`~hvacil.control.base.DayContext`).
+
+    Attributes
+    ----------
+    dates : list
+        The date of each episode.
+    price_cents_per_kwh : numpy.ndarray, shape (N, steps)
+        Day-ahead prices per step [cents/kWh].
+    initial_state : numpy.ndarray, shape (N, n)
+        Model states at 00:00 [°C].
+    step_h : float
+    """
+
+    dates: list
+    price_cents_per_kwh: np.ndarray
+    initial_state: np.ndarray
+    step_h: float = 1.0
+
+
 @runtime_checkable
 class FleetController(Protocol):
     """Chooses the power of N buildings per step in one call."""
 
     name: str
 
-    def reset(self, contexts: Sequence[DayContext]) -> None: ...
+    def reset(self, context: FleetContext) -> None: ...
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
         """Electric power of each building for the coming step, shape (N,) [kW] (clipped by the simulator)."""
@@ -69,9 +89,9 @@ class ImitationFleet:
         self._step_h = 1.0
         self._x: np.ndarray | None = None
 
-    def reset(self, contexts: Sequence[DayContext]) -> None:
-        self._prices = np.stack([c.price_cents_per_kwh for c in contexts])
-        self._step_h = contexts[0].step_h
+    def reset(self, context: FleetContext) -> None:
+        self._prices = context.price_cents_per_kwh
+        self._step_h = context.step_h
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
         n = observation.indoor_temp_c.size
@@ -100,7 +120,7 @@ class GreedyFleet:
         self._pmax = np.array([m.max_power_kw for m in models])
         self._lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self._cb.shape)
 
-    def reset(self, contexts: Sequence[DayContext]) -> None:
+    def reset(self, context: FleetContext) -> None:
         pass
 
     def decide(self, observation: FleetObservation) -> np.ndarray:

@@ -7,8 +7,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..control.base import DayContext
-from ..control.fleet import FleetController, FleetObservation
+from ..control.fleet import FleetContext, FleetController, FleetObservation
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..errors import ConfigError, DataError
 from ..params import Parameters
@@ -24,7 +23,8 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     are chained, so the batch is the buildings and the days follow one another.
     Buildings may differ in zone model and comfort band but must share the horizon
     (mode, hours, step) and the number of model states. Fleet controllers get no
-    forecasts (their contexts hold prices and start states).
+    forecasts: a :class:`~hvacil.control.fleet.FleetContext` holds the prices and
+    start states of every episode of the batch.
 
     Returns
     -------
@@ -49,10 +49,12 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     bp = np.stack([m.b_power for m in models])
     c = np.stack([m.c for m in models])
     pmax = np.array([m.max_power_kw for m in models])
-    if any(d.hours < horizon.hours for d in days):
-        episode_inputs(next(d for d in days if d.hours < horizon.hours), horizon.hours, dt)  # raises, naming it
+    short = [d for d in days if d.hours < horizon.hours]
+    if short:
+        episode_inputs(short[0], horizon.hours, dt)  # raises, naming the day
     outdoor = hold_hourly(np.stack([d.outdoor_temp_c[:horizon.hours] for d in days]), dt)   # (days, steps)
     price = hold_hourly(np.stack([d.price_cents_per_kwh[:horizon.hours] for d in days]), dt)
+    dates = [d.date for d in days]
     power = np.zeros((n_b, n_d, steps))
     requested = np.zeros((n_b, n_d, steps))
     states = np.zeros((n_b, n_d, steps + 1, n_s))
@@ -69,13 +71,11 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
             x = end_state.copy()
         else:
             x = np.repeat(outdoor[d_idx, 0][:, None], n_s, axis=1)
-        indoor0 = np.einsum("bn,bn->b", c[b_idx], x)
-        contexts = [DayContext(date=days[d].date, price_cents_per_kwh=price[d], initial_indoor_temp_c=float(t0_c),
-                               initial_state=x[i], step_h=dt)
-                    for i, (d, t0_c) in enumerate(zip(d_idx, indoor0))]
+        context = FleetContext(dates=[dates[d] for d in d_idx], price_cents_per_kwh=price[d_idx], initial_state=x,
+                               step_h=dt)
         t0 = time.perf_counter()
-        fleet.reset(contexts)
-        reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(contexts)
+        fleet.reset(context)
+        reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(b_idx)
         a_b, e_b, bp_b, c_b, pmax_b = a[b_idx], e0[b_idx], bp[b_idx], c[b_idx], pmax[b_idx]
         same_a = bool((a_b == a_b[:1]).all())  # one building type: a plain matrix product
         one_hot = (c_b == c_b[:1]).all() and np.count_nonzero(c_b[0]) == 1 and c_b[0].max() == 1.0
