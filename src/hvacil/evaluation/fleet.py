@@ -114,7 +114,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     for b, model in enumerate(models):
         clipped = int(((requested[b] < 0.0) | (requested[b] > model.max_power_kw)).sum())
         results.append(ClosedLoopResult(
-            name=fleet.name, dates=[d.date for d in days], power_kw=power[b], requested_power_kw=requested[b],
+            name=fleet.name, dates=list(dates), power_kw=power[b], requested_power_kw=requested[b],
             indoor_temp_c=states[b] @ model.c, outdoor_temp_c=outdoor, price_cents_per_kwh=price,
             clipped_steps=clipped, decision_time_s=decision_time[b], reset_time_s=reset_time[b], state=states[b],
             state_names=model.state_names, step_h=dt))
