@@ -102,6 +102,7 @@ class ImitationFleet:
             x[:, 1] = observation.indoor_temp_c
             x[:, 2] = observation.price_cents_per_kwh
             x[:, 3] = observation.hour
+            return self.policy.forward(x, self.dtype)
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)

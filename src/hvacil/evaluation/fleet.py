@@ -78,6 +78,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(b_idx)
         a_b, e_b, bp_b, c_b, pmax_b = a[b_idx], e0[b_idx], bp[b_idx], c[b_idx], pmax[b_idx]
         same_a = bool((a_b == a_b[:1]).all())  # one building type: a plain matrix product
+        a_t = np.ascontiguousarray(a_b[0].T)
         one_hot = (c_b == c_b[:1]).all() and np.count_nonzero(c_b[0]) == 1 and c_b[0].max() == 1.0
         indoor_node = int(np.argmax(c_b[0])) if one_hot else None  # T = x[node]: a view, no product
         out_g, price_g = outdoor[d_idx], price[d_idx]
@@ -92,17 +93,22 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
             obs = FleetObservation(step=k, hour=k * dt, indoor_temp_c=indoor,
                                    outdoor_temp_c=out_k, price_cents_per_kwh=price_g[:, k], state=x)
             t0 = time.perf_counter()
-            p = np.asarray(fleet.decide(obs), dtype=float)
+            p = fleet.decide(obs)
             t_g[k] = (time.perf_counter() - t0) / len(b_idx)
+            if not isinstance(p, np.ndarray) or p.shape != (len(b_idx),):
+                p = np.asarray(p, dtype=float)
             if p.shape != (len(b_idx),):
                 raise DataError(f"{fleet.name} returned {p.shape[0] if p.ndim else 'one'} powers for {len(b_idx)} "
                                 f"buildings at step {k}")
             r_g[:, k] = p
-            p = np.minimum(np.maximum(p, 0.0), pmax_b)
-            p_g[:, k] = p
-            ax = x @ a_b[0].T if same_a else np.einsum("bij,bj->bi", a_b, x)
-            x = ax + e_b * out_k[:, None] + bp_b * p[:, None]
-            x_g[:, k + 1] = x
+            p = np.clip(p, 0.0, pmax_b, out=p_g[:, k])
+            x = x_g[:, k + 1]
+            if same_a:
+                np.matmul(x_g[:, k], a_t, out=x)
+            else:
+                x[:] = np.einsum("bij,bj->bi", a_b, x_g[:, k])
+            x += e_b * out_k[:, None]
+            x += bp_b * p[:, None]
         if not np.isfinite(r_g).all():  # checked once per batch; the first bad step is named
             bad = np.argwhere(~np.isfinite(r_g))[0]
             raise DataError(f"{fleet.name} asked for power {float(r_g[bad[0], bad[1]])!r} on "

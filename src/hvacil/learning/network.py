@@ -295,6 +295,14 @@ class MLPPolicy:
                                                           weights, biases)
         return out
 
+    def forward(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
+        """:meth:`predict` without its checks and blocks, for a caller that owns a well-formed batch.
+
+        ``inputs`` must be a C-contiguous array of ``dtype`` with one column per feature.
+        """
+        weights, biases = self._fold(np.dtype(dtype))
+        return self._forward(inputs, weights, biases)
+
     @staticmethod
     def _forward(h: np.ndarray, weights, biases) -> np.ndarray:
         for w, b in zip(weights[:-1], biases[:-1]):
