@@ -72,7 +72,7 @@ def test_compare_tables_are_unchanged(tmp_path):
     # The comparison's training of 4b724d5 (plateau, batch 256, 2e-3, 400 epochs, patience 60, DAgger from scratch).
     argv = ["compare", "--out", str(tmp_path), "--quiet", "--schedule", "plateau", "--batch-size", "256",
             "--learning-rate", "0.002", "--epochs", "400", "--patience", "60", "--threads", "2",
-            "--dagger-warm-epochs", "0"]
+            "--dagger-warm-epochs", "0", "--workers", "1"]  # one process: 2 threads each would oversubscribe
     for name in scenarios:
         argv += ["--scenario", name]
     assert main(argv) == 0
