@@ -169,7 +169,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         day's is used: each later day starts from the previous day's optimal final
         state, so the days are solved in one chain (one worker).
     feature_set : {"paper", "prices", "prices+forecast"}
-        Which inputs to store besides the label (see :mod:`hvacil.features`).
+        Which inputs to store besides the label (see :mod:`hvacil.learning.features`).
     forecast : ForecastModel, optional
         Needed by ``prices+forecast``: day ``i`` gets the forecast drawn with
         ``numpy.random.default_rng([seed, i])``, as in closed-loop simulation.
