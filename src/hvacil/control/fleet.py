@@ -12,9 +12,9 @@ from ..learning.network import MLPPolicy
 from ..model import ZoneModel
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class FleetObservation:
-    """The measurements of N buildings at the start of the same step.
+    """The measurements of N buildings at the start of the same step (its arrays are views: copy to keep them).
 
     Attributes
     ----------

@@ -82,6 +82,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         one_hot = (c_b == c_b[:1]).all() and np.count_nonzero(c_b[0]) == 1 and c_b[0].max() == 1.0
         indoor_node = int(np.argmax(c_b[0])) if one_hot else None  # T = x[node]: a view, no product
         out_g, price_g = outdoor[d_idx], price[d_idx]
+        drive = out_g[:, :, None] * e_b[:, None, :]  # E d[k] of every episode and step, at once
         x_g = np.empty((len(b_idx), steps + 1, n_s))
         p_g = np.empty((len(b_idx), steps))
         r_g = np.empty((len(b_idx), steps))
@@ -107,7 +108,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
                 np.matmul(x_g[:, k], a_t, out=x)
             else:
                 x[:] = np.einsum("bij,bj->bi", a_b, x_g[:, k])
-            x += e_b * out_k[:, None]
+            x += drive[:, k]
             x += bp_b * p[:, None]
         if not np.isfinite(r_g).all():  # checked once per batch; the first bad step is named
             bad = np.argwhere(~np.isfinite(r_g))[0]
