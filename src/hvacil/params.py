@@ -113,10 +113,6 @@ class Parameters:
         """The zone's :class:`~hvacil.model.ZoneModel` on the horizon's step (built once per zone and step)."""
         return _zone_model(self.zone, self.horizon.step_h)
 
-    @property
-    def steps_per_hour(self) -> int:
-        return int(round(1.0 / self.horizon.step_h))
-
     def replace(self, **changes: Any) -> "Parameters":
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
@@ -163,7 +159,7 @@ def _zone_model(zone: ZoneDescription, step_h: float) -> ZoneModel:
 
 _SECTIONS: dict[str, type] = {"comfort": ComfortBand, "horizon": Horizon}
 #: Keys that may be left out of a TOML file, with the value they then take (older files stay valid).
-_OPTIONAL = {"zone": {"model": "single"}, "horizon": {"step_h": 1.0}}
+_OPTIONAL = {"horizon": {"step_h": 1.0}}
 
 
 def _check_keys(section: str, values: Any, allowed: list[str], where: str, optional: tuple[str, ...] = ()) -> None:
@@ -197,8 +193,7 @@ def _build_zone(values: Any, where: str):
         raise ConfigError(f"{where}: zone.model={kind_name!r} is not allowed; allowed: {', '.join(ZONE_KINDS)}")
     kind = ZONE_KINDS[kind_name]
     names = [f.name for f in dataclasses.fields(kind)]
-    optional = tuple(f.name for f in dataclasses.fields(kind)
-                     if kind is LinearZone and f.name in ("step_h",))
+    optional = ("step_h",) if kind is LinearZone else ()
     _check_keys("zone", values, names, where, optional)
     try:
         return kind(**values)

@@ -16,7 +16,7 @@ from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..data import Day, episode_inputs
+from ..data import Day, episode_inputs, hold_hourly
 from ..errors import ConfigError
 from ..forecasts import ForecastModel
 from ..params import Parameters
@@ -148,7 +148,7 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     _, price = episode_inputs(day, hours, step_h)
     made = None
     if forecast is not None:
-        made = np.repeat(forecast.make(day.outdoor_temp_c, rng)[:hours], params.steps_per_hour)
+        made = hold_hourly(forecast.make(day.outdoor_temp_c, rng)[:hours], step_h)
     state = np.asarray(initial_state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
     return DayContext(date=day.date, price_cents_per_kwh=price,

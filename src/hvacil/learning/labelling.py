@@ -15,7 +15,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .._version import __version__
-from ..data import Day, DaySet, episode_inputs
+from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..errors import DataError
 from ..files import write_atomic
 from ..forecasts import ForecastModel, make_forecasts
@@ -239,7 +239,7 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
     forecasts = None
     if needs_forecast(feature_set):
         hourly = make_forecasts(forecast, np.stack([d.outdoor_temp_c for d in days]), seed)[:, :horizon.hours]
-        forecasts = np.repeat(hourly, params.steps_per_hour, axis=1)
+        forecasts = hold_hourly(hourly, horizon.step_h)
     steps = outdoor.shape[1]
     return build_feature_table(
         feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
