@@ -17,6 +17,7 @@ confidence intervals.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,23 +109,10 @@ class FitResult:
         return save_figure(fig, path)
 
 
-# --------------------------------------------------------------------------- simulation for the fit
-
-def _simulate(a: np.ndarray, b: np.ndarray, e: np.ndarray, x0: np.ndarray, outdoor: np.ndarray,
-              heat: np.ndarray) -> np.ndarray:
-    """States over the log; the input term is vectorised, the recursion is a short loop."""
-    drive = heat[:, None] * b[None, :] + outdoor[:, None] * e[None, :]
-    states = np.empty((outdoor.size + 1, x0.size))
-    states[0] = x0
-    x = x0.copy()
-    a_t = a.T
-    for k in range(outdoor.size):
-        x = x @ a_t + drive[k]
-        states[k + 1] = x
-    return states
-
+# --------------------------------------------------------------------------- models for the fit
 
 def _model_of(kind: str, theta: np.ndarray, step_h: float) -> ZoneModel:
+    """The zone of ``theta`` with efficiency 1, so that its power input is the log's heat [kW]."""
     return _zone_of(kind, theta).discretise(step_h)
 
 
@@ -201,8 +189,7 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
             model = _model_of(kind, theta, step_h)
         except ConfigError:  # a trial point outside the physical range (e.g. inertia rounding to 1)
             return np.full(n_train, 1e3)
-        states = _simulate(model.a, model.b, model.e[:, 0], _initial_state(kind, theta, train_in[0]), train_out,
-                           train_heat)
+        states = model.simulate(_initial_state(kind, theta, train_in[0]), train_out, train_heat)
         return states @ model.c - train_in
 
     best = None
@@ -217,22 +204,22 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
         raise DataError(f"{log.source}: the {kind} model could not be fitted (every start failed)")
     theta = best.x
     zone = _zone_of(kind, theta, efficiency, max_power_kw)
-    model = zone.discretise(step_h)
+    model = _model_of(kind, theta, step_h)  # driven by the log's heat
     x0 = _initial_state(kind, theta, indoor[0])
-    full = _simulate(model.a, model.b, model.e[:, 0], x0, outdoor[:-1], heat[:-1])
+    full = model.simulate(x0, outdoor[:-1], heat[:-1])
     simulated = full @ model.c
     rmse_train = float(np.sqrt(np.mean(best.fun ** 2)))
     # Held-out one step: measured air temperature, the model's own mass temperature.
     estimate = full.copy()
     estimate[:, 0] = indoor
     test = np.arange(n_train, n - 1)
-    one_step = (estimate[test] @ model.a.T + heat[test, None] * model.b + outdoor[test, None] * model.e[:, 0]) @ model.c
+    one_step = model.indoor_temp_c(model.step(estimate[test], outdoor[test], heat[test]))
     rmse_1 = float(np.sqrt(np.mean((one_step - indoor[test + 1]) ** 2)))
     errors = []
     for day in range(held_out_days):
         k0 = n_train + day * per_day
         k1 = min(k0 + per_day, n - 1)
-        run = _simulate(model.a, model.b, model.e[:, 0], estimate[k0], outdoor[k0:k1], heat[k0:k1]) @ model.c
+        run = model.simulate(estimate[k0], outdoor[k0:k1], heat[k0:k1]) @ model.c
         errors.append(run[1:] - indoor[k0 + 1:k1 + 1])
     rmse_24 = float(np.sqrt(np.mean(np.concatenate(errors) ** 2)))
     parameters, std = _physical(kind, theta, best.jac, best.fun)
@@ -289,11 +276,11 @@ def simulate_zone_log(zone: SingleZone | TwoNode, outdoor_temp_c: np.ndarray, he
 
     Returns the CSV layout :func:`hvacil.data.read_zone_log` reads (heat in ``heat_kw``).
     """
-    model = zone.discretise(step_h)
+    model = dataclasses.replace(zone, efficiency=1.0).discretise(step_h)  # driven by heat, not power
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
     heat = np.asarray(heat_kw, dtype=float)
     x0 = model.uniform_state(outdoor[0]) if initial_state is None else np.asarray(initial_state, dtype=float)
-    states = _simulate(model.a, model.b, model.e[:, 0], x0, outdoor[:-1], heat[:-1])
+    states = model.simulate(x0, outdoor[:-1], heat[:-1])
     indoor = states @ model.c
     if noise_k:
         indoor = indoor + (rng or np.random.default_rng(0)).normal(0.0, noise_k, indoor.size)

@@ -147,10 +147,6 @@ class ZoneModel:
     def n_states(self) -> int:
         return int(self.a.shape[0])
 
-    @property
-    def steps_per_hour(self) -> int:
-        return int(round(1.0 / self.step_h))
-
     def uniform_state(self, temp_c) -> np.ndarray:
         """The state with every node at ``temp_c`` [°C]; shape ``temp_c.shape + (n,)``."""
         temp = np.asarray(temp_c, dtype=float)
@@ -231,8 +227,15 @@ class ZoneModel:
         if initial.shape[-1:] != (self.n_states,):
             raise ValueError(f"initial_state has shape {initial.shape}; the model has {self.n_states} states")
         states[:, 0] = np.broadcast_to(initial, (days, self.n_states))
+        # The input terms E d[k] + B_p p[k] of every step at once; the recursion is one product per step
+        # (on 1-D states for one day, where numpy's per-call cost dominates).
+        drive = outdoor2[..., None] * self._e0 + power2[..., None] * self.b_power
+        out, drive = (states[0], drive[0]) if squeeze else (states.swapaxes(0, 1), drive.swapaxes(0, 1))
+        x = out[0]
+        a_t = self.a.T
         for k in range(steps):
-            states[:, k + 1] = self.step(states[:, k], outdoor2[:, k], power2[:, k])
+            x = x @ a_t + drive[k]
+            out[k + 1] = x
         return states[0] if squeeze else states
 
     def resample(self, step_h: float) -> "ZoneModel":
