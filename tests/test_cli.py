@@ -240,6 +240,12 @@ def test_fit_zone_bad_input_is_one_line(tmp_path, capsys):
     assert err.startswith("hvacil: error: ") and err.count("\n") == 1
     assert main(["fit-zone", "--log", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "z.toml")]) == 2
     assert "missing.csv: file not found" in capsys.readouterr().err
+    from test_fitting import TRUE_TWO_NODE, make_log
+    from hvacil.data import load_default_test_days
+
+    good = make_log(tmp_path, TRUE_TWO_NODE, load_default_test_days(), days=5)
+    assert main(["fit-zone", "--log", str(good), "--efficiency", "0", "--out", str(tmp_path / "z.toml")]) == 2
+    assert "zone.efficiency=0.0 is out of range; allowed: > 0" in capsys.readouterr().err
     assert not (tmp_path / "z.toml").exists()
 
 

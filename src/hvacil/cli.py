@@ -264,7 +264,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 def _cmd_fit_zone(args: argparse.Namespace) -> int:
     base = _params(args)
     log = read_zone_log(args.log, efficiency=args.efficiency)
-    result = fit_zone(log, args.model, efficiency=args.efficiency or 1.0, max_power_kw=args.max_power_kw,
+    result = fit_zone(log, args.model, efficiency=1.0 if args.efficiency is None else args.efficiency,
+                      max_power_kw=args.max_power_kw,
                       held_out_days=args.held_out_days)
     params = base.replace(zone=result.zone)
     out = Path(args.out)
