@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hvacil.control import GreedyController, ImitationController
-from hvacil.control.fleet import GreedyFleet, ImitationFleet
+from hvacil.control.fleet import FleetObservation, GreedyFleet, ImitationFleet
 from hvacil.errors import ConfigError
 from hvacil.evaluation.fleet import simulate_fleet
 from hvacil.evaluation.simulation import simulate_controller
@@ -32,6 +32,34 @@ def test_batched_imitation_equals_the_one_at_a_time_loop(policies, test_days, fe
     np.testing.assert_allclose(batched.requested_power_kw, alone.requested_power_kw, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(batched.indoor_temp_c, alone.indoor_temp_c, rtol=1e-9, atol=1e-9)
     assert batched.clipped_steps == alone.clipped_steps
+
+
+@pytest.mark.parametrize("rows", [1, 7, 3000])
+def test_batch_forward_is_the_network_to_round_off(policies, rows):
+    policy = policies["paper"]
+    rng = np.random.default_rng(rows)
+    x = np.column_stack([rng.normal(-5, 8, rows), rng.normal(20, 2, rows), rng.uniform(-5, 30, rows),
+                         rng.integers(0, 24, rows)])
+    net = policy.batch_forward(rows)
+    net.inputs[:, :4] = x
+    np.testing.assert_allclose(net(), policy.predict(x), rtol=1e-12, atol=1e-12)
+    net32 = policy.batch_forward(rows, np.float32)
+    net32.inputs[:, :4] = x
+    np.testing.assert_allclose(net32(), policy.predict(x), rtol=0, atol=1e-4)
+
+
+def test_fleet_decisions_are_not_overwritten_by_the_next_step(policies):
+    fleet = ImitationFleet(policies["paper"])
+    n = 5
+    def observe(indoor):
+        return FleetObservation(step=3, hour=3.0, indoor_temp_c=np.full(n, indoor), outdoor_temp_c=np.full(n, -5.0),
+                                price_cents_per_kwh=np.full(n, 3.0), state=np.full((n, 1), indoor))
+    first = fleet.decide(observe(17.0))
+    kept = first.copy()
+    second = fleet.decide(observe(23.0))
+    np.testing.assert_array_equal(first, kept)
+    assert not np.allclose(first, second)
+    assert first.dtype == np.float64
 
 
 def test_many_different_buildings_in_continuous_operation(test_days):

@@ -8,7 +8,7 @@ from typing import Protocol, Sequence, runtime_checkable
 import numpy as np
 
 from ..learning.features import build_features, feature_set_of, needs_forecast
-from ..learning.network import MLPPolicy
+from ..learning.network import BatchForward, MLPPolicy
 from ..model import ZoneModel
 
 
@@ -87,7 +87,7 @@ class ImitationFleet:
             raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
-        self._x: np.ndarray | None = None
+        self._net: BatchForward | None = None
 
     def reset(self, context: FleetContext) -> None:
         self._prices = context.price_cents_per_kwh
@@ -96,13 +96,15 @@ class ImitationFleet:
     def decide(self, observation: FleetObservation) -> np.ndarray:
         n = observation.indoor_temp_c.size
         if self.feature_set == "paper":
-            x = self._x if self._x is not None and self._x.shape[0] == n else np.empty((n, 4), dtype=self.dtype)
-            self._x = x
+            if self._net is None or self._net.rows != n:
+                self._net = self.policy.batch_forward(n, self.dtype)
+            net = self._net
+            x = net.inputs
             x[:, 0] = observation.outdoor_temp_c
             x[:, 1] = observation.indoor_temp_c
             x[:, 2] = observation.price_cents_per_kwh
             x[:, 3] = observation.hour
-            return self.policy.forward(x, self.dtype)
+            return net().astype(np.float64)
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)

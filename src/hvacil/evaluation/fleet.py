@@ -102,7 +102,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
                 raise DataError(f"{fleet.name} returned {p.shape[0] if p.ndim else 'one'} powers for {len(b_idx)} "
                                 f"buildings at step {k}")
             r_g[:, k] = p
-            p = np.clip(p, 0.0, pmax_b, out=p_g[:, k])
+            p = np.minimum(np.maximum(p, 0.0, out=p_g[:, k]), pmax_b, out=p_g[:, k])  # np.clip's wrapper costs more
             x = x_g[:, k + 1]
             if same_a:
                 np.matmul(x_g[:, k], a_t, out=x)

@@ -303,6 +303,10 @@ class MLPPolicy:
         weights, biases = self._fold(np.dtype(dtype))
         return self._forward(inputs, weights, biases)
 
+    def batch_forward(self, rows: int, dtype=np.float64) -> "BatchForward":
+        """A :class:`BatchForward` for batches of ``rows`` inputs (a fleet's step)."""
+        return BatchForward(self, rows, dtype)
+
     @staticmethod
     def _forward(h: np.ndarray, weights, biases) -> np.ndarray:
         for w, b in zip(weights[:-1], biases[:-1]):
@@ -363,6 +367,35 @@ class MLPPolicy:
                 np.savez(handle, **arrays)
 
         return write_atomic(path, write)
+
+
+class BatchForward:
+    """The folded network for batches of a fixed size, with every buffer allocated once.
+
+    Each layer's bias rides in its matrix product: the inputs and every hidden layer
+    carry a last column of ones (ReLU keeps a one a one), which saves a pass over
+    the activations per layer. Write a batch into :attr:`inputs` ``[:, :n_features]``
+    and call the object; the returned powers [kW] are a buffer overwritten by the
+    next call. The numbers are :meth:`MLPPolicy.forward`'s to round-off.
+    """
+
+    def __init__(self, policy: MLPPolicy, rows: int, dtype=np.float64) -> None:
+        dtype = np.dtype(dtype)
+        weights, biases = policy._fold(dtype)
+        self.rows = int(rows)
+        self.inputs = np.ones((self.rows, weights[0].shape[0] + 1), dtype=dtype)
+        self._hidden = [(np.vstack([w, b[None, :]]), np.ones((self.rows, w.shape[1] + 1), dtype=dtype))
+                        for w, b in zip(weights[:-1], biases[:-1])]
+        self._last = np.concatenate([weights[-1][:, 0], biases[-1]])
+        self._out = np.empty(self.rows, dtype=dtype)
+
+    def __call__(self) -> np.ndarray:
+        h = self.inputs
+        for w, out in self._hidden:
+            np.matmul(h, w, out=out[:, :-1])
+            np.maximum(out, 0.0, out=out)
+            h = out
+        return np.matmul(h, self._last, out=self._out)
 
 
 def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
