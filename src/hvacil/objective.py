@@ -10,7 +10,8 @@ paper's MOF_2 also sums TDC at slot 1: that constant is reported apart
 compares, because it only inflates the reference.
 
 Units: cost ``sum p*price*dt`` [cents] with p [kW], price [cents/kWh], dt [h];
-discomfort ``sum TDC*dt`` [K·h]; objective ``cost + alpha*discomfort`` [cents].
+discomfort ``sum TDC*dt`` [K·h]; objective ``cost + alpha*discomfort`` [cents], plus,
+for an on/off heat pump with a start-up penalty, ``start_cost_cents`` per start.
 """
 
 from __future__ import annotations
@@ -50,10 +51,12 @@ class ObjectiveBreakdown:
     cost_cents: np.ndarray
     discomfort_kh: np.ndarray
     objective_cents: np.ndarray
+    start_cents: np.ndarray | float = 0.0
 
     def to_pandas(self) -> pd.DataFrame:
         return pd.DataFrame({"cost_cents": np.atleast_1d(self.cost_cents),
                              "discomfort_kh": np.atleast_1d(self.discomfort_kh),
+                             "start_cents": np.broadcast_to(self.start_cents, np.atleast_1d(self.cost_cents).shape),
                              "objective_cents": np.atleast_1d(self.objective_cents)})
 
 
@@ -62,7 +65,8 @@ def compute_cost_cents(power_kw, price_cents_per_kwh, step_h: float) -> np.ndarr
     return (np.asarray(power_kw, dtype=float) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1) * step_h
 
 
-def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Parameters) -> ObjectiveBreakdown:
+def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Parameters,
+                      starts=0.0) -> ObjectiveBreakdown:
     """The objective hvacil optimises and compares (MOF_2 over the counted slots).
 
     Parameters
@@ -72,12 +76,30 @@ def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Para
     indoor_temp_c : array_like, shape (days, N + 1) or (N + 1,)
         ``T[1..N+1]`` [°C].
     params : Parameters
-        Comfort band, alpha, horizon convention and step.
+        Comfort band, alpha, horizon convention and step; the equipment's start-up penalty.
+    starts : array_like, shape (days,) or scalar
+        Starts of an on/off unit in each day (see :func:`count_starts`).
     """
     step_h = params.horizon.step_h
     cost = compute_cost_cents(power_kw, price_cents_per_kwh, step_h)
     discomfort = compute_discomfort_k(controlled_temps(indoor_temp_c, params), params.comfort).sum(axis=-1) * step_h
-    return ObjectiveBreakdown(cost, discomfort, cost + params.alpha_cents_per_kh * discomfort)
+    start_cents = params.equipment.start_cost_cents * np.asarray(starts, dtype=float)
+    if not start_cents.ndim:
+        start_cents = float(start_cents)
+    return ObjectiveBreakdown(cost, discomfort, cost + params.alpha_cents_per_kh * discomfort + start_cents,
+                              start_cents)
+
+
+def count_starts(on, initially_on=False) -> np.ndarray:
+    """Starts in each row of an on/off sequence: steps on after a step off [-].
+
+    ``on`` has shape (days, N) or (N,), values in [0, 1] (a relaxation's fractional
+    values count their positive increments); ``initially_on`` is the state before
+    the first step, one per row or one for all.
+    """
+    on = np.asarray(on, dtype=float)
+    before = np.broadcast_to(np.asarray(initially_on, dtype=float), on.shape[:-1])[..., None]
+    return np.maximum(np.diff(np.concatenate([before, on], axis=-1), axis=-1), 0.0).sum(axis=-1)
 
 
 def compute_start_discomfort_kh(initial_temp_c, params: Parameters) -> np.ndarray:

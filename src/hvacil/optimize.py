@@ -15,8 +15,9 @@ import pandas as pd
 import scipy.sparse as sp
 
 from .data import Day, DaySet, episode_inputs
+from .equipment import IdealHeater, OnOffStatus
 from .errors import ConfigError, SolverError
-from .objective import compute_objective, compute_start_discomfort_kh, counted_indices
+from .objective import compute_objective, compute_start_discomfort_kh, count_starts, counted_indices
 from .params import Parameters
 
 Formulation = Literal["lp", "milp"]
@@ -42,6 +43,9 @@ def new_highs() -> highspy.Highs:
         os.dup2(saved, 1)
         os.close(saved)
     highs.setOptionValue("output_flag", False)
+    # One thread: the MIP solver would otherwise start worker threads that fight labelling
+    # processes and Dask workers for the cores (and results depend on the thread count).
+    highs.setOptionValue("threads", 1)
     return highs
 
 
@@ -108,6 +112,17 @@ class Schedule:
     step_h : float
         Step length [h].
     date : datetime.date or None
+    on : numpy.ndarray, shape (steps,), or None
+        An on/off unit's state per step (1 on, 0 off; fractional in a relaxation).
+    starts : float
+        Starts of an on/off unit over the horizon (0 for other equipment).
+    start_cents : float
+        Start-up penalty included in ``objective_cents`` [cents].
+    heat_kw : numpy.ndarray, shape (steps,)
+        Heat delivered per step, power x COP (or the heater's efficiency) [kW].
+    mip_gap : float
+        Relative MIP gap HiGHS reported (0 for an LP; > 0 only when a time-limit stop
+        was accepted, ``status`` then says so).
     """
 
     power_kw: np.ndarray
@@ -127,6 +142,11 @@ class Schedule:
     price_cents_per_kwh: np.ndarray = field(default=None, repr=False)
     outdoor_temp_c: np.ndarray = field(default=None, repr=False)
     state_names: tuple[str, ...] = ("indoor_temp_c",)
+    on: np.ndarray | None = field(default=None, repr=False)
+    starts: float = 0.0
+    start_cents: float = 0.0
+    heat_kw: np.ndarray | None = field(default=None, repr=False)
+    mip_gap: float = 0.0
 
     @property
     def paper_objective_cents(self) -> float:
@@ -142,6 +162,8 @@ class Schedule:
             "outdoor_temp_c": self.outdoor_temp_c,
             "price_cents_per_kwh": self.price_cents_per_kwh,
             "power_kw": self.power_kw,
+            **({} if self.heat_kw is None else {"heat_kw": self.heat_kw}),
+            **({} if self.on is None else {"on": self.on}),
             "indoor_temp_c": self.indoor_temp_c[:-1],
             "next_indoor_temp_c": self.indoor_temp_c[1:],
         })
@@ -169,6 +191,14 @@ class DayOptimizer:
         re-planning the rest of a day, longer ones whole periods.
     big_m : float
         The paper's big-M value [°C].
+    relax_on_off : bool
+        For an :class:`~hvacil.equipment.OnOffHeatPump`: the on/off variables continuous
+        in [0, 1] (the LP relaxation, a lower bound of the MILP).
+    time_limit_s : float, optional
+        HiGHS's time limit per solve [s]; default none. A MIP gap of 0 is asked for.
+    accept_time_limit : bool
+        Return the incumbent of a time-limit stop (``status`` TIME_LIMIT, ``mip_gap`` set)
+        instead of raising :class:`~hvacil.errors.SolverError`.
 
     Notes
     -----
@@ -178,15 +208,33 @@ class DayOptimizer:
     :func:`hvacil.objective.counted_indices`; in the paper's convention the MILP keeps
     slot 1's binaries, as the paper writes it, and its constant TDC is taken out of
     the reported objective.
+
+    Equipment other than the ideal heater changes, per solve, each step's power
+    coefficient in the dynamics rows (``-B COP(T_out[k])``) and its bound
+    ``Pmax[k] = Qmax(T_out[k]) / COP(T_out[k])``. An on/off unit adds per step a
+    binary ``on[k]``, start and stop indicators ``v[k], w[k]`` in [0, 1] with
+    ``on[k] - on[k-1] = v[k] - w[k]``, ``Pmin[k] on[k] <= p[k] <= Pmax[k] on[k]``, and the
+    standard minimum up/down-time rows ``sum(v[k-U+1..k]) <= on[k]``,
+    ``sum(w[k-D+1..k]) <= 1 - on[k]``; the unit's state before the horizon fixes the
+    first steps it cannot change. Starts cost ``start_cost_cents`` each.
     """
 
     def __init__(self, params: Parameters, *, formulation: Formulation = "lp", steps: int | None = None,
-                 big_m: float = PAPER_BIG_M, hours: int | None = None) -> None:
+                 big_m: float = PAPER_BIG_M, hours: int | None = None, relax_on_off: bool = False,
+                 time_limit_s: float | None = None, accept_time_limit: bool = False) -> None:
         if formulation not in FORMULATIONS:
             raise ConfigError(f"formulation={formulation!r} is not allowed; allowed: {', '.join(FORMULATIONS)}")
         self.params = params
         self.model = params.model
         self.formulation = formulation
+        self.equipment = params.equipment
+        self._ideal = isinstance(self.equipment, IdealHeater)
+        self._on_off = bool(self.equipment.on_off)
+        self.relax_on_off = bool(relax_on_off)
+        self.accept_time_limit = bool(accept_time_limit)
+        self.is_mip = formulation == "milp" or (self._on_off and not self.relax_on_off)
+        if self._on_off:
+            self._min_on, self._min_off = self.equipment.min_steps(params.horizon.step_h)
         if hours is not None:  # earlier versions counted hourly slots
             steps = int(round(hours / params.horizon.step_h))
         self.steps = int(params.horizon.steps if steps is None else steps)
@@ -197,7 +245,12 @@ class DayOptimizer:
         self._counted = counted_indices(self.steps, params)
         self._initial_counted = not params.horizon.penalises_terminal
         self._highs = new_highs()
-        if formulation == "milp":
+        if time_limit_s is not None:
+            if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float)) or not time_limit_s > 0:
+                raise ConfigError(f"time_limit_s={time_limit_s!r} is out of range; allowed: a number > 0")
+            self._highs.setOptionValue("time_limit", float(time_limit_s))
+        self.time_limit_s = time_limit_s
+        if self.is_mip:
             # Default MIP gaps (1e-4 relative) would stop short of the optimum the LP proves.
             for option, value in (("mip_rel_gap", 0.0), ("mip_abs_gap", 1e-9),
                                   ("mip_feasibility_tolerance", 1e-9), ("primal_feasibility_tolerance", 1e-9)):
@@ -275,6 +328,30 @@ class DayOptimizer:
                 add_row([(x2[j], 1), (w2[j], -comfort.upper_c)], -np.inf, 0.0)
                 add_row([(x3[j], 1), (w3[j], -comfort.upper_c)], 0.0, np.inf)                      # cons_x_3
                 add_row([(x3[j], 1), (w3[j], -big)], -np.inf, 0.0)
+        if self._on_off:
+            next_col = sum(len(c) for c in cost)
+            on, start, stop = (next_col + i * n + np.arange(n) for i in range(3))
+            self._on, self._start, self._stop = on, start, stop
+            lower.append(np.zeros(3 * n))
+            upper.append(np.ones(3 * n))
+            cost.append(np.concatenate([np.zeros(n), np.full(n, float(self.equipment.start_cost_cents)),
+                                        np.zeros(n)]))
+            integrality.append(np.concatenate([np.full(n, 0 if self.relax_on_off else 1), np.zeros(2 * n, dtype=int)]))
+            pmax0 = model.max_power_kw  # placeholders: the day's limits are set in solve()
+            self._cap_rows = np.array([add_row([(self._p[k], 1.0), (on[k], -pmax0)], -np.inf, 0.0) for k in range(n)])
+            self._floor_rows = np.array([add_row([(self._p[k], 1.0), (on[k], -1e-3)], 0.0, np.inf)
+                                         for k in range(n)])
+            # on[k] - on[k-1] - v[k] + w[k] = 0; for k = 0 the state before the horizon is the right-hand side
+            self._switch_row0 = add_row([(on[0], 1.0), (start[0], -1.0), (stop[0], 1.0)], 0.0, 0.0)
+            for k in range(1, n):
+                add_row([(on[k], 1.0), (on[k - 1], -1.0), (start[k], -1.0), (stop[k], 1.0)], 0.0, 0.0)
+            for k in range(n):
+                if self._min_on > 1:
+                    add_row([(start[j], 1.0) for j in range(max(0, k - self._min_on + 1), k + 1)] + [(on[k], -1.0)],
+                            -np.inf, 0.0)
+                if self._min_off > 1:
+                    add_row([(stop[j], 1.0) for j in range(max(0, k - self._min_off + 1), k + 1)] + [(on[k], 1.0)],
+                            -np.inf, 1.0)
         lp = highspy.HighsLp()
         col_lower = np.concatenate(lower)
         lp.num_col_ = col_lower.size
@@ -289,19 +366,25 @@ class DayOptimizer:
         lp.a_matrix_.start_ = matrix.indptr
         lp.a_matrix_.index_ = matrix.indices
         lp.a_matrix_.value_ = matrix.data
-        if self.formulation == "milp":
+        if self.is_mip:
             lp.integrality_ = [highspy.HighsVarType.kInteger if i else highspy.HighsVarType.kContinuous
                                for i in np.concatenate(integrality)]
         self._highs.passModel(lp)
         self._x0_cols = self._x[0].astype(np.int32)
         self._p_cols = self._p.astype(np.int32)
         self._dyn_rows = self._dyn_rows.astype(np.int32)
+        # Dynamics entries of p[k] that the equipment's COP scales: (row, column, B[s]) for every B[s] != 0.
+        nonzero = [s for s in range(ns) if model.b[s] != 0.0]
+        self._heat_entries = [(int(self._dyn_rows[k * ns + s]), int(self._p[k]), float(model.b[s]), k)
+                              for k in range(n) for s in nonzero]
+        if self._on_off:
+            self._on_cols = self._on.astype(np.int32)
         self.num_cols = lp.num_col_
         self.num_rows = lp.num_row_
         self.num_integer = int(np.concatenate(integrality).sum())
 
     def solve(self, outdoor_temp_c: Sequence[float], price_cents_per_kwh: Sequence[float], initial_state,
-              *, date=None) -> Schedule:
+              *, date=None, initial_status: OnOffStatus | None = None, fixed_on=None) -> Schedule:
         """Optimal schedule of one horizon.
 
         Parameters
@@ -315,6 +398,12 @@ class DayOptimizer:
             node at that temperature.
         date : optional
             Label carried into the Schedule and into errors.
+        initial_status : OnOffStatus, optional
+            An on/off unit's state before the horizon and how many steps it has been in
+            it; default: off long enough to start at once.
+        fixed_on : sequence of {0, 1}, optional
+            An on/off unit's state per step, fixed (the LP for given switching, as in
+            the feasibility repair of a relaxation).
 
         Raises
         ------
@@ -339,18 +428,41 @@ class DayOptimizer:
         h.changeColsCost(n, self._p_cols, price * model.step_h)
         h.changeRowsBounds(self._dyn_rows.size, self._dyn_rows, rhs, rhs)
         h.changeColsBounds(model.n_states, self._x0_cols, x0, x0)
+        heat_per_kw = np.full(n, model.efficiency)
+        if not self._ideal:
+            limits = self.equipment.limits(model, outdoor)
+            heat_per_kw = limits.heat_per_kw
+            for row, col, b_s, k in self._heat_entries:
+                h.changeCoeff(row, col, -b_s * heat_per_kw[k])
+            h.changeColsBounds(n, self._p_cols, np.zeros(n), limits.max_power_kw)
+        if self._on_off:
+            status0 = OnOffStatus() if initial_status is None else initial_status
+            self._set_on_off(limits, status0, fixed_on, date)
         start = time.perf_counter()
         h.run()
         elapsed = time.perf_counter() - start
         status = map_highs_status(h.getModelStatus())
-        if status is not SolveStatus.OPTIMAL:
+        gap = 0.0
+        if status is SolveStatus.TIME_LIMIT and self.accept_time_limit and h.getInfo().primal_solution_status == 2:
+            gap = float(h.getInfo().mip_gap)
+        elif status is not SolveStatus.OPTIMAL:
+            what = "the MILP" if self.is_mip else "the LP"
+            limit = "" if self.time_limit_s is None else f" after {self.time_limit_s:g} s"
+            hint = (f"{limit} (gap {h.getInfo().mip_gap:.3g}); raise time_limit_s or accept time-limit stops"
+                    if status is SolveStatus.TIME_LIMIT else "")
             raise SolverError(f"day {date}: HiGHS ended with status {status.value} "
-                              f"({h.modelStatusToString(h.getModelStatus())}) for the {self.formulation.upper()}")
+                              f"({h.modelStatusToString(h.getModelStatus())}) for {what}{hint}")
         values = np.asarray(h.getSolution().col_value)
         power = values[:n].copy()
         state = values[self._x].copy()
         temps = model.indoor_temp_c(state)
-        parts = compute_objective(power, price, temps, self.params)
+        on, starts = None, 0.0
+        if self._on_off:
+            on = values[self._on].copy()
+            if not self.relax_on_off:
+                on = np.round(on)
+            starts = float(count_starts(on, status0.on))
+        parts = compute_objective(power, price, temps, self.params, starts)
         start_kh = float(compute_start_discomfort_kh(temps[0], self.params))
         solver_objective = float(h.getInfo().objective_function_value)
         if self.formulation == "milp" and self._initial_counted:  # the paper's MILP holds slot 1's constant TDC
@@ -361,16 +473,40 @@ class DayOptimizer:
             start_discomfort_kh=start_kh, solver_objective_cents=solver_objective, status=status,
             solve_time_s=elapsed, formulation=self.formulation, step_h=model.step_h,
             alpha_cents_per_kh=self.params.alpha_cents_per_kh, date=date, price_cents_per_kwh=price,
-            outdoor_temp_c=outdoor, state_names=model.state_names)
+            outdoor_temp_c=outdoor, state_names=model.state_names, on=on, starts=starts,
+            start_cents=float(parts.start_cents), heat_kw=power * heat_per_kw, mip_gap=gap)
 
-    def solve_day(self, day: Day, initial_state=None) -> Schedule:
+    def _set_on_off(self, limits, status0: OnOffStatus, fixed_on, date) -> None:
+        """The day's on/off coefficients and the steps the state before the horizon fixes."""
+        h, n = self._highs, self.steps
+        for k in range(n):
+            h.changeCoeff(int(self._cap_rows[k]), int(self._on[k]), -float(limits.max_power_kw[k]))
+            h.changeCoeff(int(self._floor_rows[k]), int(self._on[k]), -float(limits.min_power_kw[k]))
+        before = 1.0 if status0.on else 0.0
+        h.changeRowBounds(int(self._switch_row0), before, before)
+        low, high = np.zeros(n), np.ones(n)
+        held = (self._min_on if status0.on else self._min_off) - int(status0.steps_in_state)
+        if held > 0:
+            low[:held], high[:held] = before, before
+        if fixed_on is not None:
+            fixed = np.asarray(fixed_on, dtype=float)
+            if fixed.shape != (n,) or not np.isin(fixed, (0.0, 1.0)).all():
+                raise ConfigError(f"day {date}: fixed_on needs {n} values of 0 or 1, got shape {fixed.shape}")
+            if ((fixed < low) | (fixed > high)).any():
+                raise ConfigError(f"day {date}: fixed_on switches within the minimum run time of the unit's "
+                                  f"state before the horizon ({'on' if status0.on else 'off'} for "
+                                  f"{status0.steps_in_state} steps)")
+            low, high = fixed, fixed
+        h.changeColsBounds(n, self._on_cols, low, high)
+
+    def solve_day(self, day: Day, initial_state=None, *, initial_status: OnOffStatus | None = None) -> Schedule:
         """Optimal schedule of the first ``hours`` of a Day, inputs held over each hour's steps.
 
         The start defaults to every node at the day's outdoor temperature at 00:00 [°C].
         """
         outdoor, price = episode_inputs(day, int(round(self.hours)), self.model.step_h)
         start = day.outdoor_temp_c[0] if initial_state is None else initial_state
-        return self.solve(outdoor, price, start, date=day.date)
+        return self.solve(outdoor, price, start, date=day.date, initial_status=initial_status)
 
 
 def solve_day(day: Day, params: Parameters, *, initial_state=None, formulation: Formulation = "lp",

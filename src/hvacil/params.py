@@ -10,6 +10,7 @@ from typing import Any, Literal
 
 import functools
 
+from .equipment import Equipment, HeatPump, IdealHeater, OnOffHeatPump, equipment_from_dict
 from .errors import ConfigError
 from .model import ZONE_KINDS, LinearZone, SingleZone, TwoNode, ZoneDescription, ZoneModel, _check_number, check_step_h
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
@@ -89,16 +90,20 @@ class Parameters:
     alpha_cents_per_kh : float
         Weight of thermal discomfort in the objective (MOF_2) [cents/(K·h)], >= 0.
     horizon : Horizon
+    equipment : IdealHeater, HeatPump or OnOffHeatPump
+        What turns electric power into heat (see :mod:`hvacil.equipment`); the
+        default is the paper's ideal heater with the zone's efficiency and Pmax.
     """
 
     zone: ZoneDescription = field(default_factory=SingleZone)
     comfort: ComfortBand = field(default_factory=ComfortBand)
     alpha_cents_per_kh: float = 7.2
     horizon: Horizon = field(default_factory=Horizon)
+    equipment: Equipment = field(default_factory=IdealHeater)
 
     def __post_init__(self) -> None:
         for name, kind in (("zone", (SingleZone, TwoNode, LinearZone)), ("comfort", ComfortBand),
-                           ("horizon", Horizon)):
+                           ("horizon", Horizon), ("equipment", (IdealHeater, HeatPump, OnOffHeatPump))):
             if not isinstance(getattr(self, name), kind):
                 allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
                 raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
@@ -107,6 +112,8 @@ class Parameters:
             raise ConfigError(f"objective.alpha_cents_per_kh={alpha!r} is out of range; allowed: >= 0")
         if isinstance(self.zone, LinearZone):
             _ = self.model  # a user's matrices must be resampleable to the horizon's step
+        if isinstance(self.equipment, OnOffHeatPump):
+            self.equipment.min_steps(self.horizon.step_h)  # run times must be whole steps
 
     @property
     def model(self) -> ZoneModel:
@@ -124,6 +131,8 @@ class Parameters:
             "comfort": dataclasses.asdict(self.comfort),
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
             "horizon": dataclasses.asdict(self.horizon),
+            # The ideal heater is written as no table: files and policies of earlier versions stay the same.
+            **({} if isinstance(self.equipment, IdealHeater) else {"equipment": self.equipment.to_dict()}),
         }
 
 
@@ -203,17 +212,24 @@ def _build_zone(values: Any, where: str):
 
 def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Parameters:
     """Build :class:`Parameters` from the TOML layout; every key is required and no other is allowed."""
-    allowed = ["zone", "comfort", "objective", "horizon"]
+    allowed = ["zone", "comfort", "objective", "horizon", "equipment"]
     for key in data:
         if key not in allowed:
             raise ConfigError(f"{where}: unknown section [{key}]; allowed: {', '.join(allowed)}")
-    for key in allowed:
+    for key in allowed[:-1]:  # [equipment] is optional: the ideal heater
         if key not in data:
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
     parts["zone"] = _build_zone(data["zone"], where)
     objective = data["objective"]
     _check_keys("objective", objective, ["alpha_cents_per_kh"], where)
+    if "equipment" in data:
+        if not isinstance(data["equipment"], dict):
+            raise ConfigError(f"{where}: [equipment] must be a table, got {data['equipment']!r}")
+        try:
+            parts["equipment"] = equipment_from_dict(data["equipment"])
+        except (ConfigError, TypeError) as exc:
+            raise ConfigError(f"{where}: {exc}") from None
     try:
         return Parameters(alpha_cents_per_kh=objective["alpha_cents_per_kh"], **parts)
     except ConfigError as exc:

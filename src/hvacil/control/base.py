@@ -43,6 +43,10 @@ class DayContext:
         The zone model's state at 00:00 [°C] (a perfect state estimate).
     step_h : float
         Control step [h].
+    initial_on : bool or None
+        For an on/off unit: whether it ran in the step before 00:00; None for other equipment.
+    initial_steps_in_state : int
+        For an on/off unit: steps it had been in that state at 00:00.
     """
 
     date: object
@@ -51,6 +55,8 @@ class DayContext:
     outdoor_forecast_c: np.ndarray | None = None
     initial_state: np.ndarray | None = None
     step_h: float = 1.0
+    initial_on: bool | None = None
+    initial_steps_in_state: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -72,6 +78,10 @@ class Observation:
         The zone model's full state (node temperatures [°C]), as a state estimator
         would give it; model-based controllers (MPC, rules) read it, the learned
         controller sees only the indoor temperature.
+    on : bool or None
+        For an on/off unit: whether it ran in the previous step; None for other equipment.
+    steps_in_state : int
+        For an on/off unit: steps it has been on (or off) since it last switched.
     """
 
     hour: float
@@ -80,6 +90,8 @@ class Observation:
     price_cents_per_kwh: float
     step: int | None = None
     state: np.ndarray | None = field(default=None, repr=False)
+    on: bool | None = None
+    steps_in_state: int = 0
 
     def __post_init__(self) -> None:
         if self.step is None:
@@ -137,7 +149,7 @@ class ControllerWrapper:
 
 
 def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np.random.Generator,
-                params: Parameters) -> DayContext:
+                params: Parameters, status=None) -> DayContext:
     """The context a controller gets before ``day``: prices, the measured start, and its forecast if any.
 
     Forecasts are drawn hourly (one draw per hour, seeding as in earlier versions) and
@@ -153,7 +165,8 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     state = model.uniform_state(state) if state.ndim == 0 else state
     return DayContext(date=day.date, price_cents_per_kwh=price,
                       initial_indoor_temp_c=float(model.indoor_temp_c(state)), outdoor_forecast_c=made,
-                      initial_state=state, step_h=step_h)
+                      initial_state=state, step_h=step_h, initial_on=None if status is None else bool(status.on),
+                      initial_steps_in_state=0 if status is None else int(status.steps_in_state))
 
 
 def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:

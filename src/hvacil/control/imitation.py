@@ -42,8 +42,15 @@ class ImitationController:
             x[3] = observation.hour
             return self.policy.decide(x)
         context = self._context
+        extra = {}
+        if self.feature_set == "on-off":
+            if observation.on is None:
+                raise DataError(f"{self.name}: the policy needs an on/off unit's state; the observation has none")
+            state = observation.state
+            extra = {"mass_temp_c": [observation.indoor_temp_c if state is None else float(state[-1])],
+                     "on": [float(observation.on)], "steps_in_state": [observation.steps_in_state]}
         x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
                            [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
                            None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
-                           step_h=context.step_h)
+                           step_h=context.step_h, **extra)
         return self.policy.decide(x[0])

@@ -7,7 +7,8 @@ import numpy as np
 from ..data import episode_inputs
 from ..errors import DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
-from ..optimize import DayOptimizer, Formulation
+from ..equipment import OnOffStatus
+from ..optimize import DayOptimizer, Formulation, SolveStatus
 from ..params import Parameters
 from .base import Controller, DayContext, Observation
 
@@ -23,26 +24,45 @@ class MPCController:
     the measured indoor temperature).
     """
 
-    def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None) -> None:
+    def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None,
+                 relax_on_off: bool = False, time_limit_s: float | None = None) -> None:
         self.params = params
         self.forecast = forecast
         self.name = name or f"MPC ({forecast.name} forecast)"
         steps = params.horizon.steps
-        self._optimizers = [DayOptimizer(params, formulation="lp", steps=steps - k) for k in range(steps)]
+        self._on_off = bool(params.equipment.on_off)
+        self.relax_on_off = relax_on_off
+        self.time_limit_s = time_limit_s
+        # Built on first use: an on/off unit's MILP models are many and large.
+        self._optimizers: list[DayOptimizer | None] = [None] * steps
         self._context: DayContext | None = None
+
+    def _optimizer(self, k: int) -> DayOptimizer:
+        if self._optimizers[k] is None:
+            self._optimizers[k] = DayOptimizer(self.params, formulation="lp", steps=self.params.horizon.steps - k,
+                                               relax_on_off=self.relax_on_off, time_limit_s=self.time_limit_s,
+                                               accept_time_limit=self.time_limit_s is not None)
+        return self._optimizers[k]
 
     def reset(self, context: DayContext) -> None:
         if context.outdoor_forecast_c is None:
             raise DataError(f"{self.name}: no forecast in the day context")
         self._context = context
 
-    def decide(self, observation: Observation) -> float:
+    def decide(self, observation: Observation):
         k = observation.step
         outdoor = np.array(self._context.outdoor_forecast_c[k:], dtype=float)
         outdoor[0] = observation.outdoor_temp_c
         start = observation.indoor_temp_c if observation.state is None else observation.state
-        plan = self._optimizers[k].solve(outdoor, self._context.price_cents_per_kwh[k:], start)
-        return float(plan.power_kw[0])
+        status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
+        plan = self._optimizer(k).solve(outdoor, self._context.price_cents_per_kwh[k:], start,
+                                        initial_status=status)
+        if not self._on_off:
+            return float(plan.power_kw[0])
+        # A relaxation's first step may run part-on: the feasibility rule of the plant rounds it
+        # (at least half the least power runs the unit), respecting the minimum run times.
+        return float(plan.power_kw[0]), {"mpc_time_limit": plan.status is SolveStatus.TIME_LIMIT,
+                                         "mpc_solve_ms": plan.solve_time_s * 1e3}
 
 
 class PlanController:
@@ -119,8 +139,46 @@ class PeriodOptimumController:
         return float(self._plan[observation.step])
 
 
+class DayOptimumController:
+    """The perfect-information optimum of each day from the state the day actually starts in.
+
+    Solved at the start of each day with the real outdoor temperatures, from the
+    day's start state and, for an on/off unit, its state at 00:00. In continuous
+    operation this chains day-by-day optima: the reference where one MILP over the
+    whole period is out of reach (an on/off unit). Being myopic at midnight, it is
+    not a lower bound of the period: a controller may beat it by a little.
+    """
+
+    forecast = PerfectForecast()
+
+    def __init__(self, params: Parameters, *, name: str = "optimum", time_limit_s: float | None = None) -> None:
+        self.params = params
+        self.name = name
+        self._optimizer = DayOptimizer(params, formulation="lp", time_limit_s=time_limit_s)
+        self._plan = None
+        self.schedules: list = []
+
+    def reset(self, context: DayContext) -> None:
+        status = None
+        if context.initial_on is not None:
+            status = OnOffStatus(bool(context.initial_on), int(context.initial_steps_in_state))
+        schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh,
+                                         context.initial_state, date=context.date, initial_status=status)
+        self.schedules.append(schedule)
+        self._plan = schedule.power_kw
+
+    def decide(self, observation: Observation) -> float:
+        return float(self._plan[observation.step])
+
+
 def reference_controller(params: Parameters, days) -> Controller:
-    """The perfect-information optimum for ``params``: per day (paper), or over the whole period (continuous)."""
+    """The perfect-information optimum for ``params``: per day (paper), or over the whole period (continuous).
+
+    With an on/off unit (a MILP) the reference is the day-by-day optimum
+    (:class:`DayOptimumController`), chained in continuous operation.
+    """
+    if params.equipment.on_off:
+        return DayOptimumController(params)
     if params.horizon.mode == "continuous":
         return PeriodOptimumController(params, days)
     return optimum_controller(params)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..equipment import IdealHeater
 from ..model import ZoneModel
 from ..params import Parameters
 from .base import DayContext, Observation
@@ -16,6 +17,12 @@ def observed_state(model: ZoneModel, observation: Observation) -> np.ndarray:
     return model.uniform_state(observation.indoor_temp_c)
 
 
+def step_limits(params: Parameters, outdoor_temp_c: float) -> tuple[float, float, float]:
+    """The equipment at this outdoor temperature: heat per kW of power [-], least power when on and Pmax [kW]."""
+    limits = params.equipment.limits(params.model, np.array([outdoor_temp_c], dtype=float))
+    return float(limits.heat_per_kw[0]), float(limits.min_power_kw[0]), float(limits.max_power_kw[0])
+
+
 def compute_power_to_reach(target_c: float, state, outdoor_temp_c: float, params: Parameters) -> float:
     """Power that brings the indoor temperature to ``target_c`` after one step, from the zone model [kW].
 
@@ -26,7 +33,10 @@ def compute_power_to_reach(target_c: float, state, outdoor_temp_c: float, params
     model = params.model
     state = np.asarray(state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
-    return float(model.power_to_reach(target_c, state, outdoor_temp_c))
+    ideal_power = float(model.power_to_reach(target_c, state, outdoor_temp_c))
+    if isinstance(params.equipment, IdealHeater):
+        return ideal_power
+    return ideal_power * model.efficiency / step_limits(params, outdoor_temp_c)[0]
 
 
 class GreedyController:
@@ -43,6 +53,7 @@ class GreedyController:
         self.params = params
         self.model = params.model
         self.name = name
+        self._ideal = isinstance(params.equipment, IdealHeater)
 
     def reset(self, context: DayContext) -> None:
         pass
@@ -50,7 +61,11 @@ class GreedyController:
     def decide(self, observation: Observation) -> float:
         power = self.model.power_to_reach_one(self.params.comfort.lower_c, observed_state(self.model, observation),
                                               observation.outdoor_temp_c)
-        return float(min(max(power, 0.0), self.model.max_power_kw))
+        if self._ideal:
+            return float(min(max(power, 0.0), self.model.max_power_kw))
+        # A heat pump: the same heat at its COP, within its Pmax (an on/off unit rounds it itself).
+        cop, _, pmax = step_limits(self.params, observation.outdoor_temp_c)
+        return float(min(max(power * self.model.efficiency / cop, 0.0), pmax))
 
 
 class HysteresisThermostat:
@@ -85,11 +100,14 @@ class HysteresisThermostat:
         self.model = params.model
         self._fine = params.zone.discretise(params.horizon.step_h / self.substeps)
         self._on = False
+        self._ideal = isinstance(params.equipment, IdealHeater)
 
     def reset(self, context: DayContext) -> None:
         self._on = False
 
     def decide(self, observation: Observation) -> float:
+        if not self._ideal:
+            return self._decide_heat_pump(observation)
         fine = self._fine
         state = observed_state(self.model, observation)
         on_steps = 0
@@ -103,3 +121,13 @@ class HysteresisThermostat:
             on_steps += self._on
             state = fine.step_one(state, observation.outdoor_temp_c, fine.max_power_kw * self._on)
         return fine.max_power_kw * on_steps / self.substeps
+
+    def _decide_heat_pump(self, observation: Observation) -> float:
+        # A heat pump's thermostat acts once per control step (an on/off unit cannot switch within one):
+        # full output below the dead band, off above it, the previous state inside it.
+        temp = observation.indoor_temp_c
+        if temp < self.setpoint_c - self.hysteresis_k:
+            self._on = True
+        elif temp > self.setpoint_c + self.hysteresis_k:
+            self._on = False
+        return step_limits(self.params, observation.outdoor_temp_c)[2] if self._on else 0.0

@@ -1,12 +1,14 @@
-"""A safety layer for any controller: keep the next step's model temperature in the comfort band."""
+"""Layers for any controller: keep the next step's model temperature in the comfort band; send only feasible commands."""
 
 from __future__ import annotations
 
 from typing import Any, Mapping
 
+from ..equipment import IdealHeater, OnOffStatus, enforce_on_off
+from ..errors import ConfigError
 from ..params import Parameters
 from .base import Controller, ControllerWrapper, Observation
-from .rules import observed_state
+from .rules import observed_state, step_limits
 
 
 class SafetyLayer(ControllerWrapper):
@@ -28,6 +30,9 @@ class SafetyLayer(ControllerWrapper):
 
     def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
         super().__init__(inner, name or f"{inner.name} + safety")
+        if not isinstance(params.equipment, IdealHeater):
+            raise ConfigError(f"{self.name}: the safety layer supports the ideal heater only (equipment "
+                              f"{params.equipment.kind!r}); use FeasibilityLayer for heat pumps")
         self.params = params
         self.model = params.model
 
@@ -45,3 +50,32 @@ class SafetyLayer(ControllerWrapper):
         safe = min(max(power_kw, lo), max(lo, hi))
         change = abs(safe - power_kw)
         return safe, {**info, "safety_change_kw": change, "safety_acted": change > self.ACT_TOLERANCE_KW}
+
+
+class FeasibilityLayer(ControllerWrapper):
+    """Turns any controller's power into a command the equipment can follow this step.
+
+    For a modulating unit: power clipped to [0, Pmax(T_out)]. For an on/off unit the
+    rule of :func:`hvacil.equipment.enforce_on_off` with the unit's state from the
+    observation: a request of at least half the least power runs the unit, a switch
+    within its minimum on or off time is refused, and a running unit's power is held
+    in its modulation range. So the plant never receives an impossible command.
+    Each decision's info holds ``feasibility_change_kw``.
+    """
+
+    def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
+        super().__init__(inner, name or f"{inner.name} + feasibility")
+        self.params = params
+        equipment = params.equipment
+        self._on_off = bool(equipment.on_off)
+        self._min_steps = equipment.min_steps(params.horizon.step_h) if self._on_off else (0, 0)
+
+    def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
+            ) -> tuple[float, Mapping[str, Any]]:
+        _, pmin, pmax = step_limits(self.params, observation.outdoor_temp_c)
+        if self._on_off:
+            status = OnOffStatus(bool(observation.on), int(observation.steps_in_state))
+            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
+        else:
+            command = min(max(power_kw, 0.0), pmax)
+        return command, {**info, "feasibility_change_kw": abs(command - power_kw)}

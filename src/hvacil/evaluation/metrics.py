@@ -40,6 +40,7 @@ class Metrics:
     planning_time_ms_per_day: float
     clipped_steps: int
     n_days: int
+    starts: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -81,11 +82,13 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
     cost_error = np.abs(cost - cost_opt)
     positive = cost_opt > ZERO_COST_CENTS
     temps = controlled_temps(result.indoor_temp_c, params)
-    parts = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params)
+    parts = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
+                              0.0 if result.starts is None else result.starts)
     discomfort = float(parts.discomfort_kh.sum())
     objective = float(parts.objective_cents.sum())
     objective_opt = float(compute_objective(optimum.power_kw, optimum.price_cents_per_kwh, optimum.indoor_temp_c,
-                                            params).objective_cents.sum())
+                                            params, 0.0 if optimum.starts is None else optimum.starts
+                                            ).objective_cents.sum())
     return Metrics(
         hourly_power_mae_kw=float(mae.mean()),
         hourly_power_mape_pct=float(np.nanmean(mape)) if np.isfinite(mape).any() else float("nan"),
@@ -107,4 +110,5 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         planning_time_ms_per_day=float(result.reset_time_s.mean() * 1e3),
         clipped_steps=int(result.clipped_steps),
         n_days=len(result.dates),
+        starts=float("nan") if result.starts is None else float(result.starts.sum()),
     )

@@ -12,6 +12,7 @@ import pandas as pd
 
 from ..control.base import Controller, Observation, day_context, split_decision
 from ..data import Day, DaySet, episode_inputs
+from ..equipment import IdealHeater, OnOffStatus, advance_on_off, enforce_on_off
 from ..errors import DataError
 from ..forecasts import day_rng
 from ..params import Parameters
@@ -27,7 +28,8 @@ class ClosedLoopResult:
     name : str
     dates : list
     power_kw : numpy.ndarray, shape (days, steps)
-        Power applied, after clipping to [0, Pmax] [kW].
+        Electric power applied, after the plant's limits (clipping to [0, Pmax]; for an
+        on/off unit also its minimum run times and modulation range) [kW].
     requested_power_kw : numpy.ndarray, shape (days, steps)
         Power the controller asked for [kW].
     indoor_temp_c : numpy.ndarray, shape (days, steps + 1)
@@ -35,7 +37,8 @@ class ClosedLoopResult:
     outdoor_temp_c, price_cents_per_kwh : numpy.ndarray, shape (days, steps)
         Real outdoor temperature [°C] and price [cents/kWh] of each step.
     clipped_steps : int
-        Steps whose requested power was outside [0, Pmax].
+        Steps whose requested power the plant could not follow (outside [0, Pmax], or
+        for an on/off unit a switch within its minimum time or a power outside its range).
     decision_time_s : numpy.ndarray, shape (days, steps)
         Wall time of each ``decide`` call [s] (day planning in ``reset`` is in ``reset_time_s``).
     reset_time_s : numpy.ndarray, shape (days,)
@@ -47,6 +50,12 @@ class ClosedLoopResult:
     info : dict of str to numpy.ndarray, shape (days, steps)
         Numeric telemetry the controller returned with its decisions (e.g. the safety
         layer's ``safety_acted``); NaN where a step reported none.
+    on : numpy.ndarray, shape (days, steps), or None
+        An on/off unit's state per step (1 on).
+    starts : numpy.ndarray, shape (days,), or None
+        Starts of an on/off unit per day.
+    heat_kw : numpy.ndarray, shape (days, steps), or None
+        Heat delivered (power x COP) where the equipment is not the ideal heater [kW].
     """
 
     name: str
@@ -63,6 +72,9 @@ class ClosedLoopResult:
     state_names: tuple[str, ...] = ("indoor_temp_c",)
     step_h: float = 1.0
     info: dict = field(default_factory=dict)
+    on: np.ndarray | None = None
+    starts: np.ndarray | None = None
+    heat_kw: np.ndarray | None = None
 
     def to_pandas(self) -> pd.DataFrame:
         """The trajectory, one row per day and step: time, inputs, power, states and indoor temperature."""
@@ -83,6 +95,9 @@ class ClosedLoopResult:
             for i, name in enumerate(self.state_names):
                 if name != "indoor_temp_c":
                     frame[name] = self.state[:, :-1, i].ravel()
+        for key, values in (("heat_kw", self.heat_kw), ("on", self.on)):
+            if values is not None:
+                frame[key] = values.ravel()
         for key, values in self.info.items():
             frame[f"info_{key}"] = values.ravel()
         return frame
@@ -131,6 +146,14 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     previous_end = None
     hourly = dt == 1.0
     first = initial_state if initial_state is not None else initial_temp_c
+    equipment = params.equipment
+    ideal = isinstance(equipment, IdealHeater)
+    on_off = bool(equipment.on_off)
+    min_on, min_off = equipment.min_steps(dt) if on_off else (0, 0)
+    on_all = np.zeros((n_days, steps)) if on_off else None
+    starts = np.zeros(n_days) if on_off else None
+    heat_all = None if ideal else np.zeros((n_days, steps))
+    status = OnOffStatus()
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, horizon.hours, dt)
@@ -141,15 +164,23 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 start = float(day.outdoor_temp_c[0]) if (first is None or d > 0) else first
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
-            context = day_context(day, state, controller.forecast, day_rng(seed, d), params)
+            if not (carry and d > 0):
+                status = OnOffStatus()  # each independent day starts with the unit off, free to start
+            context = day_context(day, state, controller.forecast, day_rng(seed, d), params,
+                                  OnOffStatus(status.on, status.steps_in_state) if on_off else None)
             t0 = time.perf_counter()
             controller.reset(context)
             reset_time[d] = time.perf_counter() - t0
             states[d, 0] = state
+            if not ideal:
+                limits = equipment.limits(model, outdoor)
+                scale = (limits.heat_per_kw / model.efficiency).tolist()  # power -> the zone model's ideal power
+                pmax, pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
             for k in range(steps):
                 obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(state),
                                   outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
-                                  state=state)
+                                  state=state, on=status.on if on_off else None,
+                                  steps_in_state=status.steps_in_state if on_off else 0)
                 t0 = time.perf_counter()
                 decision = controller.decide(obs)
                 decision_time[d, k] = time.perf_counter() - t0
@@ -161,16 +192,28 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                         info[key] = np.full((n_days, steps), np.nan)
                     info[key][d, k] = float(value)
                 requested[d, k] = power
-                if not 0.0 <= power <= model.max_power_kw:
-                    clipped += 1
-                    power = min(max(power, 0.0), model.max_power_kw)
+                if ideal:
+                    if not 0.0 <= power <= model.max_power_kw:
+                        clipped += 1
+                        power = min(max(power, 0.0), model.max_power_kw)
+                    state = model.step_one(state, outdoor[k], power)
+                else:
+                    if on_off:  # the unit's own protection: minimum run and rest times, modulation range
+                        power, changed = enforce_on_off(power, status, pmin[k], pmax[k], min_on, min_off)
+                        starts[d] += advance_on_off(status, power > 0.0)
+                        on_all[d, k] = power > 0.0
+                    else:
+                        changed = not 0.0 <= power <= pmax[k]
+                        power = min(max(power, 0.0), pmax[k])
+                    clipped += changed
+                    heat_all[d, k] = power * scale[k] * model.efficiency
+                    state = model.step_one(state, outdoor[k], power * scale[k])
                 applied[d, k] = power
-                state = model.step_one(state, outdoor[k], power)
                 states[d, k + 1] = state
             previous_end = state
             bar.update(1)
     return ClosedLoopResult(
         name=controller.name, dates=[d.date for d in days], power_kw=applied, requested_power_kw=requested,
         indoor_temp_c=model.indoor_temp_c(states), outdoor_temp_c=outdoor_all, price_cents_per_kwh=price_all,
-        clipped_steps=clipped, decision_time_s=decision_time, reset_time_s=reset_time, state=states,
-        state_names=model.state_names, step_h=dt, info=info)
+        clipped_steps=int(clipped), decision_time_s=decision_time, reset_time_s=reset_time, state=states,
+        state_names=model.state_names, step_h=dt, info=info, on=on_all, starts=starts, heat_kw=heat_all)

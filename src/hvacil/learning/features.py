@@ -12,18 +12,26 @@ PAPER_FEATURES: tuple[str, ...] = ("outdoor_temp_c", "indoor_temp_c", "price_cen
 AHEAD_HOURS = 23
 PRICE_AHEAD = tuple(f"price_ahead_{k}h_cents_per_kwh" for k in range(1, AHEAD_HOURS + 1))
 FORECAST_AHEAD = tuple(f"outdoor_forecast_ahead_{k}h_c" for k in range(1, AHEAD_HOURS + 1))
+#: What an on/off heat pump's controller needs besides: the zone's last state node (the building mass of a
+#: two-node zone, the indoor temperature of a one-node one), whether the unit ran in the previous step, and
+#: for how long it has been in that state (capped).
+ON_OFF_EXTRA = ("mass_temp_c", "on", "hours_in_state")
+HOURS_IN_STATE_CAP = 24.0
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": PAPER_FEATURES,
     "prices": PAPER_FEATURES + PRICE_AHEAD,
     "prices+forecast": PAPER_FEATURES + PRICE_AHEAD + FORECAST_AHEAD,
+    "on-off": PAPER_FEATURES + PRICE_AHEAD + ON_OFF_EXTRA,
 }
 FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
                  "hour": "h since 00:00 EST (start of the step)",
-                 **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD}}
+                 **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD},
+                 "mass_temp_c": "°C (last node of the zone state)", "on": "1 if the unit ran in the previous step",
+                 "hours_in_state": f"h since the unit last switched, at most {HOURS_IN_STATE_CAP:g}"}
 
 
 def feature_names(feature_set: str) -> tuple[str, ...]:
-    """Input names of a feature set: ``paper``, ``prices`` or ``prices+forecast``."""
+    """Input names of a feature set: ``paper``, ``prices``, ``prices+forecast`` or ``on-off``."""
     if feature_set not in FEATURE_SETS:
         raise ConfigError(f"unknown feature set {feature_set!r}; allowed: {', '.join(FEATURE_SETS)}")
     return FEATURE_SETS[feature_set]
@@ -51,7 +59,8 @@ def _ahead(day_values: np.ndarray, step: np.ndarray, steps_per_hour: int) -> np.
 
 
 def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
-                   day_forecast_c=None, *, step_h: float = 1.0) -> np.ndarray:
+                   day_forecast_c=None, *, step_h: float = 1.0, mass_temp_c=None, on=None,
+                   steps_in_state=None) -> np.ndarray:
     """Input rows of ``feature_set``.
 
     Parameters
@@ -68,6 +77,9 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         The outdoor forecast per step of each row's day [°C]; needed by ``prices+forecast``.
     step_h : float
         Step length [h].
+    mass_temp_c, on, steps_in_state : array_like, shape (rows,), optional
+        Needed by ``on-off``: the zone state's last node [°C], whether the unit ran in
+        the previous step, and the steps since it last switched.
 
     Returns
     -------
@@ -87,6 +99,11 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         if day_forecast_c is None:
             raise ConfigError(f"feature set {feature_set!r} needs a forecast")
         parts.append(_ahead(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), step, per_hour))
+    if feature_set == "on-off":
+        if mass_temp_c is None or on is None or steps_in_state is None:
+            raise ConfigError("feature set 'on-off' needs the mass temperature and the unit's on/off state")
+        hours = np.minimum(np.asarray(steps_in_state, dtype=float) * step_h, HOURS_IN_STATE_CAP)
+        parts.append(np.column_stack([np.asarray(mass_temp_c, dtype=float), np.asarray(on, dtype=float), hours]))
     result = np.hstack(parts)
     if result.shape[1] != len(names):  # pragma: no cover - guards the tables above
         raise AssertionError("feature table and builder disagree")

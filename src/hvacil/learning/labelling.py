@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 
 from .._version import __version__
 from ..data import Day, DaySet, episode_inputs, hold_hourly
+from ..equipment import OnOffStatus, trace_on_off
 from ..errors import DataError
 from ..files import write_atomic
 from ..forecasts import ForecastModel, make_forecasts
@@ -121,13 +122,26 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
 def _label_chunk(args) -> list[dict]:
     params, formulation, chunk, chained = args
     optimizer = DayOptimizer(params, formulation=formulation)
+    return _solve_items(optimizer, chunk, chained)
+
+
+def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
+    """Labels of consecutive days on one model (carrying the state, and an on/off unit's status, when chained)."""
     out = []
-    carried = None
-    for date, outdoor, price, start in chunk:
-        schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date)
+    carried, status = None, OnOffStatus()
+    for date, outdoor, price, start in items:
+        if not chained:
+            status = OnOffStatus()
+        schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date,
+                                   initial_status=status)
+        row = {"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1],
+               "mass_temp_c": schedule.state[:-1, -1]}
+        if schedule.on is not None:
+            row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
+            status = end
         if chained:
             carried = schedule.state[-1]
-        out.append({"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1]})
+        out.append(row)
     return out
 
 
@@ -218,14 +232,25 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                 part = _label_chunk(chunk)
                 results.extend(part)
                 bar.update(len(part))
+    return _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
+
+
+def _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed) -> LabelledDataset:
+    on_off = {}
+    if feature_set == "on-off":
+        if "on" not in results[0]:
+            raise DataError(f"feature set 'on-off' needs an on/off unit; the equipment is {params.equipment.kind!r}")
+        on_off = {key: np.stack([r[key] for r in results]) for key in ("mass_temp_c", "on", "steps_in_state")}
     table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
                             power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed,
-                            params=params)
+                            params=params, **on_off)
     return LabelledDataset(table, params, formulation, feature_set)
 
 
 def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.ndarray, power_kw: np.ndarray,
-                    params: Parameters, forecast: ForecastModel | None = None, seed: int = 0) -> pd.DataFrame:
+                    params: Parameters, forecast: ForecastModel | None = None, seed: int = 0,
+                    mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
+                    steps_in_state: np.ndarray | None = None) -> pd.DataFrame:
     """Rows of every step of ``days`` given the indoor temperature and the label of each, shape (days, steps).
 
     Forecast features, if the set has them, are drawn hourly for day ``i`` with
@@ -245,13 +270,15 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
         feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
         day_price_cents_per_kwh=np.stack([i[1] for i in inputs]), day_forecast_c=forecasts,
-        power_kw=np.asarray(power_kw), step_h=horizon.step_h)
+        power_kw=np.asarray(power_kw), step_h=horizon.step_h, mass_temp_c=mass_temp_c, on=on,
+        steps_in_state=steps_in_state)
 
 
 def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_temp_c: np.ndarray,
                         indoor_temp_c: np.ndarray, day_price_cents_per_kwh: np.ndarray,
-                        day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0
-                        ) -> pd.DataFrame:
+                        day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0,
+                        mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
+                        steps_in_state: np.ndarray | None = None) -> pd.DataFrame:
     """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
 
     ``steps`` gives the step of the day of each slot (slots may be fewer than a day's steps).
@@ -261,7 +288,9 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
     step = steps.ravel().astype(int)
     x = build_features(feature_set, step, outdoor_temp_c[row_day, step], indoor_temp_c.ravel(),
                        day_price_cents_per_kwh[row_day],
-                       None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h)
+                       None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h,
+                       **({} if on is None else {"mass_temp_c": mass_temp_c.ravel(), "on": on.ravel(),
+                                                 "steps_in_state": steps_in_state.ravel()}))
     table = pd.DataFrame(x, columns=feature_names(feature_set))  # "hour" is always one of the features
     table.insert(0, "date", np.repeat(list(dates), slots))
     table[LABEL] = power_kw.ravel()

@@ -1,0 +1,422 @@
+"""Heating equipment: electric power drawn [kW] -> heat into the zone [kW], and what the plant allows per step.
+
+Three kinds, chosen per scenario or TOML file (``[equipment] kind = ...``):
+
+- :class:`IdealHeater`, the paper's: heat = ``efficiency`` x power for power in
+  [0, ``max_power_kw``], both taken from the zone description.
+- :class:`HeatPump`: heat = COP(T_out) x power with heat at most Qmax(T_out), both
+  fitted to manufacturer data (by default the Carrier 30AW015 air-to-water heat pump
+  packaged with hvacil, at a chosen water temperature). With the outdoor temperature
+  of every step known the optimisation stays linear.
+- :class:`OnOffHeatPump`: the same unit switched on or off each step; when on, heat
+  between ``min_modulation`` x Qmax and Qmax; once switched it stays on (off) for at
+  least ``min_on_h`` (``min_off_h``); an optional start-up penalty. A true MILP.
+
+Fit of the curves (:func:`fit_performance_curves`): at the chosen water inlet
+temperature, COP and Qmax are each a least-squares quadratic in the outdoor air
+temperature through the manufacturer's points at that water temperature. Outside the
+points' outdoor range the curves continue along the tangent at the nearer end,
+COP held >= 1 and Qmax >= 0 (a real unit there runs at its limit or its electric
+backup); part-load COP is taken equal to full-load COP. Errors against the data are
+in :attr:`PerformanceCurves.report` and in the README.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ConfigError, DataError
+from .model import ZoneModel, _check_number
+
+EQUIPMENT_KINDS: tuple[str, ...] = ("ideal", "heat-pump", "on-off-heat-pump")
+PERFORMANCE_COLUMNS: tuple[str, ...] = ("source_air_temp_c", "load_water_inlet_temp_c", "heating_capacity_kw",
+                                        "electric_power_kw")
+#: A command this close to what the unit can do counts as followed (solver round-off is far smaller) [kW].
+COMMAND_TOLERANCE_KW = 1e-6
+#: The packaged manufacturer data (Carrier 30AW015 via BOPTEST; see hvacil/data/README.md).
+CARRIER_30AW015 = "carrier_30aw015_heating_performance.csv"
+
+
+@dataclass(frozen=True, slots=True)
+class PerformanceCurves:
+    """COP(T_out) and Qmax(T_out) at one water temperature, quadratic inside the data, tangent outside.
+
+    Attributes
+    ----------
+    cop_coefficients, capacity_coefficients : tuple of float
+        Polynomial coefficients, highest power first (``numpy.polyval``): COP [-], Qmax [kW].
+    outdoor_range_c : tuple of float
+        Outdoor temperatures of the data points at this water temperature, lowest and highest [°C].
+    water_temp_c : float
+        Water inlet temperature of the points used [°C].
+    points : int
+        Number of data points fitted.
+    report : dict
+        RMSE and largest absolute error against the points: ``cop_rmse``, ``cop_max_error``
+        [-], ``capacity_rmse_kw``, ``capacity_max_error_kw`` [kW]; and ``source``.
+    """
+
+    cop_coefficients: tuple[float, ...]
+    capacity_coefficients: tuple[float, ...]
+    outdoor_range_c: tuple[float, float]
+    water_temp_c: float
+    points: int
+    report: dict = field(default_factory=dict, compare=False)
+
+    def _evaluate(self, coefficients, outdoor) -> np.ndarray:
+        t = np.asarray(outdoor, dtype=float)
+        low, high = self.outdoor_range_c
+        inside = np.clip(t, low, high)
+        slope = np.polyder(np.asarray(coefficients))
+        edge = np.where(t < low, low, high)
+        return np.polyval(coefficients, inside) + np.where((t < low) | (t > high),
+                                                           np.polyval(slope, edge) * (t - edge), 0.0)
+
+    def cop(self, outdoor_temp_c) -> np.ndarray:
+        """Coefficient of performance at each outdoor temperature [-] (>= 1)."""
+        return np.maximum(self._evaluate(self.cop_coefficients, outdoor_temp_c), 1.0)
+
+    def capacity_kw(self, outdoor_temp_c) -> np.ndarray:
+        """Largest heat output at each outdoor temperature [kW] (>= 0)."""
+        return np.maximum(self._evaluate(self.capacity_coefficients, outdoor_temp_c), 0.0)
+
+
+def read_performance_csv(path: str | Path | None = None) -> dict[str, np.ndarray]:
+    """Manufacturer heating data: one row per test point, the columns of :data:`PERFORMANCE_COLUMNS`.
+
+    ``path=None`` reads the packaged Carrier 30AW015 file. Raises :class:`DataError`
+    naming the file, line, column and value for a missing column or a bad number.
+    """
+    import csv
+
+    if path is None:
+        source = resources.files("hvacil.data").joinpath(CARRIER_30AW015)
+        name = f"packaged {CARRIER_30AW015}"
+        text = source.read_text(encoding="utf-8")
+    else:
+        name = str(path)
+        try:
+            text = Path(path).read_text(encoding="utf-8-sig")
+        except UnicodeDecodeError as exc:
+            raise DataError(f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise DataError(f"{name}: the file is empty; expected a header with {', '.join(PERFORMANCE_COLUMNS)}")
+    header = [h.strip() for h in rows[0]]
+    missing = [c for c in PERFORMANCE_COLUMNS if c not in header]
+    if missing:
+        raise DataError(f"{name} line 1: missing column(s) {', '.join(missing)}; found {', '.join(header)}")
+    index = {c: header.index(c) for c in PERFORMANCE_COLUMNS}
+    values: dict[str, list[float]] = {c: [] for c in PERFORMANCE_COLUMNS}
+    for line, row in enumerate(rows[1:], start=2):
+        if not any(cell.strip() for cell in row):
+            continue
+        for column, i in index.items():
+            cell = row[i].strip() if i < len(row) else ""
+            try:
+                value = float(cell)
+            except ValueError:
+                raise DataError(f"{name} line {line}: {column}={cell!r} is not a number") from None
+            if not math.isfinite(value) or (column in ("heating_capacity_kw", "electric_power_kw") and value <= 0):
+                raise DataError(f"{name} line {line}: {column}={cell!r} is out of range; allowed: a finite "
+                                f"number{', > 0' if column.endswith('_kw') else ''}")
+            values[column].append(value)
+    if not values[PERFORMANCE_COLUMNS[0]]:
+        raise DataError(f"{name}: no data rows")
+    return {c: np.array(v) for c, v in values.items()}
+
+
+@functools.lru_cache(maxsize=32)
+def fit_performance_curves(water_temp_c: float = 40.0, path: str | None = None) -> PerformanceCurves:
+    """Fit COP(T_out) and Qmax(T_out) to the points at ``water_temp_c`` (quadratic least squares).
+
+    Parameters
+    ----------
+    water_temp_c : float
+        Water inlet temperature of the heating circuit [°C]; must be one of the file's
+        (30, 40, 50 or 55 °C for the packaged data): hvacil does not interpolate
+        between water temperatures.
+    path : str, optional
+        A manufacturer file with the same columns; default the packaged Carrier 30AW015.
+    """
+    data = read_performance_csv(path)
+    water = data["load_water_inlet_temp_c"]
+    chosen = np.isclose(water, water_temp_c)
+    name = "packaged Carrier 30AW015 data" if path is None else str(path)
+    if not chosen.any():
+        allowed = ", ".join(f"{w:g}" for w in np.unique(water))
+        raise ConfigError(f"equipment.water_temp_c={water_temp_c!r} is not a water temperature of the {name}; "
+                          f"allowed: {allowed}")
+    outdoor = data["source_air_temp_c"][chosen]
+    capacity = data["heating_capacity_kw"][chosen]
+    cop = capacity / data["electric_power_kw"][chosen]
+    if np.unique(outdoor).size < 3:
+        raise DataError(f"{name}: only {np.unique(outdoor).size} outdoor temperature(s) at water {water_temp_c:g} °C; "
+                        "a quadratic fit needs 3")
+    cop_c = np.polyfit(outdoor, cop, 2)
+    cap_c = np.polyfit(outdoor, capacity, 2)
+    cop_err = np.polyval(cop_c, outdoor) - cop
+    cap_err = np.polyval(cap_c, outdoor) - capacity
+    report = {"source": name, "cop_rmse": float(np.sqrt(np.mean(cop_err ** 2))),
+              "cop_max_error": float(np.abs(cop_err).max()),
+              "capacity_rmse_kw": float(np.sqrt(np.mean(cap_err ** 2))),
+              "capacity_max_error_kw": float(np.abs(cap_err).max())}
+    return PerformanceCurves(cop_coefficients=tuple(float(c) for c in cop_c),
+                             capacity_coefficients=tuple(float(c) for c in cap_c),
+                             outdoor_range_c=(float(outdoor.min()), float(outdoor.max())),
+                             water_temp_c=float(water_temp_c), points=int(chosen.sum()), report=report)
+
+
+@dataclass(frozen=True, slots=True)
+class StepLimits:
+    """What the equipment allows in each step of an episode, given its outdoor temperatures.
+
+    Attributes
+    ----------
+    heat_per_kw : numpy.ndarray, shape (steps,)
+        Heat delivered per kW of electric power (COP or the heater's efficiency) [-].
+    max_power_kw : numpy.ndarray, shape (steps,)
+        Largest electric power [kW].
+    min_power_kw : numpy.ndarray, shape (steps,)
+        Least electric power when running (0 for modulating equipment) [kW].
+    """
+
+    heat_per_kw: np.ndarray
+    max_power_kw: np.ndarray
+    min_power_kw: np.ndarray
+
+
+def _check_range(owner: str, name: str, value: Any, low: float, high: float | None = None,
+                 low_open: bool = False) -> float:
+    number = _check_number(owner, name, value)
+    bad = number <= low if low_open else number < low
+    if bad or (high is not None and number > high):
+        lo = f"> {low:g}" if low_open else f">= {low:g}"
+        raise ConfigError(f"{owner}.{name}={value!r} is out of range; allowed: {lo}"
+                          + (f" and <= {high:g}" if high is not None else ""))
+    return number
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class IdealHeater:
+    """The paper's heater: heat = the zone's ``efficiency`` x power, power in [0, the zone's ``max_power_kw``]."""
+
+    kind = "ideal"
+    on_off = False
+    start_cost_cents = 0.0
+
+    def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
+        n = np.asarray(outdoor_temp_c).shape
+        return StepLimits(np.full(n, model.efficiency), np.full(n, model.max_power_kw), np.zeros(n))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind}
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class HeatPump:
+    """A modulating air-to-water heat pump: heat = COP(T_out) x power <= Qmax(T_out).
+
+    Parameters
+    ----------
+    water_temp_c : float
+        Water inlet temperature of the heating circuit the curves are taken at [°C]
+        (30, 40, 50 or 55 for the packaged data; 30-40 suits floor heating, 50-55 radiators).
+    capacity_scale : float
+        Multiplies Qmax (several units, or a larger model of the same series) [-], > 0.
+    performance_file : str, optional
+        A manufacturer file with the columns of :data:`PERFORMANCE_COLUMNS` instead of the packaged one.
+    """
+
+    water_temp_c: float = 40.0
+    capacity_scale: float = 1.0
+    performance_file: str | None = None
+
+    kind = "heat-pump"
+    on_off = False
+    start_cost_cents = 0.0
+
+    def __post_init__(self) -> None:
+        _check_number("equipment", "water_temp_c", self.water_temp_c)
+        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
+        if self.performance_file is not None and not isinstance(self.performance_file, str):
+            raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
+        _ = self.curves  # a water temperature the data lacks fails here, not mid-run
+
+    @property
+    def curves(self) -> PerformanceCurves:
+        return fit_performance_curves(float(self.water_temp_c), self.performance_file)
+
+    def cop(self, outdoor_temp_c) -> np.ndarray:
+        """COP at each outdoor temperature [-]."""
+        return self.curves.cop(outdoor_temp_c)
+
+    def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
+        """Qmax at each outdoor temperature, scaled [kW]."""
+        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
+
+    def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
+        cop = self.cop(outdoor_temp_c)
+        pmax = self.max_heat_kw(outdoor_temp_c) / cop
+        return StepLimits(cop, pmax, np.zeros_like(pmax))
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {"kind": self.kind, "water_temp_c": self.water_temp_c, "capacity_scale": self.capacity_scale}
+        if self.performance_file is not None:
+            out["performance_file"] = self.performance_file
+        return out
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class OnOffHeatPump:
+    """:class:`HeatPump` switched on or off per step, with a modulation range and minimum run times.
+
+    Parameters
+    ----------
+    water_temp_c, capacity_scale, performance_file
+        As for :class:`HeatPump`.
+    min_modulation : float
+        Least heat output when on, as a share of Qmax(T_out) [-], in [0, 1).
+    min_on_h, min_off_h : float
+        Once switched on (off), the unit stays on (off) at least this long [h], >= 0; a
+        whole number of control steps.
+    start_cost_cents : float
+        Penalty per start, added to the objective [cents], >= 0.
+    """
+
+    water_temp_c: float = 40.0
+    capacity_scale: float = 1.0
+    performance_file: str | None = None
+    min_modulation: float = 0.3
+    min_on_h: float = 1.0
+    min_off_h: float = 1.0
+    start_cost_cents: float = 0.0
+
+    kind = "on-off-heat-pump"
+    on_off = True
+
+    def __post_init__(self) -> None:
+        _check_number("equipment", "water_temp_c", self.water_temp_c)
+        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
+        modulation = _check_range("equipment", "min_modulation", self.min_modulation, 0.0, 1.0)
+        if modulation >= 1.0:
+            raise ConfigError(f"equipment.min_modulation={self.min_modulation!r} is out of range; allowed: >= 0 "
+                              "and < 1")
+        for name in ("min_on_h", "min_off_h", "start_cost_cents"):
+            _check_range("equipment", name, getattr(self, name), 0.0)
+        if self.performance_file is not None and not isinstance(self.performance_file, str):
+            raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
+        _ = self.curves
+
+    @property
+    def curves(self) -> PerformanceCurves:
+        return fit_performance_curves(float(self.water_temp_c), self.performance_file)
+
+    def cop(self, outdoor_temp_c) -> np.ndarray:
+        return self.curves.cop(outdoor_temp_c)
+
+    def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
+        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
+
+    def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
+        cop = self.cop(outdoor_temp_c)
+        pmax = self.max_heat_kw(outdoor_temp_c) / cop
+        return StepLimits(cop, pmax, pmax * self.min_modulation)
+
+    def min_steps(self, step_h: float) -> tuple[int, int]:
+        """Minimum on and off times in control steps of ``step_h`` [h]."""
+        out = []
+        for name in ("min_on_h", "min_off_h"):
+            steps = getattr(self, name) / step_h
+            if abs(steps - round(steps)) > 1e-9:
+                raise ConfigError(f"equipment.{name}={getattr(self, name)!r} is not a whole number of control steps "
+                                  f"of {step_h:g} h; allowed: a multiple of horizon.step_h")
+            out.append(int(round(steps)))
+        return out[0], out[1]
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {"kind": self.kind, "water_temp_c": self.water_temp_c, "capacity_scale": self.capacity_scale,
+               "min_modulation": self.min_modulation, "min_on_h": self.min_on_h, "min_off_h": self.min_off_h,
+               "start_cost_cents": self.start_cost_cents}
+        if self.performance_file is not None:
+            out["performance_file"] = self.performance_file
+        return out
+
+
+Equipment = IdealHeater | HeatPump | OnOffHeatPump
+_KINDS = {"ideal": IdealHeater, "heat-pump": HeatPump, "on-off-heat-pump": OnOffHeatPump}
+
+
+def equipment_from_dict(table: dict[str, Any], where: str = "equipment") -> Equipment:
+    """The equipment of a TOML ``[equipment]`` table; an unknown kind or key is an error naming it."""
+    table = dict(table)
+    kind = table.pop("kind", "ideal")
+    if kind not in _KINDS:
+        raise ConfigError(f"{where}.kind={kind!r} is not allowed; allowed: {', '.join(EQUIPMENT_KINDS)}")
+    cls = _KINDS[kind]
+    allowed = [f for f in cls.__dataclass_fields__]
+    unknown = [k for k in table if k not in allowed]
+    if unknown:
+        raise ConfigError(f"{where}: unknown key(s) {', '.join(unknown)} for kind {kind!r}; allowed: "
+                          f"{', '.join(['kind'] + allowed)}")
+    return cls(**table)
+
+
+@dataclass(slots=True)
+class OnOffStatus:
+    """Whether an on/off unit runs and for how many steps it has been in that state."""
+
+    on: bool = False
+    steps_in_state: int = 10 ** 6  # off "forever": free to start
+
+
+def enforce_on_off(power_kw: float, status: OnOffStatus, min_power_kw: float, max_power_kw: float,
+                   min_on_steps: int, min_off_steps: int) -> tuple[float, bool]:
+    """The command an on/off unit can follow this step, and whether it had to change the request.
+
+    A request of at least half the minimum power means "run" (below: "stay off");
+    a unit that has not run (rested) its minimum time keeps its state; running, the
+    power is held in [min, max]. This is the plant's own protection and the
+    feasibility layer's rule; it does not update ``status`` (see :func:`advance_on_off`).
+    """
+    want_on = power_kw >= 0.5 * min_power_kw and power_kw > 0.0
+    on = want_on
+    if status.on and not want_on and status.steps_in_state < min_on_steps:
+        on = True
+    elif not status.on and want_on and status.steps_in_state < min_off_steps:
+        on = False
+    applied = min(max(power_kw, min_power_kw), max_power_kw) if on else 0.0
+    return applied, abs(applied - power_kw) > COMMAND_TOLERANCE_KW
+
+
+def advance_on_off(status: OnOffStatus, on: bool) -> bool:
+    """Move ``status`` one step with the unit ``on``; returns whether that was a start."""
+    started = on and not status.on
+    if on == status.on:
+        status.steps_in_state += 1
+    else:
+        status.on, status.steps_in_state = on, 1
+    return started
+
+
+def trace_on_off(on, status: OnOffStatus) -> tuple[np.ndarray, np.ndarray, OnOffStatus]:
+    """The unit's state seen at the start of each step of an on/off sequence.
+
+    Returns whether it ran in the previous step and for how many steps it had been in
+    that state, per step (what an :class:`~hvacil.control.base.Observation` carries),
+    and its status after the last step.
+    """
+    current = OnOffStatus(status.on, status.steps_in_state)
+    on_before = np.zeros(len(on))
+    in_state = np.zeros(len(on), dtype=np.int64)
+    for k, value in enumerate(np.asarray(on) > 0.5):
+        on_before[k], in_state[k] = current.on, current.steps_in_state
+        advance_on_off(current, bool(value))
+    return on_before, in_state, current
