@@ -1,0 +1,184 @@
+import itertools
+import tomllib
+
+import numpy as np
+import pytest
+
+from hvacil.control.base import Observation
+from hvacil.control.planning import DayOptimumController
+from hvacil.control.safety import FeasibilityLayer
+from hvacil.equipment import (HeatPump, OnOffHeatPump, OnOffStatus, advance_on_off, enforce_on_off,
+                              fit_performance_curves, read_performance_csv)
+from hvacil.errors import ConfigError, DataError, SolverError
+from hvacil.evaluation.simulation import simulate_controller
+from hvacil.optimize import DayOptimizer, SolveStatus
+from hvacil.params import PAPER, Horizon, parameters_from_dict, to_toml
+
+ON_OFF = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0, min_off_h=2.0,
+                                               start_cost_cents=1.5))
+
+
+def test_curves_follow_the_manufacturer_points_within_the_reported_error():
+    data = read_performance_csv()
+    assert len(data["source_air_temp_c"]) == 33
+    for water in (30.0, 40.0, 50.0, 55.0):
+        curves = fit_performance_curves(water)
+        at = np.isclose(data["load_water_inlet_temp_c"], water)
+        outdoor = data["source_air_temp_c"][at]
+        cop = data["heating_capacity_kw"][at] / data["electric_power_kw"][at]
+        cop_error = np.abs(curves.cop(outdoor) - cop)
+        cap_error = np.abs(curves.capacity_kw(outdoor) - data["heating_capacity_kw"][at])
+        assert cop_error.max() == pytest.approx(curves.report["cop_max_error"])
+        assert cap_error.max() == pytest.approx(curves.report["capacity_max_error_kw"])
+        assert np.sqrt(np.mean(cop_error ** 2)) == pytest.approx(curves.report["cop_rmse"])
+    curves = fit_performance_curves(40.0)
+    assert curves.report["cop_rmse"] < 0.15 and curves.report["capacity_rmse_kw"] < 1.0
+    # Colder means less output and a lower COP, inside the data and beyond it.
+    grid = np.linspace(-35.0, 30.0, 131)
+    assert (np.diff(curves.cop(grid)) >= 0).all() and (np.diff(curves.capacity_kw(grid)) >= 0).all()
+    # Beyond the data the curves continue along the tangent: continuous at the edges.
+    low, high = curves.outdoor_range_c
+    for edge in (low, high):
+        assert curves.capacity_kw(edge - 1e-7) == pytest.approx(curves.capacity_kw(edge + 1e-7), abs=1e-5)
+    assert curves.cop(-200.0) == 1.0 and curves.capacity_kw(-200.0) == 0.0
+
+
+def test_a_water_temperature_the_data_lacks_is_refused():
+    with pytest.raises(ConfigError, match=r"water_temp_c=35.0 is not a water temperature .* allowed: 30, 40, 50, 55"):
+        HeatPump(water_temp_c=35.0)
+
+
+def test_a_bad_performance_file_names_line_and_column(tmp_path):
+    path = tmp_path / "hp.csv"
+    path.write_text("source_air_temp_c,load_water_inlet_temp_c,heating_capacity_kw,electric_power_kw\n"
+                    "-7,40,7.6,3.4\n0,40,abc,3.9\n")
+    with pytest.raises(DataError, match=r"hp.csv line 3: heating_capacity_kw='abc' is not a number"):
+        read_performance_csv(path)
+    path.write_text("source_air_temp_c,heating_capacity_kw\n1,2\n")
+    with pytest.raises(DataError, match=r"line 1: missing column\(s\) load_water_inlet_temp_c, electric_power_kw"):
+        read_performance_csv(path)
+
+
+def test_equipment_round_trips_through_toml_and_bad_keys_are_named():
+    params = ON_OFF
+    assert parameters_from_dict(tomllib.loads(to_toml(params))) == params
+    assert "equipment" not in PAPER.to_dict()  # files of earlier versions stay as they were
+    data = tomllib.loads(to_toml(params))
+    data["equipment"]["min_runtime"] = 3
+    with pytest.raises(ConfigError, match=r"unknown key\(s\) min_runtime for kind 'on-off-heat-pump'"):
+        parameters_from_dict(data)
+    data["equipment"] = {"kind": "boiler"}
+    with pytest.raises(ConfigError, match=r"equipment.kind='boiler' is not allowed; allowed: ideal, heat-pump"):
+        parameters_from_dict(data)
+    with pytest.raises(ConfigError, match=r"min_on_h=0.5 is not a whole number of control steps of 1 h"):
+        PAPER.replace(equipment=OnOffHeatPump(min_on_h=0.5))
+    with pytest.raises(ConfigError, match=r"min_modulation=1.0 is out of range"):
+        OnOffHeatPump(min_modulation=1.0)
+
+
+def test_the_plant_rule_keeps_minimum_run_and_rest_times():
+    on = OnOffStatus(on=True, steps_in_state=1)
+    assert enforce_on_off(0.0, on, 1.0, 5.0, 3, 2) == (1.0, True)       # must stay on: runs at its minimum
+    assert enforce_on_off(0.0, OnOffStatus(True, 3), 1.0, 5.0, 3, 2) == (0.0, False)
+    assert enforce_on_off(4.0, OnOffStatus(False, 1), 1.0, 5.0, 3, 2) == (0.0, True)  # must rest
+    assert enforce_on_off(7.0, OnOffStatus(False, 2), 1.0, 5.0, 3, 2) == (5.0, True)  # runs, at most Pmax
+    assert enforce_on_off(0.6, OnOffStatus(False, 9), 1.0, 5.0, 3, 2) == (1.0, True)  # >= half the minimum: on
+    assert enforce_on_off(0.4, OnOffStatus(False, 9), 1.0, 5.0, 3, 2) == (0.0, True)
+    status = OnOffStatus()
+    assert advance_on_off(status, True) and status.steps_in_state == 1
+    assert not advance_on_off(status, True) and status.steps_in_state == 2
+
+
+def _feasible(pattern, before_on, before_steps, up, down):
+    """Independent check: every run that ends (by a switch) lasted its minimum, history included."""
+    current, length = before_on, before_steps
+    for value in pattern:
+        if value != current:
+            if length < (up if current else down):
+                return False
+            current, length = value, 1
+        else:
+            length += 1
+    return True
+
+
+@pytest.mark.parametrize("before", [(False, 10 ** 6), (True, 1), (False, 1), (True, 5)])
+def test_milp_equals_brute_force_over_every_switching_pattern(test_days, before):
+    steps = 6
+    params = ON_OFF.replace(horizon=Horizon(mode="continuous", hours=steps))
+    day = test_days[10]
+    outdoor, price = day.outdoor_temp_c[:steps], day.price_cents_per_kwh[:steps]
+    status = OnOffStatus(*before)
+    start = 17.5
+    milp = DayOptimizer(params).solve(outdoor, price, start, initial_status=OnOffStatus(*before))
+    fixed = DayOptimizer(params)
+    best = np.inf
+    for pattern in itertools.product((0, 1), repeat=steps):
+        if not _feasible(pattern, int(before[0]), before[1], 2, 2):
+            continue
+        try:
+            schedule = fixed.solve(outdoor, price, start, initial_status=status, fixed_on=pattern)
+        except (ConfigError, SolverError):
+            continue
+        best = min(best, schedule.objective_cents)
+    assert milp.status is SolveStatus.OPTIMAL
+    assert milp.objective_cents == pytest.approx(best, rel=1e-7, abs=1e-7)
+    assert _feasible([int(v) for v in milp.on], int(before[0]), before[1], 2, 2)
+    assert milp.starts == float(np.sum(np.diff(np.concatenate([[before[0]], milp.on])) > 0))
+
+
+def test_the_relaxation_bounds_the_milp_and_the_modulating_lp_bounds_both(test_days):
+    for day in test_days[:3]:
+        milp = DayOptimizer(ON_OFF).solve_day(day)
+        relaxed = DayOptimizer(ON_OFF, relax_on_off=True).solve_day(day)
+        assert relaxed.objective_cents <= milp.objective_cents + 1e-7
+        assert milp.objective_cents == pytest.approx(milp.solver_objective_cents, rel=1e-9, abs=1e-7)
+        # Heat within the unit's limits at each step's outdoor temperature.
+        eq = ON_OFF.equipment
+        qmax = eq.max_heat_kw(milp.outdoor_temp_c)
+        on = milp.on > 0.5
+        assert (milp.heat_kw <= qmax + 1e-6).all()
+        assert (milp.heat_kw[on] >= eq.min_modulation * qmax[on] - 1e-6).all()
+        assert (milp.power_kw[~on] <= 1e-9).all()
+
+
+def test_the_closed_loop_reproduces_the_optimum_and_the_layer_keeps_commands_feasible(test_days):
+    params = ON_OFF.replace(horizon=Horizon(mode="continuous"))
+    days = test_days[:3]
+    optimum = simulate_controller(DayOptimumController(params), days, params)
+    reference = DayOptimumController(params)
+    assert optimum.clipped_steps == 0
+    # Chained: each day starts from the previous day's end state and the unit's status.
+    result = simulate_controller(reference, days, params)
+    np.testing.assert_allclose(result.indoor_temp_c[:, 1:],
+                               np.stack([s.indoor_temp_c[1:] for s in reference.schedules]), atol=1e-9)
+    assert list(result.starts) == [s.starts for s in reference.schedules]
+
+    class Random:
+        name, forecast = "random", None
+
+        def __init__(self):
+            self.rng = np.random.default_rng(0)
+
+        def reset(self, context):
+            pass
+
+        def decide(self, observation: Observation):
+            return float(self.rng.uniform(-2.0, 12.0))
+
+    raw = simulate_controller(Random(), days, params)
+    layered = simulate_controller(FeasibilityLayer(Random(), params), days, params)
+    assert raw.clipped_steps > 0 and layered.clipped_steps == 0
+    np.testing.assert_array_equal(raw.power_kw, layered.power_kw)  # the layer applies the plant's own rule
+    changes = layered.info["feasibility_change_kw"]
+    assert np.isfinite(changes).all() and (changes > 0).any()
+
+
+def test_a_time_limit_stop_is_reported_never_taken_as_optimal(test_days):
+    params = ON_OFF.replace(horizon=Horizon(step_h=0.25), equipment=OnOffHeatPump(capacity_scale=2.0))
+    with pytest.raises(SolverError, match=r"status time_limit .* after 0.001 s .*raise time_limit_s"):
+        DayOptimizer(params, time_limit_s=0.001).solve_day(test_days[0])
+    stopped = DayOptimizer(params, time_limit_s=0.3, accept_time_limit=True).solve_day(test_days[0])
+    assert stopped.status in (SolveStatus.TIME_LIMIT, SolveStatus.OPTIMAL)
+    if stopped.status is SolveStatus.TIME_LIMIT:
+        assert stopped.mip_gap > 0
