@@ -1,4 +1,4 @@
-"""Layers for any controller: keep the next step's model temperature in the comfort band; send only feasible commands."""
+"""Layers around any controller: keep the next step in the comfort band; send only feasible commands."""
 
 from __future__ import annotations
 
