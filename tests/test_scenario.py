@@ -9,7 +9,9 @@ from hvacil.experiments.scenario import PriceModel, packaged_scenarios, read_sce
 def test_packaged_scenarios_load():
     scenarios = packaged_scenarios()
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
-                               "heavy-0.95 + time-of-use", "small heater", "two-node"]
+                               "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
+                               "heat-pump-on-off", "heat-pump-on-off + time-of-use"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 2
     assert scenarios["paper"].params == PAPER
     assert scenarios["heavy-0.95 + time-of-use"].params.zone.inertia == 0.95
     assert scenarios["small heater"].params.zone.max_power_kw == 3.5
@@ -17,6 +19,17 @@ def test_packaged_scenarios_load():
     assert two.model.n_states == 2 and two.horizon.mode == "continuous"
     # The same steady-state envelope conductance as the paper's house: 1/Rao = 0.25 kW/K.
     assert 1 / two.zone.air_outdoor_resistance_k_per_kw == pytest.approx(0.25)
+    on_off = scenarios["heat-pump-on-off"]
+    assert on_off.params.equipment.on_off and on_off.params.horizon.step_h == 0.25
+    assert on_off.params.equipment.min_steps(0.25) == (4, 4)
+
+
+def test_week_stride_keeps_runs_of_seven_consecutive_days(test_days):
+    scenario = packaged_scenarios()["heat-pump-on-off"]
+    chosen = scenario.select(test_days)
+    index = [list(test_days).index(d) for d in chosen]
+    assert index == [i for i in range(len(test_days)) if (i // 7) % 6 == 0]
+    assert all((b.date - a.date).days == 1 for a, b in zip(list(chosen)[:7], list(chosen)[1:7]))
 
 
 def test_time_of_use_adds_the_peak_to_the_real_price(test_days):

@@ -25,7 +25,7 @@ from .experiments.scenario import packaged_scenarios, read_scenario
 from .files import write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
 from .learning.features import FEATURE_SETS
-from .learning.labelling import label_days, read_labelled_dataset
+from .learning.labelling import ENGINES, label_days, read_labelled_dataset
 from .learning.network import LOSSES, SCHEDULES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
 from .fitting import FIT_MODELS, fit_zone
@@ -192,8 +192,10 @@ def _cmd_label(args: argparse.Namespace) -> int:
         days = (load_default_train_days() if args.start is None and args.end is None
                 else _packaged_period(args.start, args.end))
     forecast = forecast_model(args.forecast) if args.forecast else None
+    if args.workers < 1:
+        raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
-                         cache_dir=args.cache_dir,
+                         cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
     print(f"labelled {dataset.n_days} days ({len(dataset.table)} rows) -> {path}")
@@ -233,9 +235,13 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     log = _log(args)
     available = packaged_scenarios()
     chosen = []
-    for name in args.scenario or list(available):
+    names = args.scenario or [n for n, s in available.items() if s.in_default_set]
+    for name in names:
+        if name == "all":
+            chosen += [s for s in available.values() if s not in chosen]
+            continue
         if name not in available:
-            raise ConfigError(f"unknown scenario {name!r}; allowed: {', '.join(available)}")
+            raise ConfigError(f"unknown scenario {name!r}; allowed: all, {', '.join(available)}")
         chosen.append(available[name])
     chosen += [read_scenario(path) for path in args.scenario_file or []]
     train, test = load_default_train_days(), load_default_test_days()
@@ -374,7 +380,12 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Algorithm 1, step 1: solve every selected day and write one row per "
                                        "hour (outdoor, indoor temperature, price, hour -> optimal power).")
     label.add_argument("--out", required=True, type=Path, metavar="FILE", help="Parquet file to write")
-    label.add_argument("--workers", type=int, default=1, help="processes (default 1); the result is the same")
+    label.add_argument("--workers", type=int, default=1,
+                       help="worker processes (default 1); the data set is the same for any number")
+    label.add_argument("--engine", choices=ENGINES, default="dask",
+                       help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
+    label.add_argument("--scheduler", metavar="ADDRESS",
+                       help="send the days to a running Dask scheduler (e.g. tcp://host:8786) instead")
     label.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
     label.add_argument("--features", choices=list(FEATURE_SETS), default="paper",
                        help="network inputs to store: the paper's four (default), plus the day's later prices, "
@@ -438,9 +449,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="Trains the imitation variants (paper inputs; later prices with DAgger; with a safety "
                     "layer) for each scenario and evaluates them with the forecast-based MILP, MPC at every "
                     "forecast error level, a hysteresis thermostat and the one-step greedy rule against the "
-                    "perfect-information optimum. Writes results.json, tables.md and figures/regret.png.")
+                    "perfect-information optimum. Heat-pump scenarios run MPC (MILP and LP relaxation for an "
+                    "on/off unit), the rules and imitation through a feasibility layer. Writes results.json, "
+                    "tables.md and figures/regret.png.")
     compare.add_argument("--scenario", action="append", metavar="NAME",
-                         help=f"a packaged scenario (repeatable; default all): {', '.join(packaged_scenarios())}")
+                         help="a packaged scenario (repeatable; 'all' for every one; default: all but the slow "
+                              "on/off heat-pump ones): " + ", ".join(packaged_scenarios()))
     compare.add_argument("--scenario-file", action="append", type=Path, metavar="TOML",
                          help="a scenario file of your own (repeatable)")
     compare.add_argument("--controller", action="append", metavar="SPEC",

@@ -17,6 +17,7 @@ from ..control.planning import MPCController, PlanController, forecast_milp_cont
 from ..control.rules import GreedyController, HysteresisThermostat
 from ..control.safety import SafetyLayer
 from ..data import DaySet
+from ..equipment import IdealHeater
 from ..evaluation.report import pyplot, save_figure
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
@@ -24,6 +25,7 @@ from ..forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
+from .equipment import run_equipment_scenario
 from .reproduce import Evaluation, evaluate_controllers, train_policy
 from .scenario import Scenario
 
@@ -44,6 +46,7 @@ class ScenarioOutcome:
     safety_steps: int
     optimum_equals_greedy_share: float
     wall_time_s: float
+    extra: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,16 +80,23 @@ def build_baselines(params) -> dict[str, Controller]:
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
                  log: Callable[[str], None], user_controllers: Sequence[str] = (),
-                 dagger_warm_epochs: int = 50, cache_dir=None) -> ScenarioOutcome:
+                 dagger_warm_epochs: int = 50, cache_dir=None, labelling_workers: int = 1) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
     ``user_controllers`` are specs for :func:`hvacil.control.base.load_controller_factory`;
     the controllers their factories make with the scenario's parameters are evaluated
     beside hvacil's own.
     """
+    if not isinstance(scenario.params.equipment, IdealHeater):
+        if user_controllers:
+            raise ConfigError(f"[{scenario.name}]: --controller is supported on ideal-heater scenarios only")
+        return run_equipment_scenario(scenario, train, test, validation, settings=settings,
+                                      dagger_iterations=dagger_iterations, seed=seed, progress=progress, log=log,
+                                      dagger_warm_epochs=dagger_warm_epochs, cache_dir=cache_dir,
+                                      labelling_workers=labelling_workers)
     start = time.perf_counter()
     params = scenario.params
-    train, test, validation = scenario.apply(train), scenario.apply(test), scenario.apply(validation)
+    train, test, validation = scenario.select(train), scenario.select(test), scenario.select(validation)
     paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir), settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
                         validation=validation, seed=seed, progress=progress, log=log,
@@ -133,9 +143,10 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
                   cache_dir=cache_dir)
     if workers <= 1 or len(scenarios) <= 1:
         outcomes = []
-        for scenario in scenarios:
+        for scenario in scenarios:  # one scenario at a time: its labelling may use the workers (Dask)
             log(f"[{scenario.name}] {scenario.description}")
-            outcomes.append(run_scenario(scenario, train, test, validation, progress=progress, log=log, **kwargs))
+            outcomes.append(run_scenario(scenario, train, test, validation, progress=progress, log=log,
+                                         labelling_workers=workers, **kwargs))
         return CompareResult(outcomes)
     log(f"{len(scenarios)} scenarios on {min(workers, len(scenarios))} processes")
     with ProcessPoolExecutor(max_workers=min(workers, len(scenarios))) as pool:
@@ -158,10 +169,41 @@ def _pct(value: float) -> str:
     return f"{round(value, 2) + 0.0:.2f}"
 
 
+def format_equipment_table(o: ScenarioOutcome) -> str:
+    """A heat-pump scenario: regret, comfort, starts and the decision time of every controller."""
+    lines = [f"### {o.scenario.name}", "", o.scenario.description, "",
+             f"{o.extra.get('train_days', '?')} training and {o.extra.get('test_days', '?')} test days; labelling "
+             f"took {o.extra.get('labelling_s', float('nan')):.0f} s.", "",
+             "| controller | power MAE [kW] | indoor °C min-max | discomfort [K·h] | cost [c] | starts | "
+             "commands changed by the plant | decision [µs/step] | regret [%] |",
+             "|---|---:|---|---:|---:|---:|---:|---:|---:|"]
+    for name, m in o.evaluation.metrics.items():
+        starts = "—" if m.starts != m.starts else f"{m.starts:.0f}"
+        lines.append(f"| {name} | {m.hourly_power_mae_kw:.4f} | {m.indoor_temp_min_c:.1f}-{m.indoor_temp_max_c:.1f} "
+                     f"| {m.discomfort_kh:.1f} | {m.cost_cents:.0f} | {starts} | {m.clipped_steps} | "
+                     f"{m.decision_time_us:,.0f} | {_pct(m.objective_regret_pct)} |")
+    stops = o.evaluation.results
+    for name, r in stops.items():
+        if "mpc_time_limit" in r.info:
+            hit = int(np.nansum(r.info["mpc_time_limit"]))
+            lines += ["", f"{name}: {hit} of {r.info['mpc_time_limit'].size} decisions stopped at the time limit "
+                          f"({o.scenario.mpc_time_limit_s} s; the incumbent was applied); median solve "
+                          f"{np.nanmedian(r.info['mpc_solve_ms']):.0f} ms, max {np.nanmax(r.info['mpc_solve_ms']):.0f} ms."]
+    if o.dagger_history:
+        lines += ["", "| DAgger iteration | rows | validation power MAE [kW] | validation regret [%] |",
+                  "|---:|---:|---:|---:|"]
+        lines += [f"| {h['iteration']} | {h['rows']} | {h['hourly_power_mae_kw']:.4f} | "
+                  f"{_pct(h['objective_regret_pct'])} |" for h in o.dagger_history]
+    return "\n".join(lines)
+
+
 def format_compare_table(result: CompareResult) -> str:
     """One Markdown table per scenario: the paper's metrics plus discomfort and regret."""
     blocks = []
     for o in result.outcomes:
+        if not isinstance(o.scenario.params.equipment, IdealHeater):
+            blocks.append(format_equipment_table(o))
+            continue
         lines = [f"### {o.scenario.name}", "", o.scenario.description, "",
                  "| controller | power MAE [kW] | power MAPE [%] | cost MAE [c] | cost MAPE [%] | indoor °C min-max | "
                  "σ [K] | discomfort [K·h] | cost [c] | regret [%] |",
@@ -186,11 +228,12 @@ def format_compare_table(result: CompareResult) -> str:
 
 def format_regret_matrix(result: CompareResult) -> str:
     """Objective regret [%], controllers as rows, scenarios as columns."""
-    names = list(result.outcomes[0].evaluation.metrics)
+    names = list(dict.fromkeys(n for o in result.outcomes for n in o.evaluation.metrics))
     head = "| controller | " + " | ".join(o.scenario.name for o in result.outcomes) + " |"
     lines = [head, "|---|" + "---:|" * len(result.outcomes)]
     for name in names:
-        cells = [_pct(o.evaluation.metrics[name].objective_regret_pct) for o in result.outcomes]
+        cells = [_pct(o.evaluation.metrics[name].objective_regret_pct) if name in o.evaluation.metrics else "—"
+                 for o in result.outcomes]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -211,6 +254,7 @@ def write_compare(out: Path, result: CompareResult) -> list[Path]:
             "safety": {"acted_hours": o.safety_acted, "hours": o.safety_steps},
             "optimum_equals_greedy_share": o.optimum_equals_greedy_share,
             "wall_time_s": o.wall_time_s,
+            **({"run": o.extra} if o.extra else {}),
         }
     written = [write_json_atomic(out / "results.json", payload)]
     text = "# hvacil compare\n\n## Objective regret [%] against the optimum\n\n" + format_regret_matrix(result)
@@ -223,11 +267,13 @@ def write_compare(out: Path, result: CompareResult) -> list[Path]:
 def plot_regret(result: CompareResult, path: Path) -> Path:
     """Objective regret per controller, one panel per scenario (log scale)."""
     plt = pyplot()
-    names = [n for n in result.outcomes[0].evaluation.metrics if n != "optimum"]
+    names = [n for n in dict.fromkeys(n for o in result.outcomes for n in o.evaluation.metrics) if n != "optimum"]
     fig, axes = plt.subplots(1, len(result.outcomes), figsize=(3.2 * len(result.outcomes), 4.8), sharey=True)
     axes = np.atleast_1d(axes)
     for ax, o in zip(axes, result.outcomes):
-        values = [max(o.evaluation.metrics[n].objective_regret_pct, 1e-3) for n in names]
+        # A controller a scenario did not run is drawn at zero length; a regret < 0.001 % at 0.001.
+        values = [max(o.evaluation.metrics[n].objective_regret_pct, 1e-3) if n in o.evaluation.metrics else 0.0
+                  for n in names]
         ax.barh(range(len(names)), values)
         ax.set_xscale("log")
         ax.set_title(o.scenario.name, fontsize=9)

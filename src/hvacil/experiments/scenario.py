@@ -55,18 +55,42 @@ class PriceModel:
 
 @dataclass(frozen=True, slots=True)
 class Scenario:
-    """A named experiment setting: parameters and a price model."""
+    """A named experiment setting: parameters and a price model.
+
+    Attributes
+    ----------
+    week_stride : int
+        Use one run of 7 consecutive days in every ``week_stride`` (1: every day) of the
+        training, validation and test days: keeps an expensive scenario (an on/off unit's
+        MILP) within a run's budget while days within a week stay consecutive (in
+        continuous operation the state carries over the gap between weeks).
+    in_default_set : bool
+        Whether ``hvacil compare`` without ``--scenario`` runs it.
+    mpc_time_limit_s : float or None
+        HiGHS's time limit per MPC decision where MPC solves a MILP [s]; stops are counted.
+    """
 
     name: str
     description: str
     params: Parameters
     prices: PriceModel
+    week_stride: int = 1
+    in_default_set: bool = True
+    mpc_time_limit_s: float | None = None
 
     def apply(self, days: DaySet) -> DaySet:
         return self.prices.apply(days)
 
+    def select(self, days: DaySet) -> DaySet:
+        """The scenario's days (see ``week_stride``), with the scenario's prices."""
+        days = self.apply(days)
+        if self.week_stride == 1:
+            return days
+        return DaySet(tuple(d for i, d in enumerate(days) if (i // 7) % self.week_stride == 0), days.report)
 
-_SCENARIO_KEYS = ("name", "description", "price", "peak_start_hour", "peak_end_hour", "peak_adder_cents_per_kwh")
+
+_SCENARIO_KEYS = ("name", "description", "price", "peak_start_hour", "peak_end_hour", "peak_adder_cents_per_kwh",
+                  "week_stride", "in_default_set", "mpc_time_limit_s")
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -82,10 +106,20 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
         if key not in head:
             raise ConfigError(f"{where}: missing value scenario.{key}")
     try:
-        prices = PriceModel(kind=head["price"], **{k: head[k] for k in _SCENARIO_KEYS[3:] if k in head})
+        prices = PriceModel(kind=head["price"], **{k: head[k] for k in _SCENARIO_KEYS[3:6] if k in head})
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
-    return Scenario(str(head["name"]), str(head["description"]), parameters_from_dict(data, where), prices)
+    stride = head.get("week_stride", 1)
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+        raise ConfigError(f"{where}: scenario.week_stride={stride!r} is out of range; allowed: an integer >= 1")
+    default = head.get("in_default_set", True)
+    if not isinstance(default, bool):
+        raise ConfigError(f"{where}: scenario.in_default_set={default!r} must be true or false")
+    limit = head.get("mpc_time_limit_s")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0):
+        raise ConfigError(f"{where}: scenario.mpc_time_limit_s={limit!r} is out of range; allowed: a number > 0")
+    return Scenario(str(head["name"]), str(head["description"]), parameters_from_dict(data, where), prices,
+                    week_stride=stride, in_default_set=default, mpc_time_limit_s=None if limit is None else float(limit))
 
 
 def read_scenario(path: str | Path) -> Scenario:
@@ -101,10 +135,14 @@ def read_scenario(path: str | Path) -> Scenario:
 
 
 def packaged_scenarios() -> dict[str, Scenario]:
-    """The scenarios shipped with hvacil, by name, in file-name order."""
+    """The scenarios shipped with hvacil, by name, in the order of their file numbers."""
     folder = resources.files("hvacil.experiments") / "scenarios"
     out = {}
-    for entry in sorted(folder.iterdir(), key=lambda e: e.name):
+    def order(entry):  # "10_..." after "9_...": by the number before the first underscore
+        head = entry.name.split("_", 1)[0]
+        return (int(head) if head.isdigit() else 10 ** 9, entry.name)
+
+    for entry in sorted(folder.iterdir(), key=order):
         if entry.name.endswith(".toml"):
             scenario = read_scenario(Path(str(entry)))
             out[scenario.name] = scenario

@@ -161,10 +161,75 @@ def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, featu
     return digest.hexdigest()[:32]
 
 
+ENGINES = ("dask", "processes")
+
+
+def _chunks(items: list, chained: bool, dates: list, size: int = CHUNK_DAYS) -> list[list]:
+    """Fixed chunks of days, whatever the number of workers: ``size`` independent days, or in
+    continuous operation each run of calendar-consecutive days (a chain is cut where days are missing)."""
+    if not chained:
+        return [items[i:i + size] for i in range(0, len(items), size)]
+    out, run = [], [items[0]]
+    for previous, item, date in zip(dates, items[1:], dates[1:]):
+        if hasattr(date, "toordinal") and date.toordinal() - previous.toordinal() == 1:
+            run.append(item)
+        else:
+            out.append(run)
+            run = [item]
+    out.append(run)
+    return out
+
+
+def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, bar) -> list[list[dict]]:
+    """Solve the chunks in order on one process, a process pool or a Dask cluster; results in chunk order."""
+    if scheduler is None and (workers <= 1 or len(chunks) <= 1):
+        parts = []
+        for chunk in chunks:
+            parts.append(_label_chunk(chunk))
+            bar.update(len(parts[-1]))
+        return parts
+    if engine == "processes" and scheduler is None:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            parts = []
+            for part in pool.map(_label_chunk, chunks):
+                parts.append(part)
+                bar.update(len(part))
+        return parts
+    try:
+        from dask.distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise DataError("labelling on Dask needs dask.distributed: pip install 'hvacil[dask]' (or use "
+                        "--engine processes)") from None
+    cluster = None
+    try:
+        if scheduler is None:  # one single-threaded worker process per core asked for
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+            client = Client(cluster)
+        else:
+            client = Client(scheduler, timeout="20s")
+    except OSError as exc:
+        if cluster is not None:
+            cluster.close()
+        raise DataError(f"cannot reach the Dask scheduler {scheduler or 'LocalCluster'}: {exc}") from None
+    try:
+        futures = [client.submit(_label_chunk, chunk, pure=False) for chunk in chunks]
+        index = {f.key: i for i, f in enumerate(futures)}
+        parts: list = [None] * len(chunks)
+        for future in as_completed(futures):
+            parts[index[future.key]] = future.result()
+            bar.update(len(parts[index[future.key]]))
+        return parts
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation: Formulation = "lp",
                workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
                feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0,
-               cache_dir: str | Path | None = None) -> LabelledDataset:
+               cache_dir: str | Path | None = None, engine: str = "dask",
+               scheduler: str | None = None) -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
     Parameters
@@ -174,14 +239,25 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     formulation : {"lp", "milp"}
         Same optimum either way; the LP is about 50x faster.
     workers : int
-        Processes to use; the result is identical for any number.
+        Worker processes; the result is identical for any number (days are solved in
+        fixed chunks, each on a fresh optimiser model, so warm starts never depend on
+        which worker got which chunk).
+    engine : {"dask", "processes"}
+        With ``workers > 1``: a Dask ``LocalCluster`` of single-threaded worker
+        processes (needs ``hvacil[dask]``), or a standard-library process pool.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``, e.g. one started by
+        dask-jobqueue on a SLURM cluster): the chunks go there instead. Worker processes
+        are spawned: a script that calls this with ``workers > 1`` needs the usual
+        ``if __name__ == "__main__":`` guard.
     progress : bool
         Show a progress bar on standard error.
     initial_temp_c : sequence of float, optional
         T[1] of each day [°C] (every node of the zone at it); by default its outdoor
-        temperature at 00:00 (the paper). In continuous operation only the first
-        day's is used: each later day starts from the previous day's optimal final
-        state, so the days are solved in one chain (one worker).
+        temperature at 00:00 (the paper). In continuous operation each day starts
+        from the previous day's optimal final state (and an on/off unit's status), so
+        each run of calendar-consecutive days is one chain, solved by one worker; a
+        chain starts from its first day's start temperature.
     feature_set : {"paper", "prices", "prices+forecast"}
         Which inputs to store besides the label (see :mod:`hvacil.learning.features`).
     forecast : ForecastModel, optional
@@ -206,7 +282,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         if path.exists():
             return read_labelled_dataset(path)
         dataset = label_days(days, params, formulation=formulation, workers=workers, progress=progress,
-                             initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed)
+                             initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed,
+                             engine=engine, scheduler=scheduler)
         dataset.save(path)
         return dataset
     starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
@@ -215,23 +292,19 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         raise DataError(f"{len(starts)} initial temperatures for {len(days)} days")
     if needs_forecast(feature_set) and forecast is None:
         raise DataError(f"feature set {feature_set!r} needs a forecast model")
+    if engine not in ENGINES:
+        raise DataError(f"labelling engine {engine!r} is not allowed; allowed: {', '.join(ENGINES)}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise DataError(f"workers={workers!r} is out of range; allowed: an integer >= 1")
     chained = params.horizon.mode == "continuous"
     horizon = params.horizon
     items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s) for d, s in zip(days, starts)]
-    size = len(items) if chained else CHUNK_DAYS
-    chunks = [(params, formulation, items[i:i + size], chained) for i in range(0, len(items), size)]
-    results: list[dict] = []
+    # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
+    size = 1 if params.equipment.on_off else CHUNK_DAYS
+    chunks = [(params, formulation, chunk, chained)
+              for chunk in _chunks(items, chained, [d.date for d in days], size)]
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
-        if workers > 1 and len(chunks) > 1:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for part in pool.map(_label_chunk, chunks):
-                    results.extend(part)
-                    bar.update(len(part))
-        else:
-            for chunk in chunks:
-                part = _label_chunk(chunk)
-                results.extend(part)
-                bar.update(len(part))
+        results = [row for part in _run_chunks(chunks, workers, engine, scheduler, bar) for row in part]
     return _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
 
 

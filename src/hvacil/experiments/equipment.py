@@ -1,0 +1,105 @@
+"""The comparison on real equipment: heat pumps, where the optimum may be a MILP that takes seconds per day."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ..control.base import Controller
+from ..control.imitation import ImitationController
+from ..control.planning import MPCController
+from ..control.rules import GreedyController, HysteresisThermostat
+from ..control.safety import FeasibilityLayer
+from ..data import DaySet
+from ..forecasts import AR1_LEVELS, PerfectForecast
+from ..learning.dagger import run_dagger
+from ..learning.labelling import label_days
+from ..learning.network import TrainingSettings
+from .reproduce import evaluate_controllers, train_policy
+from .scenario import Scenario
+
+#: The forecast every forecast-based controller of these scenarios gets (BOPTEST-like AR(1), medium).
+EQUIPMENT_FORECAST = AR1_LEVELS["medium"]
+IMITATION_ON_OFF = "imitation (+prices, on/off state) + feasibility"
+IMITATION_PRICES = "imitation (+prices, DAgger) + feasibility"
+IMITATION_PAPER_FEASIBLE = "imitation (paper inputs) + feasibility"
+
+
+def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
+    """MPC (MILP, and for an on/off unit its LP relaxation with repair) and the rules, each with a feasibility layer."""
+    params = scenario.params
+    forecast = EQUIPMENT_FORECAST
+    out: dict[str, Controller] = {}
+    if params.equipment.on_off:
+        out[f"MILP-MPC ({forecast.name})"] = FeasibilityLayer(
+            MPCController(params, forecast, time_limit_s=scenario.mpc_time_limit_s), params,
+            name=f"MILP-MPC ({forecast.name})")
+        out[f"LP-relaxation MPC + repair ({forecast.name})"] = FeasibilityLayer(
+            MPCController(params, forecast, relax_on_off=True), params,
+            name=f"LP-relaxation MPC + repair ({forecast.name})")
+    else:
+        out["MPC (perfect forecast)"] = MPCController(params, PerfectForecast())
+        out[f"MPC ({forecast.name})"] = MPCController(params, forecast, name=f"MPC ({forecast.name})")
+    out["thermostat (hysteresis)"] = FeasibilityLayer(HysteresisThermostat(params), params,
+                                                      name="thermostat (hysteresis)")
+    out["greedy one-step"] = FeasibilityLayer(GreedyController(params), params, name="greedy one-step")
+    return out
+
+
+def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
+                           settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
+                           log: Callable[[str], None], dagger_warm_epochs: int = 50, cache_dir=None,
+                           labelling_workers: int = 1):
+    """Train imitation for a heat-pump scenario and evaluate every controller against the optimum.
+
+    A modulating heat pump keeps the problem an LP: the imitation variants are those of
+    the ideal heater (paper inputs; prices with DAgger). An on/off unit makes each day a
+    MILP: the network gets the ``on-off`` inputs (the prices, the zone's mass node, the
+    unit's state and time since it switched), is trained on the MILP optimum's
+    trajectories (DAgger would need one MILP per visited step: not run), and acts through
+    the feasibility layer. The reference is the perfect-information optimum of each day.
+    """
+    from .compare import ScenarioOutcome  # the comparison's result type (compare imports this module)
+
+    start = time.perf_counter()
+    params = scenario.params
+    train, test, validation = scenario.select(train), scenario.select(test), scenario.select(validation)
+    log(f"[{scenario.name}] {len(train)} training, {len(test)} test days")
+    on_off = bool(params.equipment.on_off)
+    t0 = time.perf_counter()
+    history: list[dict] = []
+    best = 0
+    if on_off:
+        data = label_days(train, params, feature_set="on-off", progress=progress, cache_dir=cache_dir,
+                          workers=labelling_workers)
+        label_s = time.perf_counter() - t0
+        policy = train_policy(data, settings)
+        learned: dict[str, Controller] = {
+            IMITATION_ON_OFF: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF), params,
+                                               name=IMITATION_ON_OFF)}
+    else:
+        data = label_days(train, params, progress=False, cache_dir=cache_dir)
+        label_s = time.perf_counter() - t0
+        paper_policy = train_policy(data, settings)
+        dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
+                            validation=validation, seed=seed, progress=progress, log=log,
+                            warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
+        history = dagger.history
+        best = int(np.argmin([h["objective_regret_pct"] for h in history]))
+        learned = {
+            IMITATION_PAPER_FEASIBLE: FeasibilityLayer(ImitationController(paper_policy), params,
+                                                       name=IMITATION_PAPER_FEASIBLE),
+            IMITATION_PRICES: FeasibilityLayer(ImitationController(dagger.policies[best]), params,
+                                               name=IMITATION_PRICES),
+        }
+    log(f"[{scenario.name}] labelled {len(train)} days in {label_s:.0f} s")
+    controllers = {**learned, **equipment_baselines(scenario)}
+    evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
+    results = evaluation.results
+    share = float(np.mean(np.abs(results["greedy one-step"].power_kw - results["optimum"].power_kw) < 1e-6))
+    wall = time.perf_counter() - start
+    log(f"[{scenario.name}] done in {wall:.0f} s")
+    return ScenarioOutcome(scenario, evaluation, history, best, 0, 0, share, wall,
+                           extra={"labelling_s": label_s, "train_days": len(train), "test_days": len(test)})
