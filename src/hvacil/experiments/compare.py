@@ -186,9 +186,10 @@ def format_equipment_table(o: ScenarioOutcome) -> str:
     for name, r in stops.items():
         if "mpc_time_limit" in r.info:
             hit = int(np.nansum(r.info["mpc_time_limit"]))
-            lines += ["", f"{name}: {hit} of {r.info['mpc_time_limit'].size} decisions stopped at the time limit "
+            solve_ms = r.info["mpc_solve_ms"]
+            lines += ["", f"{name}: {hit} of {solve_ms.size} decisions stopped at the time limit "
                           f"({o.scenario.mpc_time_limit_s} s; the incumbent was applied); median solve "
-                          f"{np.nanmedian(r.info['mpc_solve_ms']):.0f} ms, max {np.nanmax(r.info['mpc_solve_ms']):.0f} ms."]
+                          f"{np.nanmedian(solve_ms):.0f} ms, max {np.nanmax(solve_ms):.0f} ms."]
     if o.dagger_history:
         lines += ["", "| DAgger iteration | rows | validation power MAE [kW] | validation regret [%] |",
                   "|---:|---:|---:|---:|"]

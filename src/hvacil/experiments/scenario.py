@@ -119,7 +119,8 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0):
         raise ConfigError(f"{where}: scenario.mpc_time_limit_s={limit!r} is out of range; allowed: a number > 0")
     return Scenario(str(head["name"]), str(head["description"]), parameters_from_dict(data, where), prices,
-                    week_stride=stride, in_default_set=default, mpc_time_limit_s=None if limit is None else float(limit))
+                    week_stride=stride, in_default_set=default,
+                    mpc_time_limit_s=None if limit is None else float(limit))
 
 
 def read_scenario(path: str | Path) -> Scenario:
