@@ -182,3 +182,41 @@ def test_a_time_limit_stop_is_reported_never_taken_as_optimal(test_days):
     assert stopped.status in (SolveStatus.TIME_LIMIT, SolveStatus.OPTIMAL)
     if stopped.status is SolveStatus.TIME_LIMIT:
         assert stopped.mip_gap > 0
+
+
+def test_scalar_limits_equal_the_vector_ones():
+    grid = np.linspace(-40.0, 40.0, 81)
+    for equipment in (HeatPump(capacity_scale=1.5), OnOffHeatPump(water_temp_c=55.0), PAPER.equipment):
+        limits = equipment.limits(PAPER.model, grid)
+        one = np.array([equipment.limits_one(PAPER.model, t) for t in grid])
+        np.testing.assert_allclose(one[:, 0], limits.heat_per_kw, rtol=1e-12)
+        np.testing.assert_allclose(one[:, 1], limits.min_power_kw, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(one[:, 2], limits.max_power_kw, rtol=1e-12)
+
+
+def test_the_on_off_controller_sees_exactly_the_inputs_it_was_trained_on(test_days):
+    from hvacil.control.imitation import ImitationController
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    days = test_days[20:22]
+    data = label_days(days, ON_OFF, feature_set="on-off", progress=False)
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=1), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=ON_OFF)
+    imitation = ImitationController(policy)
+    optimum = DayOptimumController(ON_OFF)
+    rows = []
+
+    class Probe:  # follows the optimum and records what the network would be fed
+        name, forecast = "probe", optimum.forecast
+
+        def reset(self, context):
+            imitation.reset(context)
+            optimum.reset(context)
+
+        def decide(self, observation):
+            rows.append(imitation._on_off_row(observation).copy())
+            return optimum.decide(observation)
+
+    simulate_controller(Probe(), days, ON_OFF)
+    np.testing.assert_allclose(np.array(rows), data.features(), rtol=1e-9, atol=1e-9)

@@ -79,6 +79,17 @@ class PerformanceCurves:
         return np.polyval(coefficients, inside) + np.where((t < low) | (t > high),
                                                            np.polyval(slope, edge) * (t - edge), 0.0)
 
+    def at(self, outdoor_temp_c: float) -> tuple[float, float]:
+        """COP [-] and Qmax [kW] at one outdoor temperature, in float arithmetic (the real-time path)."""
+        t = float(outdoor_temp_c)
+        low, high = self.outdoor_range_c
+        edge = low if t < low else high if t > high else t
+        out = []
+        for (a, b, c), floor in ((self.cop_coefficients, 1.0), (self.capacity_coefficients, 0.0)):
+            value = (a * edge + b) * edge + c + (2.0 * a * edge + b) * (t - edge)
+            out.append(value if value > floor else floor)
+        return out[0], out[1]
+
     def cop(self, outdoor_temp_c) -> np.ndarray:
         """Coefficient of performance at each outdoor temperature [-] (>= 1)."""
         return np.maximum(self._evaluate(self.cop_coefficients, outdoor_temp_c), 1.0)
@@ -216,6 +227,10 @@ class IdealHeater:
         n = np.asarray(outdoor_temp_c).shape
         return StepLimits(np.full(n, model.efficiency), np.full(n, model.max_power_kw), np.zeros(n))
 
+    def limits_one(self, model: ZoneModel, outdoor_temp_c: float) -> tuple[float, float, float]:
+        """Heat per kW [-], least power when on and Pmax [kW] at one outdoor temperature."""
+        return model.efficiency, 0.0, model.max_power_kw
+
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind}
 
@@ -266,6 +281,10 @@ class HeatPump:
         cop = self.cop(outdoor_temp_c)
         pmax = self.max_heat_kw(outdoor_temp_c) / cop
         return StepLimits(cop, pmax, np.zeros_like(pmax))
+
+    def limits_one(self, model: ZoneModel, outdoor_temp_c: float) -> tuple[float, float, float]:
+        cop, capacity = self.curves.at(outdoor_temp_c)
+        return cop, 0.0, capacity * self.capacity_scale / cop
 
     def to_dict(self) -> dict[str, Any]:
         out = {"kind": self.kind, "water_temp_c": self.water_temp_c, "capacity_scale": self.capacity_scale}
@@ -329,6 +348,11 @@ class OnOffHeatPump:
         cop = self.cop(outdoor_temp_c)
         pmax = self.max_heat_kw(outdoor_temp_c) / cop
         return StepLimits(cop, pmax, pmax * self.min_modulation)
+
+    def limits_one(self, model: ZoneModel, outdoor_temp_c: float) -> tuple[float, float, float]:
+        cop, capacity = self.curves.at(outdoor_temp_c)
+        pmax = capacity * self.capacity_scale / cop
+        return cop, pmax * self.min_modulation, pmax
 
     def min_steps(self, step_h: float) -> tuple[int, int]:
         """Minimum on and off times in control steps of ``step_h`` [h]."""

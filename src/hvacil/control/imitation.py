@@ -6,9 +6,11 @@ import numpy as np
 
 from ..errors import DataError
 from ..forecasts import ForecastModel
-from ..learning.features import PAPER_FEATURES, build_features, feature_set_of, needs_forecast
+from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES, ahead_prices, build_features,
+                                 feature_set_of, needs_forecast)
 from ..learning.network import MLPPolicy
 from .base import DayContext, Observation
+from .rules import observed_state
 
 
 class ImitationController:
@@ -31,6 +33,12 @@ class ImitationController:
 
     def reset(self, context: DayContext) -> None:
         self._context = context
+        if self.feature_set == "on-off":
+            # Everything the day's prices say, per step, once: a decision then fills one vector.
+            ahead = ahead_prices(context.price_cents_per_kwh, context.step_h)
+            self._day_rows = np.zeros((ahead.shape[0], len(self.policy.feature_names)))
+            self._day_rows[:, 2] = context.price_cents_per_kwh
+            self._day_rows[:, 4:4 + AHEAD_HOURS] = ahead
 
     def decide(self, observation: Observation) -> float:
         if self.feature_set == "paper":
@@ -42,15 +50,32 @@ class ImitationController:
             x[3] = observation.hour
             return self.policy.decide(x)
         context = self._context
-        extra = {}
         if self.feature_set == "on-off":
-            if observation.on is None:
-                raise DataError(f"{self.name}: the policy needs an on/off unit's state; the observation has none")
-            state = observation.state
-            extra = {"mass_temp_c": [observation.indoor_temp_c if state is None else float(state[-1])],
-                     "on": [float(observation.on)], "steps_in_state": [observation.steps_in_state]}
+            return self.policy.decide(self._on_off_row(observation))
         x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
                            [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
                            None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
-                           step_h=context.step_h, **extra)
+                           step_h=context.step_h)
         return self.policy.decide(x[0])
+
+    def _on_off_row(self, observation: Observation) -> np.ndarray:
+        """The ``on-off`` inputs of this step: the day's row with the measurements filled in."""
+        if observation.on is None:
+            raise DataError(f"{self.name}: the policy needs an on/off unit's state; the observation has none")
+        params = self.policy.params
+        if params is None:
+            raise DataError(f"{self.name}: an on-off policy needs the parameters it was trained with")
+        model = params.model
+        state = observed_state(model, observation)
+        outdoor = observation.outdoor_temp_c
+        cop, _, pmax = params.equipment.limits_one(model, outdoor)
+        ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor)
+        x = self._day_rows[observation.step]
+        x[0], x[1], x[3] = outdoor, observation.indoor_temp_c, observation.hour
+        base = 4 + AHEAD_HOURS
+        x[base] = float(state[-1])
+        x[base + 1] = float(observation.on)
+        x[base + 2] = min(observation.steps_in_state * self._context.step_h, HOURS_IN_STATE_CAP)
+        x[base + 3] = min(max(ideal * model.efficiency / cop, 0.0), pmax)
+        x[base + 4] = pmax
+        return x

@@ -19,8 +19,7 @@ def observed_state(model: ZoneModel, observation: Observation) -> np.ndarray:
 
 def step_limits(params: Parameters, outdoor_temp_c: float) -> tuple[float, float, float]:
     """The equipment at this outdoor temperature: heat per kW of power [-], least power when on and Pmax [kW]."""
-    limits = params.equipment.limits(params.model, np.array([outdoor_temp_c], dtype=float))
-    return float(limits.heat_per_kw[0]), float(limits.min_power_kw[0]), float(limits.max_power_kw[0])
+    return params.equipment.limits_one(params.model, outdoor_temp_c)
 
 
 def compute_power_to_reach(target_c: float, state, outdoor_temp_c: float, params: Parameters) -> float:
@@ -106,9 +105,15 @@ class HysteresisThermostat:
         self._on = False
 
     def decide(self, observation: Observation) -> float:
-        if not self._ideal:
-            return self._decide_heat_pump(observation)
+        if self.params.equipment.on_off:
+            return self._decide_on_off(observation)
         fine = self._fine
+        pmax = fine.max_power_kw
+        if not self._ideal:  # a modulating heat pump cycles at its full output, Pmax(T_out) at its COP
+            cop, _, pmax = step_limits(self.params, observation.outdoor_temp_c)
+            heat_scale = cop / fine.efficiency
+        else:
+            heat_scale = 1.0
         state = observed_state(self.model, observation)
         on_steps = 0
         lo, hi = self.setpoint_c - self.hysteresis_k, self.setpoint_c + self.hysteresis_k
@@ -119,11 +124,11 @@ class HysteresisThermostat:
             elif temp > hi:
                 self._on = False
             on_steps += self._on
-            state = fine.step_one(state, observation.outdoor_temp_c, fine.max_power_kw * self._on)
-        return fine.max_power_kw * on_steps / self.substeps
+            state = fine.step_one(state, observation.outdoor_temp_c, pmax * heat_scale * self._on)
+        return pmax * on_steps / self.substeps
 
-    def _decide_heat_pump(self, observation: Observation) -> float:
-        # A heat pump's thermostat acts once per control step (an on/off unit cannot switch within one):
+    def _decide_on_off(self, observation: Observation) -> float:
+        # An on/off unit's thermostat acts once per control step (the unit cannot switch within one):
         # full output below the dead band, off above it, the previous state inside it.
         temp = observation.indoor_temp_c
         if temp < self.setpoint_c - self.hysteresis_k:

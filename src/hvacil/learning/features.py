@@ -13,9 +13,10 @@ AHEAD_HOURS = 23
 PRICE_AHEAD = tuple(f"price_ahead_{k}h_cents_per_kwh" for k in range(1, AHEAD_HOURS + 1))
 FORECAST_AHEAD = tuple(f"outdoor_forecast_ahead_{k}h_c" for k in range(1, AHEAD_HOURS + 1))
 #: What an on/off heat pump's controller needs besides: the zone's last state node (the building mass of a
-#: two-node zone, the indoor temperature of a one-node one), whether the unit ran in the previous step, and
-#: for how long it has been in that state (capped).
-ON_OFF_EXTRA = ("mass_temp_c", "on", "hours_in_state")
+#: two-node zone, the indoor temperature of a one-node one), whether the unit ran in the previous step, for
+#: how long it has been in that state (capped), the power that reaches Tmin next step by the zone model
+#: (the greedy rule's, within [0, Pmax]) and Pmax at this outdoor temperature.
+ON_OFF_EXTRA = ("mass_temp_c", "on", "hours_in_state", "greedy_power_kw", "max_power_kw")
 HOURS_IN_STATE_CAP = 24.0
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": PAPER_FEATURES,
@@ -27,7 +28,9 @@ FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_p
                  "hour": "h since 00:00 EST (start of the step)",
                  **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD},
                  "mass_temp_c": "°C (last node of the zone state)", "on": "1 if the unit ran in the previous step",
-                 "hours_in_state": f"h since the unit last switched, at most {HOURS_IN_STATE_CAP:g}"}
+                 "hours_in_state": f"h since the unit last switched, at most {HOURS_IN_STATE_CAP:g}",
+                 "greedy_power_kw": "kW (power to reach Tmin next step, within [0, Pmax])",
+                 "max_power_kw": "kW (Pmax at the outdoor temperature)"}
 
 
 def feature_names(feature_set: str) -> tuple[str, ...]:
@@ -58,9 +61,21 @@ def _ahead(day_values: np.ndarray, step: np.ndarray, steps_per_hour: int) -> np.
     return np.take_along_axis(day_values, index, axis=1)
 
 
+def hours_in_state(steps_in_state, step_h: float):
+    """The ``hours_in_state`` input: steps since the last switch times the step, at most the cap [h]."""
+    return np.minimum(np.asarray(steps_in_state, dtype=float) * step_h, HOURS_IN_STATE_CAP)
+
+
+def ahead_prices(day_price_cents_per_kwh, step_h: float) -> np.ndarray:
+    """The ``price_ahead_*`` inputs of every step of one day, shape (steps, AHEAD_HOURS) [cents/kWh]."""
+    prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
+    steps = prices.shape[1]
+    return _ahead(np.repeat(prices, steps, axis=0), np.arange(steps), int(round(1.0 / step_h)))
+
+
 def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
                    day_forecast_c=None, *, step_h: float = 1.0, mass_temp_c=None, on=None,
-                   steps_in_state=None) -> np.ndarray:
+                   steps_in_state=None, greedy_power_kw=None, max_power_kw=None) -> np.ndarray:
     """Input rows of ``feature_set``.
 
     Parameters
@@ -77,9 +92,10 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         The outdoor forecast per step of each row's day [°C]; needed by ``prices+forecast``.
     step_h : float
         Step length [h].
-    mass_temp_c, on, steps_in_state : array_like, shape (rows,), optional
+    mass_temp_c, on, steps_in_state, greedy_power_kw, max_power_kw : array_like, shape (rows,), optional
         Needed by ``on-off``: the zone state's last node [°C], whether the unit ran in
-        the previous step, and the steps since it last switched.
+        the previous step, the steps since it last switched, the greedy rule's power
+        and Pmax [kW].
 
     Returns
     -------
@@ -100,10 +116,12 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
             raise ConfigError(f"feature set {feature_set!r} needs a forecast")
         parts.append(_ahead(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), step, per_hour))
     if feature_set == "on-off":
-        if mass_temp_c is None or on is None or steps_in_state is None:
-            raise ConfigError("feature set 'on-off' needs the mass temperature and the unit's on/off state")
-        hours = np.minimum(np.asarray(steps_in_state, dtype=float) * step_h, HOURS_IN_STATE_CAP)
-        parts.append(np.column_stack([np.asarray(mass_temp_c, dtype=float), np.asarray(on, dtype=float), hours]))
+        if any(v is None for v in (mass_temp_c, on, steps_in_state, greedy_power_kw, max_power_kw)):
+            raise ConfigError("feature set 'on-off' needs the mass temperature, the unit's on/off state, the "
+                              "greedy power and Pmax")
+        parts.append(np.column_stack([np.asarray(mass_temp_c, dtype=float), np.asarray(on, dtype=float),
+                                      hours_in_state(np.asarray(steps_in_state, dtype=float), step_h),
+                                      np.asarray(greedy_power_kw, dtype=float), np.asarray(max_power_kw, dtype=float)]))
     result = np.hstack(parts)
     if result.shape[1] != len(names):  # pragma: no cover - guards the tables above
         raise AssertionError("feature table and builder disagree")

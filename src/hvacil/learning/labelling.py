@@ -139,10 +139,22 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
         if schedule.on is not None:
             row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
             status = end
+            row["greedy_power_kw"], row["max_power_kw"] = greedy_inputs(optimizer.params, schedule.state[:-1],
+                                                                        outdoor)
         if chained:
             carried = schedule.state[-1]
         out.append(row)
     return out
+
+
+def greedy_inputs(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``greedy_power_kw`` and ``max_power_kw`` inputs of states (steps, n) under outdoor temperatures [kW]."""
+    model = params.model
+    limits = params.equipment.limits(model, outdoor_temp_c)
+    ideal = model.power_to_reach(params.comfort.lower_c, states, outdoor_temp_c)
+    greedy = np.clip(ideal * model.efficiency / limits.heat_per_kw, 0.0, limits.max_power_kw)
+    return greedy, limits.max_power_kw
 
 
 def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, feature_set: str,
@@ -313,7 +325,8 @@ def _dataset_from_results(days, results, params, formulation, feature_set, forec
     if feature_set == "on-off":
         if "on" not in results[0]:
             raise DataError(f"feature set 'on-off' needs an on/off unit; the equipment is {params.equipment.kind!r}")
-        on_off = {key: np.stack([r[key] for r in results]) for key in ("mass_temp_c", "on", "steps_in_state")}
+        on_off = {key: np.stack([r[key] for r in results])
+                  for key in ("mass_temp_c", "on", "steps_in_state", "greedy_power_kw", "max_power_kw")}
     table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
                             power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed,
                             params=params, **on_off)
@@ -323,7 +336,8 @@ def _dataset_from_results(days, results, params, formulation, feature_set, forec
 def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.ndarray, power_kw: np.ndarray,
                     params: Parameters, forecast: ForecastModel | None = None, seed: int = 0,
                     mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
-                    steps_in_state: np.ndarray | None = None) -> pd.DataFrame:
+                    steps_in_state: np.ndarray | None = None, greedy_power_kw: np.ndarray | None = None,
+                    max_power_kw: np.ndarray | None = None) -> pd.DataFrame:
     """Rows of every step of ``days`` given the indoor temperature and the label of each, shape (days, steps).
 
     Forecast features, if the set has them, are drawn hourly for day ``i`` with
@@ -344,14 +358,15 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
         day_price_cents_per_kwh=np.stack([i[1] for i in inputs]), day_forecast_c=forecasts,
         power_kw=np.asarray(power_kw), step_h=horizon.step_h, mass_temp_c=mass_temp_c, on=on,
-        steps_in_state=steps_in_state)
+        steps_in_state=steps_in_state, greedy_power_kw=greedy_power_kw, max_power_kw=max_power_kw)
 
 
 def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_temp_c: np.ndarray,
                         indoor_temp_c: np.ndarray, day_price_cents_per_kwh: np.ndarray,
                         day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0,
                         mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
-                        steps_in_state: np.ndarray | None = None) -> pd.DataFrame:
+                        steps_in_state: np.ndarray | None = None, greedy_power_kw: np.ndarray | None = None,
+                        max_power_kw: np.ndarray | None = None) -> pd.DataFrame:
     """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
 
     ``steps`` gives the step of the day of each slot (slots may be fewer than a day's steps).
@@ -363,7 +378,9 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
                        day_price_cents_per_kwh[row_day],
                        None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h,
                        **({} if on is None else {"mass_temp_c": mass_temp_c.ravel(), "on": on.ravel(),
-                                                 "steps_in_state": steps_in_state.ravel()}))
+                                                 "steps_in_state": steps_in_state.ravel(),
+                                                 "greedy_power_kw": greedy_power_kw.ravel(),
+                                                 "max_power_kw": max_power_kw.ravel()}))
     table = pd.DataFrame(x, columns=feature_names(feature_set))  # "hour" is always one of the features
     table.insert(0, "date", np.repeat(list(dates), slots))
     table[LABEL] = power_kw.ravel()
