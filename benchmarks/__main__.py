@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet")
+MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet", "bench_equipment", "bench_labelling")
 
 
 def machine() -> dict:
@@ -44,6 +44,11 @@ def main(argv=None) -> int:
     parser.add_argument("--only", action="append", choices=MODULES, help="run only these (repeatable)")
     args = parser.parse_args(argv)
     results = {"machine": machine(), "smoke": args.smoke, "benchmarks": {}}
+    out = Path(args.out)
+    if args.only and out.exists():  # --only refreshes those entries and keeps the others
+        previous = json.loads(out.read_text())
+        if previous.get("smoke") == args.smoke:
+            results["benchmarks"] = previous.get("benchmarks", {})
     for name in args.only or MODULES:
         module = importlib.import_module(f"benchmarks.{name}")
         start = time.perf_counter()
@@ -51,7 +56,6 @@ def main(argv=None) -> int:
         results["benchmarks"][name] = {**module.run(smoke=args.smoke, **kwargs),
                                        "wall_s": time.perf_counter() - start}
         print(f"{name}: done in {results['benchmarks'][name]['wall_s']:.1f} s", file=sys.stderr)
-    out = Path(args.out)
     tmp = out.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(results, indent=2) + "\n")
     tmp.replace(out)

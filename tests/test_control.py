@@ -7,7 +7,7 @@ from hvacil.control import (ImitationController, Observation,
                                 PlanController, forecast_milp_controller)
 from hvacil.forecasts import GaussianForecastError, PerfectForecast
 from hvacil.data import Day
-from hvacil.errors import DataError
+from hvacil.errors import ConfigError, DataError
 from hvacil.objective import compute_objective
 from hvacil.params import PAPER
 from hvacil.learning.network import MLPPolicy, TrainingSettings
@@ -228,3 +228,28 @@ def test_the_controller_interface_imports_without_highspy_or_torch():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "1 ok"
+
+
+def test_mpc_sees_the_next_days_prices_only_after_their_publication(test_days):
+    import dataclasses as dc
+
+    from hvacil.control.planning import MPCController
+    from hvacil.forecasts import PerfectForecast
+    from hvacil.params import Horizon
+
+    params = PAPER.replace(horizon=Horizon(mode="continuous"))
+    first, second = test_days[0], test_days[1]
+    assert (second.date - first.date).days == 1
+    dear = second.price_cents_per_kwh.copy()
+    dear[:8] = 80.0  # an expensive next morning: worth heating the house before midnight
+    days = [first, dc.replace(second, price_cents_per_kwh=dear)]
+    today = simulate_controller(MPCController(params, PerfectForecast()), days, params)
+    ahead = simulate_controller(MPCController(params, PerfectForecast(), lookahead="next-day", publication_hour=14),
+                                days, params)
+    np.testing.assert_allclose(ahead.power_kw[0, :14], today.power_kw[0, :14], atol=1e-9)
+    assert np.abs(ahead.power_kw[0, 14:] - today.power_kw[0, 14:]).max() > 0.1
+    seen = ahead.info["mpc_next_day"]
+    assert not seen[0, :14].any() and seen[0, 14:].all()
+    assert not seen[1].any()  # the day after the last simulated one is unknown: plan to the end of today
+    with pytest.raises(ConfigError, match="lookahead='week' is not allowed"):
+        MPCController(params, PerfectForecast(), lookahead="week")

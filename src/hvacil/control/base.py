@@ -47,6 +47,13 @@ class DayContext:
         For an on/off unit: whether it ran in the step before 00:00; None for other equipment.
     initial_steps_in_state : int
         For an on/off unit: steps it had been in that state at 00:00.
+    next_price_cents_per_kwh : numpy.ndarray or None, shape (steps,)
+        The next day's day-ahead prices. MISO publishes them in the early afternoon:
+        a controller may use them only from its publication hour on (see
+        :class:`~hvacil.control.planning.MPCController`'s ``lookahead``). None when the
+        next calendar day is not among the simulated days.
+    next_outdoor_forecast_c : numpy.ndarray or None, shape (steps,)
+        The forecast for the next day, if a forecast was asked for and the next day is known [°C].
     """
 
     date: object
@@ -57,6 +64,8 @@ class DayContext:
     step_h: float = 1.0
     initial_on: bool | None = None
     initial_steps_in_state: int = 0
+    next_price_cents_per_kwh: np.ndarray | None = field(default=None, repr=False)
+    next_outdoor_forecast_c: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,11 +158,13 @@ class ControllerWrapper:
 
 
 def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np.random.Generator,
-                params: Parameters, status=None) -> DayContext:
+                params: Parameters, status=None, next_day: Day | None = None,
+                next_rng: np.random.Generator | None = None) -> DayContext:
     """The context a controller gets before ``day``: prices, the measured start, and its forecast if any.
 
     Forecasts are drawn hourly (one draw per hour, seeding as in earlier versions) and
-    held over the hour's steps, like the real inputs.
+    held over the hour's steps, like the real inputs. ``next_day`` adds the next day's
+    prices (and, with ``next_rng``, its forecast) for controllers that look past midnight.
     """
     model = params.model
     hours, step_h = params.horizon.hours, params.horizon.step_h
@@ -161,12 +172,18 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     made = None
     if forecast is not None:
         made = hold_hourly(forecast.make(day.outdoor_temp_c, rng)[:hours], step_h)
+    next_price = next_forecast = None
+    if next_day is not None:
+        _, next_price = episode_inputs(next_day, hours, step_h)
+        if forecast is not None and next_rng is not None:
+            next_forecast = hold_hourly(forecast.make(next_day.outdoor_temp_c, next_rng)[:hours], step_h)
     state = np.asarray(initial_state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
     return DayContext(date=day.date, price_cents_per_kwh=price,
                       initial_indoor_temp_c=float(model.indoor_temp_c(state)), outdoor_forecast_c=made,
                       initial_state=state, step_h=step_h, initial_on=None if status is None else bool(status.on),
-                      initial_steps_in_state=0 if status is None else int(status.steps_in_state))
+                      initial_steps_in_state=0 if status is None else int(status.steps_in_state),
+                      next_price_cents_per_kwh=next_price, next_outdoor_forecast_c=next_forecast)
 
 
 def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:

@@ -5,12 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from ..data import episode_inputs
-from ..errors import DataError
+from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
 from ..optimize import DayOptimizer, Formulation, SolveStatus
 from ..params import Parameters
 from .base import Controller, DayContext, Observation
+
+
+LOOKAHEADS = ("day", "next-day")
 
 
 class MPCController:
@@ -22,27 +25,40 @@ class MPCController:
     convention (in continuous operation the final temperature is penalised). The
     state is the observation's (a perfect state estimate; for a one-node zone it is
     the measured indoor temperature).
+
+    ``lookahead="next-day"``: from ``publication_hour`` (EST; MISO publishes the next
+    day's day-ahead prices in the early afternoon) the plan runs to the end of the next
+    day, with its prices and a forecast of its temperatures; before that hour, or when
+    the next day is unknown, to the end of today. Each decision's info says which
+    (``mpc_next_day``). An on/off unit makes each re-plan a MILP; ``time_limit_s`` then
+    bounds it and the incumbent of a stopped solve is applied (``mpc_time_limit``).
     """
 
     def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None,
-                 relax_on_off: bool = False, time_limit_s: float | None = None) -> None:
+                 relax_on_off: bool = False, time_limit_s: float | None = None, lookahead: str = "day",
+                 publication_hour: float = 14.0) -> None:
+        if lookahead not in LOOKAHEADS:
+            raise ConfigError(f"lookahead={lookahead!r} is not allowed; allowed: {', '.join(LOOKAHEADS)}")
+        if not 0.0 <= publication_hour <= 24.0:
+            raise ConfigError(f"publication_hour={publication_hour!r} is out of range; allowed: 0 to 24 [h EST]")
         self.params = params
         self.forecast = forecast
         self.name = name or f"MPC ({forecast.name} forecast)"
-        steps = params.horizon.steps
         self._on_off = bool(params.equipment.on_off)
         self.relax_on_off = relax_on_off
         self.time_limit_s = time_limit_s
-        # Built on first use: an on/off unit's MILP models are many and large.
-        self._optimizers: list[DayOptimizer | None] = [None] * steps
+        self.lookahead = lookahead
+        self.publication_hour = float(publication_hour)
+        # Built on first use, one per horizon length: an on/off unit's MILP models are many and large.
+        self._optimizers: dict[int, DayOptimizer] = {}
         self._context: DayContext | None = None
 
-    def _optimizer(self, k: int) -> DayOptimizer:
-        if self._optimizers[k] is None:
-            self._optimizers[k] = DayOptimizer(self.params, formulation="lp", steps=self.params.horizon.steps - k,
-                                               relax_on_off=self.relax_on_off, time_limit_s=self.time_limit_s,
-                                               accept_time_limit=self.time_limit_s is not None)
-        return self._optimizers[k]
+    def _optimizer(self, steps: int) -> DayOptimizer:
+        if steps not in self._optimizers:
+            self._optimizers[steps] = DayOptimizer(self.params, formulation="lp", steps=steps,
+                                                   relax_on_off=self.relax_on_off, time_limit_s=self.time_limit_s,
+                                                   accept_time_limit=self.time_limit_s is not None)
+        return self._optimizers[steps]
 
     def reset(self, context: DayContext) -> None:
         if context.outdoor_forecast_c is None:
@@ -51,12 +67,23 @@ class MPCController:
 
     def decide(self, observation: Observation):
         k = observation.step
-        outdoor = np.array(self._context.outdoor_forecast_c[k:], dtype=float)
+        context = self._context
+        outdoor = np.array(context.outdoor_forecast_c[k:], dtype=float)
         outdoor[0] = observation.outdoor_temp_c
+        price = context.price_cents_per_kwh[k:]
+        # Past the publication hour the next day's prices are known: plan to the end of the next day.
+        ahead = (self.lookahead == "next-day" and observation.hour >= self.publication_hour
+                 and context.next_price_cents_per_kwh is not None and context.next_outdoor_forecast_c is not None)
+        if ahead:
+            outdoor = np.concatenate([outdoor, context.next_outdoor_forecast_c])
+            price = np.concatenate([price, context.next_price_cents_per_kwh])
         start = observation.indoor_temp_c if observation.state is None else observation.state
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
-        plan = self._optimizer(k).solve(outdoor, self._context.price_cents_per_kwh[k:], start,
-                                        initial_status=status)
+        plan = self._optimizer(price.size).solve(outdoor, price, start, initial_status=status)
+        if self.lookahead == "next-day":
+            return float(plan.power_kw[0]), {"mpc_next_day": ahead,
+                                             **({"mpc_time_limit": plan.status is SolveStatus.TIME_LIMIT,
+                                                 "mpc_solve_ms": plan.solve_time_s * 1e3} if self._on_off else {})}
         if not self._on_off:
             return float(plan.power_kw[0])
         # A relaxation's first step may run part-on: the feasibility rule of the plant rounds it

@@ -166,8 +166,12 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
             if not (carry and d > 0):
                 status = OnOffStatus()  # each independent day starts with the unit off, free to start
+            following = days[d + 1] if d + 1 < n_days else None
+            if following is not None and (following.date - day.date).days != 1:
+                following = None  # only the next calendar day's prices are published the day before
             context = day_context(day, state, controller.forecast, day_rng(seed, d), params,
-                                  OnOffStatus(status.on, status.steps_in_state) if on_off else None)
+                                  OnOffStatus(status.on, status.steps_in_state) if on_off else None,
+                                  next_day=following, next_rng=np.random.default_rng([seed, d, 1]))
             t0 = time.perf_counter()
             controller.reset(context)
             reset_time[d] = time.perf_counter() - t0
