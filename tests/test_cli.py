@@ -290,3 +290,44 @@ def test_faults_end_in_one_line_not_a_traceback(monkeypatch, capsys):
         assert cli.main(["solve", "--date", "2017-01-15"]) == code
         err = capsys.readouterr().err
         assert err.startswith(text) and err.count("\n") == 1
+
+
+def test_solve_an_on_off_heat_pump_day(tmp_path, capsys):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.params import PAPER, to_toml
+
+    path = tmp_path / "hp.toml"
+    path.write_text(to_toml(PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))))
+    assert main(["solve", "--date", "2017-01-05", "--params", str(path), "--format", "json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["equipment"] == "on-off-heat-pump" and out["status"] == "optimal"
+    on = [row["on"] for row in out["steps"]]
+    assert set(on) <= {0.0, 1.0} and out["starts"] == sum(b > a for a, b in zip([0.0] + on, on))
+    assert all(row["heat_kw"] == 0.0 for row in out["steps"] if row["on"] == 0.0)
+
+
+def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
+    scenario = (Path(__file__).resolve().parent.parent / "src" / "hvacil" / "experiments" / "scenarios"
+                / "10_heat_pump_on_off.toml").read_text()
+    # The packaged scenario made small enough for CI: hourly, one week in thirty, a short MPC time limit.
+    small = (scenario.replace('name = "heat-pump-on-off"', 'name = "tiny on-off"')
+             .replace("week_stride = 6", "week_stride = 30").replace("step_h = 0.25", "step_h = 1.0")
+             .replace("min_on_h = 1.0", "min_on_h = 2.0").replace("mpc_time_limit_s = 0.5", "mpc_time_limit_s = 0.2"))
+    path = tmp_path / "tiny.toml"
+    path.write_text(small)
+    out = tmp_path / "cmp"
+    assert main(["compare", "--scenario-file", str(path), "--scenario", "heat-pump", "--epochs", "2",
+                 "--dagger-iterations", "1", "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "### tiny on-off" in printed and "decisions stopped at the time limit" in printed
+    results = json.loads((out / "results.json").read_text())
+    tiny = results["scenarios"]["tiny on-off"]
+    assert tiny["run"]["test_days"] == 7 and tiny["params"]["equipment"]["kind"] == "on-off-heat-pump"
+    methods = tiny["methods"]
+    assert {"imitation (+prices, on/off state) + feasibility", "MILP-MPC (ar1-medium)",
+            "LP-relaxation MPC + repair (ar1-medium)", "greedy one-step", "optimum"} == set(methods) - {
+        "thermostat (hysteresis)"}
+    # Every controller acted through the feasibility layer: the plant never had to change a command.
+    assert all(m["clipped_steps"] == 0 for m in methods.values())
+    assert all(m["starts"] >= 1 for m in methods.values())
+    assert "MPC (perfect forecast)" in results["scenarios"]["heat-pump"]["methods"]

@@ -116,16 +116,20 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         "solve_time_ms": schedule.solve_time_s * 1e3,
         "initial_state_c": schedule.state[0].tolist(), "final_state_c": schedule.state[-1].tolist(),
         "final_indoor_temp_c": float(schedule.indoor_temp_c[-1]),
+        "equipment": params.equipment.kind,
+        **({} if schedule.on is None else {"starts": schedule.starts, "start_cents": schedule.start_cents}),
     }
     if args.format == "json":
         print(json.dumps({**summary, "steps": table.to_dict(orient="records")}, indent=2))
         return 0
-    print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {schedule.step_h:g} h steps, "
-          f"{args.formulation.upper()}, status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms")
+    print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {params.equipment.kind} "
+          f"equipment, {schedule.step_h:g} h steps, {'MILP' if schedule.on is not None else args.formulation.upper()}, "
+          f"status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms")
     print(table.to_string(index=False, float_format=lambda v: f"{v:9.3f}"))
     print(f"cost {schedule.cost_cents:.3f} cents, discomfort {schedule.discomfort_kh:.3f} K·h, "
           f"objective {schedule.objective_cents:.3f} cents (counted slots; the paper's MOF_2 with slot 1: "
-          f"{schedule.paper_objective_cents:.3f}), final indoor {summary['final_indoor_temp_c']:.2f} °C")
+          f"{schedule.paper_objective_cents:.3f}), final indoor {summary['final_indoor_temp_c']:.2f} °C"
+          + ("" if schedule.on is None else f"; {schedule.starts:.0f} start(s)"))
     return 0
 
 
