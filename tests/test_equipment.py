@@ -220,3 +220,18 @@ def test_the_on_off_controller_sees_exactly_the_inputs_it_was_trained_on(test_da
 
     simulate_controller(Probe(), days, ON_OFF)
     np.testing.assert_allclose(np.array(rows), data.features(), rtol=1e-9, atol=1e-9)
+
+
+def test_what_models_the_ideal_heater_only_refuses_a_heat_pump(test_days):
+    from hvacil.control.fleet import GreedyFleet
+    from hvacil.control.safety import SafetyLayer
+    from hvacil.control.rules import GreedyController
+    from hvacil.evaluation.fleet import simulate_fleet
+    from hvacil.learning.dagger import run_dagger
+
+    with pytest.raises(ConfigError, match="simulate_fleet: building 0 has equipment 'on-off-heat-pump'"):
+        simulate_fleet(GreedyFleet([ON_OFF.model], 19.0), test_days[:1], [ON_OFF])
+    with pytest.raises(ConfigError, match="the safety layer supports the ideal heater only"):
+        SafetyLayer(GreedyController(ON_OFF), ON_OFF)
+    with pytest.raises(ConfigError, match="DAgger relabels every visited step with a MILP"):
+        run_dagger(test_days[:2], ON_OFF)

@@ -112,8 +112,10 @@ class PlanController:
         if context.outdoor_forecast_c is None:
             raise DataError(f"{self.name}: no forecast in the day context")
         start = context.initial_indoor_temp_c if context.initial_state is None else context.initial_state
+        status = None if context.initial_on is None else OnOffStatus(bool(context.initial_on),
+                                                                    int(context.initial_steps_in_state))
         schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh, start,
-                                         date=context.date)
+                                         date=context.date, initial_status=status)
         self._plan = schedule.power_kw
 
     def decide(self, observation: Observation) -> float:

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..control.fleet import FleetContext, FleetController, FleetObservation
 from ..data import Day, DaySet, episode_inputs, hold_hourly
+from ..equipment import IdealHeater
 from ..errors import ConfigError, DataError
 from ..params import Parameters
 from .simulation import ClosedLoopResult
@@ -38,6 +39,11 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     if not days or not buildings:
         raise DataError(f"{fleet.name}: no days or no buildings to simulate")
     horizon = buildings[0].horizon
+    heat_pumps = [i for i, b in enumerate(buildings) if not isinstance(b.equipment, IdealHeater)]
+    if heat_pumps:
+        raise ConfigError(f"simulate_fleet: building {heat_pumps[0]} has equipment "
+                          f"{buildings[heat_pumps[0]].equipment.kind!r}; the batched loop models the ideal heater "
+                          "only (use simulate_controller for heat pumps)")
     models = [b.model for b in buildings]
     if any(b.horizon != horizon for b in buildings) or len({m.n_states for m in models}) != 1:
         raise ConfigError("simulate_fleet: every building needs the same horizon (mode, hours, step_h) and the "

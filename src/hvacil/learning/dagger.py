@@ -15,6 +15,7 @@ from ..data import DaySet, episode_inputs
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.simulation import simulate_controller
 from ..forecasts import ForecastModel
+from ..errors import ConfigError
 from ..optimize import DayOptimizer
 from ..params import Parameters
 from ..progress import progress_bar
@@ -42,6 +43,9 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
     feature_set, forecast, seed
         As in :func:`hvacil.learning.labelling.label_days`.
     """
+    if params.equipment.on_off:
+        raise ConfigError(f"DAgger relabels every visited step with a MILP for an on/off unit "
+                          f"({params.equipment.kind!r}): not supported; train on the optimum's days")
     days = list(days)
     model = params.model
     visited = np.asarray(visited_state, dtype=float)
@@ -100,6 +104,9 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         if ``validation`` days are given, the metrics there against the optimum.
     """
     settings = settings or TrainingSettings()
+    if params.equipment.on_off:
+        raise ConfigError(f"DAgger relabels every visited step with a MILP for an on/off unit "
+                          f"({params.equipment.kind!r}): not supported; train on the optimum's days")
     dataset = label_days(train, params, feature_set=feature_set, forecast=forecast, seed=seed, progress=False,
                          cache_dir=cache_dir)
     history: list[dict] = []
