@@ -331,3 +331,22 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     assert all(m["clipped_steps"] == 0 for m in methods.values())
     assert all(m["starts"] >= 1 for m in methods.values())
     assert "MPC (perfect forecast)" in results["scenarios"]["heat-pump"]["methods"]
+
+
+def test_a_time_limited_solve_says_it_is_not_proven_optimal(tmp_path, capsys):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.params import PAPER, Horizon, to_toml
+
+    path = tmp_path / "hp.toml"
+    path.write_text(to_toml(PAPER.replace(horizon=Horizon(step_h=0.25),
+                                          equipment=OnOffHeatPump(capacity_scale=2.0))))
+    # Whether HiGHS has an incumbent after 0.05 s depends on the machine's load: either it is printed and
+    # marked as not proven optimal, or the command refuses with the time limit named. Never "optimal".
+    code = main(["solve", "--date", "2017-01-05", "--params", str(path), "--time-limit", "0.05"])
+    captured = capsys.readouterr()
+    if code == 0:
+        first = captured.out.splitlines()[0]
+        assert "status time_limit" in first and "not proven optimal" in first
+    else:
+        assert code == 2 and "status time_limit" in captured.err and "before any feasible schedule" in captured.err
+    assert main(["solve", "--date", "2017-01-05", "--params", str(path), "--time-limit", "-1"]) == 2

@@ -104,7 +104,10 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         raise DataError(what + ("; the packaged data cover 2010-01-02..2011-01-03 and 2016-12-01..2017-11-29"
                                 if packaged else ""))
     day = join_days(list(days)[:span]) if span > 1 else days[0]
-    schedule = DayOptimizer(params, formulation=args.formulation).solve_day(day, args.initial_temp)
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise ConfigError(f"--time-limit={args.time_limit!r}; allowed: a number of seconds > 0")
+    schedule = DayOptimizer(params, formulation=args.formulation, time_limit_s=args.time_limit,
+                            accept_time_limit=args.time_limit is not None).solve_day(day, args.initial_temp)
     table = schedule.to_pandas()
     summary = {
         "date": day.date.isoformat(), "price_date": day.price_date.isoformat() if day.price_date else None,
@@ -113,7 +116,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         "formulation": args.formulation, "status": schedule.status.value,
         "cost_cents": schedule.cost_cents, "discomfort_kh": schedule.discomfort_kh,
         "objective_cents": schedule.objective_cents, "paper_objective_cents": schedule.paper_objective_cents,
-        "solve_time_ms": schedule.solve_time_s * 1e3,
+        "solve_time_ms": schedule.solve_time_s * 1e3, "mip_gap": schedule.mip_gap,
         "initial_state_c": schedule.state[0].tolist(), "final_state_c": schedule.state[-1].tolist(),
         "final_indoor_temp_c": float(schedule.indoor_temp_c[-1]),
         "equipment": params.equipment.kind,
@@ -124,7 +127,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
         return 0
     print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {params.equipment.kind} "
           f"equipment, {schedule.step_h:g} h steps, {'MILP' if schedule.on is not None else args.formulation.upper()}, "
-          f"status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms")
+          f"status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms"
+          + (f" (stopped at the time limit: MIP gap {schedule.mip_gap:.3%}, not proven optimal)"
+             if schedule.status.value == "time_limit" else ""))
     print(table.to_string(index=False, float_format=lambda v: f"{v:9.3f}"))
     print(f"cost {schedule.cost_cents:.3f} cents, discomfort {schedule.discomfort_kh:.3f} K·h, "
           f"objective {schedule.objective_cents:.3f} cents (counted slots; the paper's MOF_2 with slot 1: "
@@ -348,6 +353,9 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--date", type=_date, required=True, help="the day (YYYY-MM-DD, EST)")
     solve.add_argument("--formulation", choices=FORMULATIONS, default="lp",
                        help="'lp' (exact, fast; default) or the paper's 'milp'")
+    solve.add_argument("--time-limit", type=float, metavar="S",
+                       help="HiGHS time limit [s]; a stop there prints the incumbent and its MIP gap, marked as "
+                            "not proven optimal (default: none, MIP gap 0)")
     solve.add_argument("--initial-temp", type=float, metavar="DEG_C",
                        help="indoor temperature at 00:00 [°C] (default: the outdoor temperature then)")
     solve.add_argument("--format", choices=("table", "json"), default="table", help="output format")

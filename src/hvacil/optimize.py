@@ -448,8 +448,12 @@ class DayOptimizer:
         elif status is not SolveStatus.OPTIMAL:
             what = "the MILP" if self.is_mip else "the LP"
             limit = "" if self.time_limit_s is None else f" after {self.time_limit_s:g} s"
-            hint = (f"{limit} (gap {h.getInfo().mip_gap:.3g}); raise time_limit_s or accept time-limit stops"
-                    if status is SolveStatus.TIME_LIMIT else "")
+            if status is not SolveStatus.TIME_LIMIT:
+                hint = ""
+            elif self.accept_time_limit:  # stopped before any feasible schedule was found
+                hint = f"{limit} before any feasible schedule was found; raise the time limit"
+            else:
+                hint = f"{limit} (gap {h.getInfo().mip_gap:.3g}); raise time_limit_s or accept time-limit stops"
             raise SolverError(f"day {date}: HiGHS ended with status {status.value} "
                               f"({h.modelStatusToString(h.getModelStatus())}) for {what}{hint}")
         values = np.asarray(h.getSolution().col_value)
