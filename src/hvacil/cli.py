@@ -125,8 +125,9 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if args.format == "json":
         print(json.dumps({**summary, "steps": table.to_dict(orient="records")}, indent=2))
         return 0
-    print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {params.equipment.kind} "
-          f"equipment, {schedule.step_h:g} h steps, {'MILP' if schedule.on is not None else args.formulation.upper()}, "
+    kind = "" if params.equipment.kind == "ideal" else f"{params.equipment.kind}, "
+    print(f"{day.date} (prices of {summary['price_date']}), {params.zone.model} zone, {kind}"
+          f"{schedule.step_h:g} h steps, {'MILP' if schedule.on is not None else args.formulation.upper()}, "
           f"status {schedule.status.value}, solved in {summary['solve_time_ms']:.2f} ms"
           + (f" (stopped at the time limit: MIP gap {schedule.mip_gap:.3%}, not proven optimal)"
              if schedule.status.value == "time_limit" else ""))
