@@ -176,20 +176,13 @@ def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, featu
 ENGINES = ("dask", "processes")
 
 
-def _chunks(items: list, chained: bool, dates: list, size: int = CHUNK_DAYS) -> list[list]:
-    """Fixed chunks of days, whatever the number of workers: ``size`` independent days, or in
-    continuous operation each run of calendar-consecutive days (a chain is cut where days are missing)."""
-    if not chained:
-        return [items[i:i + size] for i in range(0, len(items), size)]
-    out, run = [], [items[0]]
-    for previous, item, date in zip(dates, items[1:], dates[1:]):
-        if hasattr(date, "toordinal") and date.toordinal() - previous.toordinal() == 1:
-            run.append(item)
-        else:
-            out.append(run)
-            run = [item]
-    out.append(run)
-    return out
+def _chunks(items: list, chained: bool, size: int = CHUNK_DAYS) -> list[list]:
+    """Fixed chunks of days, whatever the number of workers: ``size`` independent days, or in continuous
+    operation one chain of every day (each starts from the previous day's optimal end, as the closed loop
+    carries its state from one simulated day to the next)."""
+    if chained:
+        return [items]
+    return [items[i:i + size] for i in range(0, len(items), size)]
 
 
 def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, bar) -> list[list[dict]]:
@@ -266,10 +259,10 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         Show a progress bar on standard error.
     initial_temp_c : sequence of float, optional
         T[1] of each day [°C] (every node of the zone at it); by default its outdoor
-        temperature at 00:00 (the paper). In continuous operation each day starts
-        from the previous day's optimal final state (and an on/off unit's status), so
-        each run of calendar-consecutive days is one chain, solved by one worker; a
-        chain starts from its first day's start temperature.
+        temperature at 00:00 (the paper). In continuous operation only the first
+        day's is used: each later day starts from the previous day's optimal final
+        state (and an on/off unit's status), so the days are one chain, solved by one
+        worker whatever ``workers`` says.
     feature_set : {"paper", "prices", "prices+forecast"}
         Which inputs to store besides the label (see :mod:`hvacil.learning.features`).
     forecast : ForecastModel, optional
@@ -313,8 +306,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s) for d, s in zip(days, starts)]
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
     size = 1 if params.equipment.on_off else CHUNK_DAYS
-    chunks = [(params, formulation, chunk, chained)
-              for chunk in _chunks(items, chained, [d.date for d in days], size)]
+    chunks = [(params, formulation, chunk, chained) for chunk in _chunks(items, chained, size)]
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
         results = [row for part in _run_chunks(chunks, workers, engine, scheduler, bar) for row in part]
     return _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
