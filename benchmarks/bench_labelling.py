@@ -20,7 +20,7 @@ from hvacil.params import Horizon
 def run(smoke: bool = False) -> dict:
     scenario = packaged_scenarios()["heat-pump-on-off"]
     params = scenario.params.replace(horizon=Horizon(mode="paper", step_h=1.0 if smoke else 0.25))
-    days = list(load_default_train_days())[::25][: 3 if smoke else 12]
+    days = list(load_default_train_days())[::12][: 3 if smoke else 24]
     timings, tables = {}, {}
     for label, workers, engine in (("in process", 1, "dask"), ("dask, 1 worker", 1, "dask-forced"),
                                    ("dask, 2 workers", 2, "dask")):
