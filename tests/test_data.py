@@ -249,3 +249,27 @@ def test_remaining_build_and_reader_errors(tmp_path, two_days):
         read_temperature_file(tmp_path / "missing.csv")
     with pytest.raises(DataError, match=r"no packaged data file 'weather'; allowed: kaggle, detroit_2010, prices"):
         packaged_path("weather")
+
+
+def test_a_byte_order_mark_is_read_like_plain_utf8(tmp_path):
+    """Excel's "CSV UTF-8" starts the file with a byte-order mark; it must not become part of a column name."""
+    from hvacil.data.readers import read_price_csv, read_temperature_file
+    from hvacil.params import PAPER, read_parameters, to_toml
+
+    temps = "timestamp,outdoor_temp_c\n" + "".join(f"2017-01-01T{h:02d}:00:00+00:00,{-3 + 0.1 * h:.2f}\n"
+                                                   for h in range(24))
+    prices = "timestamp,price_usd_per_mwh\n" + "".join(f"2017-01-01T{h:02d}:00:00-05:00,{25 + h}\n"
+                                                       for h in range(24))
+    for name, text in (("t.csv", temps), ("p.csv", prices)):
+        (tmp_path / name).write_bytes(b"\xef\xbb\xbf" + text.encode())
+        (tmp_path / ("plain_" + name)).write_text(text)
+    bom, plain = read_temperature_file(tmp_path / "t.csv"), read_temperature_file(tmp_path / "plain_t.csv")
+    assert bom.values.equals(plain.values)
+    assert read_price_csv(tmp_path / "p.csv").values.equals(read_price_csv(tmp_path / "plain_p.csv").values)
+    kaggle = "datetime,Detroit\n" + "".join(f"2017-01-01 {h:02d}:00:00,{270 + 0.1 * h:.2f}\n" for h in range(24))
+    (tmp_path / "k.csv").write_bytes(b"\xef\xbb\xbf" + kaggle.encode())
+    (tmp_path / "plain_k.csv").write_text(kaggle)
+    kaggle_bom = read_temperature_file(tmp_path / "k.csv")
+    assert kaggle_bom.values.equals(read_temperature_file(tmp_path / "plain_k.csv").values)
+    (tmp_path / "p.toml").write_bytes(b"\xef\xbb\xbf" + to_toml(PAPER).encode())
+    assert read_parameters(tmp_path / "p.toml") == PAPER

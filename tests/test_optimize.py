@@ -253,3 +253,17 @@ def test_any_horizon_length(test_days):
         solve_day(day, PAPER.replace(horizon=Horizon(hours=48)))
     two_days = solve_day(join_days(test_days[4:6]), PAPER.replace(horizon=Horizon(hours=48)))
     assert two_days.power_kw.shape == (48,)
+
+
+def test_optimizers_made_in_threads_print_no_banner_and_keep_standard_output(capfd):
+    # The banner suppression swaps fd 1; a lock serialises it (a race could not be provoked here to test the lock).
+    from concurrent.futures import ThreadPoolExecutor
+
+    from hvacil.optimize import new_highs
+
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        made = list(pool.map(lambda _: new_highs(), range(32)))
+    assert len(made) == 32
+    print("still here")
+    out = capfd.readouterr().out
+    assert "still here" in out and "HiGHS" not in out

@@ -5,6 +5,7 @@ from __future__ import annotations
 import enum
 import os
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Literal, Sequence
@@ -26,6 +27,9 @@ FORMULATIONS: tuple[str, ...] = ("lp", "milp")
 PAPER_BIG_M = 1000.0
 
 
+_FD1_LOCK = threading.Lock()
+
+
 def new_highs() -> highspy.Highs:
     """A silent HiGHS instance.
 
@@ -33,15 +37,16 @@ def new_highs() -> highspy.Highs:
     ``output_flag`` can be switched off; that would corrupt ``--format json`` output,
     so file descriptor 1 points at the null device while the instance is made.
     """
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as devnull:
-            os.dup2(devnull.fileno(), 1)
-            highs = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+    with _FD1_LOCK:  # fd 1 is the process's: two threads swapping it at once would lose the real stdout
+        sys.stdout.flush()
+        saved = os.dup(1)
+        try:
+            with open(os.devnull, "w") as devnull:
+                os.dup2(devnull.fileno(), 1)
+                highs = highspy.Highs()
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
     highs.setOptionValue("output_flag", False)
     # One thread: the MIP solver would otherwise start worker threads that fight labelling
     # processes and Dask workers for the cores (and results depend on the thread count).

@@ -240,7 +240,7 @@ def read_parameters(path: str | Path) -> Parameters:
     """Read :class:`Parameters` from a TOML file (layout: see ``to_toml``)."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding="utf-8-sig")
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read parameter file: {exc.strerror}") from None
     try:

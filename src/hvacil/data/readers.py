@@ -60,7 +60,8 @@ class HourlySeries:
 
 def _read_table(path: Path) -> pd.DataFrame:
     try:
-        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+        # utf-8-sig: a byte-order mark (Excel's "CSV UTF-8") is dropped, not read into the first column name
+        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, encoding="utf-8-sig")
     except FileNotFoundError:
         raise DataError(f"{path}: file not found") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
@@ -237,7 +238,7 @@ def read_temperature_file(path: str | Path, city: str | None = None, *,
     """
     path = Path(path)
     try:
-        with open(path, encoding="utf-8") as handle:
+        with open(path, encoding="utf-8-sig") as handle:
             header = handle.readline().strip().split(",")
     except FileNotFoundError:
         raise DataError(f"{path}: file not found") from None

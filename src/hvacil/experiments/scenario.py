@@ -127,7 +127,7 @@ def read_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read scenario file: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
