@@ -16,3 +16,17 @@ def test_reproduction_meets_the_papers_quality_bar():
     assert imitation.hourly_power_mae_kw < forecast.hourly_power_mae_kw
     assert imitation.daily_cost_mape_pct < forecast.daily_cost_mape_pct
     assert imitation.indoor_temp_std_c < forecast.indoor_temp_std_c
+
+
+def test_figures_leave_pyplot_and_the_backend_alone(tmp_path):
+    """A notebook's inline backend must survive hvacil writing figures: no pyplot, no matplotlib.use."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from hvacil.evaluation.report import pyplot, save_figure; "
+            "fig, ax = pyplot().subplots(figsize=(2, 2)); ax.plot([0, 1]); "
+            f"save_figure(fig, __import__('pathlib').Path({str(tmp_path / 'f.png')!r})); "
+            "print('matplotlib.pyplot' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "False"
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"

@@ -101,23 +101,28 @@ def format_alpha_table(table, n_days: int, params: Parameters | None = None) -> 
 # --------------------------------------------------------------------------- figures
 
 def save_figure(fig, path: Path) -> Path:
-    """Write a figure as PNG atomically and close it."""
-    import matplotlib.pyplot as plt
-
-    try:
-        return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
-    finally:
-        plt.close(fig)
+    """Write a figure as PNG atomically."""
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight"))
 
 
-def pyplot():
-    """matplotlib.pyplot on the non-interactive Agg backend."""
-    import matplotlib
+class _Figures:
+    """``subplots`` like pyplot's, on a bare ``matplotlib.figure.Figure``.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    The figures hvacil writes never touch pyplot's global state: a notebook's
+    backend and its inline plots stay as the user set them (no ``matplotlib.use``).
+    """
 
-    return plt
+    @staticmethod
+    def subplots(*args, figsize=None, **kwargs):
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=figsize)
+        return fig, fig.subplots(*args, **kwargs)
+
+
+def pyplot() -> _Figures:
+    """What the plotting functions draw with: figures outside pyplot, saved with :func:`save_figure`."""
+    return _Figures()
 
 
 def _hourly_times(days: DaySet) -> pd.DatetimeIndex:
