@@ -235,8 +235,33 @@ class IdealHeater:
         return {"kind": self.kind}
 
 
+class _FittedCurves:
+    """COP and Qmax of a unit described by ``water_temp_c``, ``capacity_scale`` and ``performance_file``."""
+
+    __slots__ = ()
+
+    @property
+    def curves(self) -> PerformanceCurves:
+        return fit_performance_curves(float(self.water_temp_c), self.performance_file)
+
+    def cop(self, outdoor_temp_c) -> np.ndarray:
+        """COP at each outdoor temperature [-]."""
+        return self.curves.cop(outdoor_temp_c)
+
+    def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
+        """Qmax at each outdoor temperature, scaled [kW]."""
+        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
+
+    def _check_unit(self) -> None:
+        _check_number("equipment", "water_temp_c", self.water_temp_c)
+        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
+        if self.performance_file is not None and not isinstance(self.performance_file, str):
+            raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
+        _ = self.curves  # a water temperature the data lacks fails here, not mid-run
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
-class HeatPump:
+class HeatPump(_FittedCurves):
     """A modulating air-to-water heat pump: heat = COP(T_out) x power <= Qmax(T_out).
 
     Parameters
@@ -259,23 +284,7 @@ class HeatPump:
     start_cost_cents = 0.0
 
     def __post_init__(self) -> None:
-        _check_number("equipment", "water_temp_c", self.water_temp_c)
-        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
-        if self.performance_file is not None and not isinstance(self.performance_file, str):
-            raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
-        _ = self.curves  # a water temperature the data lacks fails here, not mid-run
-
-    @property
-    def curves(self) -> PerformanceCurves:
-        return fit_performance_curves(float(self.water_temp_c), self.performance_file)
-
-    def cop(self, outdoor_temp_c) -> np.ndarray:
-        """COP at each outdoor temperature [-]."""
-        return self.curves.cop(outdoor_temp_c)
-
-    def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
-        """Qmax at each outdoor temperature, scaled [kW]."""
-        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
+        self._check_unit()
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
         cop = self.cop(outdoor_temp_c)
@@ -294,7 +303,7 @@ class HeatPump:
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
-class OnOffHeatPump:
+class OnOffHeatPump(_FittedCurves):
     """:class:`HeatPump` switched on or off per step, with a modulation range and minimum run times.
 
     Parameters
@@ -322,27 +331,13 @@ class OnOffHeatPump:
     on_off = True
 
     def __post_init__(self) -> None:
-        _check_number("equipment", "water_temp_c", self.water_temp_c)
-        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
+        self._check_unit()
         modulation = _check_range("equipment", "min_modulation", self.min_modulation, 0.0, 1.0)
         if modulation >= 1.0:
             raise ConfigError(f"equipment.min_modulation={self.min_modulation!r} is out of range; allowed: >= 0 "
                               "and < 1")
         for name in ("min_on_h", "min_off_h", "start_cost_cents"):
             _check_range("equipment", name, getattr(self, name), 0.0)
-        if self.performance_file is not None and not isinstance(self.performance_file, str):
-            raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
-        _ = self.curves
-
-    @property
-    def curves(self) -> PerformanceCurves:
-        return fit_performance_curves(float(self.water_temp_c), self.performance_file)
-
-    def cop(self, outdoor_temp_c) -> np.ndarray:
-        return self.curves.cop(outdoor_temp_c)
-
-    def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
-        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
         cop = self.cop(outdoor_temp_c)

@@ -182,8 +182,7 @@ def format_equipment_table(o: ScenarioOutcome) -> str:
         lines.append(f"| {name} | {m.hourly_power_mae_kw:.4f} | {m.indoor_temp_min_c:.1f}-{m.indoor_temp_max_c:.1f} "
                      f"| {m.discomfort_kh:.1f} | {m.cost_cents:.0f} | {starts} | {m.clipped_steps} | "
                      f"{m.decision_time_us:,.0f} | {_pct(m.objective_regret_pct)} |")
-    stops = o.evaluation.results
-    for name, r in stops.items():
+    for name, r in o.evaluation.results.items():
         if "mpc_time_limit" in r.info:
             hit = int(np.nansum(r.info["mpc_time_limit"]))
             solve_ms = r.info["mpc_solve_ms"]
