@@ -10,7 +10,7 @@ from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES
                                  feature_set_of, needs_forecast)
 from ..learning.network import MLPPolicy
 from .base import DayContext, Observation
-from .rules import observed_state
+from .rules import heat_pump_greedy_power, observed_state
 
 
 class ImitationController:
@@ -65,17 +65,15 @@ class ImitationController:
         params = self.policy.params
         if params is None:
             raise DataError(f"{self.name}: an on-off policy needs the parameters it was trained with")
-        model = params.model
-        state = observed_state(model, observation)
+        state = observed_state(params.model, observation)
         outdoor = observation.outdoor_temp_c
-        cop, _, pmax = params.equipment.limits_one(model, outdoor)
-        ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor)
+        greedy, pmax = heat_pump_greedy_power(params, state, outdoor)
         x = self._day_rows[observation.step]
         x[0], x[1], x[3] = outdoor, observation.indoor_temp_c, observation.hour
         base = 4 + AHEAD_HOURS
         x[base] = float(state[-1])
         x[base + 1] = float(observation.on)
         x[base + 2] = min(observation.steps_in_state * self._context.step_h, HOURS_IN_STATE_CAP)
-        x[base + 3] = min(max(ideal * model.efficiency / cop, 0.0), pmax)
+        x[base + 3] = greedy
         x[base + 4] = pmax
         return x

@@ -16,6 +16,13 @@ from .base import Controller, DayContext, Observation
 LOOKAHEADS = ("day", "next-day")
 
 
+def initial_status(context: DayContext) -> OnOffStatus | None:
+    """An on/off unit's state at 00:00 from the day's context (None for other equipment)."""
+    if context.initial_on is None:
+        return None
+    return OnOffStatus(bool(context.initial_on), int(context.initial_steps_in_state))
+
+
 class MPCController:
     """Receding-horizon MPC: every step, re-plan the rest of the day from the measured state.
 
@@ -80,16 +87,14 @@ class MPCController:
         start = observation.indoor_temp_c if observation.state is None else observation.state
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
         plan = self._optimizer(price.size).solve(outdoor, price, start, initial_status=status)
-        if self.lookahead == "next-day":
-            return float(plan.power_kw[0]), {"mpc_next_day": ahead,
-                                             **({"mpc_time_limit": plan.status is SolveStatus.TIME_LIMIT,
-                                                 "mpc_solve_ms": plan.solve_time_s * 1e3} if self._on_off else {})}
-        if not self._on_off:
-            return float(plan.power_kw[0])
         # A relaxation's first step may run part-on: the feasibility rule of the plant rounds it
         # (at least half the least power runs the unit), respecting the minimum run times.
-        return float(plan.power_kw[0]), {"mpc_time_limit": plan.status is SolveStatus.TIME_LIMIT,
-                                         "mpc_solve_ms": plan.solve_time_s * 1e3}
+        info = {}
+        if self._on_off:
+            info.update(mpc_time_limit=plan.status is SolveStatus.TIME_LIMIT, mpc_solve_ms=plan.solve_time_s * 1e3)
+        if self.lookahead == "next-day":
+            info["mpc_next_day"] = ahead
+        return (float(plan.power_kw[0]), info) if info else float(plan.power_kw[0])
 
 
 class PlanController:
@@ -112,10 +117,8 @@ class PlanController:
         if context.outdoor_forecast_c is None:
             raise DataError(f"{self.name}: no forecast in the day context")
         start = context.initial_indoor_temp_c if context.initial_state is None else context.initial_state
-        status = None if context.initial_on is None else OnOffStatus(bool(context.initial_on),
-                                                                    int(context.initial_steps_in_state))
         schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh, start,
-                                         date=context.date, initial_status=status)
+                                         date=context.date, initial_status=initial_status(context))
         self._plan = schedule.power_kw
 
     def decide(self, observation: Observation) -> float:
@@ -188,11 +191,9 @@ class DayOptimumController:
         self.schedules: list = []
 
     def reset(self, context: DayContext) -> None:
-        status = None
-        if context.initial_on is not None:
-            status = OnOffStatus(bool(context.initial_on), int(context.initial_steps_in_state))
         schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh,
-                                         context.initial_state, date=context.date, initial_status=status)
+                                         context.initial_state, date=context.date,
+                                         initial_status=initial_status(context))
         self.schedules.append(schedule)
         self._plan = schedule.power_kw
 

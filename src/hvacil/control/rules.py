@@ -22,6 +22,14 @@ def step_limits(params: Parameters, outdoor_temp_c: float) -> tuple[float, float
     return params.equipment.limits_one(params.model, outdoor_temp_c)
 
 
+def heat_pump_greedy_power(params: Parameters, state, outdoor_temp_c: float) -> tuple[float, float]:
+    """A heat pump's power that reaches Tmin next step, within [0, Pmax], and Pmax [kW] (one state (n,))."""
+    model = params.model
+    cop, _, pmax = step_limits(params, outdoor_temp_c)
+    ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
+    return min(max(ideal * model.efficiency / cop, 0.0), pmax), pmax
+
+
 def compute_power_to_reach(target_c: float, state, outdoor_temp_c: float, params: Parameters) -> float:
     """Power that brings the indoor temperature to ``target_c`` after one step, from the zone model [kW].
 
@@ -58,13 +66,11 @@ class GreedyController:
         pass
 
     def decide(self, observation: Observation) -> float:
-        power = self.model.power_to_reach_one(self.params.comfort.lower_c, observed_state(self.model, observation),
-                                              observation.outdoor_temp_c)
-        if self._ideal:
-            return float(min(max(power, 0.0), self.model.max_power_kw))
-        # A heat pump: the same heat at its COP, within its Pmax (an on/off unit rounds it itself).
-        cop, _, pmax = step_limits(self.params, observation.outdoor_temp_c)
-        return float(min(max(power * self.model.efficiency / cop, 0.0), pmax))
+        state = observed_state(self.model, observation)
+        if not self._ideal:  # the same heat at the heat pump's COP, within its Pmax (an on/off unit rounds it)
+            return heat_pump_greedy_power(self.params, state, observation.outdoor_temp_c)[0]
+        power = self.model.power_to_reach_one(self.params.comfort.lower_c, state, observation.outdoor_temp_c)
+        return float(min(max(power, 0.0), self.model.max_power_kw))
 
 
 class HysteresisThermostat:
