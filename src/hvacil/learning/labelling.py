@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -208,7 +209,9 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
     cluster = None
     try:
         if scheduler is None:  # one single-threaded worker process per core asked for
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0")
+            # Dask's own shutdown warnings (after Ctrl-C, say) would bury hvacil's one-line message.
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="20s")
