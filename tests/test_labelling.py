@@ -23,10 +23,21 @@ def test_labels_are_the_optimal_schedules(train_days):
     assert dataset.features().shape == (120, len(PAPER_FEATURES))
 
 
-def test_labelling_is_identical_whatever_the_number_of_workers(train_days):
+@pytest.mark.parametrize("engine", ["dask", "processes"])
+def test_labelling_is_identical_whatever_the_number_of_workers(train_days, engine):
     one = label_days(train_days[:100], PAPER, progress=False, workers=1)
-    two = label_days(train_days[:100], PAPER, progress=False, workers=2)
+    two = label_days(train_days[:100], PAPER, progress=False, workers=2, engine=engine)  # dask: a real LocalCluster
     assert one.table.equals(two.table)
+
+
+def test_on_off_milp_labels_are_identical_on_a_dask_cluster(train_days):
+    from hvacil.equipment import OnOffHeatPump
+
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
+    days = train_days[::60][:4]  # one MILP day per task
+    one = label_days(days, params, progress=False, feature_set="on-off")
+    two = label_days(days, params, progress=False, feature_set="on-off", workers=2)
+    assert one.table.equals(two.table) and set(one.table["on"]) <= {0.0, 1.0}
 
 
 def test_parquet_round_trip_keeps_parameters(tmp_path, train_days):
