@@ -18,3 +18,20 @@ def test_days():
 @pytest.fixture(scope="session")
 def params():
     return PAPER
+
+
+@pytest.fixture(scope="session")
+def paper_policy(train_days):
+    """A paper-feature policy trained briefly on 30 real labelled days (seed 0, one thread): for deployment tests."""
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    dataset = label_days(list(train_days)[:30], PAPER)
+    settings = TrainingSettings(max_epochs=40, patience=40, seed=0)
+    return MLPPolicy(settings=settings, feature_names=dataset.feature_names).fit(
+        dataset.features(), dataset.labels, groups=dataset.groups, params=PAPER)
+
+
+@pytest.fixture(scope="session")
+def paper_policy_file(paper_policy, tmp_path_factory):
+    return paper_policy.save(tmp_path_factory.mktemp("policy") / "policy.npz")

@@ -17,3 +17,22 @@ def lazy_getattr(package: str, names: Mapping[str, str], namespace: dict[str, An
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
 
     return __getattr__
+
+
+#: The extra of ``pip install 'hvacil[extra]'`` that installs each optional dependency.
+EXTRAS = {"torch": "train", "pyarrow": "parquet", "matplotlib": "plots", "onnx": "onnx", "onnxruntime": "onnx",
+          "gymnasium": "gym", "fastapi": "serve", "uvicorn": "serve", "httpx": "serve", "dask": "dask",
+          "distributed": "dask"}
+
+
+def require(module: str, purpose: str) -> Any:
+    """Import ``module`` or raise :class:`~hvacil.errors.MissingDependencyError` naming the extra to install."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        from .errors import MissingDependencyError
+
+        top = module.split(".")[0]
+        extra = EXTRAS.get(top, top)
+        raise MissingDependencyError(f"{purpose} needs {top}, which is not installed: pip install 'hvacil[{extra}]'"
+                                     ) from None

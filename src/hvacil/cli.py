@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from ._lazy import require
 from ._version import __version__
 from .data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
                    load_packaged_days, read_price_csv, read_temperature_file, read_zone_log)
@@ -387,7 +388,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--params", metavar="TOML", type=Path, help="parameter file; default: the paper's values")
     reproduce.add_argument("--quiet", **quiet)
     _add_training_options(reproduce)
-    reproduce.set_defaults(func=_cmd_reproduce)
+    reproduce.set_defaults(func=_cmd_reproduce, needs=("torch", "pyarrow", "matplotlib"))
 
     label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
                            description="Algorithm 1, step 1: solve every selected day and write one row per "
@@ -411,7 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
     label.add_argument("--quiet", **quiet)
     _add_period_options(label)
     _add_data_options(label)
-    label.set_defaults(func=_cmd_label)
+    label.set_defaults(func=_cmd_label, needs=("pyarrow",))
 
     train = sub.add_parser("train", help="train the imitation network on a labelled data set",
                            description="Algorithm 1, step 2: train the network and save it as one .npz file "
@@ -420,7 +421,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", required=True, type=Path, metavar="FILE", help="model file to write (.npz)")
     train.add_argument("--quiet", **quiet)
     _add_training_options(train)
-    train.set_defaults(func=_cmd_train)
+    train.set_defaults(func=_cmd_train, needs=("torch", "pyarrow"))
 
     evaluate = sub.add_parser("evaluate", help="run a trained network and the baselines in closed loop",
                               description="Closed-loop evaluation of a trained network, the forecast-based MILP "
@@ -435,7 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--quiet", **quiet)
     _add_period_options(evaluate)
     _add_data_options(evaluate)
-    evaluate.set_defaults(func=_cmd_evaluate)
+    evaluate.set_defaults(func=_cmd_evaluate, needs=("pyarrow", "matplotlib"))
 
     fit = sub.add_parser(
         "fit-zone", help="fit a zone model (single or two-node) to a building's log",
@@ -455,7 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comfort, objective and horizon for the written file (default: the paper's)")
     fit.add_argument("--out", required=True, type=Path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
-    fit.set_defaults(func=_cmd_fit_zone)
+    fit.set_defaults(func=_cmd_fit_zone, needs=("matplotlib",))
 
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",
@@ -487,7 +488,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
     compare.add_argument("--quiet", **quiet)
     _add_training_options(compare, COMPARE_SETTINGS)
-    compare.set_defaults(func=_cmd_compare)
+    compare.set_defaults(func=_cmd_compare, needs=("torch", "matplotlib"))
     return parser
 
 
@@ -500,6 +501,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        for module in getattr(args, "needs", ()):  # before any work: a missing extra is one line, not a late crash
+            require(module, f"hvacil {args.command}")
         return int(args.func(args))
     except HvacilError as exc:
         print(f"hvacil: error: {exc}", file=sys.stderr)

@@ -19,3 +19,7 @@ class SolverError(HvacilError, RuntimeError):
 
 class ModelMismatchError(HvacilError, ValueError):
     """A saved policy is used with parameters other than those it imitates."""
+
+
+class MissingDependencyError(HvacilError, ImportError):
+    """A step needs an optional dependency that is not installed; the message names the extra that adds it."""

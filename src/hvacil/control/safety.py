@@ -7,6 +7,7 @@ from typing import Any, Mapping
 from ..equipment import IdealHeater, OnOffStatus, enforce_on_off
 from ..errors import ConfigError
 from ..params import Parameters
+from ..runtime import ACT_TOLERANCE_KW, comfort_projection
 from .base import Controller, ControllerWrapper, Observation
 from .rules import observed_state, step_limits
 
@@ -14,9 +15,7 @@ from .rules import observed_state, step_limits
 class SafetyLayer(ControllerWrapper):
     """Projects a controller's power so that the next step's model temperature stays in the comfort band.
 
-    The band after one step is reachable within [0, Pmax] when the power needed for
-    Tmin is at most Pmax and the power that would reach Tmax is at least 0. Then the
-    power is moved into that interval; otherwise into the closest feasible end.
+    The rule is :func:`hvacil.runtime.comfort_projection` (the deployed runtime's).
     Only temperatures the objective counts are guarded: in the paper's convention
     the temperature after the day is not, so the last step is left alone (guarding
     it would buy heating every day that nothing values).
@@ -25,8 +24,7 @@ class SafetyLayer(ControllerWrapper):
     and ``safety_acted`` (moved by more than ``ACT_TOLERANCE_KW``).
     """
 
-    #: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
-    ACT_TOLERANCE_KW = 1e-3
+    ACT_TOLERANCE_KW = ACT_TOLERANCE_KW
 
     def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
         super().__init__(inner, name or f"{inner.name} + safety")
@@ -41,13 +39,8 @@ class SafetyLayer(ControllerWrapper):
         horizon = self.params.horizon
         if not horizon.penalises_terminal and observation.step == horizon.steps - 1:
             return power_kw, {**info, "safety_change_kw": 0.0, "safety_acted": False}
-        model, comfort = self.model, self.params.comfort
-        state = observed_state(model, observation)
-        need = model.power_to_reach_one(comfort.lower_c, state, observation.outdoor_temp_c)
-        most = model.power_to_reach_one(comfort.upper_c, state, observation.outdoor_temp_c)
-        lo = min(max(need, 0.0), model.max_power_kw)
-        hi = min(max(most, 0.0), model.max_power_kw)
-        safe = min(max(power_kw, lo), max(lo, hi))
+        state = observed_state(self.model, observation)
+        safe = comfort_projection(self.params, state, observation.outdoor_temp_c, power_kw)
         change = abs(safe - power_kw)
         return safe, {**info, "safety_change_kw": change, "safety_acted": change > self.ACT_TOLERANCE_KW}
 

@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 
 from ..data import DaySet
+from .._lazy import require
 from ..files import write_atomic
 from ..objective import controlled_temps
 from ..params import Parameters
@@ -114,7 +115,7 @@ class _Figures:
 
     @staticmethod
     def subplots(*args, figsize=None, **kwargs):
-        from matplotlib.figure import Figure
+        Figure = require("matplotlib.figure", "drawing figures").Figure
 
         fig = Figure(figsize=figsize)
         return fig, fig.subplots(*args, **kwargs)

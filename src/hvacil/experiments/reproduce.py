@@ -10,8 +10,10 @@ from pathlib import Path
 from typing import Callable, Mapping
 
 
-from .._version import __version__
 import pandas as pd
+
+from .._lazy import require
+from .._version import __version__
 
 from ..control.base import Controller
 from ..control.imitation import ImitationController
@@ -123,6 +125,7 @@ def write_trajectories(path: Path, results: Mapping[str, ClosedLoopResult]) -> P
     One row per controller (named as in the tables), day and step; columns as in
     :meth:`ClosedLoopResult.to_pandas`.
     """
+    require("pyarrow", f"writing {Path(path).name} (Parquet)")
     frame = pd.concat([r.to_pandas().assign(controller=name) for name, r in results.items()], ignore_index=True)
     return write_atomic(path, lambda tmp: frame.to_parquet(tmp, index=False))
 

@@ -12,9 +12,8 @@ from typing import Sequence
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
+from .._lazy import require
 from .._version import __version__
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..equipment import OnOffStatus, trace_on_off
@@ -88,6 +87,7 @@ class LabelledDataset:
 
     def save(self, path: str | Path) -> Path:
         """Write Parquet atomically, with the parameters and package version in the file's metadata."""
+        pa, pq = _pyarrow("writing a labelled data set (Parquet)")
         table = pa.Table.from_pandas(self.table, preserve_index=False)
         meta = {"params": self.params.to_dict(), "formulation": self.formulation, "hvacil_version": __version__,
                 "feature_set": self.feature_set,
@@ -97,9 +97,15 @@ class LabelledDataset:
         return write_atomic(path, lambda tmp: pq.write_table(table, tmp))
 
 
+def _pyarrow(purpose: str):
+    pa = require("pyarrow", purpose)
+    return pa, require("pyarrow.parquet", purpose)
+
+
 def read_labelled_dataset(path: str | Path) -> LabelledDataset:
     """Read a data set written by :meth:`LabelledDataset.save`."""
     path = Path(path)
+    pa, pq = _pyarrow("reading a labelled data set (Parquet)")
     try:
         table = pq.read_table(path)
     except FileNotFoundError:

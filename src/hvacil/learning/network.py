@@ -10,14 +10,15 @@ from typing import Any
 
 import numpy as np
 
+from .._lazy import require
 from .._version import __version__
-from ..errors import DataError, ModelMismatchError
+from ..errors import DataError
 from ..files import write_atomic
-from ..params import Parameters, parameters_from_dict
+from ..params import Parameters
 from ..progress import progress_bar
+from ..runtime import POLICY_FORMAT, check_parameters, read_policy_file
 from .features import FEATURE_UNITS, PAPER_FEATURES
 
-POLICY_FORMAT = "hvacil-policy-1"
 LOSSES = ("mse", "l1", "huber")
 SCHEDULES = ("one-cycle", "plateau")
 #: Rows per block in batched inference: 100 hidden float64 values x 2048 rows stay within a core's cache.
@@ -113,6 +114,8 @@ class MLPPolicy:
     biases_: list[np.ndarray] = field(default_factory=list)
     input_mean_: np.ndarray | None = None
     input_scale_: np.ndarray | None = None
+    input_min_: np.ndarray | None = None
+    input_max_: np.ndarray | None = None
     output_mean_: float = 0.0
     output_scale_: float = 1.0
     history_: dict[str, Any] = field(default_factory=dict)
@@ -139,7 +142,7 @@ class MLPPolicy:
             A trained policy with the same inputs and layers to start from: its weights
             and its input and output scaling are taken over (DAgger's later rounds).
         """
-        import torch
+        torch = require("torch", "training a policy")
 
         if warm_start is not None:
             warm_start._check_fitted()
@@ -171,6 +174,7 @@ class MLPPolicy:
         n_val = int(round(s.validation_fraction * unique.size))
         val_groups = rng.choice(unique, size=n_val, replace=False) if n_val else np.array([], dtype=unique.dtype)
         is_val = np.isin(groups, val_groups)
+        self.input_min_, self.input_max_ = x.min(axis=0), x.max(axis=0)
         train_x, train_y = x[~is_val], y[~is_val]
         if warm_start is None:
             self.input_mean_ = train_x.mean(axis=0)
@@ -327,7 +331,7 @@ class MLPPolicy:
 
     def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
         """The same network evaluated in torch (float64), to check the numpy path."""
-        import torch
+        torch = require("torch", "predict_torch")
 
         self._check_fitted()
         h = torch.tensor((np.asarray(inputs, dtype=np.float64) - self.input_mean_) / self.input_scale_)
@@ -349,6 +353,8 @@ class MLPPolicy:
             "input_scale": self.input_scale_.tolist(),
             "output_mean": self.output_mean_,
             "output_scale": self.output_scale_,
+            "input_range": (None if self.input_min_ is None
+                            else {"min": self.input_min_.tolist(), "max": self.input_max_.tolist()}),
             "params": self.params.to_dict() if self.params is not None else None,
             "settings": {**{k: getattr(self.settings, k) for k in self.settings.__slots__},
                          "hidden_sizes": list(self.settings.hidden_sizes)},
@@ -398,17 +404,6 @@ class BatchForward:
         return np.matmul(h, self._last, out=self._out)
 
 
-def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
-    out = []
-    for key in sorted(set(expected) | set(given)):
-        a, b = expected.get(key), given.get(key)
-        if isinstance(a, dict) and isinstance(b, dict):
-            out.extend(_differences(a, b, f"{prefix}{key}."))
-        elif a != b:
-            out.append(f"{prefix}{key}: model {a!r}, given {b!r}")
-    return out
-
-
 def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mismatch: bool = False) -> MLPPolicy:
     """Read a policy written by :meth:`MLPPolicy.save` (needs numpy only).
 
@@ -416,34 +411,27 @@ def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mis
     ----------
     path : str or Path
     params : Parameters, optional
-        The parameters it will control with. If they differ from those it imitates,
-        :class:`ModelMismatchError` lists the differences, unless ``allow_mismatch``.
+        The parameters it will control with. If they differ from those it imitates, or
+        the policy records none, :class:`ModelMismatchError` says so, unless
+        ``allow_mismatch``.
     """
-    path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            arrays = {k: archive[k] for k in archive.files}
-    except FileNotFoundError:
-        raise DataError(f"{path}: file not found") from None
-    except (OSError, ValueError) as exc:
-        raise DataError(f"{path}: not an hvacil policy file: {exc}") from None
-    if "metadata" not in arrays:
-        raise DataError(f"{path}: not an hvacil policy file (no metadata)")
-    meta = json.loads(str(arrays["metadata"]))
-    if meta.get("format") != POLICY_FORMAT:
-        raise DataError(f"{path}: policy format {meta.get('format')!r}; this hvacil reads {POLICY_FORMAT!r}")
-    stored = parameters_from_dict(meta["params"], where=str(path)) if meta["params"] else None
-    if params is not None and stored is not None and params != stored and not allow_mismatch:
-        diffs = "; ".join(_differences(stored.to_dict(), params.to_dict()))
-        raise ModelMismatchError(f"{path}: the policy imitates other parameters ({diffs}); retrain it for these "
-                                 "parameters, or pass allow_mismatch=True (--allow-mismatch) to use it anyway")
-    n = len([k for k in arrays if k.startswith("weight_")])
+    file = read_policy_file(path)
+    meta = file.metadata
+    used = check_parameters(file, params, allow_mismatch)
     settings = dict(meta["settings"])
-    settings["hidden_sizes"] = tuple(settings["hidden_sizes"])
+    try:
+        settings["hidden_sizes"] = tuple(settings["hidden_sizes"])
+        training = TrainingSettings(**settings)
+    except (KeyError, TypeError, DataError) as exc:
+        raise DataError(f"{file.path}: the policy's training settings are not valid ({exc})") from None
+    if training.hidden_sizes != tuple(w.shape[1] for w in file.weights[:-1]):
+        raise DataError(f"{file.path}: the settings' hidden_sizes {training.hidden_sizes} do not match the weights")
+    ranges = meta.get("input_range")
     return MLPPolicy(
-        settings=TrainingSettings(**settings), feature_names=tuple(meta["feature_names"]),
-        params=stored if params is None or not allow_mismatch else params,
-        weights_=[arrays[f"weight_{i}"] for i in range(n)], biases_=[arrays[f"bias_{i}"] for i in range(n)],
-        input_mean_=np.array(meta["input_mean"]), input_scale_=np.array(meta["input_scale"]),
+        settings=training, feature_names=tuple(meta["feature_names"]), params=used,
+        weights_=list(file.weights), biases_=list(file.biases),
+        input_mean_=np.array(meta["input_mean"], dtype=float), input_scale_=np.array(meta["input_scale"], dtype=float),
+        input_min_=None if ranges is None else np.array(ranges["min"], dtype=float),
+        input_max_=None if ranges is None else np.array(ranges["max"], dtype=float),
         output_mean_=float(meta["output_mean"]), output_scale_=float(meta["output_scale"]),
-        history_=dict(meta["history"]))
+        history_=dict(meta.get("history") or {}))

@@ -1,0 +1,427 @@
+"""Run a trained policy on a building with numpy alone: load it, build its inputs, decide.
+
+This module and what it imports (``params``, ``model``, ``equipment``,
+``learning.features``) need numpy and the standard library only, so a controller
+box installs ``numpy`` and ``hvacil`` without its dependencies (``pip install numpy
+&& pip install --no-deps hvacil``) and runs a policy trained elsewhere::
+
+    from hvacil.runtime import Runtime
+
+    runtime = Runtime.load("policy.npz")
+    decision = runtime.decide(hour=7, outdoor_temp_c=-4.2, indoor_temp_c=19.6,
+                              prices_cents_per_kwh=day_prices)   # the day's 24 day-ahead prices
+    decision.power_kw, decision.setpoint_c
+
+A decision is the network's power held within what the equipment can do, moved by
+the comfort safety rule when it would leave the band next step (ideal heater),
+and replaced by the one-step greedy rule when an input lies outside the range the
+network was trained on (the out-of-distribution fallback). Each of those is
+reported on the decision, never applied silently.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ._version import __version__
+from .equipment import IdealHeater
+from .errors import DataError, ModelMismatchError
+from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast)
+from .params import Parameters, parameters_from_dict
+
+POLICY_FORMAT = "hvacil-policy-1"
+#: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
+ACT_TOLERANCE_KW = 1e-3
+#: How far outside its training range an input may lie, as a fraction of that range, before it counts.
+OOD_MARGIN = 0.05
+FALLBACKS = ("greedy", "none")
+
+
+@dataclass(frozen=True, slots=True)
+class PolicyFile:
+    """The contents of a policy ``.npz``, checked: metadata, raw weights and biases, and the file's digest."""
+
+    path: Path
+    metadata: dict[str, Any]
+    weights: tuple[np.ndarray, ...]
+    biases: tuple[np.ndarray, ...]
+    sha256: str
+
+
+def read_policy_file(path: str | Path) -> PolicyFile:
+    """Read and check a policy file written by :meth:`hvacil.learning.network.MLPPolicy.save`.
+
+    Raises :class:`DataError` naming the file and what is wrong for anything that is
+    not a complete, finite hvacil policy (pickled data is never loaded).
+    """
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise DataError(f"{path}: file not found") from None
+    except IsADirectoryError:
+        raise DataError(f"{path}: is a folder, not a policy file") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not raw.startswith(b"PK\x03\x04"):  # np.load would take any other bytes for a pickle
+        raise DataError(f"{path}: not an hvacil policy file (not a readable .npz archive: it does not start as a "
+                        "zip file)")
+    try:
+        with np.load(io.BytesIO(raw), allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+    except ValueError as exc:
+        if "pickle" in str(exc):
+            raise DataError(f"{path}: not an hvacil policy file (it holds pickled objects, which hvacil never "
+                            "loads)") from None
+        raise DataError(f"{path}: not an hvacil policy file (not a readable .npz archive: {exc})") from None
+    except Exception as exc:  # zipfile.BadZipFile, EOFError, OSError on truncated files
+        raise DataError(f"{path}: not an hvacil policy file (not a readable .npz archive: "
+                        f"{type(exc).__name__}: {exc})") from None
+    if "metadata" not in arrays:
+        raise DataError(f"{path}: not an hvacil policy file (no metadata)")
+    try:
+        meta = json.loads(str(arrays["metadata"]))
+    except ValueError as exc:
+        raise DataError(f"{path}: the policy's metadata is not valid JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise DataError(f"{path}: the policy's metadata is not a JSON object")
+    if meta.get("format") != POLICY_FORMAT:
+        raise DataError(f"{path}: policy format {meta.get('format')!r}; this hvacil reads {POLICY_FORMAT!r}")
+    missing = [k for k in ("feature_names", "input_mean", "input_scale", "output_mean", "output_scale", "settings")
+               if k not in meta]
+    if missing:
+        raise DataError(f"{path}: the policy's metadata lacks {', '.join(missing)}")
+    names = meta["feature_names"]
+    if not isinstance(names, list) or tuple(names) not in FEATURE_SETS.values():
+        raise DataError(f"{path}: feature_names {names!r} are not one of the feature sets "
+                        f"{', '.join(FEATURE_SETS)}")
+    n = len([k for k in arrays if k.startswith("weight_")])
+    if n == 0 or any(f"weight_{i}" not in arrays or f"bias_{i}" not in arrays for i in range(n)):
+        raise DataError(f"{path}: the policy's weight_0..weight_{max(n - 1, 0)} and bias_0.. arrays are incomplete")
+    weights = tuple(np.asarray(arrays[f"weight_{i}"], dtype=np.float64) for i in range(n))
+    biases = tuple(np.asarray(arrays[f"bias_{i}"], dtype=np.float64) for i in range(n))
+    width = len(names)
+    for i, (w, b) in enumerate(zip(weights, biases)):
+        if w.ndim != 2 or w.shape[0] != width or b.shape != (w.shape[1],):
+            raise DataError(f"{path}: layer {i} has weights {w.shape} and bias {b.shape}; expected "
+                            f"({width}, k) and (k,)")
+        if not (np.isfinite(w).all() and np.isfinite(b).all()):
+            raise DataError(f"{path}: layer {i} holds NaN or infinite weights")
+        width = w.shape[1]
+    if width != 1:
+        raise DataError(f"{path}: the last layer has {width} outputs; a policy has one (power)")
+    for key in ("input_mean", "input_scale"):
+        value = np.asarray(meta[key], dtype=np.float64) if isinstance(meta[key], list) else np.array([])
+        if value.shape != (len(names),) or not np.isfinite(value).all():
+            raise DataError(f"{path}: metadata {key} must be {len(names)} finite numbers")
+    if np.any(np.asarray(meta["input_scale"], dtype=float) <= 0):
+        raise DataError(f"{path}: metadata input_scale must be > 0")
+    for key in ("output_mean", "output_scale"):
+        if not isinstance(meta[key], (int, float)) or not math.isfinite(meta[key]):
+            raise DataError(f"{path}: metadata {key}={meta[key]!r}; allowed: a finite number")
+    if meta["output_scale"] <= 0:
+        raise DataError(f"{path}: metadata output_scale={meta['output_scale']!r}; allowed: a number > 0")
+    ranges = meta.get("input_range")
+    if ranges is not None:
+        ok = isinstance(ranges, dict) and all(isinstance(ranges.get(k), list) and len(ranges[k]) == len(names)
+                                              for k in ("min", "max"))
+        if not ok or not (np.isfinite(np.asarray(ranges["min"], dtype=float)).all()
+                          and np.isfinite(np.asarray(ranges["max"], dtype=float)).all()):
+            raise DataError(f"{path}: metadata input_range must hold 'min' and 'max', {len(names)} finite numbers "
+                            "each")
+    return PolicyFile(path, meta, weights, biases, hashlib.sha256(raw).hexdigest())
+
+
+def check_parameters(file: PolicyFile, params: Parameters | None, allow_mismatch: bool = False
+                     ) -> Parameters | None:
+    """The parameters a policy runs with: the stored ones, checked against ``params`` if both are given.
+
+    A policy saved without parameters runs only with ``allow_mismatch`` when
+    ``params`` are given, since nothing can show they match.
+    """
+    meta = file.metadata
+    stored = parameters_from_dict(meta["params"], where=str(file.path)) if meta.get("params") else None
+    if params is None or allow_mismatch:
+        return params if params is not None else stored
+    if stored is None:
+        raise ModelMismatchError(f"{file.path}: the policy does not record the parameters it imitates, so they "
+                                 "cannot be checked against these; pass allow_mismatch=True (--allow-mismatch) "
+                                 "to use it anyway")
+    if params != stored:
+        diffs = "; ".join(_differences(stored.to_dict(), params.to_dict()))
+        raise ModelMismatchError(f"{file.path}: the policy imitates other parameters ({diffs}); retrain it for "
+                                 "these parameters, or pass allow_mismatch=True (--allow-mismatch) to use it anyway")
+    return stored
+
+
+def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
+    out = []
+    for key in sorted(set(expected) | set(given)):
+        a, b = expected.get(key), given.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            out.extend(_differences(a, b, f"{prefix}{key}."))
+        elif a != b:
+            out.append(f"{prefix}{key}: model {a!r}, given {b!r}")
+    return out
+
+
+def fold_scaling(file: PolicyFile) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The weights with the input and output scaling folded in: ``power = f(raw inputs)`` directly [kW]."""
+    meta = file.metadata
+    mean, scale = np.asarray(meta["input_mean"], dtype=float), np.asarray(meta["input_scale"], dtype=float)
+    w = [x.copy() for x in file.weights]
+    b = [x.copy() for x in file.biases]
+    b[0] = b[0] - (mean / scale) @ w[0]
+    w[0] = w[0] / scale[:, None]
+    w[-1] = w[-1] * meta["output_scale"]
+    b[-1] = b[-1] * meta["output_scale"] + meta["output_mean"]
+    return w, b
+
+
+def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> float:
+    """The ideal heater's power moved so that next step's model temperature stays in the comfort band.
+
+    The band after one step is reachable within [0, Pmax] when the power needed for
+    Tmin is at most Pmax and the power that would reach Tmax is at least 0; the power
+    is moved into that interval, or to its closest feasible end.
+    """
+    model, comfort = params.model, params.comfort
+    need = model.power_to_reach_one(comfort.lower_c, state, outdoor_temp_c)
+    most = model.power_to_reach_one(comfort.upper_c, state, outdoor_temp_c)
+    lo = min(max(need, 0.0), model.max_power_kw)
+    hi = min(max(most, 0.0), model.max_power_kw)
+    return min(max(power_kw, lo), max(lo, hi))
+
+
+def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
+    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]."""
+    model = params.model
+    heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
+    ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
+    return min(max(ideal * model.efficiency / heat_per_kw, 0.0), pmax)
+
+
+@dataclass(frozen=True, slots=True)
+class OutOfRange:
+    """An input outside the range the network was trained on."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+
+    def describe(self) -> str:
+        return f"{self.name}={self.value:g} outside the trained range [{self.low:g}, {self.high:g}]"
+
+
+@dataclass(frozen=True, slots=True)
+class RuntimeDecision:
+    """One decision of :meth:`Runtime.decide`.
+
+    Attributes
+    ----------
+    power_kw : float
+        Electric power to run during the step [kW].
+    network_power_kw : float
+        The network's own output, unclipped [kW].
+    setpoint_c : float
+        The indoor temperature the zone model expects at the end of the step with
+        ``power_kw``: the setpoint to give a thermostat that follows the decision [°C].
+    max_power_kw : float
+        Pmax at this outdoor temperature [kW].
+    safety_acted : bool
+        The comfort rule moved the power by more than ``ACT_TOLERANCE_KW``.
+    ood_fallback : bool
+        An input was outside the trained range and the fallback rule decided.
+    out_of_range : tuple of OutOfRange
+        The inputs outside the trained range (empty when all are inside or the policy
+        records no ranges).
+    """
+
+    power_kw: float
+    network_power_kw: float
+    setpoint_c: float
+    max_power_kw: float
+    safety_acted: bool
+    ood_fallback: bool
+    out_of_range: tuple[OutOfRange, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"power_kw": self.power_kw, "network_power_kw": self.network_power_kw, "setpoint_c": self.setpoint_c,
+                "max_power_kw": self.max_power_kw, "safety_acted": self.safety_acted,
+                "ood_fallback": self.ood_fallback, "out_of_range": [r.describe() for r in self.out_of_range]}
+
+
+class Runtime:
+    """A trained policy ready to decide, with numpy only.
+
+    Parameters
+    ----------
+    file : PolicyFile
+    params : Parameters, optional
+        The building it controls; by default the parameters stored with the policy.
+    safety : bool
+        Apply the comfort rule (ideal heater only; ignored for heat pumps, whose power
+        is held within the unit's limits).
+    fallback : {"greedy", "none"}
+        What decides when an input is outside the trained range: the one-step greedy
+        rule, or the network anyway ("none"; still reported).
+    """
+
+    def __init__(self, file: PolicyFile, params: Parameters | None = None, *, safety: bool = True,
+                 fallback: str = "greedy", allow_mismatch: bool = False) -> None:
+        if fallback not in FALLBACKS:
+            raise DataError(f"fallback={fallback!r} is not allowed; allowed: {', '.join(FALLBACKS)}")
+        params = check_parameters(file, params, allow_mismatch)
+        if params is None:
+            raise ModelMismatchError(f"{file.path}: the policy records no parameters; give the building's "
+                                     "parameters to run it")
+        self.file = file
+        self.params = params
+        self.feature_names: tuple[str, ...] = tuple(file.metadata["feature_names"])
+        self.feature_set = feature_set_of(self.feature_names)
+        self.safety = bool(safety) and isinstance(params.equipment, IdealHeater)
+        self.fallback = fallback
+        self._weights, self._biases = fold_scaling(file)
+        ranges = file.metadata.get("input_range")
+        if ranges:
+            #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
+            self.trained_low = np.asarray(ranges["min"], dtype=float)
+            self.trained_high = np.asarray(ranges["max"], dtype=float)
+            pad = OOD_MARGIN * (self.trained_high - self.trained_low)
+            self.input_low, self.input_high = self.trained_low - pad, self.trained_high + pad
+        else:
+            self.trained_low = self.trained_high = self.input_low = self.input_high = None
+
+    @classmethod
+    def load(cls, path: str | Path, params: Parameters | None = None, **options: Any) -> "Runtime":
+        """Read ``path`` (a policy ``.npz``) and make it ready to decide."""
+        return cls(read_policy_file(path), params, **options)
+
+    @property
+    def version(self) -> str:
+        """The model version a building system logs: hvacil version + first 12 hex digits of the file sha256."""
+        return f"{self.file.metadata.get('hvacil_version', '?')}+{self.file.sha256[:12]}"
+
+    @property
+    def steps_per_day(self) -> int:
+        return self.params.horizon.steps
+
+    def predict(self, inputs: np.ndarray) -> np.ndarray:
+        """The network's power for each row of ``inputs`` (rows x features) [kW], unclipped."""
+        h = np.asarray(inputs, dtype=np.float64)
+        if h.ndim != 2 or h.shape[1] != len(self.feature_names):
+            raise DataError(f"inputs must have shape (rows, {len(self.feature_names)})")
+        for w, b in zip(self._weights[:-1], self._biases[:-1]):
+            h = np.maximum(h @ w + b, 0.0)
+        return (h @ self._weights[-1] + self._biases[-1])[:, 0]
+
+    def inputs(self, *, step: int, outdoor_temp_c: float, indoor_temp_c: float,
+               prices_cents_per_kwh: Sequence[float], outdoor_forecast_c: Sequence[float] | None = None,
+               state: Sequence[float] | None = None, on: bool | None = None,
+               steps_in_state: int | None = None) -> np.ndarray:
+        """The network's input vector for one step (the same as the closed loop builds)."""
+        params, step_h = self.params, self.params.horizon.step_h
+        steps = self.steps_per_day
+        prices = _day_series("prices_cents_per_kwh", prices_cents_per_kwh, steps)
+        if not (isinstance(step, (int, np.integer)) and 0 <= step < steps):
+            raise DataError(f"step={step!r}; allowed: an integer 0..{steps - 1}")
+        per_hour = int(round(1.0 / step_h))
+        row = [float(outdoor_temp_c), float(indoor_temp_c), float(prices[step]), step * step_h]
+        if self.feature_set != "paper":
+            ahead = np.minimum(step + per_hour * np.arange(1, AHEAD_HOURS + 1), steps - 1)
+            row.extend(prices[ahead].tolist())
+            if needs_forecast(self.feature_set):
+                if outdoor_forecast_c is None:
+                    raise DataError("this policy uses the day's outdoor forecast: give outdoor_forecast_c")
+                forecast = _day_series("outdoor_forecast_c", outdoor_forecast_c, steps)
+                row.extend(forecast[ahead].tolist())
+            if self.feature_set == "on-off":
+                if on is None or steps_in_state is None:
+                    raise DataError("this policy drives an on/off unit: give on and steps_in_state")
+                x = self._state(state, indoor_temp_c)
+                row.extend([float(x[-1]), float(bool(on)), float(hours_in_state(steps_in_state, step_h)),
+                            greedy_power(params, x, float(outdoor_temp_c)),
+                            params.equipment.limits_one(params.model, float(outdoor_temp_c))[2]])
+        return np.array(row)
+
+    def out_of_range(self, row: np.ndarray) -> tuple[OutOfRange, ...]:
+        """The inputs of ``row`` outside the trained range (widened by ``OOD_MARGIN`` of its width)."""
+        if self.input_low is None:
+            return ()
+        bad = np.flatnonzero((row < self.input_low) | (row > self.input_high))
+        return tuple(OutOfRange(self.feature_names[i], float(row[i]), float(self.trained_low[i]),
+                                float(self.trained_high[i])) for i in bad)
+
+    def decide(self, *, step: int, outdoor_temp_c: float, indoor_temp_c: float,
+               prices_cents_per_kwh: Sequence[float], outdoor_forecast_c: Sequence[float] | None = None,
+               state: Sequence[float] | None = None, on: bool | None = None,
+               steps_in_state: int | None = None) -> RuntimeDecision:
+        """Decide one step from the measurements and the day's prices (and forecast).
+
+        ``step`` is the step of the day (the hour with hourly steps); ``state`` the
+        zone's full state where it has more than one node (by default every node at
+        the indoor temperature).
+        """
+        for name, value in (("outdoor_temp_c", outdoor_temp_c), ("indoor_temp_c", indoor_temp_c)):
+            if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
+                raise DataError(f"{name}={value!r}; allowed: a finite number [°C]")
+        row = self.inputs(step=step, outdoor_temp_c=outdoor_temp_c, indoor_temp_c=indoor_temp_c,
+                          prices_cents_per_kwh=prices_cents_per_kwh, outdoor_forecast_c=outdoor_forecast_c,
+                          state=state, on=on, steps_in_state=steps_in_state)
+        params, model = self.params, self.params.model
+        x = self._state(state, indoor_temp_c)
+        outdoor = float(outdoor_temp_c)
+        heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor)
+        network = float(self.predict(row[None, :])[0])
+        far = self.out_of_range(row)
+        fallback = bool(far) and self.fallback == "greedy"
+        power = greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)
+        acted = False
+        counted = params.horizon.penalises_terminal or step != self.steps_per_day - 1
+        if self.safety and counted:
+            safe = comfort_projection(params, x, outdoor, power)
+            acted = abs(safe - power) > ACT_TOLERANCE_KW
+            power = safe
+        ideal_power = power * heat_per_kw / model.efficiency  # the zone model's input: heat / efficiency
+        setpoint = model.indoor_one(model.step_one(x, outdoor, ideal_power))
+        return RuntimeDecision(power_kw=float(power), network_power_kw=network, setpoint_c=float(setpoint),
+                               max_power_kw=float(pmax), safety_acted=acted, ood_fallback=fallback,
+                               out_of_range=far)
+
+    def _state(self, state, indoor_temp_c) -> np.ndarray:
+        model = self.params.model
+        if state is None:
+            return model.uniform_state(float(indoor_temp_c))
+        x = np.asarray(state, dtype=float)
+        if x.shape != (model.n_states,) or not np.isfinite(x).all():
+            raise DataError(f"state must be {model.n_states} finite temperatures ({', '.join(model.state_names)})")
+        return x
+
+    def describe(self) -> dict[str, Any]:
+        """What a building system shows about the model: version, inputs, building, training."""
+        meta = self.file.metadata
+        return {"version": self.version, "hvacil_version": meta.get("hvacil_version"), "sha256": self.file.sha256,
+                "feature_set": self.feature_set, "feature_names": list(self.feature_names),
+                "params": self.params.to_dict(), "trained_ranges": meta.get("input_range"),
+                "runtime_hvacil_version": __version__}
+
+
+def _day_series(name: str, values: Sequence[float], steps: int) -> np.ndarray:
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise DataError(f"{name} must be {steps} numbers") from None
+    if array.shape != (steps,):
+        raise DataError(f"{name} must hold the day's {steps} values (one per step), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise DataError(f"{name} holds NaN or infinite values")
+    return array

@@ -1,0 +1,194 @@
+"""The numpy-only runtime: same decisions as the closed loop, OOD fallback reported, bad files refused."""
+
+import json
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import hvacil
+from hvacil.control.imitation import ImitationController
+from hvacil.control.safety import SafetyLayer
+from hvacil.errors import DataError, ModelMismatchError
+from hvacil.evaluation.simulation import simulate_controller
+from hvacil.learning.network import load_policy
+from hvacil.params import PAPER
+from hvacil.runtime import Runtime, greedy_power, read_policy_file
+
+
+def test_runtime_decides_as_the_closed_loop(paper_policy, paper_policy_file, test_days):
+    """Every step of ten real test days: the runtime's power is imitation + safety's in the simulator."""
+    runtime = Runtime.load(paper_policy_file, fallback="none")
+    days = list(test_days)[:10]
+    result = simulate_controller(SafetyLayer(ImitationController(paper_policy), PAPER), days, PAPER)
+    for d, day in enumerate(days):
+        for k in range(24):
+            decision = runtime.decide(step=k, outdoor_temp_c=float(day.outdoor_temp_c[k]),
+                                      indoor_temp_c=float(result.indoor_temp_c[d, k]),
+                                      prices_cents_per_kwh=day.price_cents_per_kwh)
+            assert decision.power_kw == pytest.approx(result.power_kw[d, k], abs=1e-9)
+            assert decision.setpoint_c == pytest.approx(result.indoor_temp_c[d, k + 1], abs=1e-9)
+            assert decision.safety_acted == bool(result.info["safety_acted"][d, k])
+    row = np.array([[-3.0, 19.5, 2.2, 7.0]])
+    np.testing.assert_allclose(runtime.predict(row), paper_policy.predict(row), rtol=0, atol=1e-12)
+    assert runtime.version == f"{hvacil.__version__}+{read_policy_file(paper_policy_file).sha256[:12]}"
+
+
+def test_out_of_range_inputs_fall_back_to_greedy_and_say_so(paper_policy_file, test_days):
+    runtime = Runtime.load(paper_policy_file)
+    prices = list(test_days)[0].price_cents_per_kwh
+    inside = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert not inside.ood_fallback and inside.out_of_range == ()
+    cold = runtime.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert cold.ood_fallback and [r.name for r in cold.out_of_range] == ["outdoor_temp_c"]
+    assert "outdoor_temp_c=-45 outside the trained range [" in cold.out_of_range[0].describe()
+    state = PAPER.model.uniform_state(19.5)
+    assert cold.power_kw == pytest.approx(greedy_power(PAPER, state, -45.0))
+    kept = Runtime.load(paper_policy_file, fallback="none").decide(
+        step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert not kept.ood_fallback and kept.out_of_range  # still reported
+
+
+def test_decision_inputs_are_checked(paper_policy_file, test_days):
+    runtime = Runtime.load(paper_policy_file)
+    prices = list(test_days)[0].price_cents_per_kwh
+    with pytest.raises(DataError, match=r"prices_cents_per_kwh must hold the day's 24 values"):
+        runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=prices[:23])
+    with pytest.raises(DataError, match=r"indoor_temp_c=nan; allowed: a finite number"):
+        runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c=float("nan"), prices_cents_per_kwh=prices)
+    with pytest.raises(DataError, match=r"step=24; allowed: an integer 0..23"):
+        runtime.decide(step=24, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=prices)
+    with pytest.raises(DataError, match=r"prices_cents_per_kwh must be 24 numbers"):
+        runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=["x"] * 24)
+
+
+def test_a_policy_without_parameters_is_not_run_with_others(paper_policy, tmp_path):
+    bare = paper_policy.__class__(settings=paper_policy.settings, weights_=paper_policy.weights_,
+                                  biases_=paper_policy.biases_, input_mean_=paper_policy.input_mean_,
+                                  input_scale_=paper_policy.input_scale_, output_mean_=paper_policy.output_mean_,
+                                  output_scale_=paper_policy.output_scale_)
+    path = bare.save(tmp_path / "bare.npz")
+    with pytest.raises(ModelMismatchError, match=r"does not record the parameters it imitates"):
+        load_policy(path, PAPER)
+    assert load_policy(path, PAPER, allow_mismatch=True).params == PAPER
+    with pytest.raises(ModelMismatchError, match=r"records no parameters; give the building's parameters"):
+        Runtime.load(path)
+
+
+def _rewrite(src: Path, dst: Path, change) -> Path:
+    with np.load(src) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    change(arrays)
+    with open(dst, "wb") as handle:
+        np.savez(handle, **arrays)
+    return dst
+
+
+def _meta(key, value):
+    def change(arrays):
+        meta = json.loads(str(arrays["metadata"]))
+        meta[key] = value
+        arrays["metadata"] = np.array(json.dumps(meta))
+    return change
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda a: a.pop("weight_1"), r"weight_0..weight_\d and bias_0.. arrays are incomplete"),
+    (lambda a: a.__setitem__("weight_1", a["weight_1"][:50]), r"layer 1 has weights \(50, 100\)"),
+    (lambda a: a["weight_2"].__setitem__((0, 0), np.nan), r"layer 2 holds NaN or infinite weights"),
+    (lambda a: a.__setitem__("metadata", np.array("{not json")), r"metadata is not valid JSON"),
+    (lambda a: a.pop("metadata"), r"no metadata"),
+    (_meta("input_scale", [1.0, 0.0, 1.0, 1.0]), r"input_scale must be > 0"),
+    (_meta("output_scale", 0), r"output_scale=0; allowed: a number > 0"),
+    (_meta("feature_names", ["a", "b"]), r"feature_names \['a', 'b'\] are not one of the feature sets"),
+    (_meta("input_range", {"min": [0]}), r"input_range must hold 'min' and 'max'"),
+    (_meta("settings", {"hidden_sizes": [7, 7]}), r"training settings|hidden_sizes"),
+])
+def test_damaged_policy_files_are_refused_by_name(paper_policy_file, tmp_path, change, message):
+    bad = _rewrite(paper_policy_file, tmp_path / "bad.npz", change)
+    with pytest.raises(DataError, match=r"bad.npz: .*" + message):
+        load_policy(bad)
+
+
+def test_truncated_random_and_pickled_files_are_refused(paper_policy_file, tmp_path):
+    raw = paper_policy_file.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(raw[: len(raw) // 2])
+    (tmp_path / "random.npz").write_bytes(np.random.default_rng(0).bytes(4000))
+    (tmp_path / "empty.npz").write_bytes(b"")
+    for name in ("cut.npz", "random.npz", "empty.npz"):
+        with pytest.raises(DataError, match=name + r": not an hvacil policy file \(not a readable .npz archive"):
+            Runtime.load(tmp_path / name)
+    with zipfile.ZipFile(tmp_path / "pickle.npz", "w") as archive:
+        import io
+        buffer = io.BytesIO()
+        np.save(buffer, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+        archive.writestr("metadata.npy", buffer.getvalue())
+    with pytest.raises(DataError, match=r"pickle.npz: not an hvacil policy file \(it holds pickled objects"):
+        Runtime.load(tmp_path / "pickle.npz")
+    with pytest.raises(DataError, match=r"is a folder, not a policy file"):
+        Runtime.load(tmp_path)
+
+
+def test_the_runtime_needs_numpy_only(paper_policy_file, tmp_path):
+    """Import and decide in an interpreter whose only third-party package is numpy (nothing else on its path)."""
+    import numpy
+
+    root = tmp_path / "site"
+    root.mkdir()
+    numpy_dir = Path(numpy.__file__).parent
+    (root / "numpy").symlink_to(numpy_dir)
+    libs = numpy_dir.parent / "numpy.libs"  # the wheel's bundled BLAS, where it has one
+    if libs.exists():
+        (root / "numpy.libs").symlink_to(libs)
+    (root / "hvacil").symlink_to(Path(hvacil.__file__).parent)
+    script = f"""
+import sys
+sys.path[:0] = [{str(root)!r}]
+for name in ("pandas", "scipy", "highspy", "torch", "tqdm", "matplotlib", "pyarrow"):
+    try:
+        __import__(name)
+    except ImportError:
+        pass
+    else:
+        raise SystemExit(name + " is importable: the test interpreter is not numpy-only")
+from hvacil.runtime import Runtime
+runtime = Runtime.load({str(paper_policy_file)!r})
+decision = runtime.decide(step=7, outdoor_temp_c=-4.0, indoor_temp_c=19.4, prices_cents_per_kwh=[2.5] * 24)
+heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("pandas", "scipy", "highspy", "torch", "tqdm"))
+print(decision.power_kw, heavy)
+"""
+    out = subprocess.run([sys.executable, "-S", "-E", "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    power, heavy = out.stdout.split(" ", 1)
+    assert heavy.strip() == "[]"
+    expected = Runtime.load(paper_policy_file).decide(step=7, outdoor_temp_c=-4.0, indoor_temp_c=19.4,
+                                                      prices_cents_per_kwh=[2.5] * 24).power_kw
+    assert float(power) == pytest.approx(expected, abs=1e-12)
+
+
+@pytest.mark.parametrize("command, extra", [
+    (["train", "--data", "x.parquet", "--out", "p.npz"], "train"),
+    (["reproduce", "--out", "o"], "train"),
+    (["label", "--out", "x.parquet"], "parquet"),
+])
+def test_commands_without_their_extra_say_which_to_install(command, extra, tmp_path):
+    blocked = {"train": "torch", "parquet": "pyarrow"}[extra]
+    script = (f"import sys; sys.modules[{blocked!r}] = None\n"
+              f"from hvacil.cli import main; sys.exit(main({command!r}))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip() == (f"hvacil: error: hvacil {command[0]} needs {blocked}, which is not installed: "
+                                  f"pip install 'hvacil[{extra}]'")
+    assert not list(tmp_path.iterdir())
+
+
+def test_solving_needs_none_of_the_extras(tmp_path):
+    script = ("import sys\nfor m in ('torch', 'matplotlib', 'pyarrow', 'onnx', 'gymnasium', 'fastapi'):\n"
+              "    sys.modules[m] = None\n"
+              "from hvacil.cli import main; sys.exit(main(['solve', '--date', '2017-01-15', '--format', 'json']))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["objective_cents"] > 0
