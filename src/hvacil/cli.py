@@ -23,6 +23,7 @@ from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format
                                   write_compare)
 from .experiments.reproduce import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
 from .experiments.scenario import packaged_scenarios, read_scenario
+from .export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS, check_onnx_export, export_policy
 from .files import write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
 from .learning.features import FEATURE_SETS
@@ -278,6 +279,18 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    out = args.out or args.model.with_suffix(".onnx")
+    if out.resolve() == args.model.resolve():
+        raise ConfigError(f"--out {out} is the model itself; give another file")
+    path = export_policy(args.model, out, fmt=args.format, dtype=args.dtype)
+    check = check_onnx_export(args.model, path)
+    note = ("onnxruntime not installed: not checked" if check is None
+            else f"checked with onnxruntime: max |difference| {check:.1e} kW on 2,000 inputs")
+    print(f"exported {args.model} -> {path} ({args.format}, {args.dtype}; {note})")
+    return 0
+
+
 def _cmd_fit_zone(args: argparse.Namespace) -> int:
     base = _params(args)
     log = read_zone_log(args.log, efficiency=args.efficiency)
@@ -457,6 +470,18 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--out", required=True, type=Path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
     fit.set_defaults(func=_cmd_fit_zone, needs=("matplotlib",))
+
+    export = sub.add_parser(
+        "export", help="export a trained policy for another runtime (ONNX)",
+        description="Write a policy as an ONNX model: raw inputs -> power [kW], unclipped, the input and output "
+                    "scaling folded in, the policy's metadata in metadata_props. With onnxruntime installed the "
+                    "export is checked against numpy on 2,000 inputs drawn in the trained range.")
+    export.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
+    export.add_argument("--format", choices=EXPORT_FORMATS, default="onnx", help="(default %(default)s)")
+    export.add_argument("--dtype", choices=EXPORT_DTYPES, default="float64",
+                        help="number type of the graph (default %(default)s; float32 differs by ~1e-6 kW)")
+    export.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: the model's name, .onnx)")
+    export.set_defaults(func=_cmd_export, needs=("onnx",))
 
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",

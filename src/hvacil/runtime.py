@@ -186,6 +186,14 @@ def fold_scaling(file: PolicyFile) -> tuple[list[np.ndarray], list[np.ndarray]]:
     return w, b
 
 
+def forward_folded(weights: Sequence[np.ndarray], biases: Sequence[np.ndarray], inputs: np.ndarray) -> np.ndarray:
+    """The network on rows of raw inputs with folded weights (:func:`fold_scaling`): power per row [kW]."""
+    h = inputs
+    for w, b in zip(weights[:-1], biases[:-1]):
+        h = np.maximum(h @ w + b, 0.0)
+    return (h @ weights[-1] + biases[-1])[:, 0]
+
+
 def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> float:
     """The ideal heater's power moved so that next step's model temperature stays in the comfort band.
 
@@ -320,9 +328,7 @@ class Runtime:
         h = np.asarray(inputs, dtype=np.float64)
         if h.ndim != 2 or h.shape[1] != len(self.feature_names):
             raise DataError(f"inputs must have shape (rows, {len(self.feature_names)})")
-        for w, b in zip(self._weights[:-1], self._biases[:-1]):
-            h = np.maximum(h @ w + b, 0.0)
-        return (h @ self._weights[-1] + self._biases[-1])[:, 0]
+        return forward_folded(self._weights, self._biases, h)
 
     def inputs(self, *, step: int, outdoor_temp_c: float, indoor_temp_c: float,
                prices_cents_per_kwh: Sequence[float], outdoor_forecast_c: Sequence[float] | None = None,
