@@ -43,3 +43,11 @@ def test_zone_log_example_is_fitted_as_the_readme_says(tmp_path, monkeypatch, ca
              "air_outdoor_resistance_k_per_kw": 4.0}
     for name, value in truth.items():
         assert fitted[name] == pytest.approx(value, rel=0.05), name
+
+
+def test_gym_example_runs(capsys):
+    pytest.importorskip("gymnasium")
+    runpy.run_path(str(EXAMPLES / "gym_agents.py"), run_name="__main__")
+    lines = {line.split("|")[1].strip(): float(line.split("|")[2]) for line in capsys.readouterr().out.splitlines()
+             if line.startswith("| random") or line.startswith("| greedy")}
+    assert lines["greedy one-step (hvacil)"] > lines["random"]  # the rule beats random power on real days

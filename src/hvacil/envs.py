@@ -1,0 +1,276 @@
+"""gymnasium environments: hvacil's closed loop as a reinforcement-learning benchmark.
+
+One environment per packaged scenario, registered on import as
+``hvacil/<scenario>-v0`` (``hvacil/paper-v0``, ``hvacil/heat-pump-on-off-v0``, ...;
+:data:`ENV_IDS` lists them)::
+
+    import gymnasium as gym
+    import hvacil.envs  # registers the environments
+
+    env = gym.make("hvacil/paper-v0")
+    observation, info = env.reset(seed=0)
+
+An episode is ``episode_days`` consecutive real days (one by default), drawn with
+gymnasium's seeded generator from the packaged test days (Jan-Mar 2017 Detroit
+temperatures, 2020 Michigan prices) or the days you give. The zone starts each
+episode at the first day's outdoor temperature at 00:00, as in the paper; in a
+continuous-operation scenario the state carries over from day to day inside the
+episode.
+
+Observation: the inputs of one of hvacil's feature sets (default ``paper`` for a
+modulating unit, ``on-off`` for an on/off unit; ``prices`` and
+``prices+forecast`` see the day's later prices and an outdoor forecast drawn with
+the environment's generator), in the units of
+:data:`hvacil.learning.features.FEATURE_UNITS`. Action: the electric power to run
+for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what the
+equipment can do at this outdoor temperature (and an on/off unit's minimum run and
+rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
+
+Reward of a step: minus its energy cost [cents], minus alpha times the discomfort of
+the temperature it leads to if the objective counts that temperature [cents], minus
+the start-up penalty of an on/off unit's start. So an episode's return is minus the
+objective hvacil optimises and reports (to round-off).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+from ._lazy import require
+from .data import DaySet, episode_inputs, load_default_test_days
+from .equipment import IdealHeater, OnOffStatus, advance_on_off, enforce_on_off
+from .errors import ConfigError
+from .experiments.scenario import Scenario, packaged_scenarios
+from .forecasts import ForecastModel, forecast_model
+from .learning.features import FEATURE_SETS, build_features, feature_names, needs_forecast
+from .objective import compute_discomfort_k
+from .params import Parameters
+
+gym = require("gymnasium", "hvacil.envs")
+spaces = gym.spaces
+
+
+def env_id(scenario_name: str) -> str:
+    """The gymnasium id of a scenario: ``hvacil/<name, spaces and '+' as dashes>-v0``."""
+    slug = re.sub(r"[^\w.]+", "-", scenario_name.strip()).strip("-").lower()
+    return f"hvacil/{slug}-v0"
+
+
+class HvacilEnv(gym.Env):
+    """One zone, its equipment and real days, as a gymnasium environment (see the module docstring).
+
+    Parameters
+    ----------
+    scenario : str or Scenario or Parameters
+        A packaged scenario's name, a :class:`Scenario`, or bare parameters (real prices).
+    days : DaySet, optional
+        The days episodes are drawn from (default: the packaged test days, with the
+        scenario's prices).
+    features : str, optional
+        Observation feature set (default ``on-off`` for an on/off unit, else ``paper``).
+    forecast : str or ForecastModel, optional
+        The outdoor forecast of ``prices+forecast`` observations (default ``gaussian``,
+        the paper's error).
+    episode_days : int
+        Consecutive days per episode.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, scenario: str | Scenario | Parameters = "paper", days: DaySet | None = None,
+                 features: str | None = None, forecast: str | ForecastModel | None = None,
+                 episode_days: int = 1) -> None:
+        if isinstance(scenario, str):
+            available = packaged_scenarios()
+            if scenario not in available:
+                raise ConfigError(f"unknown scenario {scenario!r}; allowed: {', '.join(available)}")
+            scenario = available[scenario]
+        if isinstance(scenario, Scenario):
+            params = scenario.params
+            days = scenario.apply(load_default_test_days() if days is None else days)
+        else:
+            params = scenario
+            days = load_default_test_days() if days is None else days
+        if isinstance(episode_days, bool) or not isinstance(episode_days, int) or episode_days < 1:
+            raise ConfigError(f"episode_days={episode_days!r}; allowed: an integer >= 1")
+        self.days = list(days)
+        if len(self.days) < episode_days:
+            raise ConfigError(f"{len(self.days)} days given; an episode needs {episode_days} consecutive days")
+        self.params = params
+        self.episode_days = episode_days
+        self._on_off = bool(params.equipment.on_off)
+        self.features = features or ("on-off" if self._on_off else "paper")
+        if self.features not in FEATURE_SETS:
+            raise ConfigError(f"features={self.features!r}; allowed: {', '.join(FEATURE_SETS)}")
+        if self.features == "on-off" and isinstance(params.equipment, IdealHeater):
+            raise ConfigError("features='on-off' needs a heat pump in the parameters")
+        if isinstance(forecast, str) or forecast is None:
+            forecast = forecast_model(forecast or "gaussian")
+        self.forecast = forecast if needs_forecast(self.features) else None
+        self.feature_names = feature_names(self.features)
+        model = params.model
+        self._steps, self._dt = params.horizon.steps, params.horizon.step_h
+        grid = np.linspace(-40.0, 40.0, 161)
+        top = float(np.max(params.equipment.limits(model, grid).max_power_kw))
+        self.max_power_kw = top
+        self.action_space = spaces.Box(0.0, top, shape=(1,), dtype=np.float64)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(self.feature_names),), dtype=np.float64)
+        self._day_index = 0
+        self._state = None
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        """Start an episode; ``options`` may fix ``"day"`` (index of the first day) and ``"initial_temp_c"``."""
+        super().reset(seed=seed)
+        options = options or {}
+        last = len(self.days) - self.episode_days
+        first = options.get("day")
+        if first is None:
+            first = int(self.np_random.integers(0, last + 1))
+        elif isinstance(first, bool) or not isinstance(first, (int, np.integer)) or not 0 <= first <= last:
+            raise ConfigError(f"options['day']={first!r}; allowed: an integer 0..{last}")
+        self._first = int(first)
+        self._d = 0
+        start = options.get("initial_temp_c")
+        start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
+        self._state = self.params.model.uniform_state(start)
+        self._status = OnOffStatus()
+        self._begin_day(reset_state=False)
+        return self._observation(), self._info(clipped=False, power=0.0)
+
+    def step(self, action):
+        if self._state is None:
+            raise ConfigError("call reset() before step()")
+        requested = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
+        if not np.isfinite(requested):
+            raise ConfigError(f"action {action!r} is not a finite power")
+        params, model, k = self.params, self.params.model, self._k
+        outdoor, price = float(self._outdoor[k]), float(self._price[k])
+        start = 0.0
+        if isinstance(params.equipment, IdealHeater):
+            power = min(max(requested, 0.0), model.max_power_kw)
+            clipped = power != requested
+            self._state = model.step_one(self._state, outdoor, power)
+        else:
+            if self._on_off:
+                power, clipped = enforce_on_off(requested, self._status, self._pmin[k], self._pmax[k],
+                                                *self._min_steps)
+                start = float(advance_on_off(self._status, power > 0.0))
+            else:
+                power = min(max(requested, 0.0), self._pmax[k])
+                clipped = power != requested
+            self._state = model.step_one(self._state, outdoor, power * self._scale[k])
+        indoor = model.indoor_one(self._state)
+        counted = params.horizon.penalises_terminal or k < self._steps - 1
+        cost = power * price * self._dt
+        discomfort = float(compute_discomfort_k(indoor, params.comfort)) * self._dt if counted else 0.0
+        reward = -(cost + params.alpha_cents_per_kh * discomfort + params.equipment.start_cost_cents * start)
+        self._k += 1
+        terminated = False
+        if self._k == self._steps:
+            self._d += 1
+            if self._d == self.episode_days:
+                terminated = True
+                self._k = self._steps - 1  # the observation after the end repeats the last step's inputs
+            else:
+                self._begin_day(reset_state=not params.horizon.mode == "continuous")
+        info = self._info(clipped=bool(clipped), power=power)
+        info.update(cost_cents=cost, discomfort_kh=discomfort, starts=start)
+        return self._observation(indoor), float(reward), terminated, False, info
+
+    # ------------------------------------------------------------------ hvacil controllers in the loop
+    def run_controller(self, controller, *, seed: int | None = None, options: dict[str, Any] | None = None
+                       ) -> tuple[float, list[float]]:
+        """One episode driven by an hvacil :class:`~hvacil.control.base.Controller`; its return and rewards.
+
+        The controller gets what it gets in hvacil's simulator: each day's context
+        (prices, the measured start, its forecast drawn with this environment's
+        generator) and each step's observation with the full state.
+        """
+        from .control.base import Observation, day_context, split_decision
+
+        self.reset(seed=seed, options=options)
+        rewards: list[float] = []
+        hourly = self._dt == 1.0
+        while True:
+            if self._k == 0:
+                day = self.days[self._first + self._d]
+                status = OnOffStatus(self._status.on, self._status.steps_in_state) if self._on_off else None
+                controller.reset(day_context(day, self._state, controller.forecast, self.np_random, self.params,
+                                             status))
+            k, model = self._k, self.params.model
+            observation = Observation(hour=k if hourly else k * self._dt, step=k,
+                                      indoor_temp_c=model.indoor_one(self._state),
+                                      outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
+                                      state=self._state, on=self._status.on if self._on_off else None,
+                                      steps_in_state=self._status.steps_in_state if self._on_off else 0)
+            power, _ = split_decision(controller.decide(observation))
+            _, reward, terminated, _, _ = self.step([power])
+            rewards.append(reward)
+            if terminated:
+                return float(sum(rewards)), rewards
+
+    # ------------------------------------------------------------------ inside
+    def _begin_day(self, reset_state: bool) -> None:
+        params, model = self.params, self.params.model
+        day = self.days[self._first + self._d]
+        if reset_state:
+            self._state = model.uniform_state(float(day.outdoor_temp_c[0]))
+            self._status = OnOffStatus()
+        self._outdoor, self._price = episode_inputs(day, params.horizon.hours, self._dt)
+        self._forecast = None
+        if self.forecast is not None:
+            from .data import hold_hourly
+
+            made = self.forecast.make(day.outdoor_temp_c, self.np_random)[:params.horizon.hours]
+            self._forecast = hold_hourly(made, self._dt)
+        if not isinstance(params.equipment, IdealHeater):
+            limits = params.equipment.limits(model, self._outdoor)
+            self._scale = (limits.heat_per_kw / model.efficiency).tolist()
+            self._pmax, self._pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
+            self._min_steps = params.equipment.min_steps(self._dt) if self._on_off else (0, 0)
+        self._k = 0
+        self._date = day.date
+
+    def _observation(self, indoor: float | None = None) -> np.ndarray:
+        params, model, k = self.params, self.params.model, self._k
+        indoor = model.indoor_one(self._state) if indoor is None else indoor
+        extra = {}
+        if self.features == "on-off":
+            from .runtime import greedy_power
+
+            outdoor = float(self._outdoor[k])
+            extra = dict(mass_temp_c=[float(self._state[-1])], on=[float(self._status.on)],
+                         steps_in_state=[self._status.steps_in_state],
+                         greedy_power_kw=[greedy_power(params, self._state, outdoor)], max_power_kw=[self._pmax[k]])
+        row = build_features(self.features, [k], [float(self._outdoor[k])], [indoor], self._price[None, :],
+                             None if self._forecast is None else self._forecast[None, :], step_h=self._dt, **extra)
+        return row[0]
+
+    def _info(self, clipped: bool, power: float) -> dict[str, Any]:
+        return {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,
+                "clipped": clipped}
+
+
+def _make_registrations() -> dict[str, str]:
+    ids = {}
+    for name in packaged_scenarios():
+        ids[env_id(name)] = name
+    return ids
+
+
+#: The registered environment ids and the scenario each one runs.
+ENV_IDS: dict[str, str] = _make_registrations()
+
+
+def register_envs() -> None:
+    """Register every packaged scenario with gymnasium (done on import; safe to call again)."""
+    for eid, name in ENV_IDS.items():
+        if eid not in gym.registry:
+            gym.register(id=eid, entry_point="hvacil.envs:HvacilEnv", kwargs={"scenario": name})
+
+
+register_envs()

@@ -1,0 +1,119 @@
+"""gymnasium environments: the checker passes, returns are minus hvacil's objective, seeding is gymnasium's."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from hvacil.control.rules import GreedyController, HysteresisThermostat  # noqa: E402
+from hvacil.envs import ENV_IDS, HvacilEnv, env_id  # noqa: E402
+from hvacil.errors import ConfigError  # noqa: E402
+from hvacil.evaluation.simulation import simulate_controller  # noqa: E402
+from hvacil.experiments.scenario import packaged_scenarios  # noqa: E402
+from hvacil.objective import compute_objective  # noqa: E402
+
+
+def test_every_packaged_scenario_is_registered():
+    assert set(ENV_IDS.values()) == set(packaged_scenarios())
+    assert env_id("heavy-0.95 + time-of-use") == "hvacil/heavy-0.95-time-of-use-v0"
+    env = gym.make("hvacil/paper-v0")
+    assert env.unwrapped.params == packaged_scenarios()["paper"].params
+    env.close()
+
+
+@pytest.mark.parametrize("scenario, kwargs", [
+    ("paper", {}), ("heat-pump-on-off", {}), ("two-node", {"features": "prices"}),
+    ("continuous", {"episode_days": 2}), ("paper", {"features": "prices+forecast"}),
+])
+def test_gymnasiums_checker_passes(scenario, kwargs):
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized Box action space.*")
+        warnings.filterwarnings("ignore", message=".*Box observation space m.*infinity.*")
+        check_env(HvacilEnv(scenario, **kwargs), skip_render_check=True)
+
+
+class RandomPower:
+    """Powers from -2 kW to Pmax + 3 kW: discomfort both ways, clipping, on/off switching."""
+
+    forecast = None
+    name = "random"
+
+    def __init__(self, top):
+        self.rng, self.top = np.random.default_rng(3), top
+
+    def reset(self, context):
+        pass
+
+    def decide(self, observation):
+        return float(self.rng.uniform(-2.0, self.top + 3.0))
+
+
+@pytest.mark.parametrize("scenario", ["paper", "continuous", "heat-pump", "heat-pump-on-off", "two-node"])
+@pytest.mark.parametrize("rule", ["random", "thermostat"])
+def test_an_episodes_return_is_minus_the_objective(scenario, rule, test_days):
+    """The simulator's requested powers replayed through the environment: return = -objective to 1e-6."""
+    params = packaged_scenarios()[scenario].params
+    env = HvacilEnv(scenario, episode_days=3)
+    days = list(env.days)[10:13]
+    controller = RandomPower(env.max_power_kw) if rule == "random" else HysteresisThermostat(params)
+    result = simulate_controller(controller, days, params)
+    if rule == "random":
+        assert result.clipped_steps > 0
+    objective = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
+                                  starts=0.0 if result.starts is None else result.starts).objective_cents
+    env.reset(seed=1, options={"day": 10})
+    total, steps = 0.0, 0
+    for d in range(3):
+        for k in range(params.horizon.steps):
+            _, reward, terminated, truncated, info = env.step([result.requested_power_kw[d, k]])
+            assert info["power_kw"] == pytest.approx(result.power_kw[d, k], abs=1e-12)
+            total += reward
+            steps += 1
+    assert terminated and not truncated and steps == 3 * params.horizon.steps
+    assert total == pytest.approx(-objective.sum(), abs=1e-6)
+
+
+def test_an_hvacil_controller_runs_in_the_environment(test_days, params):
+    env = HvacilEnv("paper")
+    total, rewards = env.run_controller(GreedyController(params), options={"day": 4})
+    result = simulate_controller(GreedyController(params), [env.days[4]], params)
+    objective = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params)
+    assert len(rewards) == 24 and total == pytest.approx(-objective.objective_cents[0], abs=1e-6)
+
+
+def test_seeding_is_gymnasiums():
+    a, b = HvacilEnv("paper", features="prices+forecast"), HvacilEnv("paper", features="prices+forecast")
+    obs_a, info_a = a.reset(seed=7)
+    obs_b, info_b = b.reset(seed=7)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    assert info_a["date"] == info_b["date"]
+    dates = {a.reset(seed=s)[1]["date"] for s in range(20)}
+    assert len(dates) > 5  # seeds pick different days
+
+
+def test_vector_environment():
+    envs = gym.vector.SyncVectorEnv([lambda: HvacilEnv("paper") for _ in range(3)])
+    obs, _ = envs.reset(seed=[0, 1, 2])
+    assert obs.shape == (3, 4)
+    returns = np.zeros(3)
+    for _ in range(24):
+        obs, reward, terminated, truncated, _ = envs.step(np.full((3, 1), 5.0))
+        returns += reward
+    assert terminated.all() and (returns < 0).all()
+    envs.close()
+
+
+def test_bad_options_are_refused():
+    with pytest.raises(ConfigError, match=r"unknown scenario 'nope'; allowed: paper"):
+        HvacilEnv("nope")
+    env = HvacilEnv("paper")
+    with pytest.raises(ConfigError, match=r"options\['day'\]=999; allowed: an integer 0..89"):
+        env.reset(options={"day": 999})
+    with pytest.raises(ConfigError, match=r"features='on-off' needs a heat pump"):
+        HvacilEnv("paper", features="on-off")
+    with pytest.raises(ConfigError, match=r"episode_days=0; allowed: an integer >= 1"):
+        HvacilEnv("paper", episode_days=0)
