@@ -19,7 +19,8 @@ import sys
 import time
 from pathlib import Path
 
-MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet", "bench_equipment", "bench_labelling")
+MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet", "bench_equipment", "bench_labelling",
+           "bench_serve")
 
 
 def machine() -> dict:

@@ -16,7 +16,7 @@ def test_benchmark_runner_smoke(tmp_path):
     results = json.loads(out.read_text())
     assert results["smoke"] is True and results["machine"]["versions"]["numpy"]
     assert set(results["benchmarks"]) == {"bench_optimize", "bench_model", "bench_pipeline", "bench_fleet",
-                                          "bench_equipment", "bench_labelling"}
+                                          "bench_equipment", "bench_labelling", "bench_serve"}
     for name, result in results["benchmarks"].items():
         assert result["rows"], name
         assert "baseline" in result, name

@@ -34,6 +34,7 @@ from .fitting import FIT_MODELS, fit_zone
 from .params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
+TOKEN_ENV = "HVACIL_TOKEN"
 #: Days of 2017 the default experiment does not use (June-August left out): DAgger's validation days.
 VALIDATION_START, VALIDATION_END = dt.date(2017, 4, 1), dt.date(2017, 11, 30)
 
@@ -291,6 +292,17 @@ def _cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    from .serve import serve
+
+    if not 0 < args.port < 65536:
+        raise ConfigError(f"--port {args.port}; allowed: 1..65535")
+    serve(args.model, params=read_parameters(args.params) if args.params else None, host=args.host, port=args.port,
+          state_dir=args.state_dir, token_file=args.token_file, log_level=args.log_level,
+          allow_mismatch=args.allow_mismatch)
+    return 0
+
+
 def _cmd_fit_zone(args: argparse.Namespace) -> int:
     base = _params(args)
     log = read_zone_log(args.log, efficiency=args.efficiency)
@@ -482,6 +494,26 @@ def build_parser() -> argparse.ArgumentParser:
                         help="number type of the graph (default %(default)s; float32 differs by ~1e-6 kW)")
     export.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: the model's name, .onnx)")
     export.set_defaults(func=_cmd_export, needs=("onnx",))
+
+    serve = sub.add_parser(
+        "serve", help="run a trained policy as an HTTP JSON controller service",
+        description="Serve decisions over HTTP (FastAPI on uvicorn): PUT /prices/DATE with the day's day-ahead "
+                    "prices, POST /decision with the measured temperatures; GET /healthz, /model, "
+                    "/decision/last. Every request but /healthz needs 'Authorization: Bearer TOKEN', the token "
+                    f"from --token-file or ${TOKEN_ENV}. State (prices, last decision) is kept in --state-dir, "
+                    "written atomically. Logs are JSON lines on standard error.")
+    serve.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
+    serve.add_argument("--params", metavar="TOML", type=Path,
+                       help="the building's parameters (default: those stored with the model)")
+    serve.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
+    serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default %(default)s)")
+    serve.add_argument("--port", type=int, default=8000, help="port (default %(default)s)")
+    serve.add_argument("--state-dir", type=Path, default=Path("hvacil-serve-state"), metavar="DIR",
+                       help="folder of the service's state (default %(default)s)")
+    serve.add_argument("--token-file", type=Path, metavar="FILE", help=f"file holding the bearer token "
+                       f"(default: ${TOKEN_ENV})")
+    serve.add_argument("--log-level", choices=("debug", "info", "warning", "error"), default="info")
+    serve.set_defaults(func=_cmd_serve, needs=("fastapi", "uvicorn"))
 
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",

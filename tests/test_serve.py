@@ -1,0 +1,173 @@
+"""`hvacil serve`: a real uvicorn server on 127.0.0.1, a real HTTP client, bad requests, a restart."""
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import pytest
+
+httpx = pytest.importorskip("httpx")
+pytest.importorskip("fastapi")
+pytest.importorskip("uvicorn")
+
+from hvacil.runtime import Runtime  # noqa: E402
+
+TOKEN = "test-token-0123456789abcdef"
+DAY = "2017-01-15"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Server:
+    def __init__(self, model, state_dir, log_path, env_token=TOKEN):
+        self.port = _free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        self.log_path = log_path
+        env = {**os.environ, "HVACIL_TOKEN": env_token}
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "hvacil", "serve", "--model", str(model), "--state-dir", str(state_dir),
+             "--port", str(self.port)], env=env, stdout=subprocess.DEVNULL, stderr=open(log_path, "ab"))
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            try:
+                if httpx.get(self.url + "/healthz", timeout=1).status_code == 200:
+                    return
+            except httpx.TransportError:
+                if self.process.poll() is not None:
+                    raise AssertionError(f"server exited: {log_path.read_text()}") from None
+                time.sleep(0.1)
+        raise AssertionError("server did not start")
+
+    def client(self, token=TOKEN):
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
+        return httpx.Client(base_url=self.url, headers=headers, timeout=10)
+
+    def stop(self) -> int:
+        self.process.send_signal(signal.SIGTERM)
+        return self.process.wait(timeout=30)
+
+
+@pytest.fixture()
+def server(paper_policy_file, tmp_path):
+    srv = Server(paper_policy_file, tmp_path / "state", tmp_path / "log.jsonl")
+    yield srv
+    if srv.process.poll() is None:
+        srv.stop()
+
+
+def _prices(test_days):
+    return [float(v) for v in list(test_days)[14].price_cents_per_kwh]
+
+
+def test_decisions_over_http_are_the_runtimes(server, paper_policy_file, test_days):
+    prices = _prices(test_days)
+    with server.client() as client:
+        assert client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": prices}).json()["stored"] is True
+        answer = client.post("/decision", json={"time": "2017-01-15T12:00:00Z", "indoor_temp_c": 19.3,
+                                                "outdoor_temp_c": -6.5})
+        assert answer.status_code == 200, answer.text
+        body = answer.json()
+        expected = Runtime.load(paper_policy_file).decide(step=7, outdoor_temp_c=-6.5, indoor_temp_c=19.3,
+                                                          prices_cents_per_kwh=prices)
+        assert body["step"] == 7 and body["date"] == DAY  # 12:00 UTC is 07:00 EST
+        assert body["power_kw"] == pytest.approx(expected.power_kw, abs=1e-12)
+        assert body["setpoint_c"] == pytest.approx(expected.setpoint_c, abs=1e-12)
+        assert body["model_version"] == Runtime.load(paper_policy_file).version
+        assert {"safety_acted", "ood_fallback", "out_of_range", "network_power_kw"} <= set(body)
+        assert client.get("/decision/last").json() == body
+        assert client.get("/model").json()["feature_set"] == "paper"
+        cold = client.post("/decision", json={"time": "2017-01-15T07:30:00-05:00", "indoor_temp_c": 19.3,
+                                              "outdoor_temp_c": -50.0}).json()
+        assert cold["ood_fallback"] is True and cold["out_of_range"][0].startswith("outdoor_temp_c=-50")
+    assert httpx.get(server.url + "/healthz").json()["status"] == "ok"
+
+
+def test_bad_requests_get_the_right_status_and_change_nothing(server, test_days, tmp_path):
+    prices = _prices(test_days)
+    good = {"time": "2017-01-15T07:00:00-05:00", "indoor_temp_c": 19.0, "outdoor_temp_c": -3.0}
+    with server.client() as client:
+        client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": prices})
+        client.post("/decision", json=good)
+        state = (tmp_path / "state" / "state.json").read_bytes()
+        cases = [
+            (client.post("/decision", json={"time": good["time"], "indoor_temp_c": 19.0}), 422,
+             "outdoor_temp_c: Field required"),
+            (client.post("/decision", content=b'{"time": "2017-01-15T07:00:00-05:00", "indoor_temp_c": NaN, '
+                         b'"outdoor_temp_c": 1}', headers={"content-type": "application/json"}), 422,
+             "indoor_temp_c: Input should be a finite number"),
+            (client.post("/decision", json={**good, "indoor_temp_c": 1e300}), 422, "indoor_temp_c: Input should be "
+             "less than or equal to 80"),
+            (client.post("/decision", json={**good, "time": "2017-01-16T07:00:00-05:00"}), 409,
+             "no prices pushed for 2017-01-16 (EST): PUT /prices/2017-01-16 first"),
+            (client.post("/decision", json={**good, "time": "2017-01-15T07:00:00"}), 422, "has no UTC offset"),
+            (client.post("/decision", json={**good, "time": "yesterday"}), 422, "time: Input should be a valid "
+             "datetime"),
+            (client.post("/decision", json={**good, "colour": "red"}), 422, "colour: Extra inputs are not permitted"),
+            (client.post("/decision", content=b"{not json", headers={"content-type": "application/json"}), 422,
+             "JSON decode error"),
+            (client.put("/prices/2017-13-01", json={"prices_cents_per_kwh": prices}), 422,
+             "date '2017-13-01' is not a date; allowed: YYYY-MM-DD"),
+            (client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": prices[:23]}), 422,
+             "prices_cents_per_kwh: 23 values; allowed: 24 (hourly) or 24 (one per step)"),
+            (client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": ["cheap"] * 24}), 422,
+             "prices_cents_per_kwh.0: Input should be a valid number"),
+            (client.get("/prices/2017-02-01"), 404, "no prices pushed for 2017-02-01"),
+        ]
+        with server.client(token=None) as anonymous:
+            cases.append((anonymous.post("/decision", json=good), 401, "missing bearer token"))
+            cases.append((anonymous.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": [0] * 24}), 401,
+                          "missing bearer token"))
+        with server.client(token="not-the-token-at-all") as wrong:
+            cases.append((wrong.get("/model"), 401, "wrong token"))
+            cases.append((wrong.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": [0] * 24}), 401, "wrong token"))
+        for response, status, message in cases:
+            assert response.status_code == status, (response.request.url, response.text)
+            assert message in response.json()["error"], response.text
+        assert (tmp_path / "state" / "state.json").read_bytes() == state
+        assert client.get(f"/prices/{DAY}").json()["prices_cents_per_kwh"] == prices
+    assert TOKEN not in server.log_path.read_text()
+    for line in server.log_path.read_text().splitlines():
+        json.loads(line)  # structured: every log line is a JSON object
+
+
+def test_a_restart_loses_nothing(paper_policy_file, test_days, tmp_path):
+    prices = _prices(test_days)
+    first = Server(paper_policy_file, tmp_path / "state", tmp_path / "log.jsonl")
+    with first.client() as client:
+        client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": prices, "outdoor_forecast_c": [0.0] * 24})
+        last = client.post("/decision", json={"time": "2017-01-15T09:00:00-05:00", "indoor_temp_c": 20.0,
+                                              "outdoor_temp_c": -1.0}).json()
+    assert first.stop() == 0
+    assert "Traceback" not in (tmp_path / "log.jsonl").read_text()
+    second = Server(paper_policy_file, tmp_path / "state", tmp_path / "log.jsonl")
+    try:
+        with second.client() as client:
+            assert client.get(f"/prices/{DAY}").json()["prices_cents_per_kwh"] == prices
+            assert client.get("/decision/last").json() == last
+    finally:
+        second.stop()
+
+
+def test_the_service_refuses_to_start_without_a_token_or_with_a_broken_state(paper_policy_file, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "HVACIL_TOKEN"}
+    base = [sys.executable, "-m", "hvacil", "serve", "--model", str(paper_policy_file), "--state-dir",
+            str(tmp_path / "state"), "--port", str(_free_port())]
+    out = subprocess.run(base, env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stderr.strip().startswith("hvacil: error: no token: give --token-file")
+    (tmp_path / "short").write_text("abc\n")
+    out = subprocess.run(base + ["--token-file", str(tmp_path / "short")], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 2 and "the token must be at least 16 characters" in out.stderr
+    (tmp_path / "state").mkdir()
+    (tmp_path / "state" / "state.json").write_text("{half")
+    out = subprocess.run(base, env={**env, "HVACIL_TOKEN": TOKEN}, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and "state.json: the service state cannot be read" in out.stderr
+    assert len(out.stderr.strip().splitlines()) == 1
