@@ -129,7 +129,7 @@ def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
     results = json.loads((out / "results.json").read_text())
     methods = results["scenarios"]["paper"]["methods"]
     assert {"imitation (paper inputs)", "imitation (+prices, DAgger)", "imitation (+prices, DAgger) + safety",
-            "MPC (ar1-high)", "thermostat (hysteresis)", "greedy one-step", "optimum",
+            "MPC (ar1-daily-high)", "MPC (boptest-high)", "thermostat (hysteresis)", "greedy one-step", "optimum",
             "setpoint 19.5 °C (example)"} <= set(methods)
     assert all(m["objective_regret_pct"] >= -1e-9 for m in methods.values())
     assert (out / "figures" / "regret.png").exists()
@@ -147,12 +147,19 @@ def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
 def test_richer_inputs_through_the_cli(tmp_path, capsys):
     data, model = tmp_path / "data.parquet", tmp_path / "model.npz"
     assert main(["label", "--start", "2010-01-02", "--end", "2010-01-10", "--features", "prices+forecast",
-                 "--forecast", "ar1-high", "--out", str(data), "--quiet"]) == 0
+                 "--forecast", "ar1-daily-high", "--out", str(data), "--quiet"]) == 0
     assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
     out = tmp_path / "eval"
-    assert main(["evaluate", "--model", str(model), "--forecast", "ar1-high", "--start", "2017-01-01",
-                 "--end", "2017-01-03", "--out", str(out), "--quiet"]) == 0
-    assert json.loads((out / "results.json").read_text())["methods"]["imitation learning"]["n_days"] == 3
+    assert main(["evaluate", "--model", str(model), "--forecast", "boptest-high", "--start", "2017-01-01",
+                 "--end", "2017-01-03", "--out", str(out), "--quiet", "--floor-area-m2", "120"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["methods"]["imitation learning"]["n_days"] == 3
+    for name, kpis in results["kpis_boptest"].items():
+        method = results["methods"][name]
+        assert kpis["cost_tot"] == pytest.approx(method["cost_cents"] / 100 / 120)
+        assert kpis["ener_tot"] == pytest.approx(method["energy_kwh"] / 120)
+        assert kpis["tdis_tot"] == method["discomfort_kh"] and kpis["time_rat"] > 0
+    assert set(results["kpi_definitions"]) == {"tdis_tot", "ener_tot", "cost_tot", "pele_tot", "time_rat"}
     capsys.readouterr()
     assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
                  "--out", str(out), "--quiet"]) == 2
@@ -324,8 +331,8 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     tiny = results["scenarios"]["tiny on-off"]
     assert tiny["run"]["test_days"] == 7 and tiny["params"]["equipment"]["kind"] == "on-off-heat-pump"
     methods = tiny["methods"]
-    assert {"imitation (+prices, on/off state) + feasibility", "MILP-MPC (ar1-medium)",
-            "LP-relaxation MPC + repair (ar1-medium)", "greedy one-step", "optimum"} == set(methods) - {
+    assert {"imitation (+prices, on/off state) + feasibility", "MILP-MPC (ar1-daily-medium)",
+            "LP-relaxation MPC + repair (ar1-daily-medium)", "greedy one-step", "optimum"} == set(methods) - {
         "thermostat (hysteresis)"}
     # Every controller acted through the feasibility layer: the plant never had to change a command.
     assert all(m["clipped_steps"] == 0 for m in methods.values())

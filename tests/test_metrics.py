@@ -49,3 +49,27 @@ def test_metrics_refuse_different_days():
     two_days = _result("b", [[1.0], [1.0]], [[0, 19], [0, 19]], [[1.0], [1.0]])
     with pytest.raises(ValueError, match="different days"):
         compute_metrics(one_day, two_days, PAPER)
+
+
+def test_peak_power_is_the_largest_quarter_hour_average():
+    from hvacil.evaluation.metrics import compute_peak_power_kw
+
+    hourly = np.array([[1.0, 4.0, 2.0], [3.0, 0.0, 0.5]])
+    assert compute_peak_power_kw(hourly, 1.0) == 4.0
+    five_min = np.zeros((1, 12))
+    five_min[0, 1] = 9.0  # one 5-min step at 9 kW: its quarter hour averages 3 kW
+    five_min[0, 6:9] = 2.5  # a whole quarter hour at 2.5 kW
+    assert compute_peak_power_kw(five_min, 1 / 12) == pytest.approx(3.0)
+
+
+def test_boptest_kpis_under_their_names_and_units():
+    from hvacil.evaluation.metrics import Metrics, boptest_kpis
+
+    fields = dict.fromkeys(Metrics.__dataclass_fields__, 0.0)
+    fields.update(discomfort_kh=12.5, energy_kwh=900.0, cost_cents=4500.0, peak_power_kw=15.0, time_ratio=2e-9)
+    metrics = Metrics(**fields)
+    assert boptest_kpis(metrics, 150.0) == {"tdis_tot": 12.5, "ener_tot": 6.0, "cost_tot": 0.3, "pele_tot": 0.1,
+                                            "time_rat": 2e-9, "floor_area_m2": 150.0}
+    bare = boptest_kpis(metrics)
+    assert bare["ener_tot"] is None and bare["cost_tot"] is None and bare["pele_tot"] is None
+    assert bare["tdis_tot"] == 12.5

@@ -76,5 +76,10 @@ def test_compare_tables_are_unchanged(tmp_path):
     for name in scenarios:
         argv += ["--scenario", name]
     assert main(argv) == 0
-    rows = [line for line in (tmp_path / "tables.md").read_text().splitlines() if line.startswith("|")]
-    assert rows == [line for line in before_text.splitlines() if line.startswith("|")]
+    # hvacil 0.3 renamed 4b724d5's "ar1-*" forecasts "ar1-daily-*" (the same draws) and added rows (BOPTEST's own
+    # convention, heat pumps): the rows 4b724d5 wrote must come out the same, in the same order.
+    before = [line.replace("(ar1-", "(ar1-daily-") for line in before_text.splitlines() if line.startswith("|")]
+    names = {line.split("|")[1] for line in before}
+    rows = [line for line in (tmp_path / "tables.md").read_text().splitlines()
+            if line.startswith("|") and line.split("|")[1] in names]
+    assert rows == before

@@ -60,6 +60,22 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
                         help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
 
 
+def _floor_area(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: a floor area > 0 [m²]")
+    return value
+
+
+def _add_floor_area_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--floor-area-m2", type=_floor_area, metavar="M2",
+                        help="the building's floor area: results.json then gives BOPTEST's per-area KPIs "
+                             "(ener_tot, cost_tot, pele_tot); without it they are null")
+
+
 def _params(args: argparse.Namespace) -> Parameters:
     return read_parameters(args.params) if args.params else PAPER
 
@@ -192,7 +208,7 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     evaluation = result.evaluation
     evaluation.phase_times_s["total"] = time.perf_counter() - start
     written = write_report(out, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
-                           policy=result.policy)
+                           policy=result.policy, floor_area_m2=args.floor_area_m2)
     print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days, params))
     _print_evaluation(evaluation, out, [out / "policy.npz", out / "dataset.parquet", *written])
     return 0
@@ -239,7 +255,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
                                       progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
     out = Path(args.out)
-    written = write_report(out, evaluation, test=days, policy=policy)
+    written = write_report(out, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2)
     _print_evaluation(evaluation, out, written)
     return 0
 
@@ -271,7 +287,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
                          cache_dir=args.cache_dir)
-    written = write_compare(Path(args.out), result)
+    written = write_compare(Path(args.out), result, floor_area_m2=args.floor_area_m2)
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
     print("\n" + format_compare_table(result))
@@ -413,6 +429,7 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--params", metavar="TOML", type=Path, help="parameter file; default: the paper's values")
     reproduce.add_argument("--quiet", **quiet)
     _add_training_options(reproduce)
+    _add_floor_area_option(reproduce)
     reproduce.set_defaults(func=_cmd_reproduce, needs=("torch", "pyarrow", "matplotlib"))
 
     label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
@@ -461,6 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--quiet", **quiet)
     _add_period_options(evaluate)
     _add_data_options(evaluate)
+    _add_floor_area_option(evaluate)
     evaluate.set_defaults(func=_cmd_evaluate, needs=("pyarrow", "matplotlib"))
 
     fit = sub.add_parser(
@@ -545,6 +563,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
     compare.add_argument("--quiet", **quiet)
     _add_training_options(compare, COMPARE_SETTINGS)
+    _add_floor_area_option(compare)
     compare.set_defaults(func=_cmd_compare, needs=("torch", "matplotlib"))
     return parser
 

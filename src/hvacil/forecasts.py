@@ -1,4 +1,4 @@
-"""Outdoor temperature forecasts for controllers that plan: perfect, the paper's Gaussian error, BOPTEST-style AR(1)."""
+"""Outdoor temperature forecasts for controllers that plan: perfect, the paper's Gaussian error, AR(1) errors."""
 
 from __future__ import annotations
 
@@ -47,11 +47,14 @@ class GaussianForecastError:
 
 @dataclass(frozen=True, slots=True)
 class AR1ForecastError:
-    """Persistent forecast error of BOPTEST's forecast-uncertainty emulator, as an AR(1) process.
+    """A persistent AR(1) forecast error with BOPTEST's parameters, in hvacil's own daily convention.
 
     ``e[0] ~ N(F0, K0)``, ``e[h+1] ~ N(F*e[h] + mu, K)`` (means and standard
-    deviations in K); the forecast is ``real + e``. The error grows with lead time
-    towards the stationary spread ``K / sqrt(1 - F**2)`` around ``mu / (1 - F)``.
+    deviations in K) over the hours from 00:00; the forecast is ``real + e``, drawn
+    once per day. The error grows with lead time towards the stationary spread
+    ``K / sqrt(1 - F**2)`` around ``mu / (1 - F)``. BOPTEST's own convention (the
+    opposite sign, issued anew every hour) is :class:`BoptestForecastError`; this one
+    was hvacil's "ar1" forecast before 0.3 and keeps its draws (names ``ar1-daily-*``).
     """
 
     f0: float
@@ -87,15 +90,78 @@ class AR1ForecastError:
         return mean, np.sqrt(var)
 
 
-#: BOPTEST's three levels of outdoor temperature forecast uncertainty (F0, K0, F, K, mu).
-AR1_LEVELS = {
-    "low": AR1ForecastError(f0=0.0, k0=0.6, f=0.92, k=0.4, mu=0.0, name="ar1-low"),
-    "medium": AR1ForecastError(f0=0.15, k0=1.2, f=0.93, k=0.6, mu=0.0, name="ar1-medium"),
-    "high": AR1ForecastError(f0=-0.58, k0=1.5, f=0.95, k=0.7, mu=-0.015, name="ar1-high"),
-}
+@dataclass(frozen=True, slots=True)
+class BoptestForecastError:
+    """BOPTEST's outdoor temperature forecast uncertainty, in BOPTEST's convention.
+
+    As BOPTEST's forecaster does (``forecast/forecaster.py`` and
+    ``forecast/error_emulator.py`` of ibpsa/project1-boptest): the error over the
+    hourly leads from the current hour is ``e[0] ~ N(F0, K0)``,
+    ``e[h+1] ~ N(F*e[h] + mu, K)``, the forecast is ``real - e``, and the error is
+    drawn anew whenever the hour changes. :meth:`issue` gives every hour's forecast of
+    a day at once (each hour's draw independent of the others, as BOPTEST's re-draw
+    makes them); :meth:`make` is the one issued at 00:00. Parameters from BOPTEST's
+    ``forecast/forecast_uncertainty_params.json``.
+    """
+
+    f0: float
+    k0: float
+    f: float
+    k: float
+    mu: float = 0.0
+    name: str = "boptest"
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.f < 1.0:
+            raise ConfigError(f"BOPTEST forecast error f={self.f!r} is out of range; allowed: 0 <= f < 1")
+        if self.k0 < 0 or self.k < 0:
+            raise ConfigError(f"BOPTEST forecast error spreads k0={self.k0!r}, k={self.k!r} must be >= 0")
+
+    def _error(self, noise: np.ndarray) -> np.ndarray:
+        error = np.empty(noise.shape)
+        error[..., 0] = self.f0 + self.k0 * noise[..., 0]
+        for h in range(1, noise.shape[-1]):
+            error[..., h] = self.f * error[..., h - 1] + self.mu + self.k * noise[..., h]
+        return error
+
+    def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        outdoor = np.asarray(outdoor_temp_c, dtype=float)
+        return outdoor - self._error(rng.standard_normal(outdoor.shape))
+
+    def issue(self, outdoor_temp_c: np.ndarray, hours: int, rng: np.random.Generator) -> np.ndarray:
+        """The forecasts issued at hours ``0..hours-1``: shape (hours, len(outdoor)) [°C].
+
+        Row ``h`` is the forecast made at hour ``h`` of the hours ``h..`` of
+        ``outdoor_temp_c`` (hourly values from 00:00, possibly running into the next
+        day); entries before ``h`` are NaN.
+        """
+        outdoor = np.asarray(outdoor_temp_c, dtype=float)
+        n = outdoor.size
+        noise = rng.standard_normal((hours, n))
+        out = np.full((hours, n), np.nan)
+        for h in range(min(hours, n)):
+            out[h, h:] = outdoor[h:] - self._error(noise[h, :n - h])
+        return out
+
+    def lead_time_moments(self, hours: int) -> tuple[np.ndarray, np.ndarray]:
+        """Analytic mean and standard deviation of the forecast minus the real value at leads 0..hours-1 [K]."""
+        mean, sd = AR1ForecastError(self.f0, self.k0, self.f, self.k, self.mu).lead_time_moments(hours)
+        return -mean, sd
 
 
-FORECAST_NAMES = ("perfect", "gaussian", "ar1-low", "ar1-medium", "ar1-high")
+#: BOPTEST's three levels of outdoor temperature forecast uncertainty (F0, K0, F, K, mu), from its
+#: forecast/forecast_uncertainty_params.json.
+BOPTEST_LEVELS_PARAMS = {"low": (0.0, 0.6, 0.92, 0.4, 0.0), "medium": (0.15, 1.2, 0.93, 0.6, 0.0),
+                         "high": (-0.58, 1.5, 0.95, 0.7, -0.015)}
+#: Those levels in hvacil's daily convention (real + e, drawn once a day): hvacil's "ar1" before 0.3.
+AR1_LEVELS = {level: AR1ForecastError(*p, name=f"ar1-daily-{level}") for level, p in BOPTEST_LEVELS_PARAMS.items()}
+#: The same levels in BOPTEST's own convention (real - e, issued anew every hour).
+BOPTEST_LEVELS = {level: BoptestForecastError(*p, name=f"boptest-{level}")
+                  for level, p in BOPTEST_LEVELS_PARAMS.items()}
+
+
+FORECAST_NAMES = ("perfect", "gaussian", *(m.name for m in AR1_LEVELS.values()),
+                  *(m.name for m in BOPTEST_LEVELS.values()))
 
 
 def day_rng(seed: int, day_index: int) -> np.random.Generator:
@@ -109,9 +175,13 @@ def make_forecasts(model: ForecastModel, outdoor_temp_c: np.ndarray, seed: int) 
 
 
 def forecast_model(name: str) -> ForecastModel:
-    """A forecast model by name: ``perfect``, ``gaussian``, ``ar1-low``, ``ar1-medium``, ``ar1-high``."""
+    """A forecast model by name: ``perfect``, ``gaussian``, ``ar1-daily-{low,medium,high}``, ``boptest-{...}``."""
     models = {"perfect": PerfectForecast(), "gaussian": GaussianForecastError(),
-              **{m.name: m for m in AR1_LEVELS.values()}}
+              **{m.name: m for m in AR1_LEVELS.values()}, **{m.name: m for m in BOPTEST_LEVELS.values()}}
     if name not in models:
-        raise ConfigError(f"unknown forecast model {name!r}; allowed: {', '.join(models)}")
+        hint = ""
+        if name in ("ar1-low", "ar1-medium", "ar1-high"):
+            hint = (f" ('{name}' was renamed in hvacil 0.3: '{name.replace('ar1-', 'ar1-daily-')}' is the same "
+                    f"forecast, '{name.replace('ar1-', 'boptest-')}' is BOPTEST's own convention)")
+        raise ConfigError(f"unknown forecast model {name!r}; allowed: {', '.join(models)}{hint}")
     return models[name]

@@ -54,6 +54,11 @@ class DayContext:
         next calendar day is not among the simulated days.
     next_outdoor_forecast_c : numpy.ndarray or None, shape (steps,)
         The forecast for the next day, if a forecast was asked for and the next day is known [°C].
+    outdoor_forecast_issued_c : numpy.ndarray or None, shape (hours, hours or 2 x hours)
+        For a forecast issued anew every hour (BOPTEST's convention): row ``h`` is the
+        forecast made at hour ``h`` of the hours from 00:00 (today's, then the next
+        day's where it is known), hourly values, NaN before ``h``. Row 0 is
+        ``outdoor_forecast_c`` (and ``next_outdoor_forecast_c``). None otherwise.
     """
 
     date: object
@@ -66,6 +71,7 @@ class DayContext:
     initial_steps_in_state: int = 0
     next_price_cents_per_kwh: np.ndarray | None = field(default=None, repr=False)
     next_outdoor_forecast_c: np.ndarray | None = field(default=None, repr=False)
+    outdoor_forecast_issued_c: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,13 +175,21 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     model = params.model
     hours, step_h = params.horizon.hours, params.horizon.step_h
     _, price = episode_inputs(day, hours, step_h)
-    made = None
-    if forecast is not None:
-        made = hold_hourly(forecast.make(day.outdoor_temp_c, rng)[:hours], step_h)
+    made = issued = None
     next_price = next_forecast = None
     if next_day is not None:
         _, next_price = episode_inputs(next_day, hours, step_h)
-        if forecast is not None and next_rng is not None:
+    if forecast is not None and hasattr(forecast, "issue"):  # issued anew every hour, into the next day if known
+        real = day.outdoor_temp_c[:hours]
+        if next_day is not None:
+            real = np.concatenate([real, next_day.outdoor_temp_c[:hours]])
+        issued = forecast.issue(real, hours, rng)
+        made = hold_hourly(issued[0, :hours], step_h)
+        if real.size > hours:
+            next_forecast = hold_hourly(issued[0, hours:], step_h)
+    elif forecast is not None:
+        made = hold_hourly(forecast.make(day.outdoor_temp_c, rng)[:hours], step_h)
+        if next_day is not None and next_rng is not None:
             next_forecast = hold_hourly(forecast.make(next_day.outdoor_temp_c, next_rng)[:hours], step_h)
     state = np.asarray(initial_state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
@@ -183,7 +197,8 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
                       initial_indoor_temp_c=float(model.indoor_temp_c(state)), outdoor_forecast_c=made,
                       initial_state=state, step_h=step_h, initial_on=None if status is None else bool(status.on),
                       initial_steps_in_state=0 if status is None else int(status.steps_in_state),
-                      next_price_cents_per_kwh=next_price, next_outdoor_forecast_c=next_forecast)
+                      next_price_cents_per_kwh=next_price, next_outdoor_forecast_c=next_forecast,
+                      outdoor_forecast_issued_c=issued)
 
 
 def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:

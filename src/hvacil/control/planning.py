@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import episode_inputs
+from ..data import episode_inputs, hold_hourly
 from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
@@ -21,6 +21,25 @@ def initial_status(context: DayContext) -> OnOffStatus | None:
     if context.initial_on is None:
         return None
     return OnOffStatus(bool(context.initial_on), int(context.initial_steps_in_state))
+
+
+def forecast_at_step(context: DayContext, step: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """The outdoor forecast a controller has at ``step``: for today's steps ``step..`` and the next day's [°C].
+
+    A forecast issued anew every hour (BOPTEST's convention) is the one issued at
+    the start of the step's hour; any other is the day's forecast made at 00:00.
+    The next day's part is None where the next day is unknown.
+    """
+    issued = context.outdoor_forecast_issued_c
+    if issued is None:
+        return np.asarray(context.outdoor_forecast_c[step:], dtype=float), context.next_outdoor_forecast_c
+    per_hour = int(round(1.0 / context.step_h))
+    hours = issued.shape[0]
+    hour = min(step // per_hour, hours - 1)
+    row = issued[hour]
+    today = hold_hourly(row[hour:hours], context.step_h)[step - hour * per_hour:]
+    tomorrow = hold_hourly(row[hours:], context.step_h) if row.size > hours else None
+    return today, tomorrow
 
 
 class MPCController:
@@ -75,14 +94,15 @@ class MPCController:
     def decide(self, observation: Observation):
         k = observation.step
         context = self._context
-        outdoor = np.array(context.outdoor_forecast_c[k:], dtype=float)
+        today, tomorrow = forecast_at_step(context, k)
+        outdoor = today.copy()
         outdoor[0] = observation.outdoor_temp_c
         price = context.price_cents_per_kwh[k:]
         # Past the publication hour the next day's prices are known: plan to the end of the next day.
         ahead = (self.lookahead == "next-day" and observation.hour >= self.publication_hour
-                 and context.next_price_cents_per_kwh is not None and context.next_outdoor_forecast_c is not None)
+                 and context.next_price_cents_per_kwh is not None and tomorrow is not None)
         if ahead:
-            outdoor = np.concatenate([outdoor, context.next_outdoor_forecast_c])
+            outdoor = np.concatenate([outdoor, tomorrow])
             price = np.concatenate([price, context.next_price_cents_per_kwh])
         start = observation.indoor_temp_c if observation.state is None else observation.state
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None

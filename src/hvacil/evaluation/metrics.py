@@ -41,6 +41,8 @@ class Metrics:
     clipped_steps: int
     n_days: int
     starts: float = float("nan")
+    peak_power_kw: float = float("nan")
+    time_ratio: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -111,4 +113,47 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         clipped_steps=int(result.clipped_steps),
         n_days=len(result.dates),
         starts=float("nan") if result.starts is None else float(result.starts.sum()),
+        peak_power_kw=compute_peak_power_kw(result.power_kw, result.step_h),
+        time_ratio=float((result.decision_time_s.sum() + result.reset_time_s.sum())
+                         / (result.decision_time_s.size * result.step_h * 3600.0)),
     )
+
+
+def compute_peak_power_kw(power_kw: np.ndarray, step_h: float) -> float:
+    """Largest 15-minute average electric power [kW], as BOPTEST's ``pele_tot`` takes it (before / area).
+
+    Power is constant over each step; windows are the quarter hours from 00:00.
+    """
+    power = np.atleast_2d(np.asarray(power_kw, dtype=float))
+    per_quarter = 0.25 / step_h
+    if per_quarter <= 1.0 + 1e-9:  # steps of 15 min or longer: each quarter hour lies inside one step
+        return float(power.max())
+    k = int(round(per_quarter))
+    usable = power.shape[1] // k * k
+    return float(power[:, :usable].reshape(power.shape[0], -1, k).mean(axis=2).max())
+
+
+#: BOPTEST's core KPI names (docs/design/source/core_kpi.rst of ibpsa/project1-boptest) and hvacil's counterparts.
+BOPTEST_KPIS = {
+    "tdis_tot": "thermal discomfort [K·h/zone]: hvacil's discomfort_kh (one zone), over the slots the objective "
+                "counts",
+    "ener_tot": "HVAC energy [kWh/m²]: energy_kwh / floor area",
+    "cost_tot": "operational cost [$/m²]: cost_cents / 100 / floor area",
+    "pele_tot": "peak electric demand [kW/m²]: largest 15-minute average power / floor area",
+    "time_rat": "computational time ratio [-]: controller time (decisions and day planning) / simulated time, "
+                "averaged over the steps",
+}
+
+
+def boptest_kpis(metrics: Metrics, floor_area_m2: float | None = None) -> dict:
+    """A method's metrics under BOPTEST's KPI names and units (see :data:`BOPTEST_KPIS`).
+
+    The per-area KPIs need the building's floor area; without it they are None
+    (hvacil's zone models have no floor area; the per-building totals are in the
+    metrics themselves).
+    """
+    area = None if floor_area_m2 is None else float(floor_area_m2)
+    per_area = (lambda value: None) if area is None else (lambda value: value / area)
+    return {"tdis_tot": metrics.discomfort_kh, "ener_tot": per_area(metrics.energy_kwh),
+            "cost_tot": per_area(metrics.cost_cents / 100.0), "pele_tot": per_area(metrics.peak_power_kw),
+            "time_rat": metrics.time_ratio, "floor_area_m2": area}

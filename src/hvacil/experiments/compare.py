@@ -18,10 +18,11 @@ from ..control.rules import GreedyController, HysteresisThermostat
 from ..control.safety import SafetyLayer
 from ..data import DaySet
 from ..equipment import IdealHeater
+from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
 from ..evaluation.report import pyplot, save_figure
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
-from ..forecasts import AR1_LEVELS, GaussianForecastError, PerfectForecast
+from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS, GaussianForecastError, PerfectForecast
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
@@ -65,12 +66,15 @@ def build_baselines(params) -> dict[str, Controller]:
     """Controllers that need no training: forecast-based MILP, MPC at every forecast level, rules."""
     out: dict[str, Controller] = {
         "forecast-based MILP (gaussian)": forecast_milp_controller(params),
-        "forecast-based MILP (ar1-high)": PlanController(params, AR1_LEVELS["high"], formulation="milp",
-                                                         name="forecast-based MILP (ar1-high)"),
+        "forecast-based MILP (ar1-daily-high)": PlanController(params, AR1_LEVELS["high"], formulation="milp",
+                                                               name="forecast-based MILP (ar1-daily-high)"),
+        "forecast-based MILP (boptest-high)": PlanController(params, BOPTEST_LEVELS["high"], formulation="milp",
+                                                             name="forecast-based MILP (boptest-high)"),
         "MPC (perfect forecast)": MPCController(params, PerfectForecast()),
     }
-    for level, model in AR1_LEVELS.items():
-        out[f"MPC (ar1-{level})"] = MPCController(params, model, name=f"MPC (ar1-{level})")
+    for levels in (AR1_LEVELS, BOPTEST_LEVELS):
+        for model in levels.values():
+            out[f"MPC ({model.name})"] = MPCController(params, model, name=f"MPC ({model.name})")
     out["MPC (gaussian)"] = MPCController(params, GaussianForecastError(), name="MPC (gaussian)")
     out["thermostat (hysteresis)"] = HysteresisThermostat(params)
     out["greedy one-step"] = GreedyController(params)
@@ -238,10 +242,11 @@ def format_regret_matrix(result: CompareResult) -> str:
     return "\n".join(lines)
 
 
-def write_compare(out: Path, result: CompareResult) -> list[Path]:
-    """results.json, tables.md and figures/regret.png of a comparison."""
+def write_compare(out: Path, result: CompareResult, floor_area_m2: float | None = None) -> list[Path]:
+    """results.json (with BOPTEST-named KPIs, see :func:`~hvacil.evaluation.metrics.boptest_kpis`), tables.md and
+    figures/regret.png of a comparison."""
     out = Path(out)
-    payload = {"hvacil_version": __version__, "scenarios": {}}
+    payload = {"hvacil_version": __version__, "kpi_definitions": BOPTEST_KPIS, "scenarios": {}}
     for o in result.outcomes:
         payload["scenarios"][o.scenario.name] = {
             "description": o.scenario.description,
@@ -250,6 +255,7 @@ def write_compare(out: Path, result: CompareResult) -> list[Path]:
                        "peak_end_hour": o.scenario.prices.peak_end_hour,
                        "peak_adder_cents_per_kwh": o.scenario.prices.peak_adder_cents_per_kwh},
             "methods": {name: m.to_dict() for name, m in o.evaluation.metrics.items()},
+            "kpis_boptest": {name: boptest_kpis(m, floor_area_m2) for name, m in o.evaluation.metrics.items()},
             "dagger": {"history": o.dagger_history, "chosen_iteration": o.dagger_best_iteration},
             "safety": {"acted_hours": o.safety_acted, "hours": o.safety_steps},
             "optimum_equals_greedy_share": o.optimum_equals_greedy_share,

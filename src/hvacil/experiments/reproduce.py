@@ -19,7 +19,7 @@ from ..control.base import Controller
 from ..control.imitation import ImitationController
 from ..control.planning import forecast_milp_controller, reference_controller
 from ..data import DaySet
-from ..evaluation.metrics import Metrics, compute_metrics
+from ..evaluation.metrics import BOPTEST_KPIS, Metrics, boptest_kpis, compute_metrics
 from ..evaluation.report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes,
                                  format_paper_table,
                      plot_daily_errors, plot_forecast, plot_indoor_temperatures, plot_outdoor_temperatures,
@@ -132,8 +132,12 @@ def write_trajectories(path: Path, results: Mapping[str, ClosedLoopResult]) -> P
 
 def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = None, test: DaySet | None = None,
                  alpha_sweep: AlphaSweepResult | None = None, policy: MLPPolicy | None = None,
-                 extra: dict | None = None) -> list[Path]:
-    """Write results.json, tables.md and the figures into ``out``; returns the paths written."""
+                 extra: dict | None = None, floor_area_m2: float | None = None) -> list[Path]:
+    """Write results.json, tables.md and the figures into ``out``; returns the paths written.
+
+    results.json holds every method's metrics and, under ``kpis_boptest``, the same
+    under BOPTEST's KPI names (per m² of ``floor_area_m2`` where BOPTEST divides by area).
+    """
     out = Path(out)
     written: list[Path] = []
     methods = {name: m.to_dict() for name, m in evaluation.metrics.items()}
@@ -146,6 +150,8 @@ def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = No
                       "first": str(next(iter(evaluation.results.values())).dates[0]),
                       "last": str(next(iter(evaluation.results.values())).dates[-1])},
         "methods": methods,
+        "kpis_boptest": {name: boptest_kpis(m, floor_area_m2) for name, m in evaluation.metrics.items()},
+        "kpi_definitions": BOPTEST_KPIS,
         "paper": PAPER_RESULTS,
         "phase_wall_time_s": evaluation.phase_times_s,
     }
