@@ -357,3 +357,36 @@ def test_a_time_limited_solve_says_it_is_not_proven_optimal(tmp_path, capsys):
     else:
         assert code == 2 and "status time_limit" in captured.err and "before any feasible schedule" in captured.err
     assert main(["solve", "--date", "2017-01-05", "--params", str(path), "--time-limit", "-1"]) == 2
+
+
+def test_progress_messages_are_standard_logging(capsys):
+    import logging
+
+    from hvacil.cli import _configure_logging, build_parser
+    from hvacil.experiments.reproduce import PhaseTimer
+
+    records = []
+    handler = logging.Handler()
+    handler.emit = records.append
+    logger = logging.getLogger("hvacil.experiments.reproduce")
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        PhaseTimer().run("labelling", lambda: None)
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(logging.NOTSET)
+    assert [r.getMessage().split(" done")[0] for r in records] == ["[labelling] ...", "[labelling]"]
+    capsys.readouterr()
+    args = build_parser().parse_args(["label", "--out", "x.parquet", "--log-level", "warning"])
+    _configure_logging(args)
+    logging.getLogger("hvacil.experiments.reproduce").info("hidden")
+    logging.getLogger("hvacil.experiments.reproduce").warning("shown")
+    _configure_logging(build_parser().parse_args(["label", "--out", "x.parquet", "--quiet"]))
+    logging.getLogger("hvacil.learning").info("hidden too")
+    assert capsys.readouterr().err == "shown\n"
+    _configure_logging(build_parser().parse_args(["label", "--out", "x.parquet"]))
+    assert logging.getLogger("hvacil").level == logging.INFO
+    from hvacil.cli import _StderrHandler
+
+    assert sum(isinstance(h, _StderrHandler) for h in logging.getLogger("hvacil").handlers) == 1  # one, not three

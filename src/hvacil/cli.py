@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import logging
 import os
 import sys
 import time
@@ -174,7 +175,34 @@ def _cmd_alpha_sweep(args: argparse.Namespace) -> int:
 
 
 def _log(args: argparse.Namespace):
-    return (lambda message: None) if args.quiet else (lambda message: print(message, file=sys.stderr, flush=True))
+    """hvacil's progress messages: its loggers (``hvacil.*``) at the chosen level, on standard error."""
+    return logging.getLogger("hvacil.cli").info
+
+
+class _StderrHandler(logging.StreamHandler):
+    """A handler on whatever ``sys.stderr`` is when a message is written (a notebook or a test may swap it)."""
+
+    def __init__(self) -> None:
+        super().__init__(sys.stderr)
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
+def _configure_logging(args: argparse.Namespace) -> None:
+    level = getattr(args, "log_level", None) or ("warning" if getattr(args, "quiet", False) else "info")
+    logger = logging.getLogger("hvacil")
+    if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        logger.addHandler(handler)
+    logger.setLevel(level.upper())
+    logger.propagate = False
 
 
 def _settings(args: argparse.Namespace) -> TrainingSettings:
@@ -565,6 +593,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_training_options(compare, COMPARE_SETTINGS)
     _add_floor_area_option(compare)
     compare.set_defaults(func=_cmd_compare, needs=("torch", "matplotlib"))
+    for name, command in sub.choices.items():
+        if name != "serve":  # serve has its own, for its JSON logs
+            command.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
+                                 help="messages on standard error from this level up (default info; warning "
+                                      "with --quiet)")
     return parser
 
 
@@ -576,6 +609,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    _configure_logging(args)
     try:
         for module in getattr(args, "needs", ()):  # before any work: a missing extra is one line, not a late crash
             require(module, f"hvacil {args.command}")

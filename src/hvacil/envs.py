@@ -142,6 +142,7 @@ class HvacilEnv(gym.Env):
         return self._observation(), self._info(clipped=False, power=0.0)
 
     def step(self, action):
+        """Run the power ``action`` [kW] for one step: (observation, reward, terminated, truncated, info)."""
         if self._state is None:
             raise ConfigError("call reset() before step()")
         requested = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])

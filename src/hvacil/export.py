@@ -97,7 +97,7 @@ def sample_inputs(file: PolicyFile, rows: int, seed: int = 0) -> np.ndarray:
 
 
 def check_onnx_export(model_path: str | Path, onnx_path: str | Path, rows: int = 2000) -> float | None:
-    """Largest |ONNX - numpy| power over ``rows`` inputs [kW]; ``None`` when onnxruntime is not installed."""
+    """Largest absolute difference of ONNX and numpy power over ``rows`` inputs [kW]; None without onnxruntime."""
     try:
         import onnxruntime
     except ImportError:

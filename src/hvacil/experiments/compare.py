@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -35,6 +36,8 @@ IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 #: Training settings of the comparison: the reproduction's (one-cycle, 200 epochs, one thread).
 COMPARE_SETTINGS = TrainingSettings()
+
+_LOG = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, slots=True)
@@ -132,7 +135,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
 
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
-                progress: bool = True, log: Callable[[str], None] = print, user_controllers: Sequence[str] = (),
+                progress: bool = True, log: Callable[[str], None] | None = None, user_controllers: Sequence[str] = (),
                 workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration.
 
@@ -142,6 +145,7 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
     the same way in any process (one torch thread, its own seeds), so the tables do not
     depend on the number of workers.
     """
+    log = log or _LOG.info
     kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
                   user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs,
                   cache_dir=cache_dir)

@@ -3,27 +3,25 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import platform
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping
 
-
 import pandas as pd
 
 from .._lazy import require
 from .._version import __version__
-
 from ..control.base import Controller
 from ..control.imitation import ImitationController
 from ..control.planning import forecast_milp_controller, reference_controller
 from ..data import DaySet
 from ..evaluation.metrics import BOPTEST_KPIS, Metrics, boptest_kpis, compute_metrics
 from ..evaluation.report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes,
-                                 format_paper_table,
-                     plot_daily_errors, plot_forecast, plot_indoor_temperatures, plot_outdoor_temperatures,
-                     plot_prices)
+                                 format_paper_table, plot_daily_errors, plot_forecast, plot_indoor_temperatures,
+                                 plot_outdoor_temperatures, plot_prices)
 from ..evaluation.simulation import ClosedLoopResult, simulate_controller
 from ..files import write_atomic, write_json_atomic, write_text_atomic
 from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
@@ -32,6 +30,7 @@ from ..learning.network import MLPPolicy, TrainingSettings
 from ..params import Parameters
 from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
 
+_LOG = logging.getLogger(__name__)
 IMITATION = "imitation learning"
 FORECAST_MILP = "forecast-based MILP"
 OPTIMUM = "optimum"
@@ -56,9 +55,9 @@ class Evaluation:
 class PhaseTimer:
     """Wall time of named phases, for the report."""
 
-    def __init__(self, log: Callable[[str], None]) -> None:
+    def __init__(self, log: Callable[[str], None] | None = None) -> None:
         self.times: dict[str, float] = {}
-        self._log = log
+        self._log = log or _LOG.info
 
     def run(self, name: str, function, *args, **kwargs):
         start = time.perf_counter()
@@ -106,7 +105,7 @@ class ReproduceResult:
 
 def run_reproduce(train: DaySet, test: DaySet, params: Parameters, *, settings: TrainingSettings,
                   seed: int = 0, workers: int = 1, progress: bool = True,
-                  log: Callable[[str], None] = print, alpha_days: DaySet | None = None) -> ReproduceResult:
+                  log: Callable[[str], None] | None = None, alpha_days: DaySet | None = None) -> ReproduceResult:
     """The whole default scenario: alpha sweep, labelling, training, evaluation of every controller."""
     timer = PhaseTimer(log)
     sweep = timer.run("alpha sweep", run_alpha_sweep, alpha_days if alpha_days is not None else train.concat(test),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import dataclasses
 import time
 from dataclasses import dataclass, field
@@ -22,6 +23,8 @@ from ..progress import progress_bar
 from .features import feature_names
 from .labelling import LabelledDataset, build_day_table, label_days
 from .network import MLPPolicy, TrainingSettings
+
+_LOG = logging.getLogger(__name__)
 
 
 def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parameters, *, feature_set: str = "paper",
@@ -86,7 +89,7 @@ def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPo
 def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper", iterations: int = 2,
                settings: TrainingSettings | None = None, validation: DaySet | None = None,
                forecast: ForecastModel | None = None, seed: int = 0, progress: bool = False,
-               log: Callable[[str], None] = lambda message: None, warm_epochs: int | None = 50,
+               log: Callable[[str], None] | None = None, warm_epochs: int | None = 50,
                cache_dir=None) -> DaggerResult:
     """DAgger (Ross et al., 2011) with the optimiser as the expert.
 
@@ -104,6 +107,7 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         if ``validation`` days are given, the metrics there against the optimum.
     """
     settings = settings or TrainingSettings()
+    log = log or _LOG.info
     if params.equipment.on_off:
         raise ConfigError(f"DAgger relabels every visited step with a MILP for an on/off unit "
                           f"({params.equipment.kind!r}): not supported; train on the optimum's days")
