@@ -192,3 +192,12 @@ def test_solving_needs_none_of_the_extras(tmp_path):
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["objective_cents"] > 0
+
+
+def test_the_command_line_without_its_dependencies_says_so_in_one_line(tmp_path):
+    script = ("import sys; sys.modules['pandas'] = None\n"
+              "from hvacil._entry import main; sys.exit(main(['solve', '--date', '2017-01-15']))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip().startswith("hvacil: error: the command line needs pandas, which is not installed")
+    assert len(out.stderr.strip().splitlines()) == 1
