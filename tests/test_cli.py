@@ -61,11 +61,10 @@ def test_bad_input_exits_2_with_a_message(tmp_path, capsys):
 
 
 def test_help_explains_each_command(capsys):
-    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "compare", "fit-zone")
+    commands = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "compare", "fit-zone", "export",
+                "serve")
     for argv in (["--help"], *([c, "--help"] for c in commands)):
-        with pytest.raises(SystemExit) as exit_info:
-            main(argv)
-        assert exit_info.value.code == 0
+        assert main(argv) == 0
         assert "usage: hvacil" in capsys.readouterr().out
 
 
@@ -150,7 +149,7 @@ def test_richer_inputs_through_the_cli(tmp_path, capsys):
                  "--forecast", "ar1-daily-high", "--out", str(data), "--quiet"]) == 0
     assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
     out = tmp_path / "eval"
-    assert main(["evaluate", "--model", str(model), "--forecast", "boptest-high", "--start", "2017-01-01",
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01",  # the recorded forecast
                  "--end", "2017-01-03", "--out", str(out), "--quiet", "--floor-area-m2", "120"]) == 0
     results = json.loads((out / "results.json").read_text())
     assert results["methods"]["imitation learning"]["n_days"] == 3
@@ -161,9 +160,11 @@ def test_richer_inputs_through_the_cli(tmp_path, capsys):
         assert kpis["tdis_tot"] == method["discomfort_kh"] and kpis["time_rat"] > 0
     assert set(results["kpi_definitions"]) == {"tdis_tot", "ener_tot", "cost_tot", "pele_tot", "time_rat"}
     capsys.readouterr()
-    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
-                 "--out", str(out), "--quiet"]) == 2
-    assert "the policy uses forecast temperatures; give a forecast model" in capsys.readouterr().err
+    assert main(["evaluate", "--model", str(model), "--forecast", "boptest-high", "--start", "2017-01-01",
+                 "--end", "2017-01-03", "--out", str(out), "--quiet"]) == 2
+    assert ("--forecast boptest-high: the policy " in capsys.readouterr().err)
+    assert main(["evaluate", "--model", str(model), "--forecast", "boptest-high", "--start", "2017-01-01",
+                 "--end", "2017-01-03", "--out", str(out), "--quiet", "--allow-mismatch"]) == 0
 
 
 def _fitted_two_node_toml(tmp_path, test_days, capsys):
@@ -252,7 +253,7 @@ def test_fit_zone_bad_input_is_one_line(tmp_path, capsys):
 
     good = make_log(tmp_path, TRUE_TWO_NODE, load_default_test_days(), days=5)
     assert main(["fit-zone", "--log", str(good), "--efficiency", "0", "--out", str(tmp_path / "z.toml")]) == 2
-    assert "zone.efficiency=0.0 is out of range; allowed: > 0" in capsys.readouterr().err
+    assert "argument --efficiency: '0'; allowed: a number > 0" in capsys.readouterr().err
     assert not (tmp_path / "z.toml").exists()
 
 

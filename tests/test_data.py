@@ -164,7 +164,8 @@ def test_celsius_in_a_kaggle_file_is_caught(tmp_path):
 def test_dollars_per_kwh_given_as_dollars_per_mwh_is_caught(tmp_path):
     index = _hours("2019-01-01 05:00", 24)
     path = write_long(tmp_path / "p.csv", index, np.full(24, 0.027), column="price_usd_per_mwh")
-    with pytest.raises(DataError, match=r"p.csv, field price_usd_per_mwh: median \|price\| is 0.027 \$/MWh.*\$/kWh"):
+    with pytest.raises(DataError, match=r"p.csv, field price_usd_per_mwh: the whole file has a median price of "
+                                        r"0.027 \$/MWh.*looks like \$/kWh: multiply by 1000"):
         read_price_csv(path)
 
 

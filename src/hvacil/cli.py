@@ -6,18 +6,20 @@ import argparse
 import datetime as dt
 import json
 import logging
+import math
 import os
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from ._lazy import require
 from ._version import __version__
 from .data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
-                   load_packaged_days, read_price_csv, read_temperature_file, read_zone_log)
+                   load_packaged_days, packaged_coverage, parse_months, read_price_csv, read_temperature_file,
+                   read_zone_log)
 from .control.base import load_controller_factory
-from .errors import ConfigError, DataError, HvacilError
+from .errors import ConfigError, DataError, HvacilError, ModelMismatchError
 from .evaluation.report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from .experiments.alpha_sweep import run_alpha_sweep
 from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare,
@@ -25,7 +27,7 @@ from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format
 from .experiments.reproduce import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
 from .experiments.scenario import packaged_scenarios, read_scenario
 from .export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS, check_onnx_export, export_policy
-from .files import write_json_atomic, write_text_atomic
+from .files import check_writable, replaced_folder, write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
 from .learning.features import FEATURE_SETS
 from .learning.labelling import ENGINES, label_days, read_labelled_dataset
@@ -57,6 +59,10 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
     group.add_argument("--drop-incomplete", action="store_true",
                        help="drop days with missing hours or without a price day, and report how many "
                             "(default: refuse them and list them)")
+    group.add_argument("--skip-plausibility-checks", action="store_true",
+                       help="accept files that fail the unit checks (a month of prices with a median below 5 "
+                            "$/MWh, a month averaging above 40 °C, selected days warmer on average than the "
+                            "comfort band's top)")
     parser.add_argument("--params", metavar="TOML", type=Path,
                         help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
 
@@ -77,35 +83,113 @@ def _add_floor_area_option(parser: argparse.ArgumentParser) -> None:
                              "(ener_tot, cost_tot, pele_tot); without it they are null")
 
 
+def _number(kind: type, low: float | None = None, high: float | None = None, *, strict_low: bool = False,
+            what: str = "") -> Callable[[str], float]:
+    """An argparse type: ``kind`` (int or float), finite, within the bounds; its error quotes what was typed."""
+    if kind is int:
+        allowed = "an integer"
+    else:
+        allowed = "a number"
+    if low is not None:
+        allowed += f" {'>' if strict_low else '>='} {low:g}"
+    if high is not None:
+        allowed += f"{' and' if low is not None else ''} <= {high:g}"
+    allowed += what
+
+    def convert(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}") from None
+        if kind is float and not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed} (finite)")
+        if low is not None and (value <= low if strict_low else value < low):
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"{text!r}; allowed: {allowed}")
+        return value
+
+    convert.__name__ = kind.__name__  # argparse names the type in its own messages
+    return convert
+
+
+POSITIVE_INT = _number(int, 1)
+COUNT = _number(int, 0)
+SEED = _number(int, 0, 2 ** 32 - 1)
+POSITIVE = _number(float, 0, strict_low=True)
+TEMPERATURE = _number(float, -90, 80, what=" [°C]")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with hvacil's error contract: one line ``hvacil: error: ...`` on standard error, exit status 2."""
+
+    def error(self, message: str):
+        command = self.prog.removeprefix("hvacil").strip()
+        where = f"hvacil {command}: " if command else ""
+        self.exit(2, f"hvacil: error: {where}{message} (see '{self.prog} --help')\n")
+
+
 def _params(args: argparse.Namespace) -> Parameters:
     return read_parameters(args.params) if args.params else PAPER
 
 
-def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=(6, 7, 8)) -> DaySet | None:
+def _excluded_months(args: argparse.Namespace, default=(6, 7, 8)) -> tuple[int, ...]:
+    """Months left out: the complement of ``--months``, or June-August (the paper's choice) by default."""
+    months = getattr(args, "months", None)
+    if months is None:
+        return tuple(default)
+    return tuple(m for m in range(1, 13) if m not in months)
+
+
+def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=None,
+               params: Parameters | None = None) -> DaySet | None:
     if args.temperature is None and args.prices is None:
         if args.city is not None or args.price_year is not None or args.price_year_offset is not None:
             raise DataError("--city, --price-year and --price-year-offset need --temperature and --prices")
         return None
     if args.temperature is None or args.prices is None:
         raise DataError("give both --temperature FILE and --prices FILE (or neither, for the packaged data)")
+    exclude = _excluded_months(args) if exclude_months is None else exclude_months
     policy = "drop" if args.drop_incomplete else "raise"
-    temperature = read_temperature_file(args.temperature, args.city, on_incomplete=policy)
-    prices = read_price_csv(args.prices, on_incomplete=policy)
+    check = not args.skip_plausibility_checks
+    temperature = read_temperature_file(args.temperature, args.city, on_incomplete=policy, check_units=check)
+    prices = read_price_csv(args.prices, on_incomplete=policy, check_units=check)
     days = build_days(temperature, prices, price_year=args.price_year, price_year_offset=args.price_year_offset,
-                      start=start, end=end,
-                      exclude_months=exclude_months, on_incomplete=policy)
-    if policy == "drop":
-        print(f"hvacil: {days.report.describe()}", file=sys.stderr)
+                      start=start, end=end, exclude_months=exclude, on_incomplete=policy)
+    _report_days(days)
     if not len(days):
-        raise DataError(f"{args.temperature}: no complete day in the selected period")
+        left = days.report.month_filtered_days
+        raise DataError(f"{args.temperature}: no complete day in the selected period"
+                        + (f" ({len(left)} day(s) left out by the month filter: --months all keeps them)"
+                           if left else "")
+                        + ("" if args.price_year is not None or args.price_year_offset is not None else
+                           "; days pair with prices of the same date unless --price-year or --price-year-offset "
+                           "says otherwise"))
+    if check and params is not None:
+        mean = float(days.outdoor_temp_c.mean())
+        if mean > params.comfort.upper_c:
+            raise DataError(f"{args.temperature}: the {len(days)} selected days average {mean:.1f} °C outdoors, "
+                            f"above the comfort band's top ({params.comfort.upper_c:g} °C): nothing to heat. Is "
+                            "the file in °F? Convert it to °C, or pass --skip-plausibility-checks")
     return days
 
 
-def _packaged_period(start, end) -> DaySet:
-    days = load_packaged_days(start, end)
+def _report_days(days: DaySet) -> None:
+    """Say what building the days left out or trimmed (nothing is dropped silently)."""
+    report = days.report
+    if (report.month_filtered_days or report.incomplete_days_dropped or report.unpaired_days_dropped
+            or report.boundary_hours_trimmed or report.price_hours_trimmed):
+        logging.getLogger("hvacil.cli").info(f"days: {len(days)} selected; {report.describe()}")
+
+
+def _packaged_period(start, end, exclude_months=(6, 7, 8)) -> DaySet:
+    days = load_packaged_days(start, end, exclude_months=exclude_months)
+    _report_days(days)
     if not len(days):
-        raise DataError(f"no packaged day between {start} and {end} outside June-August; the packaged data "
-                        "cover 2010-01-02..2011-01-03 and 2016-12-01..2017-11-29")
+        left = days.report.month_filtered_days
+        raise DataError(f"no packaged day between {start} and {end}"
+                        + (f" ({len(left)} left out by the month filter: --months all keeps them)" if left else "")
+                        + f"; the packaged data hold the full EST days {packaged_coverage()}")
     return days
 
 
@@ -121,7 +205,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     if len(days) < span or days[0].date != args.date:
         what = f"no {'packaged ' if packaged else ''}day {args.date}" if span == 1 else (
             f"no {span} consecutive {'packaged ' if packaged else ''}days from {args.date} (horizon.hours={hours})")
-        raise DataError(what + ("; the packaged data cover 2010-01-02..2011-01-03 and 2016-12-01..2017-11-29"
+        raise DataError(what + (f"; the packaged data hold the full EST days {packaged_coverage()} (a day "
+                                "runs 00:00-24:00 EST; the files' first and last days are partial)"
                                 if packaged else ""))
     day = join_days(list(days)[:span]) if span > 1 else days[0]
     if args.time_limit is not None and not args.time_limit > 0:
@@ -161,7 +246,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _cmd_alpha_sweep(args: argparse.Namespace) -> int:
     params = _params(args)
-    days = _user_days(args)
+    days = _user_days(args, params=params)
     if days is None:
         days = load_default_train_days().concat(load_default_test_days())
     result = run_alpha_sweep(days, params, args.alpha, formulation=args.formulation)
@@ -231,23 +316,25 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     result = run_reproduce(train, test, params, settings=_settings(args), seed=args.seed, workers=args.workers,
                            progress=not args.quiet, log=log)
     out = Path(args.out)
-    result.policy.save(out / "policy.npz")
-    result.dataset.save(out / "dataset.parquet")
-    evaluation = result.evaluation
-    evaluation.phase_times_s["total"] = time.perf_counter() - start
-    written = write_report(out, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
-                           policy=result.policy, floor_area_m2=args.floor_area_m2)
+    with replaced_folder(out) as stage:  # the whole set, or none of it: never two runs mixed
+        result.policy.save(stage / "policy.npz")
+        result.dataset.save(stage / "dataset.parquet")
+        evaluation = result.evaluation
+        evaluation.phase_times_s["total"] = time.perf_counter() - start
+        written = write_report(stage, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
+                               policy=result.policy, floor_area_m2=args.floor_area_m2)
+    written = [out / Path(p).relative_to(stage) for p in [stage / "policy.npz", stage / "dataset.parquet", *written]]
     print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days, params))
-    _print_evaluation(evaluation, out, [out / "policy.npz", out / "dataset.parquet", *written])
+    _print_evaluation(evaluation, out, written)
     return 0
 
 
 def _cmd_label(args: argparse.Namespace) -> int:
     params = _params(args)
-    days = _user_days(args, start=args.start, end=args.end)
+    days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = (load_default_train_days() if args.start is None and args.end is None
-                else _packaged_period(args.start, args.end))
+        days = (load_default_train_days() if args.start is None and args.end is None and args.months is None
+                else _packaged_period(args.start, args.end, _excluded_months(args)))
     forecast = forecast_model(args.forecast) if args.forecast else None
     if args.workers < 1:
         raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
@@ -270,21 +357,44 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _policy_forecast(policy, args: argparse.Namespace):
+    """The forecast a policy is evaluated with: the one it was trained on, checked against ``--forecast``."""
+    from .learning.features import feature_set_of, needs_forecast
+
+    uses = needs_forecast(feature_set_of(policy.feature_names))
+    if not uses:
+        if args.forecast:
+            raise ConfigError(f"--forecast {args.forecast}: the policy {args.model} does not use forecasts (its "
+                              f"inputs are the '{feature_set_of(policy.feature_names)}' set); leave --forecast out")
+        return None
+    trained = policy.forecast
+    if args.forecast and trained and args.forecast != trained and not args.allow_mismatch:
+        raise ModelMismatchError(f"--forecast {args.forecast}: the policy {args.model} was trained on the "
+                                 f"'{trained}' forecast; give --forecast {trained}, or --allow-mismatch to evaluate it "
+                                 "with another one")
+    name = args.forecast or trained
+    if name is None:
+        raise ConfigError(f"the policy {args.model} uses forecast temperatures and does not record which; give "
+                          "--forecast NAME")
+    return forecast_model(name)
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     params = _params(args)
     policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch)
-    days = _user_days(args, start=args.start, end=args.end)
+    days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = (load_default_test_days() if args.start is None and args.end is None
-                else _packaged_period(args.start, args.end))
+        days = (load_default_test_days() if args.start is None and args.end is None and args.months is None
+                else _packaged_period(args.start, args.end, _excluded_months(args)))
     start = time.perf_counter()
-    forecast = forecast_model(args.forecast) if args.forecast else None
+    forecast = _policy_forecast(policy, args)
     evaluation = evaluate_controllers(paper_controllers(policy, params, forecast), days, params, seed=args.seed,
                                       progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
     out = Path(args.out)
-    written = write_report(out, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2)
-    _print_evaluation(evaluation, out, written)
+    with replaced_folder(out) as stage:
+        written = write_report(stage, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2)
+    _print_evaluation(evaluation, out, [out / Path(p).relative_to(stage) for p in written])
     return 0
 
 
@@ -315,7 +425,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
                          cache_dir=args.cache_dir)
-    written = write_compare(Path(args.out), result, floor_area_m2=args.floor_area_m2)
+    with replaced_folder(Path(args.out)) as stage:
+        written = [Path(args.out) / Path(p).relative_to(stage)
+                   for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2)]
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
     print("\n" + format_compare_table(result))
@@ -377,28 +489,38 @@ def _cmd_fit_zone(args: argparse.Namespace) -> int:
 def _add_training_options(parser: argparse.ArgumentParser, defaults: TrainingSettings | None = None) -> None:
     defaults = defaults or TrainingSettings()
     group = parser.add_argument_group("training (4:100:100:1 ReLU network, Adam)")
-    group.add_argument("--epochs", type=int, default=defaults.max_epochs,
+    group.add_argument("--epochs", type=POSITIVE_INT, default=defaults.max_epochs,
                        help="epochs (one-cycle: exactly, plateau: at most; default %(default)s)")
     group.add_argument("--schedule", choices=SCHEDULES, default=defaults.schedule,
                        help="learning-rate schedule (default %(default)s; 'plateau' with --batch-size 128 "
                             "--learning-rate 0.001 --epochs 1000 is the schedule of hvacil before 0.2)")
-    group.add_argument("--patience", type=int, default=defaults.patience,
+    group.add_argument("--patience", type=POSITIVE_INT, default=defaults.patience,
                        help="plateau schedule: stop after this many epochs without a better validation loss "
                             "(default %(default)s)")
-    group.add_argument("--batch-size", type=int, default=defaults.batch_size, help="default %(default)s")
-    group.add_argument("--learning-rate", type=float, default=defaults.learning_rate,
+    group.add_argument("--batch-size", type=POSITIVE_INT, default=defaults.batch_size, help="default %(default)s")
+    group.add_argument("--learning-rate", type=POSITIVE, default=defaults.learning_rate,
                        help="peak (one-cycle) or initial (plateau) Adam step size (default %(default)s)")
-    group.add_argument("--threads", type=int, default=defaults.threads,
+    group.add_argument("--threads", type=POSITIVE_INT, default=defaults.threads,
                        help="torch threads for training (default %(default)s: one thread is as fast for this "
                             "small network and never thrashes on a busy machine; results depend on the count)")
     group.add_argument("--loss", choices=LOSSES, default=defaults.loss, help="training loss (default %(default)s)")
-    group.add_argument("--seed", type=int, default=defaults.seed,
+    group.add_argument("--seed", type=SEED, default=defaults.seed,
                        help="seeds training and the forecast errors (default %(default)s)")
+
+
+def _months(text: str) -> tuple[int, ...]:
+    try:
+        return parse_months(text)
+    except DataError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix(f"--months {text!r}: ")) from None
 
 
 def _add_period_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--start", type=_date, metavar="DATE", help="first day to use (YYYY-MM-DD)")
     parser.add_argument("--end", type=_date, metavar="DATE", help="last day to use (YYYY-MM-DD)")
+    parser.add_argument("--months", type=_months, metavar="LIST",
+                        help="months to use, e.g. '1-5,9-12' or 'all' (default: all but June-August, the paper's "
+                             "heating months; the days left out are reported)")
 
 
 def _date(text: str) -> dt.date:
@@ -410,7 +532,7 @@ def _date(text: str) -> dt.date:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``hvacil``."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="hvacil",
         description="MILP-based imitation learning for HVAC control: optimise heating days on HiGHS, "
                     "learn a real-time controller from the optimum, and compare controllers on real "
@@ -424,10 +546,10 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--date", type=_date, required=True, help="the day (YYYY-MM-DD, EST)")
     solve.add_argument("--formulation", choices=FORMULATIONS, default="lp",
                        help="'lp' (exact, fast; default) or the paper's 'milp'")
-    solve.add_argument("--time-limit", type=float, metavar="S",
+    solve.add_argument("--time-limit", type=POSITIVE, metavar="S",
                        help="HiGHS time limit [s]; a stop there prints the incumbent and its MIP gap, marked as "
                             "not proven optimal (default: none, MIP gap 0)")
-    solve.add_argument("--initial-temp", type=float, metavar="DEG_C",
+    solve.add_argument("--initial-temp", type=TEMPERATURE, metavar="DEG_C",
                        help="indoor temperature at 00:00 [°C] (default: the outdoor temperature then)")
     solve.add_argument("--format", choices=("table", "json"), default="table", help="output format")
     _add_data_options(solve)
@@ -437,13 +559,13 @@ def build_parser() -> argparse.ArgumentParser:
                            description="Solve every default day (training and test) for alpha = 1..5 "
                                        "cents/(°F·h) and tabulate the indoor temperature range and total "
                                        "energy cost, beside the paper's values.")
-    sweep.add_argument("--alpha", type=float, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0],
+    sweep.add_argument("--alpha", type=POSITIVE, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0],
                        metavar="A", help="alpha values in the paper's unit, cents/(°F·h)")
     sweep.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
     sweep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                        help=f"where alpha_sweep.csv and alpha_sweep.json go (default {DEFAULT_OUT})")
     _add_data_options(sweep)
-    sweep.set_defaults(func=_cmd_alpha_sweep)
+    sweep.set_defaults(func=_cmd_alpha_sweep, out_kind="folder")
 
     quiet = {"action": "store_true", "help": "no progress bars or phase messages"}
     reproduce = sub.add_parser(
@@ -453,18 +575,18 @@ def build_parser() -> argparse.ArgumentParser:
                     "on the test days; prints the paper-style tables and writes results.json, tables.md, "
                     "figures/, policy.npz and dataset.parquet to --out.")
     reproduce.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
-    reproduce.add_argument("--workers", type=int, default=1, help="processes for labelling (default 1)")
+    reproduce.add_argument("--workers", type=POSITIVE_INT, default=1, help="processes for labelling (default 1)")
     reproduce.add_argument("--params", metavar="TOML", type=Path, help="parameter file; default: the paper's values")
     reproduce.add_argument("--quiet", **quiet)
     _add_training_options(reproduce)
     _add_floor_area_option(reproduce)
-    reproduce.set_defaults(func=_cmd_reproduce, needs=("torch", "pyarrow", "matplotlib"))
+    reproduce.set_defaults(func=_cmd_reproduce, out_kind="folder", needs=("torch", "pyarrow", "matplotlib"))
 
     label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
                            description="Algorithm 1, step 1: solve every selected day and write one row per "
                                        "hour (outdoor, indoor temperature, price, hour -> optimal power).")
     label.add_argument("--out", required=True, type=Path, metavar="FILE", help="Parquet file to write")
-    label.add_argument("--workers", type=int, default=1,
+    label.add_argument("--workers", type=POSITIVE_INT, default=1,
                        help="worker processes (default 1); the data set is the same for any number")
     label.add_argument("--engine", choices=ENGINES, default="dask",
                        help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
@@ -475,14 +597,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help="network inputs to store: the paper's four (default), plus the day's later prices, "
                             "plus forecast temperatures")
     label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
-    label.add_argument("--seed", type=int, default=0, help="seeds the forecasts (default 0)")
+    label.add_argument("--seed", type=SEED, default=0, help="seeds the forecasts (default 0)")
     label.add_argument("--cache-dir", type=Path, metavar="DIR",
                        help="reuse a data set labelled before with the same days, parameters and options "
                             "(kept here by content hash)")
     label.add_argument("--quiet", **quiet)
     _add_period_options(label)
     _add_data_options(label)
-    label.set_defaults(func=_cmd_label, needs=("pyarrow",))
+    label.set_defaults(func=_cmd_label, out_kind="file", needs=("pyarrow",))
 
     train = sub.add_parser("train", help="train the imitation network on a labelled data set",
                            description="Algorithm 1, step 2: train the network and save it as one .npz file "
@@ -491,14 +613,14 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", required=True, type=Path, metavar="FILE", help="model file to write (.npz)")
     train.add_argument("--quiet", **quiet)
     _add_training_options(train)
-    train.set_defaults(func=_cmd_train, needs=("torch", "pyarrow"))
+    train.set_defaults(func=_cmd_train, out_kind="file", needs=("torch", "pyarrow"))
 
     evaluate = sub.add_parser("evaluate", help="run a trained network and the baselines in closed loop",
                               description="Closed-loop evaluation of a trained network, the forecast-based MILP "
                                           "and the optimum; writes results.json, tables.md and figures/.")
     evaluate.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
     evaluate.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
-    evaluate.add_argument("--seed", type=int, default=0, help="seeds the forecast errors (default 0)")
+    evaluate.add_argument("--seed", type=SEED, default=0, help="seeds the forecast errors (default 0)")
     evaluate.add_argument("--allow-mismatch", action="store_true",
                           help="use a model trained for other parameters anyway")
     evaluate.add_argument("--forecast", choices=FORECAST_NAMES,
@@ -507,7 +629,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_period_options(evaluate)
     _add_data_options(evaluate)
     _add_floor_area_option(evaluate)
-    evaluate.set_defaults(func=_cmd_evaluate, needs=("pyarrow", "matplotlib"))
+    evaluate.set_defaults(func=_cmd_evaluate, out_kind="folder", needs=("pyarrow", "matplotlib"))
 
     fit = sub.add_parser(
         "fit-zone", help="fit a zone model (single or two-node) to a building's log",
@@ -518,16 +640,17 @@ def build_parser() -> argparse.ArgumentParser:
                     "vs simulated indoor temperature.")
     fit.add_argument("--log", required=True, type=Path, metavar="CSV", help="the building's log")
     fit.add_argument("--model", choices=FIT_MODELS, default="two-node", help="zone model (default %(default)s)")
-    fit.add_argument("--efficiency", type=float, metavar="ETA",
+    fit.add_argument("--efficiency", type=POSITIVE, metavar="ETA",
                      help="heat per unit of electric power: converts power_kw, and is stored in the TOML "
                           "(default 1 with heat_kw)")
-    fit.add_argument("--max-power-kw", type=float, default=15.0, help="the heater's Pmax for the TOML [kW]")
-    fit.add_argument("--held-out-days", type=int, default=1, help="days at the end kept out of the fit (default 1)")
+    fit.add_argument("--max-power-kw", type=POSITIVE, default=15.0, help="the heater's Pmax for the TOML [kW]")
+    fit.add_argument("--held-out-days", type=POSITIVE_INT, default=1,
+                     help="days at the end kept out of the fit (default 1)")
     fit.add_argument("--params", metavar="TOML", type=Path,
                      help="comfort, objective and horizon for the written file (default: the paper's)")
     fit.add_argument("--out", required=True, type=Path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
-    fit.set_defaults(func=_cmd_fit_zone, needs=("matplotlib",))
+    fit.set_defaults(func=_cmd_fit_zone, out_kind="file", needs=("matplotlib",))
 
     export = sub.add_parser(
         "export", help="export a trained policy for another runtime (ONNX)",
@@ -539,7 +662,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_argument("--dtype", choices=EXPORT_DTYPES, default="float64",
                         help="number type of the graph (default %(default)s; float32 differs by ~1e-6 kW)")
     export.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: the model's name, .onnx)")
-    export.set_defaults(func=_cmd_export, needs=("onnx",))
+    export.set_defaults(func=_cmd_export, out_kind="file", needs=("onnx",))
 
     serve = sub.add_parser(
         "serve", help="run a trained policy as an HTTP JSON controller service",
@@ -553,7 +676,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="the building's parameters (default: those stored with the model)")
     serve.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default %(default)s)")
-    serve.add_argument("--port", type=int, default=8000, help="port (default %(default)s)")
+    serve.add_argument("--port", type=_number(int, 1, 65535), default=8000, help="port (default %(default)s)")
     serve.add_argument("--state-dir", type=Path, default=Path("hvacil-serve-state"), metavar="DIR",
                        help="folder of the service's state (default %(default)s)")
     serve.add_argument("--token-file", type=Path, metavar="FILE", help=f"file holding the bearer token "
@@ -578,21 +701,21 @@ def build_parser() -> argparse.ArgumentParser:
                          help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
                               "or 'path/to/file.py:Name' (called with the scenario's Parameters), or an entry point "
                               "of the group 'hvacil.controllers'")
-    compare.add_argument("--workers", type=int, default=len(os.sched_getaffinity(0)),
+    compare.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
     compare.add_argument("--cache-dir", type=Path, metavar="DIR",
                          help="keep the labelled expert data sets here by content hash and reuse them in later runs")
-    compare.add_argument("--dagger-warm-epochs", type=int, default=50,
+    compare.add_argument("--dagger-warm-epochs", type=COUNT, default=50,
                          help="epochs of each later DAgger round, started from the previous round's network "
                               "(default %(default)s; 0 retrains every round from scratch)")
-    compare.add_argument("--dagger-iterations", type=int, default=2, help="DAgger rounds after the first (default 2)")
+    compare.add_argument("--dagger-iterations", type=COUNT, default=2, help="DAgger rounds after the first (default 2)")
     compare.add_argument("--out", default=DEFAULT_OUT + "/compare", metavar="DIR",
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
     compare.add_argument("--quiet", **quiet)
     _add_training_options(compare, COMPARE_SETTINGS)
     _add_floor_area_option(compare)
-    compare.set_defaults(func=_cmd_compare, needs=("torch", "matplotlib"))
+    compare.set_defaults(func=_cmd_compare, out_kind="folder", needs=("torch", "matplotlib"))
     for name, command in sub.choices.items():
         if name != "serve":  # serve has its own, for its JSON logs
             command.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
@@ -608,11 +731,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     failure (a typed hvacil error); 3 an internal error; 130 interrupted (Ctrl-C).
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad argument (already reported in one line)
+        return int(exc.code or 0)
     _configure_logging(args)
     try:
         for module in getattr(args, "needs", ()):  # before any work: a missing extra is one line, not a late crash
             require(module, f"hvacil {args.command}")
+        if getattr(args, "out_kind", None) and getattr(args, "out", None) is not None:
+            check_writable(args.out, args.out_kind)  # before any work too: not a refusal after minutes of it
         return int(args.func(args))
     except HvacilError as exc:
         print(f"hvacil: error: {exc}", file=sys.stderr)
@@ -620,6 +748,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hvacil: interrupted; files already written are complete, none is half-written", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of the output went away (hvacil solve | head): stop quietly
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the interpreter's final flush does not fail again
+        return 1
     except OSError as exc:  # a full disk, a folder without write permission, ...
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
         print(f"hvacil: error: {exc.strerror or exc}{where}", file=sys.stderr)

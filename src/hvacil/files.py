@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
 import tempfile
 import threading
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
+
+from .errors import ConfigError
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -18,7 +22,7 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.hvacil-incomplete-", suffix=".tmp", dir=path.parent)
     os.close(fd)
     # mkstemp makes the file private (0600); give it the permissions an ordinary new file gets under the umask.
     os.chmod(tmp_name, 0o666 & ~current_umask())
@@ -74,3 +78,55 @@ def _jsonable(value: Any) -> Any:
     if hasattr(value, "tolist"):
         return value.tolist()
     raise TypeError(f"cannot write {type(value).__name__} as JSON")
+
+
+@contextlib.contextmanager
+def replaced_folder(out: str | Path) -> Iterator[Path]:
+    """Write a set of outputs into a fresh folder, then swap it in for ``out``: readers never see two runs mixed.
+
+    Yields a staging folder beside ``out`` (``.NAME.hvacil-incomplete-XXXX``). When the
+    block ends normally, every entry of the old ``out`` that the new run did not write
+    (a user's own files, an earlier ``compare/`` subfolder) is moved into the staging
+    folder, the old folder is renamed away, the staging folder renamed to ``out`` and
+    the old one removed. If the block raises (an error, Ctrl-C) the staging folder is
+    removed and ``out`` is untouched. A kill during the swap itself leaves the two
+    folders side by side under names that say what they are; nothing is deleted.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; give a folder (it is created if missing)")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.hvacil-incomplete-", dir=out.parent))
+    os.chmod(stage, 0o777 & ~current_umask())
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    if out.exists():
+        for entry in out.iterdir():
+            if not (stage / entry.name).exists():
+                os.rename(entry, stage / entry.name)
+        previous = out.with_name(f".{out.name}.hvacil-previous-{stage.name.rsplit('-', 1)[-1]}")
+        os.rename(out, previous)
+        os.rename(stage, out)
+        shutil.rmtree(previous, ignore_errors=True)
+    else:
+        os.rename(stage, out)
+
+
+def check_writable(path: str | Path, kind: str) -> None:
+    """Refuse, before any work, an output that cannot be written: a file where a folder is wanted or the
+    reverse, or a place without write permission (``kind`` is ``"folder"`` or ``"file"``)."""
+    path = Path(path)
+    if kind == "folder" and path.exists() and not path.is_dir():
+        raise ConfigError(f"--out {path} is a file; give a folder (it is created if missing)")
+    if kind == "file" and path.is_dir():
+        raise ConfigError(f"--out {path} is a folder; give a file name")
+    existing = path if (kind == "folder" and path.is_dir()) else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigError(f"--out {path}: {existing} is a file, so {path} cannot be created")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out {path}: no permission to write in {existing}")

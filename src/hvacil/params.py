@@ -23,6 +23,10 @@ HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
 Zone = SingleZone
 
 
+#: Comfort bounds an indoor space can be asked to keep (°C, or °F for a model in °F); outside: a unit or typing error.
+COMFORT_RANGE_C = (-100.0, 200.0)
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
 class ComfortBand:
     """Indoor temperatures the occupants accept [°C]."""
@@ -33,6 +37,10 @@ class ComfortBand:
     def __post_init__(self) -> None:
         lower = _check_number("comfort", "lower_c", self.lower_c)
         upper = _check_number("comfort", "upper_c", self.upper_c)
+        for name, value in (("lower_c", lower), ("upper_c", upper)):
+            if not COMFORT_RANGE_C[0] <= value <= COMFORT_RANGE_C[1]:
+                raise ConfigError(f"comfort.{name}={value!r} is out of range; allowed: {COMFORT_RANGE_C[0]:g} to "
+                                  f"{COMFORT_RANGE_C[1]:g} (an indoor temperature: °C, or °F in a °F model)")
         if not lower < upper:
             raise ConfigError(
                 f"comfort.lower_c={self.lower_c!r} must be below comfort.upper_c={self.upper_c!r}")
@@ -239,15 +247,23 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
 def read_parameters(path: str | Path) -> Parameters:
     """Read :class:`Parameters` from a TOML file (layout: see ``to_toml``)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read parameter file: {exc.strerror}") from None
+    text = read_toml_text(path, "parameter file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     return parameters_from_dict(data, where=str(path))
+
+
+def read_toml_text(path: Path, what: str) -> str:
+    """A TOML file's text (UTF-8, a byte-order mark allowed), or a :class:`ConfigError` saying why not."""
+    try:
+        return path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: the {what} is not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files are "
+                          "UTF-8") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {what}: {exc.strerror or exc}") from None
 
 
 def to_toml(params: Parameters) -> str:

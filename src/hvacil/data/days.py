@@ -54,10 +54,20 @@ class DayReport:
     boundary_hours_trimmed: int = 0
     incomplete_days_dropped: tuple[dt.date, ...] = ()
     unpaired_days_dropped: tuple[dt.date, ...] = ()
+    #: Hours of the price file outside its full EST days (the temperature file's are ``boundary_hours_trimmed``).
+    price_hours_trimmed: int = 0
+    #: Days in the selected period left out by the month filter (June-August by default).
+    month_filtered_days: tuple[dt.date, ...] = ()
+    #: The months left out.
+    excluded_months: tuple[int, ...] = ()
 
     def describe(self) -> str:
-        """One line for logs."""
-        parts = [f"{self.boundary_hours_trimmed} hours outside full EST days trimmed at the file ends"]
+        """One line for logs: every day left out and every hour trimmed."""
+        parts = [f"{self.boundary_hours_trimmed} temperature hours and {self.price_hours_trimmed} price hours "
+                 "outside full EST days trimmed at the file ends"]
+        if self.month_filtered_days:
+            months = ", ".join(MONTH_NAMES[m - 1] for m in self.excluded_months)
+            parts.append(f"{len(self.month_filtered_days)} days of {months} left out (--months to choose)")
         if self.incomplete_days_dropped:
             parts.append(f"{len(self.incomplete_days_dropped)} days with missing hours dropped")
         if self.unpaired_days_dropped:
@@ -111,6 +121,9 @@ class DaySet:
                 a.boundary_hours_trimmed + b.boundary_hours_trimmed,
                 a.incomplete_days_dropped + b.incomplete_days_dropped,
                 a.unpaired_days_dropped + b.unpaired_days_dropped,
+                a.price_hours_trimmed + b.price_hours_trimmed,
+                a.month_filtered_days + b.month_filtered_days,
+                tuple(sorted(set(a.excluded_months) | set(b.excluded_months))),
             ),
         )
 
@@ -157,6 +170,29 @@ def join_days(days: Sequence[Day]) -> Day:
 
 
 # --------------------------------------------------------------------------- days
+
+MONTH_NAMES = ("January", "February", "March", "April", "May", "June", "July", "August", "September", "October",
+               "November", "December")
+
+
+def parse_months(text: str) -> tuple[int, ...]:
+    """Months from ``"1-5,9-12"``, ``"all"`` or ``"1,2,3"`` (1 = January), sorted."""
+    if text.strip().lower() == "all":
+        return tuple(range(1, 13))
+    months: set[int] = set()
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            lo, _, hi = part.partition("-")
+            first, last = int(lo), int(hi or lo)
+        except ValueError:
+            raise DataError(f"--months {text!r}: {part!r} is not a month or range; allowed: e.g. '1-5,9-12' or "
+                            "'all' (1 = January)") from None
+        if not 1 <= first <= last <= 12:
+            raise DataError(f"--months {text!r}: {part!r} is out of range; allowed: months 1-12, ranges low-high")
+        months.update(range(first, last + 1))
+    return tuple(sorted(months))
+
 
 def _daily_table(series: HourlySeries) -> tuple[pd.DataFrame, int]:
     """Values on a (EST date x hour) grid covering the full EST days between the file's ends.
@@ -223,9 +259,10 @@ def build_days(temperature: HourlySeries, prices: HourlySeries, *, price_year: i
 
     temps, trimmed_t = _daily_table(temperature)
     price_table, trimmed_p = _daily_table(prices)
-    dates = [d for d in temps.index
-             if d.month not in excluded and (start_date is None or d >= start_date)
-             and (end_date is None or d <= end_date)]
+    in_period = [d for d in temps.index if (start_date is None or d >= start_date)
+                 and (end_date is None or d <= end_date)]
+    dates = [d for d in in_period if d.month not in excluded]
+    filtered = tuple(d for d in in_period if d.month in excluded)
     temps = temps.loc[dates] if dates else temps.iloc[:0]
 
     incomplete = [d for d, row in zip(dates, temps.to_numpy()) if np.isnan(row).any()]
@@ -255,7 +292,8 @@ def build_days(temperature: HourlySeries, prices: HourlySeries, *, price_year: i
         raise DataError(f"{prices.source}: no complete price day for {len(unpaired)} selected day(s): "
                         f"{_format_dates(unpaired)}; choose another price year, or use on_incomplete='drop' "
                         "(--drop-incomplete) to drop these days")
-    return DaySet(tuple(days), DayReport(trimmed_t, tuple(incomplete), tuple(unpaired)))
+    return DaySet(tuple(days), DayReport(trimmed_t, tuple(incomplete), tuple(unpaired), trimmed_p, filtered,
+                                         tuple(sorted(excluded)) if filtered else ()))
 
 
 def _as_date(value: dt.date | str | None, name: str) -> dt.date | None:
@@ -324,6 +362,17 @@ def load_packaged_days(start: dt.date | str | None = None, end: dt.date | str | 
         out = out.concat(build_days(_packaged_series(source), prices, price_year=year, start=lo, end=hi,
                                     exclude_months=exclude_months))
     return out
+
+
+@functools.lru_cache(maxsize=None)
+def packaged_coverage() -> str:
+    """The full EST days of the packaged temperature files: ``2010-01-02..2011-01-03 and 2016-12-01..2017-11-28``."""
+    spans = []
+    for name in ("detroit_2010", "kaggle"):
+        table, _ = _daily_table(_packaged_series(name))
+        complete = [d for d, row in zip(table.index, table.to_numpy()) if not np.isnan(row).any()]
+        spans.append(f"{complete[0]}..{complete[-1]}")
+    return " and ".join(spans)
 
 
 def load_default_days(date: dt.date | str) -> DaySet:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, Sequence
@@ -20,8 +21,14 @@ OnIncomplete = Literal["raise", "drop"]
 TEMP_C_RANGE = (-90.0, 60.0)
 TEMP_K_RANGE = (180.0, 335.0)
 PRICE_USD_PER_MWH_RANGE = (-1000.0, 10000.0)
-#: A year of real $/MWh prices has a median far above 1; $/kWh prices have one far below.
-PRICE_MEDIAN_FLOOR_USD_PER_MWH = 1.0
+#: Real wholesale prices in $/MWh have a monthly median far above 5 (US day-ahead and real-time markets: tens
+#: of $/MWh); the same prices in cents/kWh (10x smaller) or $/kWh (1000x smaller) have one below it.
+PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH = 5.0
+#: No month anywhere averages an outdoor temperature above this [°C] (the hottest monthly means on record are
+#: about 39 °C); a higher one is a file in °F or K under a °C header.
+TEMP_MONTH_MEAN_CEILING_C = 40.0
+#: Months with fewer hours than this in a file are not checked against the two bounds above.
+MIN_HOURS_CHECKED = 72
 
 PACKAGED_FILES = {
     "kaggle": "kaggle_temperature_2016-12_2017-11.csv",
@@ -59,15 +66,32 @@ class HourlySeries:
 # --------------------------------------------------------------------------- readers
 
 def _read_table(path: Path) -> pd.DataFrame:
+    if path.is_dir():
+        raise DataError(f"{path}: is a folder; expected a CSV file")
     try:
         # utf-8-sig: a byte-order mark (Excel's "CSV UTF-8") is dropped, not read into the first column name
-        return pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, encoding="utf-8-sig")
+        table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, encoding="utf-8-sig")
+        with open(path, encoding="utf-8-sig", newline="") as handle:
+            header = next(csv.reader(handle), [])
     except FileNotFoundError:
         raise DataError(f"{path}: file not found") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+    except PermissionError:
+        raise DataError(f"{path}: cannot read: permission denied") from None
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the file as UTF-8 "
+                        "(Excel: 'CSV UTF-8')") from None
+    except pd.errors.ParserError as exc:
         raise DataError(f"{path}: not a readable CSV file: {exc}") from None
     except pd.errors.EmptyDataError:
         raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None
+    names = [h.strip() for h in header]
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise DataError(f"{path}, line 1: column(s) {', '.join(repeated)} appear more than once; allowed: each "
+                        "column once (hvacil does not choose between two columns of the same name)")
+    if table.empty:
+        raise DataError(f"{path}: header only, no data rows; expected hourly rows after line 1")
+    return table
 
 
 def _line(row: int) -> int:
@@ -147,8 +171,12 @@ def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing
 def _check_columns(path: Path, table: pd.DataFrame, required: Sequence[str]) -> None:
     missing = [c for c in required if c not in table.columns]
     if missing:
-        raise DataError(f"{path}, line 1: missing column(s) {', '.join(missing)}; "
-                        f"found: {', '.join(map(str, table.columns))}")
+        found = ", ".join(map(str, table.columns))
+        hint = ""
+        if len(table.columns) == 1 and ";" in str(table.columns[0]):
+            hint = ("; the header is separated by ';' (a spreadsheet export with decimal commas?): hvacil reads "
+                    "comma-separated files with '.' as the decimal point")
+        raise DataError(f"{path}, line 1: missing column(s) {', '.join(missing)}; found: {found}{hint}")
 
 
 def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incomplete: OnIncomplete = "raise"
@@ -184,7 +212,8 @@ def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incom
                         "outdoor_temp_c", f"{path} [{city}]")
 
 
-def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise",
+                         check_units: bool = True) -> HourlySeries:
     """Read a long CSV ``timestamp,outdoor_temp_c`` (ISO 8601 with offsets; °C).
 
     Parameters
@@ -193,6 +222,9 @@ def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "rai
         File with columns ``timestamp`` and ``outdoor_temp_c`` [°C].
     on_incomplete : {"raise", "drop"}
         As in :func:`read_kaggle_temperature`.
+    check_units : bool
+        Refuse a file with a month averaging above ``TEMP_MONTH_MEAN_CEILING_C`` (a file
+        in °F under a °C header).
     """
     path = Path(path)
     table = _read_table(path)
@@ -200,10 +232,20 @@ def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "rai
     index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
     values = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=on_incomplete == "drop",
                            valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
-    return HourlySeries(pd.Series(values, index=index, name="outdoor_temp_c"), "outdoor_temp_c", str(path))
+    series = pd.Series(values, index=index, name="outdoor_temp_c")
+    if check_units:
+        grouped = series.groupby(series.index.strftime("%Y-%m"))
+        means = grouped.mean()[grouped.count() >= MIN_HOURS_CHECKED]
+        hot = means[means > TEMP_MONTH_MEAN_CEILING_C]
+        if len(hot):
+            raise DataError(f"{path}, field outdoor_temp_c: month {hot.index[0]} averages {hot.iloc[0]:.1f} °C; "
+                            f"allowed: monthly means up to {TEMP_MONTH_MEAN_CEILING_C:g} °C (is the file in °F? "
+                            "convert it to °C; or skip this check with --skip-plausibility-checks)")
+    return HourlySeries(series, "outdoor_temp_c", str(path))
 
 
-def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise", check_units: bool = True
+                   ) -> HourlySeries:
     """Read day-ahead prices ``timestamp,price_usd_per_mwh`` and convert them to [cents/kWh].
 
     Parameters
@@ -213,6 +255,10 @@ def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -
         ``price_usd_per_mwh`` [$/MWh].
     on_incomplete : {"raise", "drop"}
         As in :func:`read_kaggle_temperature`.
+    check_units : bool
+        Check every calendar month's median price against
+        ``PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH``: a month of cents/kWh or $/kWh
+        values is refused, naming the month (negative and zero prices are allowed).
     """
     path = Path(path)
     table = _read_table(path)
@@ -220,36 +266,59 @@ def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise") -
     index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
     usd = _parse_values(path, table["price_usd_per_mwh"], "price_usd_per_mwh", allow_missing=on_incomplete == "drop",
                         valid=PRICE_USD_PER_MWH_RANGE, unit="$/MWh", hint="")
-    median = float(np.nanmedian(np.abs(usd))) if np.isfinite(usd).any() else 0.0
-    if median < PRICE_MEDIAN_FLOOR_USD_PER_MWH:
-        raise DataError(
-            f"{path}, field price_usd_per_mwh: median |price| is {median:g} $/MWh; allowed: a median of at least "
-            f"{PRICE_MEDIAN_FLOOR_USD_PER_MWH:g} $/MWh (prices this small look like $/kWh: multiply by 1000)")
+    if check_units:
+        check_price_months(path, pd.Series(usd, index=index))
     return HourlySeries(pd.Series(usd_per_mwh_to_cents_per_kwh(usd), index=index, name="price_cents_per_kwh"),
                         "price_cents_per_kwh", str(path))
 
 
+def check_price_months(path, usd_per_mwh: pd.Series) -> list[str]:
+    """Each calendar month's median price must reach ``PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH``; the months checked.
+
+    Raises :class:`DataError` naming the first month below it, its median and the
+    unit it looks like.
+    """
+    grouped = usd_per_mwh.groupby(usd_per_mwh.index.strftime("%Y-%m"))
+    months = grouped.median()[grouped.count() >= MIN_HOURS_CHECKED]  # a few hours at a file's edge say little
+    if months.empty:  # a short file: all of it as one sample
+        months = pd.Series([float(np.nanmedian(usd_per_mwh.to_numpy()))], index=["the whole file"])
+    low = months[~(months >= PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH)]
+    if len(low):
+        month, median = low.index[0], float(low.iloc[0])
+        month = month if month == "the whole file" else f"month {month}"
+        looks = "cents/kWh: multiply by 10" if median >= 0.5 else "$/kWh: multiply by 1000"
+        raise DataError(f"{path}, field price_usd_per_mwh: {month} has a median price of {median:g} $/MWh; "
+                        f"allowed: a monthly median of at least {PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH:g} $/MWh "
+                        f"(it looks like {looks}; {len(months)} months checked; skip this check with "
+                        "--skip-plausibility-checks)")
+    return list(months.index)
+
+
 def read_temperature_file(path: str | Path, city: str | None = None, *,
-                          on_incomplete: OnIncomplete = "raise") -> HourlySeries:
+                          on_incomplete: OnIncomplete = "raise", check_units: bool = True) -> HourlySeries:
     """Read outdoor temperatures in either supported layout, told apart by the header.
 
     A header starting with ``datetime`` is Kaggle's layout (Kelvin, UTC; ``city``
     defaults to Detroit); a header ``timestamp,outdoor_temp_c`` is the long layout.
     """
     path = Path(path)
+    if path.is_dir():
+        raise DataError(f"{path}: is a folder; expected a CSV file")
     try:
         with open(path, encoding="utf-8-sig") as handle:
             header = handle.readline().strip().split(",")
     except FileNotFoundError:
         raise DataError(f"{path}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DataError(f"{path}: cannot read: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the file as UTF-8") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if header and header[0].strip() == "datetime":
         return read_kaggle_temperature(path, city or "Detroit", on_incomplete=on_incomplete)
     if city is not None:
         raise DataError(f"{path}, line 1: a city was given but the header is {','.join(header)!r}; "
                         "allowed with a city: Kaggle's layout 'datetime,<city>,...'")
-    return read_temperature_csv(path, on_incomplete=on_incomplete)
+    return read_temperature_csv(path, on_incomplete=on_incomplete, check_units=check_units)
 
 
 

@@ -90,7 +90,7 @@ def paper_controllers(policy: MLPPolicy, params: Parameters, forecast: ForecastM
 
 def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:
     """Algorithm 1, step 2, on a labelled data set."""
-    return MLPPolicy(settings=settings, feature_names=dataset.feature_names).fit(
+    return MLPPolicy(settings=settings, feature_names=dataset.feature_names, forecast=dataset.forecast).fit(
         dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, progress=progress)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -13,7 +14,7 @@ import numpy as np
 
 from ..data import DaySet
 from ..errors import ConfigError
-from ..params import Parameters, parameters_from_dict
+from ..params import Parameters, parameters_from_dict, read_toml_text
 
 PRICE_MODELS = ("real", "time-of-use")
 
@@ -34,6 +35,13 @@ class PriceModel:
     peak_adder_cents_per_kwh: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("peak_start_hour", "peak_end_hour"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(f"scenario.{name}={value!r}; allowed: a whole hour 0-24 (an integer)")
+        adder = self.peak_adder_cents_per_kwh
+        if isinstance(adder, bool) or not isinstance(adder, (int, float)) or not math.isfinite(adder):
+            raise ConfigError(f"scenario.peak_adder_cents_per_kwh={adder!r}; allowed: a finite number >= 0")
         if self.kind not in PRICE_MODELS:
             raise ConfigError(f"scenario.price={self.kind!r} is not allowed; allowed: {', '.join(PRICE_MODELS)}")
         if not 0 <= self.peak_start_hour < self.peak_end_hour <= 24:
@@ -127,9 +135,7 @@ def read_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read scenario file: {exc.strerror}") from None
+        data = tomllib.loads(read_toml_text(path, "scenario file"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     return scenario_from_dict(data, str(path))

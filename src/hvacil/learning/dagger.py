@@ -20,7 +20,7 @@ from ..errors import ConfigError
 from ..optimize import DayOptimizer
 from ..params import Parameters
 from ..progress import progress_bar
-from .features import feature_names
+from .features import feature_names, needs_forecast
 from .labelling import LabelledDataset, build_day_table, label_days
 from .network import MLPPolicy, TrainingSettings
 
@@ -66,7 +66,8 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
             bar.update(1)
     table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,
                             forecast=forecast, seed=seed, params=params)
-    return LabelledDataset(table, params, "lp", feature_set)
+    return LabelledDataset(table, params, "lp", feature_set,
+                           forecast.name if forecast is not None and needs_forecast(feature_set) else None)
 
 
 @dataclass(frozen=True, slots=True)
@@ -82,7 +83,8 @@ class DaggerResult:
 def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPolicy | None = None) -> MLPPolicy:
     # Rows are grouped by date, so a day's expert rows and every round's visited rows
     # fall on the same side of the validation split.
-    return MLPPolicy(settings=settings, feature_names=feature_names(dataset.feature_set)).fit(
+    return MLPPolicy(settings=settings, feature_names=feature_names(dataset.feature_set),
+                     forecast=dataset.forecast).fit(
         dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, warm_start=warm_start)
 
 

@@ -45,12 +45,17 @@ class LabelledDataset:
     params : Parameters
         What the optimiser was given.
     formulation : str
+    feature_set : str
+    forecast : str or None
+        Name of the forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn
+        from (``prices+forecast``), so that a policy trained on them is run with it.
     """
 
     table: pd.DataFrame
     params: Parameters
     formulation: str = "lp"
     feature_set: str = "paper"
+    forecast: str | None = None
 
     @property
     def n_days(self) -> int:
@@ -82,15 +87,18 @@ class LabelledDataset:
         """Rows of both sets (parameters must agree)."""
         if other.params != self.params or other.feature_set != self.feature_set:
             raise DataError("cannot join data sets labelled with different parameters or feature sets")
+        if other.forecast != self.forecast:
+            raise DataError(f"cannot join data sets labelled with different forecasts ({self.forecast!r}, "
+                            f"{other.forecast!r})")
         return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params,
-                               self.formulation, self.feature_set)
+                               self.formulation, self.feature_set, self.forecast)
 
     def save(self, path: str | Path) -> Path:
         """Write Parquet atomically, with the parameters and package version in the file's metadata."""
         pa, pq = _pyarrow("writing a labelled data set (Parquet)")
         table = pa.Table.from_pandas(self.table, preserve_index=False)
         meta = {"params": self.params.to_dict(), "formulation": self.formulation, "hvacil_version": __version__,
-                "feature_set": self.feature_set,
+                "feature_set": self.feature_set, "forecast": self.forecast,
                 "units": {**{n: FEATURE_UNITS[n] for n in self.feature_names}, LABEL: "kW"}}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                                _METADATA_KEY: json.dumps(meta).encode()})
@@ -106,6 +114,8 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
     """Read a data set written by :meth:`LabelledDataset.save`."""
     path = Path(path)
     pa, pq = _pyarrow("reading a labelled data set (Parquet)")
+    if path.is_dir():
+        raise DataError(f"{path}: is a folder; expected a data set file written by 'hvacil label'")
     try:
         table = pq.read_table(path)
     except FileNotFoundError:
@@ -115,15 +125,25 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
     raw = (table.schema.metadata or {}).get(_METADATA_KEY)
     if raw is None:
         raise DataError(f"{path}: Parquet file without hvacil metadata; write data sets with 'hvacil label'")
-    meta = json.loads(raw)
+    try:
+        meta = json.loads(raw)
+        stored_params = meta["params"]
+    except (ValueError, KeyError, TypeError) as exc:
+        raise DataError(f"{path}: the data set's hvacil metadata is damaged ({type(exc).__name__}: {exc})") from None
     frame = table.to_pandas()
     feature_set = meta.get("feature_set", "paper")
     required = ["date", "hour", *feature_names(feature_set), LABEL]
     missing = [c for c in required if c not in frame.columns]
     if missing:
         raise DataError(f"{path}: missing column(s) {', '.join(missing)}")
-    return LabelledDataset(frame, parameters_from_dict(meta["params"], where=str(path)), meta["formulation"],
-                           feature_set)
+    if frame.empty:
+        raise DataError(f"{path}: the data set has no rows; label some days with 'hvacil label'")
+    if frame[LABEL].isna().any() or not np.isfinite(frame[LABEL].to_numpy(dtype=float)).all():
+        row = int(np.flatnonzero(~np.isfinite(frame[LABEL].to_numpy(dtype=float)))[0])
+        raise DataError(f"{path}: row {row + 1} has label {LABEL}={frame[LABEL].iloc[row]!r}; allowed: finite "
+                        "optimal powers [kW]")
+    return LabelledDataset(frame, parameters_from_dict(stored_params, where=str(path)), meta.get("formulation", "lp"),
+                           feature_set, meta.get("forecast"))
 
 
 def _label_chunk(args) -> list[dict]:
@@ -331,7 +351,8 @@ def _dataset_from_results(days, results, params, formulation, feature_set, forec
     table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
                             power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed,
                             params=params, **on_off)
-    return LabelledDataset(table, params, formulation, feature_set)
+    return LabelledDataset(table, params, formulation, feature_set,
+                           forecast.name if forecast is not None and needs_forecast(feature_set) else None)
 
 
 def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.ndarray, power_kw: np.ndarray,

@@ -119,6 +119,8 @@ class MLPPolicy:
     output_mean_: float = 0.0
     output_scale_: float = 1.0
     history_: dict[str, Any] = field(default_factory=dict)
+    #: The forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn from in training (or None).
+    forecast: str | None = None
     _folded: dict | None = None
 
     # ------------------------------------------------------------------ training
@@ -356,6 +358,7 @@ class MLPPolicy:
             "input_range": (None if self.input_min_ is None
                             else {"min": self.input_min_.tolist(), "max": self.input_max_.tolist()}),
             "params": self.params.to_dict() if self.params is not None else None,
+            "forecast": self.forecast,
             "settings": {**{k: getattr(self.settings, k) for k in self.settings.__slots__},
                          "hidden_sizes": list(self.settings.hidden_sizes)},
             "history": {k: v for k, v in self.history_.items() if k not in ("train_loss", "val_loss")},
@@ -434,4 +437,4 @@ def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mis
         input_min_=None if ranges is None else np.array(ranges["min"], dtype=float),
         input_max_=None if ranges is None else np.array(ranges["max"], dtype=float),
         output_mean_=float(meta["output_mean"]), output_scale_=float(meta["output_scale"]),
-        history_=dict(meta.get("history") or {}))
+        history_=dict(meta.get("history") or {}), forecast=meta.get("forecast"))
