@@ -174,17 +174,27 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
     return days
 
 
-def _report_days(days: DaySet) -> None:
-    """Say what building the days left out or trimmed (nothing is dropped silently)."""
+def _report_days(days: DaySet, packaged: bool = False) -> None:
+    """Say what building the days left out or trimmed (nothing is dropped silently).
+
+    For the packaged files only the days the month filter left out are news (their
+    partial first and last days are the same every time).
+    """
     report = days.report
-    if (report.month_filtered_days or report.incomplete_days_dropped or report.unpaired_days_dropped
+    log = logging.getLogger("hvacil.cli")
+    if packaged:
+        if report.month_filtered_days:
+            months = ", ".join(str(m) for m in report.excluded_months)
+            log.info(f"days: {len(days)} selected; {len(report.month_filtered_days)} days of months {months} left "
+                     "out (--months to choose)")
+    elif (report.month_filtered_days or report.incomplete_days_dropped or report.unpaired_days_dropped
             or report.boundary_hours_trimmed or report.price_hours_trimmed):
-        logging.getLogger("hvacil.cli").info(f"days: {len(days)} selected; {report.describe()}")
+        log.info(f"days: {len(days)} selected; {report.describe()}")
 
 
 def _packaged_period(start, end, exclude_months=(6, 7, 8)) -> DaySet:
     days = load_packaged_days(start, end, exclude_months=exclude_months)
-    _report_days(days)
+    _report_days(days, packaged=True)
     if not len(days):
         left = days.report.month_filtered_days
         raise DataError(f"no packaged day between {start} and {end}"
@@ -198,7 +208,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     hours = params.horizon.hours
     span = max(1, -(-hours // HOURS_PER_DAY))  # whole days the horizon needs
     last = args.date + dt.timedelta(days=span - 1)
-    days = _user_days(args, start=args.date, end=last, exclude_months=())
+    days = _user_days(args, start=args.date, end=last, exclude_months=(), params=params)
     packaged = days is None
     if packaged:
         days = load_packaged_days(args.date, last, exclude_months=())
@@ -512,7 +522,7 @@ def _months(text: str) -> tuple[int, ...]:
     try:
         return parse_months(text)
     except DataError as exc:
-        raise argparse.ArgumentTypeError(str(exc).removeprefix(f"--months {text!r}: ")) from None
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--months ")) from None
 
 
 def _add_period_options(parser: argparse.ArgumentParser) -> None:

@@ -91,11 +91,14 @@ def format_alpha_table(table, n_days: int, params: Parameters | None = None) -> 
              "|---:|---:|---|---:|---:|---|---:|"]
     for row in table.itertuples():
         lo_f, hi_f = celsius_to_fahrenheit([row.indoor_temp_min_c, row.indoor_temp_max_c])
+        # The paper's values exist for its alphas on its house and day only; elsewhere a dash, not "nan".
+        paper_range = ("—" if np.isnan(row.paper_indoor_temp_min_c)
+                       else f"{row.paper_indoor_temp_min_c:g}-{row.paper_indoor_temp_max_c:g}")
+        paper_cost = "—" if np.isnan(row.paper_energy_cost_cents) else f"{row.paper_energy_cost_cents:g}"
         lines.append(
             f"| {row.alpha_cents_per_f_h:g} | {row.alpha_cents_per_kh:g} | {row.indoor_temp_min_c:.1f}-"
             f"{row.indoor_temp_max_c:.1f} ({lo_f:.1f}-{hi_f:.1f}) | {row.energy_cost_cents:.1f} | "
-            f"{row.discomfort_kh:.2f} | {row.paper_indoor_temp_min_c:g}-{row.paper_indoor_temp_max_c:g} | "
-            f"{row.paper_energy_cost_cents:g} |")
+            f"{row.discomfort_kh:.2f} | {paper_range} | {paper_cost} |")
     return "\n".join(lines)
 
 

@@ -11,7 +11,7 @@ import pandas as pd
 from ..data import DaySet
 from ..objective import compute_objective, controlled_temps
 from ..optimize import Formulation, solve_days
-from ..params import Parameters
+from ..params import PAPER, Parameters
 from ..units import per_fahrenheit_to_per_kelvin
 
 #: The paper's alpha values [cents/(°F·h)].
@@ -56,6 +56,8 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
         ``energy_cost_cents``, ``discomfort_kh`` (slots 2..24), and the paper's values.
     """
     rows = []
+    # The paper's values belong to the paper's house, day and step: beside anything else they would mislead.
+    comparable = params.replace(alpha_cents_per_kh=PAPER.alpha_cents_per_kh) == PAPER
     for alpha_f in alphas_cents_per_f_h:
         alpha_k = per_fahrenheit_to_per_kelvin(alpha_f)
         # solve_days chains the days in continuous operation, as that convention means.
@@ -64,7 +66,7 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
         controlled = controlled_temps(temps, params)
         parts = compute_objective(np.stack([s.power_kw for s in schedules]),
                                   np.stack([s.price_cents_per_kwh for s in schedules]), temps, params)
-        paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan))
+        paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan)) if comparable else (np.nan,) * 3
         rows.append({
             "alpha_cents_per_f_h": float(alpha_f),
             "alpha_cents_per_kh": alpha_k,

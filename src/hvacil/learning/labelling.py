@@ -140,7 +140,7 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
         raise DataError(f"{path}: the data set has no rows; label some days with 'hvacil label'")
     if frame[LABEL].isna().any() or not np.isfinite(frame[LABEL].to_numpy(dtype=float)).all():
         row = int(np.flatnonzero(~np.isfinite(frame[LABEL].to_numpy(dtype=float)))[0])
-        raise DataError(f"{path}: row {row + 1} has label {LABEL}={frame[LABEL].iloc[row]!r}; allowed: finite "
+        raise DataError(f"{path}: row {row + 1} has label {LABEL}={float(frame[LABEL].iloc[row])!r}; allowed: finite "
                         "optimal powers [kW]")
     return LabelledDataset(frame, parameters_from_dict(stored_params, where=str(path)), meta.get("formulation", "lp"),
                            feature_set, meta.get("forecast"))
