@@ -35,3 +35,17 @@ def paper_policy(train_days):
 @pytest.fixture(scope="session")
 def paper_policy_file(paper_policy, tmp_path_factory):
     return paper_policy.save(tmp_path_factory.mktemp("policy") / "policy.npz")
+
+
+# Generated tests explore new inputs on every local run; under CI (CI set) they replay a fixed sequence, so that a
+# rare new failure is found on a developer's machine rather than blocking a landing.
+try:
+    import os as _os
+
+    from hypothesis import settings as _settings
+
+    _settings.register_profile("ci", derandomize=True, print_blob=True)
+    if _os.environ.get("CI"):
+        _settings.load_profile("ci")
+except ImportError:  # pragma: no cover - hypothesis is in the test extra
+    pass

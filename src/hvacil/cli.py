@@ -44,11 +44,11 @@ VALIDATION_START, VALIDATION_END = dt.date(2017, 4, 1), dt.date(2017, 11, 30)
 
 def _add_data_options(parser: argparse.ArgumentParser) -> None:
     group = parser.add_argument_group("data (default: the packaged Detroit temperatures and Michigan prices)")
-    group.add_argument("--temperature", metavar="FILE", type=Path,
+    group.add_argument("--temperature", metavar="FILE", type=_path,
                        help="outdoor temperatures: Kaggle's temperature.csv layout (Kelvin, UTC) or a long CSV "
                             "'timestamp,outdoor_temp_c' with UTC offsets")
     group.add_argument("--city", metavar="NAME", help="column of a Kaggle-layout file (default Detroit)")
-    group.add_argument("--prices", metavar="FILE", type=Path,
+    group.add_argument("--prices", metavar="FILE", type=_path,
                        help="day-ahead prices 'timestamp,price_usd_per_mwh' with UTC offsets")
     group.add_argument("--price-year", type=int, metavar="YEAR",
                        help="pair each temperature day with the price day of the same date in YEAR "
@@ -63,7 +63,7 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
                        help="accept files that fail the unit checks (a month of prices with a median below 5 "
                             "$/MWh, a month averaging above 40 °C, selected days warmer on average than the "
                             "comfort band's top)")
-    parser.add_argument("--params", metavar="TOML", type=Path,
+    parser.add_argument("--params", metavar="TOML", type=_path,
                         help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
 
 
@@ -113,6 +113,13 @@ def _number(kind: type, low: float | None = None, high: float | None = None, *, 
     return convert
 
 
+def _path(text: str) -> Path:
+    """An argparse type for file and folder names: not empty (``Path("")`` would mean the current folder)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: a file or folder name")
+    return Path(text)
+
+
 POSITIVE_INT = _number(int, 1)
 COUNT = _number(int, 0)
 SEED = _number(int, 0, 2 ** 32 - 1)
@@ -126,7 +133,7 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):
         command = self.prog.removeprefix("hvacil").strip()
         where = f"hvacil {command}: " if command else ""
-        self.exit(2, f"hvacil: error: {where}{message} (see '{self.prog} --help')\n")
+        self.exit(2, f"hvacil: error: {where}{_one_line(message)} (see '{self.prog} --help')\n")
 
 
 def _params(args: argparse.Namespace) -> Parameters:
@@ -572,7 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--alpha", type=POSITIVE, nargs="+", default=[1.0, 2.0, 3.0, 4.0, 5.0],
                        metavar="A", help="alpha values in the paper's unit, cents/(°F·h)")
     sweep.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
-    sweep.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+    sweep.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
                        help=f"where alpha_sweep.csv and alpha_sweep.json go (default {DEFAULT_OUT})")
     _add_data_options(sweep)
     sweep.set_defaults(func=_cmd_alpha_sweep, out_kind="folder")
@@ -584,9 +591,10 @@ def build_parser() -> argparse.ArgumentParser:
                     "closed-loop evaluation of imitation learning, the forecast-based MILP and the optimum "
                     "on the test days; prints the paper-style tables and writes results.json, tables.md, "
                     "figures/, policy.npz and dataset.parquet to --out.")
-    reproduce.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    reproduce.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
+                           help=f"output folder (default {DEFAULT_OUT})")
     reproduce.add_argument("--workers", type=POSITIVE_INT, default=1, help="processes for labelling (default 1)")
-    reproduce.add_argument("--params", metavar="TOML", type=Path, help="parameter file; default: the paper's values")
+    reproduce.add_argument("--params", metavar="TOML", type=_path, help="parameter file; default: the paper's values")
     reproduce.add_argument("--quiet", **quiet)
     _add_training_options(reproduce)
     _add_floor_area_option(reproduce)
@@ -595,7 +603,7 @@ def build_parser() -> argparse.ArgumentParser:
     label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
                            description="Algorithm 1, step 1: solve every selected day and write one row per "
                                        "hour (outdoor, indoor temperature, price, hour -> optimal power).")
-    label.add_argument("--out", required=True, type=Path, metavar="FILE", help="Parquet file to write")
+    label.add_argument("--out", required=True, type=_path, metavar="FILE", help="Parquet file to write")
     label.add_argument("--workers", type=POSITIVE_INT, default=1,
                        help="worker processes (default 1); the data set is the same for any number")
     label.add_argument("--engine", choices=ENGINES, default="dask",
@@ -608,7 +616,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "plus forecast temperatures")
     label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
     label.add_argument("--seed", type=SEED, default=0, help="seeds the forecasts (default 0)")
-    label.add_argument("--cache-dir", type=Path, metavar="DIR",
+    label.add_argument("--cache-dir", type=_path, metavar="DIR",
                        help="reuse a data set labelled before with the same days, parameters and options "
                             "(kept here by content hash)")
     label.add_argument("--quiet", **quiet)
@@ -619,8 +627,8 @@ def build_parser() -> argparse.ArgumentParser:
     train = sub.add_parser("train", help="train the imitation network on a labelled data set",
                            description="Algorithm 1, step 2: train the network and save it as one .npz file "
                                        "(weights, scaling, features, parameters, version).")
-    train.add_argument("--data", required=True, type=Path, metavar="FILE", help="data set from 'hvacil label'")
-    train.add_argument("--out", required=True, type=Path, metavar="FILE", help="model file to write (.npz)")
+    train.add_argument("--data", required=True, type=_path, metavar="FILE", help="data set from 'hvacil label'")
+    train.add_argument("--out", required=True, type=_path, metavar="FILE", help="model file to write (.npz)")
     train.add_argument("--quiet", **quiet)
     _add_training_options(train)
     train.set_defaults(func=_cmd_train, out_kind="file", needs=("torch", "pyarrow"))
@@ -628,8 +636,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate = sub.add_parser("evaluate", help="run a trained network and the baselines in closed loop",
                               description="Closed-loop evaluation of a trained network, the forecast-based MILP "
                                           "and the optimum; writes results.json, tables.md and figures/.")
-    evaluate.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
-    evaluate.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default {DEFAULT_OUT})")
+    evaluate.add_argument("--model", required=True, type=_path, metavar="FILE", help="model from 'hvacil train'")
+    evaluate.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
+                          help=f"output folder (default {DEFAULT_OUT})")
     evaluate.add_argument("--seed", type=SEED, default=0, help="seeds the forecast errors (default 0)")
     evaluate.add_argument("--allow-mismatch", action="store_true",
                           help="use a model trained for other parameters anyway")
@@ -648,7 +657,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "report held-out 1-step and 24-h RMSE and the parameters with their uncertainty; write a "
                     "parameter TOML that every command accepts (--params), a JSON report and a plot of measured "
                     "vs simulated indoor temperature.")
-    fit.add_argument("--log", required=True, type=Path, metavar="CSV", help="the building's log")
+    fit.add_argument("--log", required=True, type=_path, metavar="CSV", help="the building's log")
     fit.add_argument("--model", choices=FIT_MODELS, default="two-node", help="zone model (default %(default)s)")
     fit.add_argument("--efficiency", type=POSITIVE, metavar="ETA",
                      help="heat per unit of electric power: converts power_kw, and is stored in the TOML "
@@ -656,9 +665,9 @@ def build_parser() -> argparse.ArgumentParser:
     fit.add_argument("--max-power-kw", type=POSITIVE, default=15.0, help="the heater's Pmax for the TOML [kW]")
     fit.add_argument("--held-out-days", type=POSITIVE_INT, default=1,
                      help="days at the end kept out of the fit (default 1)")
-    fit.add_argument("--params", metavar="TOML", type=Path,
+    fit.add_argument("--params", metavar="TOML", type=_path,
                      help="comfort, objective and horizon for the written file (default: the paper's)")
-    fit.add_argument("--out", required=True, type=Path, metavar="TOML",
+    fit.add_argument("--out", required=True, type=_path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
     fit.set_defaults(func=_cmd_fit_zone, out_kind="file", needs=("matplotlib",))
 
@@ -667,11 +676,11 @@ def build_parser() -> argparse.ArgumentParser:
         description="Write a policy as an ONNX model: raw inputs -> power [kW], unclipped, the input and output "
                     "scaling folded in, the policy's metadata in metadata_props. With onnxruntime installed the "
                     "export is checked against numpy on 2,000 inputs drawn in the trained range.")
-    export.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
+    export.add_argument("--model", required=True, type=_path, metavar="FILE", help="model from 'hvacil train'")
     export.add_argument("--format", choices=EXPORT_FORMATS, default="onnx", help="(default %(default)s)")
     export.add_argument("--dtype", choices=EXPORT_DTYPES, default="float64",
                         help="number type of the graph (default %(default)s; float32 differs by ~1e-6 kW)")
-    export.add_argument("--out", type=Path, metavar="FILE", help="file to write (default: the model's name, .onnx)")
+    export.add_argument("--out", type=_path, metavar="FILE", help="file to write (default: the model's name, .onnx)")
     export.set_defaults(func=_cmd_export, out_kind="file", needs=("onnx",))
 
     serve = sub.add_parser(
@@ -681,15 +690,15 @@ def build_parser() -> argparse.ArgumentParser:
                     "/decision/last. Every request but /healthz needs 'Authorization: Bearer TOKEN', the token "
                     f"from --token-file or ${TOKEN_ENV}. State (prices, last decision) is kept in --state-dir, "
                     "written atomically. Logs are JSON lines on standard error.")
-    serve.add_argument("--model", required=True, type=Path, metavar="FILE", help="model from 'hvacil train'")
-    serve.add_argument("--params", metavar="TOML", type=Path,
+    serve.add_argument("--model", required=True, type=_path, metavar="FILE", help="model from 'hvacil train'")
+    serve.add_argument("--params", metavar="TOML", type=_path,
                        help="the building's parameters (default: those stored with the model)")
     serve.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
     serve.add_argument("--host", default="127.0.0.1", help="address to listen on (default %(default)s)")
     serve.add_argument("--port", type=_number(int, 1, 65535), default=8000, help="port (default %(default)s)")
-    serve.add_argument("--state-dir", type=Path, default=Path("hvacil-serve-state"), metavar="DIR",
+    serve.add_argument("--state-dir", type=_path, default=Path("hvacil-serve-state"), metavar="DIR",
                        help="folder of the service's state (default %(default)s)")
-    serve.add_argument("--token-file", type=Path, metavar="FILE", help=f"file holding the bearer token "
+    serve.add_argument("--token-file", type=_path, metavar="FILE", help=f"file holding the bearer token "
                        f"(default: ${TOKEN_ENV})")
     serve.add_argument("--log-level", choices=("debug", "info", "warning", "error"), default="info")
     serve.set_defaults(func=_cmd_serve, needs=("fastapi", "uvicorn"))
@@ -705,7 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--scenario", action="append", metavar="NAME",
                          help="a packaged scenario (repeatable; 'all' for every one; default: all but the slow "
                               "on/off heat-pump ones): " + ", ".join(packaged_scenarios()))
-    compare.add_argument("--scenario-file", action="append", type=Path, metavar="TOML",
+    compare.add_argument("--scenario-file", action="append", type=_path, metavar="TOML",
                          help="a scenario file of your own (repeatable)")
     compare.add_argument("--controller", action="append", metavar="SPEC",
                          help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
@@ -714,13 +723,13 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
-    compare.add_argument("--cache-dir", type=Path, metavar="DIR",
+    compare.add_argument("--cache-dir", type=_path, metavar="DIR",
                          help="keep the labelled expert data sets here by content hash and reuse them in later runs")
     compare.add_argument("--dagger-warm-epochs", type=COUNT, default=50,
                          help="epochs of each later DAgger round, started from the previous round's network "
                               "(default %(default)s; 0 retrains every round from scratch)")
     compare.add_argument("--dagger-iterations", type=COUNT, default=2, help="DAgger rounds after the first (default 2)")
-    compare.add_argument("--out", default=DEFAULT_OUT + "/compare", metavar="DIR",
+    compare.add_argument("--out", default=DEFAULT_OUT + "/compare", type=_path, metavar="DIR",
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
     compare.add_argument("--quiet", **quiet)
     _add_training_options(compare, COMPARE_SETTINGS)
@@ -734,6 +743,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_actions(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list:
+    sub = next(a for a in parser._actions if a.dest == "command")
+    return list(sub.choices[args.command]._actions)
+
+
+def _one_line(message: str) -> str:
+    """A message as one line: control characters (a newline in a file name, say) written as escapes."""
+    return "".join(ch if ch.isprintable() or ch == " " else repr(ch)[1:-1] for ch in message)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hvacil``; returns the exit status.
 
@@ -745,6 +764,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad argument (already reported in one line)
         return int(exc.code or 0)
+    for action in _command_actions(parser, args):
+        # argparse takes "--opt=--" as no value at all (an empty list) and skips the option's type
+        if action.type is not None and action.nargs is None and isinstance(getattr(args, action.dest, None), list):
+            print(f"hvacil: error: hvacil {args.command}: argument {action.option_strings[0]}: '--'; allowed: a value "
+                  f"(see 'hvacil {args.command} --help')", file=sys.stderr)
+            return 2
     _configure_logging(args)
     try:
         for module in getattr(args, "needs", ()):  # before any work: a missing extra is one line, not a late crash
@@ -753,7 +778,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             check_writable(args.out, args.out_kind)  # before any work too: not a refusal after minutes of it
         return int(args.func(args))
     except HvacilError as exc:
-        print(f"hvacil: error: {exc}", file=sys.stderr)
+        print(f"hvacil: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("hvacil: interrupted; files already written are complete, none is half-written", file=sys.stderr)
@@ -764,10 +789,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 1
     except OSError as exc:  # a full disk, a folder without write permission, ...
         where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
-        print(f"hvacil: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(f"hvacil: error: {_one_line(str(exc.strerror or exc) + where)}", file=sys.stderr)
         return 1
     except Exception as exc:  # a bug in hvacil: one line, not a traceback, and how to see more
-        print(f"hvacil: internal error: {type(exc).__name__}: {exc} (please report it; run with "
+        print(f"hvacil: internal error: {type(exc).__name__}: {_one_line(str(exc))} (please report it; run with "
               "HVACIL_TRACEBACK=1 for the traceback)", file=sys.stderr)
         if os.environ.get("HVACIL_TRACEBACK"):
             raise

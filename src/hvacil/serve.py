@@ -77,6 +77,8 @@ def read_token(token_file: Path | None) -> str:
     if token_file is not None:
         try:
             token = token_file.read_text(encoding="utf-8-sig").strip()
+        except UnicodeDecodeError:
+            raise ConfigError(f"{token_file}: the token file is not UTF-8 text") from None
         except OSError as exc:
             raise ConfigError(f"{token_file}: cannot read the token file: {exc.strerror or exc}") from None
         where = str(token_file)

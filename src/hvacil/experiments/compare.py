@@ -109,7 +109,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                         validation=validation, seed=seed, progress=progress, log=log,
                         warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
     # Model selection on the validation days, never on the test days.
-    best = int(np.argmin([h["objective_regret_pct"] for h in dagger.history]))
+    best = dagger.best_iteration
     safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
     controllers: dict[str, Controller] = {
         IMITATION_PAPER: ImitationController(paper_policy, name=IMITATION_PAPER),

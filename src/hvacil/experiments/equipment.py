@@ -87,7 +87,7 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
                             validation=validation, seed=seed, progress=progress, log=log,
                             warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
         history = dagger.history
-        best = int(np.argmin([h["objective_regret_pct"] for h in history]))
+        best = dagger.best_iteration
         learned = {
             IMITATION_PAPER_FEASIBLE: FeasibilityLayer(ImitationController(paper_policy), params,
                                                        name=IMITATION_PAPER_FEASIBLE),

@@ -79,6 +79,19 @@ class DaggerResult:
     history: list[dict] = field(default_factory=list)
     policies: list[MLPPolicy] = field(default_factory=list)
 
+    @property
+    def best_iteration(self) -> int:
+        """The round with the lowest validation regret (model selection on validation days, never test days);
+        the last round when no validation days were given."""
+        regrets = [h.get("objective_regret_pct") for h in self.history]
+        if not regrets or any(r is None for r in regrets):
+            return len(self.policies) - 1
+        return int(np.argmin(regrets))
+
+    @property
+    def best_policy(self) -> MLPPolicy:
+        return self.policies[self.best_iteration]
+
 
 def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPolicy | None = None) -> MLPPolicy:
     # Rows are grouped by date, so a day's expert rows and every round's visited rows

@@ -241,10 +241,11 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="20s")
-    except OSError as exc:
+    except (OSError, ValueError, TypeError) as exc:  # refused, timed out, or not an address at all
         if cluster is not None:
             cluster.close()
-        raise DataError(f"cannot reach the Dask scheduler {scheduler or 'LocalCluster'}: {exc}") from None
+        raise DataError(f"cannot reach the Dask scheduler {scheduler or 'LocalCluster'!r}: {exc} (allowed: an "
+                        "address such as tcp://host:8786)") from None
     try:
         futures = [client.submit(_label_chunk, chunk, pure=False) for chunk in chunks]
         index = {f.key: i for i, f in enumerate(futures)}
