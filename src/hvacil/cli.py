@@ -766,7 +766,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(exc.code or 0)
     for action in _command_actions(parser, args):
         # argparse takes "--opt=--" as no value at all (an empty list) and skips the option's type
-        if action.type is not None and action.nargs is None and isinstance(getattr(args, action.dest, None), list):
+        if (isinstance(action, argparse._StoreAction) and action.type is not None and action.nargs is None
+                and isinstance(getattr(args, action.dest, None), list)):
             print(f"hvacil: error: hvacil {args.command}: argument {action.option_strings[0]}: '--'; allowed: a value "
                   f"(see 'hvacil {args.command} --help')", file=sys.stderr)
             return 2
