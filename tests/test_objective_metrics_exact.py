@@ -1,0 +1,92 @@
+"""Hand-computed references for the objective's counted slots and every metric (mutation-testing targets)."""
+
+import numpy as np
+import pytest
+
+from hvacil.evaluation.metrics import compute_metrics, compute_peak_power_kw
+from hvacil.evaluation.simulation import ClosedLoopResult
+from hvacil.objective import compute_cost_cents, compute_discomfort_k, compute_objective, controlled_temps, \
+    count_starts, counted_indices
+from hvacil.params import PAPER, Horizon
+
+CONTINUOUS = PAPER.replace(horizon=Horizon(mode="continuous"))
+
+
+def test_counted_slots_in_both_conventions():
+    temps = np.arange(25.0)  # T[1..25]
+    np.testing.assert_array_equal(controlled_temps(temps, PAPER), np.arange(1.0, 24.0))  # T[2..24]
+    np.testing.assert_array_equal(controlled_temps(temps, CONTINUOUS), np.arange(1.0, 25.0))  # T[2..25]
+    np.testing.assert_array_equal(counted_indices(24, PAPER), np.arange(1, 24))
+    np.testing.assert_array_equal(counted_indices(24, CONTINUOUS), np.arange(1, 25))
+    np.testing.assert_array_equal(controlled_temps(np.stack([temps, temps + 1]), PAPER)[1], np.arange(2.0, 25.0))
+
+
+def test_cost_discomfort_and_objective_by_hand():
+    power = np.array([[1.0, 2.0, 0.0, 4.0]])
+    price = np.array([[3.0, 1.0, 5.0, 2.0]])
+    assert compute_cost_cents(power, price, 0.5)[0] == pytest.approx((3 + 2 + 0 + 8) * 0.5)
+    np.testing.assert_allclose(compute_discomfort_k([17.5, 19.0, 24.0, 26.0, 21.0], PAPER.comfort), [1.5, 0, 0, 2, 0])
+    hours = PAPER.replace(horizon=Horizon(hours=4))
+    temps = np.array([[10.0, 18.0, 25.0, 20.0, 30.0]])  # the start (10) and the last (30) do not count
+    parts = compute_objective(power, price, temps, hours)
+    assert parts.cost_cents[0] == pytest.approx(13.0)
+    assert parts.discomfort_kh[0] == pytest.approx(1.0 + 1.0 + 0.0)
+    assert parts.objective_cents[0] == pytest.approx(13.0 + 7.2 * 2.0)
+    continuous = compute_objective(power, price, temps, hours.replace(horizon=Horizon(hours=4, mode="continuous")))
+    assert continuous.discomfort_kh[0] == pytest.approx(2.0 + 6.0)  # T[5] = 30 counts too
+
+
+def test_starts_counted_from_the_state_before_the_day():
+    on = np.array([[0, 1, 1, 0, 1], [1, 1, 0, 0, 1]], dtype=float)
+    np.testing.assert_array_equal(count_starts(on), [2, 2])
+    np.testing.assert_array_equal(count_starts(on, initially_on=True), [2, 1])  # the second day's first step runs on
+    np.testing.assert_array_equal(count_starts(on, initially_on=np.array([True, False])), [2, 2])
+    np.testing.assert_array_equal(count_starts(on, initially_on=np.array([False, True])), [2, 1])
+    assert count_starts(np.array([0.0, 0.5, 1.0])) == pytest.approx(1.0)  # fractional steps count their increments
+
+
+def _result(power, temps, price, *, starts=None, decision_s=2e-6, reset_s=0.0, step_h=1.0):
+    power = np.asarray(power, dtype=float)
+    return ClosedLoopResult(name="x", dates=list(range(power.shape[0])), power_kw=power, requested_power_kw=power,
+                            indoor_temp_c=np.asarray(temps, dtype=float), outdoor_temp_c=np.zeros_like(power),
+                            price_cents_per_kwh=np.asarray(price, dtype=float), clipped_steps=0,
+                            decision_time_s=np.full(power.shape, decision_s), reset_time_s=np.full(power.shape[0],
+                                                                                                    reset_s),
+                            step_h=step_h, starts=None if starts is None else np.asarray(starts, dtype=float))
+
+
+def test_regret_includes_start_penalties_and_the_time_ratio_counts_planning():
+    from hvacil.equipment import OnOffHeatPump
+
+    params = PAPER.replace(horizon=Horizon(hours=2), equipment=OnOffHeatPump(start_cost_cents=10.0))
+    price = [[1.0, 1.0]]
+    temps = [[20.0, 20.0, 20.0]]
+    optimum = _result([[1.0, 1.0]], temps, price, starts=[1.0])
+    method = _result([[1.0, 1.0]], temps, price, starts=[3.0], decision_s=0.5, reset_s=36.0)
+    m = compute_metrics(method, optimum, params)
+    assert m.starts == 3.0
+    assert m.objective_cents == pytest.approx(2.0 + 30.0)
+    assert m.objective_regret_pct == pytest.approx(100.0 * (32.0 - 12.0) / 12.0)
+    assert m.time_ratio == pytest.approx((0.5 * 2 + 36.0) / (2 * 3600.0))
+    assert m.decision_time_us == pytest.approx(5e5) and m.planning_time_ms_per_day == pytest.approx(36000.0)
+
+
+def test_a_zero_optimum_gives_no_regret_figure_not_a_crash():
+    params = PAPER.replace(horizon=Horizon(hours=2))
+    temps = [[20.0, 20.0, 20.0]]
+    optimum = _result([[0.0, 0.0]], temps, [[1.0, 1.0]])
+    method = _result([[1.0, 0.0]], temps, [[1.0, 1.0]])
+    m = compute_metrics(method, optimum, params)
+    assert np.isnan(m.objective_regret_pct) and np.isnan(m.daily_cost_mape_pct)
+    assert m.daily_cost_mape_skipped_days == 1 and m.hourly_power_mape_skipped_hours == 2
+
+
+def test_peak_power_at_every_step_length():
+    assert compute_peak_power_kw(np.array([[1.0, 7.0, 2.0]]), 0.25) == 7.0  # 15-min steps: the step itself
+    assert compute_peak_power_kw(np.array([[1.0, 7.0, 2.0]]), 0.5) == 7.0
+    five = np.zeros((2, 12))
+    five[1, 3:6] = [3.0, 6.0, 9.0]  # the second quarter hour of the second day averages 6
+    assert compute_peak_power_kw(five, 1 / 12) == pytest.approx(6.0)
+    ragged = np.zeros((1, 7))
+    ragged[0, 6] = 30.0  # a partial last quarter hour is not averaged over missing minutes
+    assert compute_peak_power_kw(ragged, 1 / 12) == 0.0
