@@ -201,3 +201,54 @@ def test_the_command_line_without_its_dependencies_says_so_in_one_line(tmp_path)
     assert out.returncode == 2
     assert out.stderr.strip().startswith("hvacil: error: the command line needs pandas, which is not installed")
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("feature_set", ["prices", "prices+forecast", "on-off"])
+def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train_days, test_days, tmp_path):
+    """Every feature set: Runtime.inputs equals the simulator's controller inputs, step by step."""
+    from hvacil.control.base import Observation, day_context
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.forecasts import forecast_model
+    from hvacil.learning.features import build_features
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import Horizon
+
+    params = PAPER
+    forecast = forecast_model("gaussian") if feature_set == "prices+forecast" else None
+    if feature_set == "on-off":
+        params = packaged_scenarios()["heat-pump-on-off"].params.replace(horizon=Horizon(mode="paper"))
+    data = label_days(list(train_days)[:3], params, feature_set=feature_set, forecast=forecast, progress=False)
+    policy = train_policy(data, TrainingSettings(max_epochs=2))
+    runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")), fallback="none")
+    day = list(test_days)[3]
+    context = day_context(day, params.model.uniform_state(18.0), forecast, np.random.default_rng(0), params)
+    controller = ImitationController(policy, forecast=forecast)
+    controller.reset(context)
+    rng = np.random.default_rng(1)
+    for k in range(params.horizon.steps):
+        state = params.model.uniform_state(18.0) + rng.normal(0, 1, params.model.n_states)
+        indoor = params.model.indoor_one(state)
+        on, since = bool(k % 3), k % 5
+        kwargs = dict(step=k, outdoor_temp_c=float(day.outdoor_temp_c[k]), indoor_temp_c=indoor,
+                      prices_cents_per_kwh=context.price_cents_per_kwh,
+                      outdoor_forecast_c=context.outdoor_forecast_c, state=state, on=on, steps_in_state=since)
+        row = runtime.inputs(**kwargs)
+        if feature_set == "on-off":
+            obs = Observation(hour=k, step=k, indoor_temp_c=indoor, outdoor_temp_c=float(day.outdoor_temp_c[k]),
+                              price_cents_per_kwh=float(context.price_cents_per_kwh[k]), state=state, on=on,
+                              steps_in_state=since)
+            expected = controller._on_off_row(obs)
+        else:
+            expected = build_features(feature_set, [k], [float(day.outdoor_temp_c[k])], [indoor],
+                                      context.price_cents_per_kwh[None, :],
+                                      None if forecast is None else context.outdoor_forecast_c[None, :])[0]
+        np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        assert runtime.decide(**kwargs).network_power_kw == pytest.approx(float(policy.predict(row[None, :])[0]),
+                                                                          abs=1e-9)
+    with pytest.raises(DataError, match="give on and steps_in_state" if feature_set == "on-off" else
+                       "outdoor_forecast_c" if feature_set == "prices+forecast" else "must hold the day's 24"):
+        runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
+                       prices_cents_per_kwh=context.price_cents_per_kwh[:-1] if feature_set == "prices"
+                       else context.price_cents_per_kwh)

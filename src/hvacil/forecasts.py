@@ -45,6 +45,22 @@ class GaussianForecastError:
         return outdoor + rng.normal(self.mean_k, self.sd_k, outdoor.shape)
 
 
+def _check_ar1(what: str, model) -> None:
+    if not 0.0 <= model.f < 1.0:
+        raise ConfigError(f"{what} f={model.f!r} is out of range; allowed: 0 <= f < 1")
+    if model.k0 < 0 or model.k < 0:
+        raise ConfigError(f"{what} spreads k0={model.k0!r}, k={model.k!r} must be >= 0")
+
+
+def _ar1_error(model, noise: np.ndarray) -> np.ndarray:
+    """``e[0] = F0 + K0 n[0]``, ``e[h] = F e[h-1] + mu + K n[h]`` along the last axis of standard normal ``noise``."""
+    error = np.empty(noise.shape)
+    error[..., 0] = model.f0 + model.k0 * noise[..., 0]
+    for h in range(1, noise.shape[-1]):
+        error[..., h] = model.f * error[..., h - 1] + model.mu + model.k * noise[..., h]
+    return error
+
+
 @dataclass(frozen=True, slots=True)
 class AR1ForecastError:
     """A persistent AR(1) forecast error with BOPTEST's parameters, in hvacil's own daily convention.
@@ -65,19 +81,11 @@ class AR1ForecastError:
     name: str = "ar1"
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.f < 1.0:
-            raise ConfigError(f"AR(1) forecast error f={self.f!r} is out of range; allowed: 0 <= f < 1")
-        if self.k0 < 0 or self.k < 0:
-            raise ConfigError(f"AR(1) forecast error spreads k0={self.k0!r}, k={self.k!r} must be >= 0")
+        _check_ar1("AR(1) forecast error", self)
 
     def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         outdoor = np.asarray(outdoor_temp_c, dtype=float)
-        noise = rng.standard_normal(outdoor.shape)
-        error = np.empty(outdoor.shape)
-        error[0] = self.f0 + self.k0 * noise[0]
-        for h in range(1, outdoor.size):
-            error[h] = self.f * error[h - 1] + self.mu + self.k * noise[h]
-        return outdoor + error
+        return outdoor + _ar1_error(self, rng.standard_normal(outdoor.shape))
 
     def lead_time_moments(self, hours: int) -> tuple[np.ndarray, np.ndarray]:
         """Analytic mean and standard deviation of ``e[h]`` for h = 0..hours-1 [K]."""
@@ -112,17 +120,10 @@ class BoptestForecastError:
     name: str = "boptest"
 
     def __post_init__(self) -> None:
-        if not 0.0 <= self.f < 1.0:
-            raise ConfigError(f"BOPTEST forecast error f={self.f!r} is out of range; allowed: 0 <= f < 1")
-        if self.k0 < 0 or self.k < 0:
-            raise ConfigError(f"BOPTEST forecast error spreads k0={self.k0!r}, k={self.k!r} must be >= 0")
+        _check_ar1("BOPTEST forecast error", self)
 
     def _error(self, noise: np.ndarray) -> np.ndarray:
-        error = np.empty(noise.shape)
-        error[..., 0] = self.f0 + self.k0 * noise[..., 0]
-        for h in range(1, noise.shape[-1]):
-            error[..., h] = self.f * error[..., h - 1] + self.mu + self.k * noise[..., h]
-        return error
+        return _ar1_error(self, noise)
 
     def make(self, outdoor_temp_c: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         outdoor = np.asarray(outdoor_temp_c, dtype=float)
