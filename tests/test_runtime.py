@@ -252,3 +252,24 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
         runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
                        prices_cents_per_kwh=context.price_cents_per_kwh[:-1] if feature_set == "prices"
                        else context.price_cents_per_kwh)
+
+
+def test_evaluate_warns_about_inputs_outside_the_trained_range(tmp_path, capsys):
+    from hvacil.cli import main
+
+    data, model, out = tmp_path / "d.parquet", tmp_path / "p.npz", tmp_path / "e"
+    assert main(["label", "--start", "2010-10-01", "--end", "2010-10-08", "--out", str(data), "--quiet"]) == 0
+    assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-10", "--out", str(out),
+                 "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "hvacil: warning: imitation learning: outdoor_temp_c outside the trained range [" in err
+    report = json.loads((out / "results.json").read_text())["out_of_range"]["imitation learning"]
+    assert 0 < report["ood_steps"] <= report["steps"] == 240
+    seen = report["inputs"]["outdoor_temp_c"]
+    assert seen["min"] < seen["trained_min"]
+    # the same rule as the runtime's fallback: a step the report counts is one the runtime would hand to greedy
+    runtime = Runtime.load(model)
+    row = np.array([seen["min"], 20.0, 2.5, 3.0])
+    assert [r.name for r in runtime.out_of_range(row)] == ["outdoor_temp_c"]

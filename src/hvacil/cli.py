@@ -24,7 +24,9 @@ from .evaluation.report import format_alpha_table, format_extended_table, format
 from .experiments.alpha_sweep import run_alpha_sweep
 from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare,
                                   write_compare)
-from .experiments.reproduce import evaluate_controllers, paper_controllers, run_reproduce, train_policy, write_report
+from .evaluation.metrics import out_of_range_report
+from .experiments.reproduce import (IMITATION, evaluate_controllers, paper_controllers, run_reproduce, train_policy,
+                                 write_report)
 from .experiments.scenario import packaged_scenarios, read_scenario
 from .export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS, check_onnx_export, export_policy
 from .files import check_writable, replaced_folder, write_json_atomic, write_text_atomic
@@ -408,9 +410,18 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     evaluation = evaluate_controllers(paper_controllers(policy, params, forecast), days, params, seed=args.seed,
                                       progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
+    ood = out_of_range_report(policy, evaluation.results[IMITATION])
+    if ood and ood["ood_steps"]:
+        for name, seen in ood["inputs"].items():
+            logging.getLogger("hvacil.cli").warning(
+                f"hvacil: warning: {IMITATION}: {name} outside the trained range "
+                f"[{seen['trained_min']:g}, {seen['trained_max']:g}] in {seen['steps']} of {ood['steps']} steps "
+                f"(seen {seen['min']:g} to {seen['max']:g}); the network extrapolates there (hvacil.runtime "
+                "falls back to the greedy rule)")
     out = Path(args.out)
     with replaced_folder(out) as stage:
-        written = write_report(stage, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2)
+        written = write_report(stage, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2,
+                               extra={"out_of_range": {IMITATION: ood}})
     _print_evaluation(evaluation, out, [out / Path(p).relative_to(stage) for p in written])
     return 0
 

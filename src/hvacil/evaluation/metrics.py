@@ -157,3 +157,34 @@ def boptest_kpis(metrics: Metrics, floor_area_m2: float | None = None) -> dict:
     return {"tdis_tot": metrics.discomfort_kh, "ener_tot": per_area(metrics.energy_kwh),
             "cost_tot": per_area(metrics.cost_cents / 100.0), "pele_tot": per_area(metrics.peak_power_kw),
             "time_rat": metrics.time_ratio, "floor_area_m2": area}
+
+
+def out_of_range_report(policy, result: ClosedLoopResult, margin: float = 0.05) -> dict | None:
+    """How often a learned controller met inputs outside the range it was trained on, from its trajectory.
+
+    The inputs are rebuilt from the closed loop's record (``paper`` and ``prices``
+    feature sets); each input counts outside when it lies beyond its training range
+    widened by ``margin`` of that range (as :mod:`hvacil.runtime` decides its
+    fallback). Returns None when the policy records no ranges or its inputs cannot be
+    rebuilt (forecasts, an on/off unit's state).
+    """
+    from ..learning.features import build_features, feature_set_of
+
+    feature_set = feature_set_of(policy.feature_names)
+    if policy.input_min_ is None or feature_set not in ("paper", "prices"):
+        return None
+    days, steps = result.power_kw.shape
+    step = np.tile(np.arange(steps), days)
+    rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),
+                          np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h)
+    pad = margin * (policy.input_max_ - policy.input_min_)
+    low, high = policy.input_min_ - pad, policy.input_max_ + pad
+    outside = (rows < low) | (rows > high)
+    inputs = {}
+    for i in np.flatnonzero(outside.any(axis=0)):
+        values = rows[outside[:, i], i]
+        inputs[policy.feature_names[i]] = {"steps": int(outside[:, i].sum()), "min": float(values.min()),
+                                           "max": float(values.max()), "trained_min": float(policy.input_min_[i]),
+                                           "trained_max": float(policy.input_max_[i])}
+    return {"ood_steps": int(outside.any(axis=1).sum()), "steps": int(rows.shape[0]), "margin": margin,
+            "inputs": inputs}
