@@ -37,9 +37,9 @@ from .learning.network import LOSSES, SCHEDULES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
 from .fitting import FIT_MODELS, fit_zone
 from .params import PAPER, Parameters, read_parameters, to_toml
+from .serve import TOKEN_ENV
 
 DEFAULT_OUT = "hvacil-output"
-TOKEN_ENV = "HVACIL_TOKEN"
 #: Days of 2017 the default experiment does not use (June-August left out): DAgger's validation days.
 VALIDATION_START, VALIDATION_END = dt.date(2017, 4, 1), dt.date(2017, 11, 30)
 
@@ -69,18 +69,8 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
                         help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
 
 
-def _floor_area(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r}; allowed: a floor area > 0 [m²]")
-    return value
-
-
 def _add_floor_area_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--floor-area-m2", type=_floor_area, metavar="M2",
+    parser.add_argument("--floor-area-m2", type=_number(float, 0, strict_low=True, what=" [m²]"), metavar="M2",
                         help="the building's floor area: results.json then gives BOPTEST's per-area KPIs "
                              "(ener_tot, cost_tot, pele_tot); without it they are null")
 
@@ -355,8 +345,6 @@ def _cmd_label(args: argparse.Namespace) -> int:
         days = (load_default_train_days() if args.start is None and args.end is None and args.months is None
                 else _packaged_period(args.start, args.end, _excluded_months(args)))
     forecast = forecast_model(args.forecast) if args.forecast else None
-    if args.workers < 1:
-        raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
                          cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
@@ -447,8 +435,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     specs = args.controller or []
     for spec in specs:  # refuse a bad controller before minutes of training
         load_controller_factory(spec)
-    if args.workers < 1:
-        raise ConfigError(f"--workers={args.workers}; allowed: an integer >= 1")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
@@ -479,8 +465,6 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_serve(args: argparse.Namespace) -> int:
     from .serve import serve
 
-    if not 0 < args.port < 65536:
-        raise ConfigError(f"--port {args.port}; allowed: 1..65535")
     serve(args.model, params=read_parameters(args.params) if args.params else None, host=args.host, port=args.port,
           state_dir=args.state_dir, token_file=args.token_file, log_level=args.log_level,
           allow_mismatch=args.allow_mismatch)
