@@ -37,15 +37,15 @@ def paper_policy_file(paper_policy, tmp_path_factory):
     return paper_policy.save(tmp_path_factory.mktemp("policy") / "policy.npz")
 
 
-# Generated tests explore new inputs on every local run; under CI (CI set) they replay a fixed sequence, so that a
-# rare new failure is found on a developer's machine rather than blocking a landing.
+# Generated tests replay a fixed sequence by default, so that a run (and CI) is reproducible; set
+# HVACIL_HYPOTHESIS_EXPLORE=1 to explore new examples on every run, as a developer should now and then.
 try:
     import os as _os
 
     from hypothesis import settings as _settings
 
-    _settings.register_profile("ci", derandomize=True, print_blob=True)
-    if _os.environ.get("CI"):
-        _settings.load_profile("ci")
+    _settings.register_profile("replay", derandomize=True, print_blob=True)
+    _settings.register_profile("explore", print_blob=True)
+    _settings.load_profile("explore" if _os.environ.get("HVACIL_HYPOTHESIS_EXPLORE") else "replay")
 except ImportError:  # pragma: no cover - hypothesis is in the test extra
     pass
