@@ -176,13 +176,19 @@ def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
 def fold_scaling(file: PolicyFile) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """The weights with the input and output scaling folded in: ``power = f(raw inputs)`` directly [kW]."""
     meta = file.metadata
-    mean, scale = np.asarray(meta["input_mean"], dtype=float), np.asarray(meta["input_scale"], dtype=float)
-    w = [x.copy() for x in file.weights]
-    b = [x.copy() for x in file.biases]
-    b[0] = b[0] - (mean / scale) @ w[0]
-    w[0] = w[0] / scale[:, None]
-    w[-1] = w[-1] * meta["output_scale"]
-    b[-1] = b[-1] * meta["output_scale"] + meta["output_mean"]
+    return fold_arrays(file.weights, file.biases, np.asarray(meta["input_mean"], dtype=float),
+                       np.asarray(meta["input_scale"], dtype=float), meta["output_mean"], meta["output_scale"])
+
+
+def fold_arrays(weights, biases, input_mean, input_scale, output_mean: float, output_scale: float
+                ) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Fold ``(x - input_mean) / input_scale`` and ``y * output_scale + output_mean`` into the first and last layers."""
+    w = [x.copy() for x in weights]
+    b = [x.copy() for x in biases]
+    b[0] = b[0] - (input_mean / input_scale) @ w[0]
+    w[0] = w[0] / input_scale[:, None]
+    w[-1] = w[-1] * output_scale
+    b[-1] = b[-1] * output_scale + output_mean
     return w, b
 
 
@@ -211,10 +217,15 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
 
 def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
     """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]."""
+    return greedy_power_and_max(params, state, outdoor_temp_c)[0]
+
+
+def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+    """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
     model = params.model
     heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
     ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
-    return min(max(ideal * model.efficiency / heat_per_kw, 0.0), pmax)
+    return min(max(ideal * model.efficiency / heat_per_kw, 0.0), pmax), pmax
 
 
 @dataclass(frozen=True, slots=True)
@@ -355,8 +366,7 @@ class Runtime:
                     raise DataError("this policy drives an on/off unit: give on and steps_in_state")
                 x = self._state(state, indoor_temp_c)
                 row.extend([float(x[-1]), float(bool(on)), float(hours_in_state(steps_in_state, step_h)),
-                            greedy_power(params, x, float(outdoor_temp_c)),
-                            params.equipment.limits_one(params.model, float(outdoor_temp_c))[2]])
+                            *greedy_power_and_max(params, x, float(outdoor_temp_c))])
         return np.array(row)
 
     def out_of_range(self, row: np.ndarray) -> tuple[OutOfRange, ...]:

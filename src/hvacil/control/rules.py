@@ -7,7 +7,7 @@ import numpy as np
 from ..equipment import IdealHeater
 from ..model import ZoneModel
 from ..params import Parameters
-from ..runtime import greedy_power
+from ..runtime import greedy_power_and_max
 from .base import DayContext, Observation
 
 
@@ -25,7 +25,7 @@ def step_limits(params: Parameters, outdoor_temp_c: float) -> tuple[float, float
 
 def heat_pump_greedy_power(params: Parameters, state, outdoor_temp_c: float) -> tuple[float, float]:
     """A heat pump's power that reaches Tmin next step, within [0, Pmax], and Pmax [kW] (one state (n,))."""
-    return greedy_power(params, state, outdoor_temp_c), step_limits(params, outdoor_temp_c)[2]
+    return greedy_power_and_max(params, state, outdoor_temp_c)
 
 
 def compute_power_to_reach(target_c: float, state, outdoor_temp_c: float, params: Parameters) -> float:

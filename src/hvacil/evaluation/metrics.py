@@ -159,7 +159,7 @@ def boptest_kpis(metrics: Metrics, floor_area_m2: float | None = None) -> dict:
             "time_rat": metrics.time_ratio, "floor_area_m2": area}
 
 
-def out_of_range_report(policy, result: ClosedLoopResult, margin: float = 0.05) -> dict | None:
+def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None = None) -> dict | None:
     """How often a learned controller met inputs outside the range it was trained on, from its trajectory.
 
     The inputs are rebuilt from the closed loop's record (``paper`` and ``prices``
@@ -169,6 +169,9 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float = 0.05) 
     rebuilt (forecasts, an on/off unit's state).
     """
     from ..learning.features import build_features, feature_set_of
+    from ..runtime import OOD_MARGIN
+
+    margin = OOD_MARGIN if margin is None else margin
 
     feature_set = feature_set_of(policy.feature_names)
     if policy.input_min_ is None or feature_set not in ("paper", "prices"):

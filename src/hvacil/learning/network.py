@@ -16,7 +16,7 @@ from ..errors import DataError
 from ..files import write_atomic
 from ..params import Parameters
 from ..progress import progress_bar
-from ..runtime import POLICY_FORMAT, check_parameters, read_policy_file
+from ..runtime import POLICY_FORMAT, check_parameters, fold_arrays, read_policy_file
 from .features import FEATURE_UNITS, PAPER_FEATURES
 
 LOSSES = ("mse", "l1", "huber")
@@ -270,12 +270,8 @@ class MLPPolicy:
         """Weights with the input and output scaling folded in, for fast inference (kept per dtype)."""
         if self._folded is None:
             self._check_fitted()
-            w = [w.copy() for w in self.weights_]
-            b = [b.copy() for b in self.biases_]
-            b[0] = b[0] - (self.input_mean_ / self.input_scale_) @ w[0]
-            w[0] = w[0] / self.input_scale_[:, None]
-            w[-1] = w[-1] * self.output_scale_
-            b[-1] = b[-1] * self.output_scale_ + self.output_mean_
+            w, b = fold_arrays(self.weights_, self.biases_, self.input_mean_, self.input_scale_, self.output_mean_,
+                               self.output_scale_)
             self._folded = {FLOAT64: (tuple(w), tuple(b))}
         if dtype not in self._folded:
             w, b = self._folded[FLOAT64]
