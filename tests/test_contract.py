@@ -5,6 +5,7 @@ input."""
 
 import io
 import json
+import os
 import string
 from pathlib import Path
 
@@ -44,6 +45,15 @@ def _out(command: str) -> list[str]:
     names = {"train": "OUT/p.npz", "fit-zone": "OUT/z.toml", "label": "OUT/x.parquet", "export": "OUT/p.onnx",
              "reproduce": "OUT/r", "evaluate": "OUT/e", "compare": "OUT/c", "alpha-sweep": "OUT/a"}
     return ["--out", names[command]] if command in names else []
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _in_scratch_folder(tmp_path_factory):
+    """Generated values can be valid relative paths (``--cache-dir nan``): let them land in a scratch folder."""
+    before = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))
+    yield
+    os.chdir(before)
 
 
 @pytest.fixture(scope="module")
