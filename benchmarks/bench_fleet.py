@@ -54,7 +54,7 @@ def _run(smoke: bool) -> dict:
     policy = MLPPolicy(settings=TrainingSettings(max_epochs=2 if smoke else 30)).fit(
         data.features(), data.labels, groups=data.groups, params=PAPER)
     rng = np.random.default_rng(0)
-    single = ImitationController(policy)
+    single = ImitationController(policy, fallback="none")  # the network alone, as the fleet runs it
     x = np.array([-5.0, 19.0, 2.5, 7.0])
     calls = 200 if smoke else 20000
     one_s = median_time(lambda: [policy.decide(x) for _ in range(calls)], 3) / calls

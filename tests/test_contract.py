@@ -22,7 +22,7 @@ from hvacil.params import read_parameters
 from hvacil.runtime import read_policy_file
 
 COMMANDS = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "fit-zone", "export", "serve",
-            "compare")
+            "compare", "stress")
 #: Options that name an input file, per command, and what each needs to be valid.
 FILE_OPTIONS = {"--temperature": "csv", "--prices": "csv", "--params": "toml", "--model": "npz", "--data": "parquet",
                 "--log": "csv", "--scenario-file": "toml", "--token-file": "text"}
@@ -43,7 +43,8 @@ def _required(command: str) -> list[str]:
 
 def _out(command: str) -> list[str]:
     names = {"train": "OUT/p.npz", "fit-zone": "OUT/z.toml", "label": "OUT/x.parquet", "export": "OUT/p.onnx",
-             "reproduce": "OUT/r", "evaluate": "OUT/e", "compare": "OUT/c", "alpha-sweep": "OUT/a"}
+             "reproduce": "OUT/r", "evaluate": "OUT/e", "compare": "OUT/c", "alpha-sweep": "OUT/a",
+             "stress": "OUT/s"}
     return ["--out", names[command]] if command in names else []
 
 
@@ -104,6 +105,7 @@ def test_bad_option_values_end_in_one_line(command, data, garbage, capsys, monke
     # If the value happens to be valid, the run must still stop before real work: an output it cannot write
     # (checked after the arguments, before any work) ends it.
     out_kind = {"reproduce": "folder", "evaluate": "folder", "compare": "folder", "alpha-sweep": "folder",
+                "stress": "folder",
                 "label": "file", "train": "file", "fit-zone": "file", "export": "file"}.get(command)
     if out_kind:
         argv += ["--out", str(garbage / "text.csv") if out_kind == "folder" else str(garbage)]

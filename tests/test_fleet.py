@@ -28,7 +28,7 @@ def test_batched_imitation_equals_the_one_at_a_time_loop(policies, test_days, fe
     policy = policies[feature_set]
     days = test_days[:15]
     [batched] = simulate_fleet(ImitationFleet(policy), days, [PAPER])
-    alone = simulate_controller(ImitationController(policy), days, PAPER)
+    alone = simulate_controller(ImitationController(policy, fallback="none"), days, PAPER)
     np.testing.assert_allclose(batched.requested_power_kw, alone.requested_power_kw, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(batched.indoor_temp_c, alone.indoor_temp_c, rtol=1e-9, atol=1e-9)
     assert batched.clipped_steps == alone.clipped_steps

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
+import hashlib
 import json
 import logging
 import math
@@ -13,20 +14,25 @@ import time
 from pathlib import Path
 from typing import Callable, Sequence
 
+import numpy as np
+
 from ._lazy import require
 from ._version import __version__
 from .data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
-                   load_packaged_days, packaged_coverage, parse_months, read_price_csv, read_temperature_file,
-                   read_zone_log)
+                   load_packaged_days, packaged_coverage, packaged_path, parse_months, read_price_csv,
+                   read_temperature_file, read_zone_log)
 from .control.base import load_controller_factory
+from .data.augment import AUGMENTATIONS, augment_days
+from .control.imitation import ImitationController
 from .errors import ConfigError, DataError, HvacilError, ModelMismatchError
 from .evaluation.report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from .experiments.alpha_sweep import run_alpha_sweep
 from .experiments.compare import (COMPARE_SETTINGS, format_compare_table, format_regret_matrix, run_compare,
                                   write_compare)
 from .evaluation.metrics import out_of_range_report
-from .experiments.reproduce import (IMITATION, evaluate_controllers, paper_controllers, run_reproduce, train_policy,
-                                 write_report)
+from .experiments.controllers import (CONTROLLER_SPECS, DEFAULT_CONTROLLERS, build_controllers, needs_policy,
+                                      parse_controller_list)
+from .experiments.reproduce import evaluate_controllers, run_reproduce, train_policy, write_report
 from .experiments.scenario import packaged_scenarios, read_scenario
 from .export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS, check_onnx_export, export_policy
 from .files import check_writable, replaced_folder, write_json_atomic, write_text_atomic
@@ -44,7 +50,7 @@ DEFAULT_OUT = "hvacil-output"
 VALIDATION_START, VALIDATION_END = dt.date(2017, 4, 1), dt.date(2017, 11, 30)
 
 
-def _add_data_options(parser: argparse.ArgumentParser) -> None:
+def _add_data_options(parser: argparse.ArgumentParser, params: bool = True) -> None:
     group = parser.add_argument_group("data (default: the packaged Detroit temperatures and Michigan prices)")
     group.add_argument("--temperature", metavar="FILE", type=_path,
                        help="outdoor temperatures: Kaggle's temperature.csv layout (Kelvin, UTC) or a long CSV "
@@ -65,8 +71,9 @@ def _add_data_options(parser: argparse.ArgumentParser) -> None:
                        help="accept files that fail the unit checks (a month of prices with a median below 5 "
                             "$/MWh, a month averaging above 40 °C, selected days warmer on average than the "
                             "comfort band's top)")
-    parser.add_argument("--params", metavar="TOML", type=_path,
-                        help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
+    if params:
+        parser.add_argument("--params", metavar="TOML", type=_path,
+                            help="parameter file (zone, comfort, objective, horizon); default: the paper's values")
 
 
 def _add_floor_area_option(parser: argparse.ArgumentParser) -> None:
@@ -110,6 +117,14 @@ def _path(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}; allowed: a file or folder name")
     return Path(text)
+
+
+def _controllers(text: str) -> tuple[str, ...]:
+    """An argparse type for ``--controllers``: the checked list of specs."""
+    try:
+        return parse_controller_list(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 POSITIVE_INT = _number(int, 1)
@@ -164,6 +179,14 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
                         + ("" if args.price_year is not None or args.price_year_offset is not None else
                            "; days pair with prices of the same date unless --price-year or --price-year-offset "
                            "says otherwise"))
+    if params is not None and not params.horizon.penalises_terminal:
+        last = int((days.price_cents_per_kwh[:, -1] < 0).sum())
+        if last:
+            logging.getLogger("hvacil.cli").warning(
+                f"hvacil: warning: {last} day(s) end with a negative price; in the paper's convention the "
+                "temperature after the last hour is not counted, so the optimum heats at full power then (to "
+                "about 60 °C with the paper's house). For real-time or negative prices use continuous "
+                "operation ([horizon] mode = \"continuous\" in --params), which counts it")
     if check and params is not None:
         mean = float(days.outdoor_temp_c.mean())
         if mean > params.comfort.upper_c:
@@ -331,7 +354,8 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         evaluation = result.evaluation
         evaluation.phase_times_s["total"] = time.perf_counter() - start
         written = write_report(stage, evaluation, train=train, test=test, alpha_sweep=result.alpha_sweep,
-                               policy=result.policy, floor_area_m2=args.floor_area_m2)
+                               policy=result.policy, floor_area_m2=args.floor_area_m2,
+                               extra={"inputs": _run_inputs(args, test, params)})
     written = [out / Path(p).relative_to(stage) for p in [stage / "policy.npz", stage / "dataset.parquet", *written]]
     print(format_alpha_table(result.alpha_sweep.to_pandas(), result.alpha_sweep.n_days, params))
     _print_evaluation(evaluation, out, written)
@@ -345,6 +369,10 @@ def _cmd_label(args: argparse.Namespace) -> int:
         days = (load_default_train_days() if args.start is None and args.end is None and args.months is None
                 else _packaged_period(args.start, args.end, _excluded_months(args)))
     forecast = forecast_model(args.forecast) if args.forecast else None
+    if args.augment:
+        n = len(days)
+        days = augment_days(days, args.augment, seed=args.seed)
+        _log(args)(f"--augment {','.join(args.augment)}: {len(days) - n} changed copies added to the {n} days")
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
                          cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
@@ -386,30 +414,87 @@ def _policy_forecast(policy, args: argparse.Namespace):
     return forecast_model(name)
 
 
+def _file_digest(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _run_inputs(args: argparse.Namespace, days: DaySet | None, params: Parameters | None) -> dict:
+    """What a run read and how it was configured, for results.json: files with sha256, period, seeds, threads."""
+    files = []
+    for role in ("temperature", "prices", "params", "model"):
+        given = getattr(args, role, None)
+        for path in given if isinstance(given, list) else [given]:
+            if path is not None and Path(path).is_file():
+                files.append({"role": role, "path": str(Path(path).resolve()), "sha256": _file_digest(Path(path))})
+    user_data = getattr(args, "temperature", None) is not None
+    if not user_data:
+        files += [{"role": f"packaged {name}", "path": str(packaged_path(name)),
+                   "sha256": _file_digest(packaged_path(name))} for name in ("kaggle", "detroit_2010", "prices")]
+    threads = {"cpu_affinity": len(os.sched_getaffinity(0)),
+               **{k: os.environ[k] for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS") if k in os.environ}}
+    if getattr(args, "threads", None) is not None:
+        threads["training_torch"] = args.threads
+    months = getattr(args, "months", None)
+    return {
+        "command": args.command, "hvacil_version": __version__, "files": files,
+        "data": "user files" if user_data else "packaged",
+        "city": getattr(args, "city", None) or ("Detroit" if not user_data else None),
+        "period": {"start": str(args.start) if getattr(args, "start", None) else None,
+                   "end": str(args.end) if getattr(args, "end", None) else None,
+                   "months": list(months) if months is not None else "all but June-August"},
+        "price_year": getattr(args, "price_year", None), "price_year_offset": getattr(args, "price_year_offset", None),
+        "days": None if days is None or not len(days) else {"n": len(days), "first": str(days.dates[0]),
+                                                           "last": str(days.dates[-1])},
+        "params": None if params is None else params.to_dict(), "seed": getattr(args, "seed", None),
+        "threads": threads,
+    }
+
+
 def _cmd_evaluate(args: argparse.Namespace) -> int:
     params = _params(args)
-    policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch)
+    specs = args.controllers
+    if needs_policy(specs) and args.model is None:
+        raise ConfigError(f"--controllers {','.join(specs)}: the imitation controllers need a trained policy: give "
+                          "--model FILE (from 'hvacil train' or 'hvacil reproduce')")
+    policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch) if args.model else None
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
         days = (load_default_test_days() if args.start is None and args.end is None and args.months is None
                 else _packaged_period(args.start, args.end, _excluded_months(args)))
     start = time.perf_counter()
-    forecast = _policy_forecast(policy, args)
-    evaluation = evaluate_controllers(paper_controllers(policy, params, forecast), days, params, seed=args.seed,
-                                      progress=not args.quiet)
+    forecast = _policy_forecast(policy, args) if policy is not None else None
+    if policy is None and args.forecast:
+        raise ConfigError("--forecast sets what a trained policy sees; without --model there is none (MPC takes its "
+                          "forecast in its name: mpc:FORECAST)")
+    controllers = build_controllers(specs, params, policy, forecast)
+    evaluation = evaluate_controllers(controllers, days, params, seed=args.seed, progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
-    ood = out_of_range_report(policy, evaluation.results[IMITATION])
-    if ood and ood["ood_steps"]:
-        for name, seen in ood["inputs"].items():
+    reports = {}
+    for name, controller in controllers.items():
+        inner = getattr(controller, "inner", controller)
+        if isinstance(inner, ImitationController):
+            reports[name] = out_of_range_report(policy, evaluation.results[name])
+            if reports[name] is None:
+                continue
+            reports[name]["fallback"] = inner.fallback
+            reports[name]["fallback_steps"] = int(np.nansum(evaluation.results[name].info.get(
+                "ood_fallback", np.zeros(1))))
+    for name, ood in reports.items():
+        for input_name, seen in (ood or {}).get("inputs", {}).items():
             logging.getLogger("hvacil.cli").warning(
-                f"hvacil: warning: {IMITATION}: {name} outside the trained range "
+                f"hvacil: warning: {name}: {input_name} outside the trained range "
                 f"[{seen['trained_min']:g}, {seen['trained_max']:g}] in {seen['steps']} of {ood['steps']} steps "
-                f"(seen {seen['min']:g} to {seen['max']:g}); the network extrapolates there (hvacil.runtime "
-                "falls back to the greedy rule)")
+                f"(seen {seen['min']:g} to {seen['max']:g}); "
+                + ("the greedy rule decided there" if ood["fallback"] == "greedy" else "the network extrapolated "
+                   "there"))
     out = Path(args.out)
     with replaced_folder(out) as stage:
         written = write_report(stage, evaluation, test=days, policy=policy, floor_area_m2=args.floor_area_m2,
-                               extra={"out_of_range": {IMITATION: ood}})
+                               extra={"out_of_range": reports, "inputs": _run_inputs(args, days, params)})
     _print_evaluation(evaluation, out, [out / Path(p).relative_to(stage) for p in written])
     return 0
 
@@ -427,10 +512,16 @@ def _cmd_compare(args: argparse.Namespace) -> int:
             raise ConfigError(f"unknown scenario {name!r}; allowed: all, {', '.join(available)}")
         chosen.append(available[name])
     chosen += [read_scenario(path) for path in args.scenario_file or []]
-    train, test = load_default_train_days(), load_default_test_days()
+    train = load_default_train_days()
     validation = load_packaged_days(VALIDATION_START, VALIDATION_END)
+    # Your files, or a packaged period, are the test days; training and validation stay the default ones.
+    test = _user_days(args, start=args.start, end=args.end, params=chosen[0].params if chosen else None)
+    where = "your files" if test is not None else "packaged"
+    if test is None:
+        test = (load_default_test_days() if args.start is None and args.end is None and args.months is None
+                else _packaged_period(args.start, args.end, _excluded_months(args)))
     log(f"{len(chosen)} scenario(s); {len(train)} training, {len(validation)} validation "
-        f"(Apr-May, Sep-Nov 2017) and {len(test)} test days")
+        f"(Apr-May, Sep-Nov 2017) and {len(test)} test days ({where}, {test.dates[0]} to {test.dates[-1]})")
     start = time.perf_counter()
     specs = args.controller or []
     for spec in specs:  # refuse a bad controller before minutes of training
@@ -441,13 +532,67 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                          cache_dir=args.cache_dir)
     with replaced_folder(Path(args.out)) as stage:
         written = [Path(args.out) / Path(p).relative_to(stage)
-                   for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2)]
+                   for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2,
+                                          inputs=_run_inputs(args, test, None))]
     print("Objective regret [%] against the perfect-information optimum (test days)\n")
     print(format_regret_matrix(result))
     print("\n" + format_compare_table(result))
     print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {args.out}/: "
           + ", ".join(str(Path(p).relative_to(args.out)) for p in written))
     return 0
+
+
+def _cmd_stress(args: argparse.Namespace) -> int:
+    from .experiments.stress import format_stress_table, make_stress_cases, run_stress, train_variants, write_stress
+
+    params = _params(args)
+    log = _log(args)
+    start = time.perf_counter()
+    cases = make_stress_cases(args.cases, seed=args.seed)
+    policies, trained = {}, False
+    if needs_policy(args.controllers):
+        if args.model:
+            labels = [Path(m).stem for m in args.model]
+            if len(set(labels)) != len(labels):
+                raise ConfigError(f"--model: two files share the name {labels!r}; a table tells them apart by it")
+            policies = {label if len(labels) > 1 else None: load_policy(m, params, allow_mismatch=args.allow_mismatch)
+                        for label, m in zip(labels, args.model)}
+        else:
+            require("torch", "training the default policies (or give --model FILE)")
+            log("no --model: training the paper's network and the physics-input network on augmented days")
+            policies, trained = train_variants(params, _settings(args), seed=args.seed, log=log), True
+    result = run_stress(policies or None, params, cases, controllers=args.controllers, seed=args.seed, log=log)
+    out = Path(args.out)
+    with replaced_folder(out) as stage:
+        written = write_stress(stage, result, _run_inputs(args, None, params))
+        if trained:
+            written += [policy.save(stage / f"policy-{label.replace(', ', '-')}.npz")
+                        for label, policy in policies.items()]
+    print("Objective regret [%] against each case's perfect-information optimum\n")
+    print(format_stress_table(result))
+    print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {out}/: "
+          + ", ".join(str(Path(p).relative_to(stage)) for p in written))
+    return 0
+
+
+def _augmentations(text: str) -> tuple[str, ...]:
+    names = tuple(n.strip() for n in text.split(","))
+    unknown = [n for n in names if n not in AUGMENTATIONS]
+    if unknown or not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: unknown augmentation(s) {', '.join(map(repr, unknown))}; "
+                                         f"allowed, comma-separated: {', '.join(AUGMENTATIONS)}")
+    return names
+
+
+def _cases(text: str) -> tuple[str, ...]:
+    from .experiments.stress import STRESS_CASES
+
+    names = tuple(n.strip() for n in text.split(","))
+    unknown = [n for n in names if n not in STRESS_CASES]
+    if unknown or not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: unknown case(s) {', '.join(map(repr, unknown))}; allowed, "
+                                         f"comma-separated: {', '.join(STRESS_CASES)}")
+    return names
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -610,7 +755,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="network inputs to store: the paper's four (default), plus the day's later prices, "
                             "plus forecast temperatures")
     label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
-    label.add_argument("--seed", type=SEED, default=0, help="seeds the forecasts (default 0)")
+    label.add_argument("--seed", type=SEED, default=0, help="seeds the forecasts and --augment (default 0)")
+    label.add_argument("--augment", type=_augmentations, metavar="LIST",
+                       help="add changed copies of the days, labelled like the others (comma-separated): "
+                            + "; ".join(f"{k} ({v})" for k, v in AUGMENTATIONS.items()))
     label.add_argument("--cache-dir", type=_path, metavar="DIR",
                        help="reuse a data set labelled before with the same days, parameters and options "
                             "(kept here by content hash)")
@@ -628,10 +776,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_training_options(train)
     train.set_defaults(func=_cmd_train, out_kind="file", needs=("torch", "pyarrow"))
 
-    evaluate = sub.add_parser("evaluate", help="run a trained network and the baselines in closed loop",
-                              description="Closed-loop evaluation of a trained network, the forecast-based MILP "
-                                          "and the optimum; writes results.json, tables.md and figures/.")
-    evaluate.add_argument("--model", required=True, type=_path, metavar="FILE", help="model from 'hvacil train'")
+    evaluate = sub.add_parser("evaluate", help="run controllers in closed loop on the test days or your files",
+                              description="Closed-loop evaluation of a trained network and any of hvacil's "
+                                          "controllers (--controllers) against the perfect-information optimum, on "
+                                          "the packaged test days or your own files; writes results.json (with "
+                                          "its inputs and their sha256), tables.md and figures/.")
+    evaluate.add_argument("--model", type=_path, metavar="FILE",
+                          help="model from 'hvacil train' (needed by the imitation controllers)")
+    evaluate.add_argument("--controllers", type=_controllers, default=DEFAULT_CONTROLLERS, metavar="LIST",
+                          help="comma-separated controllers to run (default: %s). Allowed: %s; module:Name or "
+                               "file.py:Name for your own"
+                               % (",".join(DEFAULT_CONTROLLERS), "; ".join(f"{k} ({v})"
+                                                                         for k, v in CONTROLLER_SPECS.items())))
     evaluate.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
                           help=f"output folder (default {DEFAULT_OUT})")
     evaluate.add_argument("--seed", type=SEED, default=0, help="seeds the forecast errors (default 0)")
@@ -698,6 +854,31 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--log-level", choices=("debug", "info", "warning", "error"), default="info")
     serve.set_defaults(func=_cmd_serve, needs=("fastapi", "uvicorn"))
 
+    from .experiments.stress import STRESS_CASES, STRESS_CONTROLLERS
+
+    stress = sub.add_parser(
+        "stress", help="every controller on days outside the training data: colder, warmer, other cities, "
+                       "price spikes, negative prices",
+        description="The stress suite: the default test days shifted colder and warmer, other cities of the "
+                    "packaged Kaggle file, and prices with spikes, negative hours and real-time-like noise; every "
+                    "controller against each case's perfect-information optimum, with the network's "
+                    "out-of-range steps. Cases: " + "; ".join(f"{k} ({v})" for k, v in STRESS_CASES.items()))
+    stress.add_argument("--model", type=_path, metavar="FILE", action="append",
+                        help="policy to test (repeatable; tables name each by its file name). Default: train the "
+                             "paper's network (as 'hvacil reproduce') and the 'physics' network on days augmented "
+                             "with cold and real-time-like prices")
+    stress.add_argument("--controllers", type=_controllers, default=STRESS_CONTROLLERS, metavar="LIST",
+                        help="comma-separated controllers (default: %s; see 'hvacil evaluate --help')"
+                             % ",".join(STRESS_CONTROLLERS))
+    stress.add_argument("--cases", type=_cases, metavar="LIST", help="comma-separated cases (default: all)")
+    stress.add_argument("--params", metavar="TOML", type=_path, help="parameter file; default: the paper's values")
+    stress.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
+    stress.add_argument("--out", default=DEFAULT_OUT + "/stress", type=_path, metavar="DIR",
+                        help=f"output folder (default {DEFAULT_OUT}/stress)")
+    stress.add_argument("--quiet", **quiet)
+    _add_training_options(stress)
+    stress.set_defaults(func=_cmd_stress, out_kind="folder", needs=())
+
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",
         description="Trains the imitation variants (paper inputs; later prices with DAgger; with a safety "
@@ -728,6 +909,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help=f"output folder (default {DEFAULT_OUT}/compare)")
     compare.add_argument("--quiet", **quiet)
     _add_training_options(compare, COMPARE_SETTINGS)
+    _add_period_options(compare)
+    _add_data_options(compare, params=False)  # each scenario brings its parameters
     _add_floor_area_option(compare)
     compare.set_defaults(func=_cmd_compare, out_kind="folder", needs=("torch", "matplotlib"))
     for name, command in sub.choices.items():

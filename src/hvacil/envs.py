@@ -45,7 +45,7 @@ from .equipment import IdealHeater, OnOffStatus, advance_on_off, enforce_on_off
 from .errors import ConfigError
 from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model
-from .learning.features import FEATURE_SETS, build_features, feature_names, needs_forecast
+from .learning.features import FEATURE_SETS, build_features, feature_names, needs_forecast, needs_need_power
 from .objective import compute_discomfort_k
 from .params import Parameters
 
@@ -247,6 +247,10 @@ class HvacilEnv(gym.Env):
             extra = dict(mass_temp_c=[float(self._state[-1])], on=[float(self._status.on)],
                          steps_in_state=[self._status.steps_in_state],
                          greedy_power_kw=[greedy_power(params, self._state, outdoor)], max_power_kw=[self._pmax[k]])
+        if needs_need_power(self.features):
+            from .runtime import need_power_and_max
+
+            extra = dict(need_power_kw=[need_power_and_max(params, self._state, float(self._outdoor[k]))[0]])
         row = build_features(self.features, [k], [float(self._outdoor[k])], [indoor], self._price[None, :],
                              None if self._forecast is None else self._forecast[None, :], step_h=self._dt, **extra)
         return row[0]

@@ -34,7 +34,8 @@ import numpy as np
 from ._version import __version__
 from .equipment import IdealHeater
 from .errors import DataError, ModelMismatchError
-from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast)
+from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast,
+                                price_position)
 from .params import Parameters, parameters_from_dict
 
 POLICY_FORMAT = "hvacil-policy-1"
@@ -222,10 +223,29 @@ def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -
 
 def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
     """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
+    need, pmax = need_power_and_max(params, state, outdoor_temp_c)
+    return min(max(need, 0.0), pmax), pmax
+
+
+def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+    """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW]."""
     model = params.model
     heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
     ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
-    return min(max(ideal * model.efficiency / heat_per_kw, 0.0), pmax), pmax
+    return ideal * model.efficiency / heat_per_kw, pmax
+
+
+def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+    """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
+
+    The electric power that brings the indoor temperature to Tmin at the end of the
+    step by the zone model, at the equipment's COP; unclipped (negative when the zone
+    stays warm enough without heat). The greedy rule runs it within [0, Pmax].
+    """
+    model = params.model
+    outdoor = np.asarray(outdoor_temp_c, dtype=float)
+    ideal = model.power_to_reach(params.comfort.lower_c, np.asarray(states, dtype=float), outdoor)
+    return ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
 
 
 @dataclass(frozen=True, slots=True)
@@ -353,7 +373,12 @@ class Runtime:
             raise DataError(f"step={step!r}; allowed: an integer 0..{steps - 1}")
         per_hour = int(round(1.0 / step_h))
         row = [float(outdoor_temp_c), float(indoor_temp_c), float(prices[step]), step * step_h]
-        if self.feature_set != "paper":
+        if self.feature_set == "physics":
+            ahead = prices[np.minimum(step + per_hour * np.arange(1, AHEAD_HOURS + 1), steps - 1)]
+            need, _ = need_power_and_max(params, self._state(state, indoor_temp_c), float(outdoor_temp_c))
+            row.append(need)
+            row.extend(price_position(ahead[None, :], np.array([row[2]]))[0].tolist())
+        elif self.feature_set != "paper":
             ahead = np.minimum(step + per_hour * np.arange(1, AHEAD_HOURS + 1), steps - 1)
             row.extend(prices[ahead].tolist())
             if needs_forecast(self.feature_set):

@@ -7,7 +7,7 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-from ..learning.features import build_features, feature_set_of, needs_forecast
+from ..learning.features import build_features, feature_set_of, needs_forecast, needs_need_power
 from ..learning.network import BatchForward, MLPPolicy
 from ..model import ZoneModel
 
@@ -72,9 +72,10 @@ class FleetController(Protocol):
 class ImitationFleet:
     """The trained network for N buildings: one batched numpy evaluation per step.
 
-    The same decisions as N :class:`~hvacil.control.imitation.ImitationController`
-    (to round-off) with ``dtype=numpy.float64``; ``numpy.float32`` is about twice as
-    fast on large fleets and differs by about 1e-6 kW. Forecast feature sets are not
+    The same decisions as N unguarded :class:`~hvacil.control.imitation.ImitationController`
+    (``fallback="none"``: no out-of-range guard here, the network decides everywhere; to round-off) with ``dtype=numpy.float64``; ``numpy.float32`` is about twice as
+    fast on large fleets and differs by about 1e-6 kW. Forecast feature sets and the
+    ``physics`` set (each building's own zone model behind ``need_power_kw``) are not
     supported here.
     """
 
@@ -85,6 +86,8 @@ class ImitationFleet:
         self.feature_set = feature_set_of(policy.feature_names)
         if needs_forecast(self.feature_set):
             raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
+        if needs_need_power(self.feature_set):
+            raise NotImplementedError("ImitationFleet: the 'physics' feature set needs each building's zone model")
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
         self._net: BatchForward | None = None

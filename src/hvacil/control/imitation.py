@@ -9,6 +9,8 @@ from ..forecasts import ForecastModel
 from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES, ahead_prices, build_features,
                                  feature_set_of, needs_forecast)
 from ..learning.network import MLPPolicy
+from ..params import Parameters
+from ..runtime import FALLBACKS, OOD_MARGIN, greedy_power, need_power_and_max
 from .base import DayContext, Observation
 from .rules import heat_pump_greedy_power, observed_state
 
@@ -19,15 +21,34 @@ class ImitationController:
     With a policy on the ``prices`` or ``prices+forecast`` feature sets it also sees
     the day's later day-ahead prices (known a day ahead) and, for the latter, the
     forecast it asks for; never the real future.
+
+    Like :class:`hvacil.runtime.Runtime`, it guards against inputs the network never
+    saw: when an input lies outside the training range widened by ``OOD_MARGIN`` of
+    its width, the one-step greedy rule decides instead (``fallback="greedy"``, the
+    default) or the network anyway (``"none"``). Such a step's info holds
+    ``ood_steps`` = 1 and ``ood_fallback`` = 1 or 0 (NaN on other steps), and
+    :attr:`ood_steps` counts them over everything simulated.
     """
 
-    def __init__(self, policy: MLPPolicy, name: str = "imitation", forecast: ForecastModel | None = None) -> None:
+    def __init__(self, policy: MLPPolicy, name: str = "imitation", forecast: ForecastModel | None = None, *,
+                 fallback: str = "greedy", params: Parameters | None = None) -> None:
+        if fallback not in FALLBACKS:
+            raise DataError(f"{name}: fallback={fallback!r} is not allowed; allowed: {', '.join(FALLBACKS)}")
         self.policy = policy
         self.name = name
         self.feature_set = feature_set_of(policy.feature_names)
         if needs_forecast(self.feature_set) and forecast is None:
             raise DataError(f"{name}: the policy uses forecast temperatures; give a forecast model")
         self.forecast = forecast if needs_forecast(self.feature_set) else None
+        self.fallback = fallback
+        #: The building the greedy fallback plans for: the given parameters, else the policy's.
+        self.params = params if params is not None else policy.params
+        self.ood_steps = 0
+        if policy.input_min_ is not None:
+            pad = OOD_MARGIN * (policy.input_max_ - policy.input_min_)
+            self._low, self._high = policy.input_min_ - pad, policy.input_max_ + pad
+        else:
+            self._low = self._high = None
         self._x = np.zeros(len(PAPER_FEATURES))
         self._context: DayContext | None = None
 
@@ -48,15 +69,31 @@ class ImitationController:
             x[1] = observation.indoor_temp_c
             x[2] = observation.price_cents_per_kwh
             x[3] = observation.hour
-            return self.policy.decide(x)
-        context = self._context
-        if self.feature_set == "on-off":
-            return self.policy.decide(self._on_off_row(observation))
-        x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
-                           [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
-                           None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
-                           step_h=context.step_h)
-        return self.policy.decide(x[0])
+        elif self.feature_set == "on-off":
+            x = self._on_off_row(observation)
+        else:
+            context = self._context
+            need = None
+            if self.feature_set == "physics":
+                if self.params is None:
+                    raise DataError(f"{self.name}: a 'physics' policy needs the parameters of its zone model")
+                need = [need_power_and_max(self.params, observed_state(self.params.model, observation),
+                                           observation.outdoor_temp_c)[0]]
+            x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
+                               [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
+                               None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
+                               step_h=context.step_h, need_power_kw=need)[0]
+        if self._low is not None and ((x < self._low).any() or (x > self._high).any()):
+            return self._out_of_range(x, observation)
+        return self.policy.decide(x)
+
+    def _out_of_range(self, x: np.ndarray, observation: Observation):
+        """A step with an input outside the trained range: the fallback's power, reported."""
+        self.ood_steps += 1
+        if self.fallback == "none" or self.params is None:
+            return self.policy.decide(x), {"ood_steps": 1.0, "ood_fallback": 0.0}
+        state = observed_state(self.params.model, observation)
+        return greedy_power(self.params, state, observation.outdoor_temp_c), {"ood_steps": 1.0, "ood_fallback": 1.0}
 
     def _on_off_row(self, observation: Observation) -> np.ndarray:
         """The ``on-off`` inputs of this step: the day's row with the measurements filled in."""

@@ -290,7 +290,8 @@ def build_days(temperature: HourlySeries, prices: HourlySeries, *, price_year: i
                         price_cents_per_kwh=price_table.loc[price_date].to_numpy(dtype=float)))
     if unpaired and on_incomplete == "raise":
         raise DataError(f"{prices.source}: no complete price day for {len(unpaired)} selected day(s): "
-                        f"{_format_dates(unpaired)}; choose another price year, or use on_incomplete='drop' "
+                        f"{_format_dates(unpaired)}; choose the price year the days pair with (--price-year YEAR or "
+                        "--price-year-offset N), or use on_incomplete='drop' "
                         "(--drop-incomplete) to drop these days")
     return DaySet(tuple(days), DayReport(trimmed_t, tuple(incomplete), tuple(unpaired), trimmed_p, filtered,
                                          tuple(sorted(excluded)) if filtered else ()))
@@ -340,6 +341,12 @@ def load_default_test_days() -> DaySet:
     """The default test days: Detroit 2017-01-01 to 2017-03-31 with 2020 prices of the same dates (90 days)."""
     return build_days(_packaged_series("kaggle"), _packaged_series("prices"), price_year=2020,
                       start=dt.date(2017, 1, 1), end=dt.date(2017, 3, 31))
+
+
+def load_kaggle_city_days(city: str, start: dt.date | str, end: dt.date | str, price_year: int = 2020) -> DaySet:
+    """Days of another city of the packaged Kaggle file (Chicago, Toronto; Detroit too) with ``price_year`` prices."""
+    temperature = read_kaggle_temperature(packaged_path("kaggle"), city)
+    return build_days(temperature, _packaged_series("prices"), price_year=price_year, start=start, end=end)
 
 
 def load_packaged_days(start: dt.date | str | None = None, end: dt.date | str | None = None,

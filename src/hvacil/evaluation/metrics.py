@@ -15,6 +15,20 @@ from .simulation import ClosedLoopResult
 ZERO_POWER_KW = 1e-6
 #: A daily optimal cost at or below this counts as zero for MAPE [cents].
 ZERO_COST_CENTS = 1e-6
+#: An optimal objective within this of zero leaves the regret [%] undefined (NaN; the gap in cents stays) [cents].
+ZERO_OBJECTIVE_CENTS = 1e-6
+
+
+def regret_pct(objective_cents: float, optimal_objective_cents: float) -> float:
+    """Objective regret [%]: ``100 (J - J*) / |J*|``, NaN when ``|J*|`` is (nearly) zero.
+
+    Dividing by ``|J*|`` keeps the sign meaning "worse than the optimum" when prices go
+    negative and the optimal objective with them; the gap ``J - J*`` in cents
+    (``objective_gap_cents``) is defined whatever J* is.
+    """
+    if abs(optimal_objective_cents) <= ZERO_OBJECTIVE_CENTS:
+        return float("nan")
+    return 100.0 * (objective_cents - optimal_objective_cents) / abs(optimal_objective_cents)
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +57,8 @@ class Metrics:
     starts: float = float("nan")
     peak_power_kw: float = float("nan")
     time_ratio: float = float("nan")
+    #: ``J - J*`` over the days [cents]: defined whatever the sign of the optimum (regret divides it by ``|J*|``).
+    objective_gap_cents: float = float("nan")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -107,7 +123,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         energy_kwh=float(result.power_kw.sum() * result.step_h),
         cost_cents=float(cost.sum()),
         objective_cents=objective,
-        objective_regret_pct=100.0 * (objective - objective_opt) / objective_opt if objective_opt else float("nan"),
+        objective_regret_pct=regret_pct(objective, objective_opt),
         decision_time_us=float(result.decision_time_s.mean() * 1e6),
         planning_time_ms_per_day=float(result.reset_time_s.mean() * 1e3),
         clipped_steps=int(result.clipped_steps),
@@ -116,6 +132,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         peak_power_kw=compute_peak_power_kw(result.power_kw, result.step_h),
         time_ratio=float((result.decision_time_s.sum() + result.reset_time_s.sum())
                          / (result.decision_time_s.size * result.step_h * 3600.0)),
+        objective_gap_cents=objective - objective_opt,
     )
 
 
@@ -169,17 +186,24 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     rebuilt (forecasts, an on/off unit's state).
     """
     from ..learning.features import build_features, feature_set_of
-    from ..runtime import OOD_MARGIN
+    from ..runtime import OOD_MARGIN, need_power_kw
 
     margin = OOD_MARGIN if margin is None else margin
 
     feature_set = feature_set_of(policy.feature_names)
-    if policy.input_min_ is None or feature_set not in ("paper", "prices"):
+    if policy.input_min_ is None or feature_set not in ("paper", "prices", "physics"):
         return None
     days, steps = result.power_kw.shape
     step = np.tile(np.arange(steps), days)
+    need = None
+    if feature_set == "physics":
+        if policy.params is None or result.state is None:
+            return None
+        states = result.state[:, :-1]
+        need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel())
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),
-                          np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h)
+                          np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h,
+                          need_power_kw=need)
     pad = margin * (policy.input_max_ - policy.input_min_)
     low, high = policy.input_min_ - pad, policy.input_max_ + pad
     outside = (rows < low) | (rows > high)

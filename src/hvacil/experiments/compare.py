@@ -246,11 +246,14 @@ def format_regret_matrix(result: CompareResult) -> str:
     return "\n".join(lines)
 
 
-def write_compare(out: Path, result: CompareResult, floor_area_m2: float | None = None) -> list[Path]:
+def write_compare(out: Path, result: CompareResult, floor_area_m2: float | None = None,
+                  inputs: dict | None = None) -> list[Path]:
     """results.json (with BOPTEST-named KPIs, see :func:`~hvacil.evaluation.metrics.boptest_kpis`), tables.md and
     figures/regret.png of a comparison."""
     out = Path(out)
     payload = {"hvacil_version": __version__, "kpi_definitions": BOPTEST_KPIS, "scenarios": {}}
+    if inputs is not None:
+        payload["inputs"] = inputs  # what the run read (files and their sha256), period, seed, threads
     for o in result.outcomes:
         payload["scenarios"][o.scenario.name] = {
             "description": o.scenario.description,

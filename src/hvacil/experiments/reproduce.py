@@ -29,10 +29,9 @@ from ..learning.labelling import LabelledDataset, label_days
 from ..learning.network import MLPPolicy, TrainingSettings
 from ..params import Parameters
 from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
+from .controllers import FORECAST_MILP, IMITATION
 
 _LOG = logging.getLogger(__name__)
-IMITATION = "imitation learning"
-FORECAST_MILP = "forecast-based MILP"
 OPTIMUM = "optimum"
 
 

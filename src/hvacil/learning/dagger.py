@@ -65,7 +65,7 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
                 labels[d, k] = plan.power_kw[0]
             bar.update(1)
     table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,
-                            forecast=forecast, seed=seed, params=params)
+                            forecast=forecast, seed=seed, params=params, states=visited)
     return LabelledDataset(table, params, "lp", feature_set,
                            forecast.name if forecast is not None and needs_forecast(feature_set) else None)
 
@@ -135,8 +135,9 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         reference = simulate_controller(reference_controller(params, validation), validation, params, seed=seed)
     for iteration in range(iterations + 1):
         if iteration > 0:
-            rollout = simulate_controller(ImitationController(policies[-1], forecast=forecast), train, params,
-                                          seed=seed)
+            # The network's own visits, unguarded: those are the states DAgger must label.
+            learner = ImitationController(policies[-1], forecast=forecast, fallback="none")
+            rollout = simulate_controller(learner, train, params, seed=seed)
             visited = label_visited_states(train, rollout.state[:, :-1], params, feature_set=feature_set,
                                            forecast=forecast, seed=seed, progress=progress)
             dataset = dataset.concat(visited)

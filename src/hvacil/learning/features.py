@@ -1,4 +1,5 @@
-"""Network inputs: the paper's four real-time measurements, optionally with the day's later prices and forecasts."""
+"""Network inputs: the paper's four real-time measurements, optionally with the day's later prices and forecasts,
+or with physically meaningful summaries of them (the ``physics`` set)."""
 
 from __future__ import annotations
 
@@ -18,11 +19,21 @@ FORECAST_AHEAD = tuple(f"outdoor_forecast_ahead_{k}h_c" for k in range(1, AHEAD_
 #: (the greedy rule's, within [0, Pmax]) and Pmax at this outdoor temperature.
 ON_OFF_EXTRA = ("mass_temp_c", "on", "hours_in_state", "greedy_power_kw", "max_power_kw")
 HOURS_IN_STATE_CAP = 24.0
+#: Inputs with a physical meaning, beside the paper's four: the electric power that brings the indoor temperature
+#: to Tmin at the end of the step by the zone model (unclipped: negative when the zone stays warm enough without
+#: heat, above Pmax when Tmin is out of reach; what the greedy rule would run), and where the price stands against
+#: the day's later prices (the rise over the next three hours; how far above the lowest and the mean of the rest
+#: of the day). Colder outside means more power needed, whatever the outdoor temperature itself: the network can
+#: follow it where it never saw such weather.
+PHYSICS_EXTRA = ("need_power_kw", "price_rise_next_3h_cents_per_kwh", "price_above_later_min_cents_per_kwh",
+                 "price_above_later_mean_cents_per_kwh")
+PRICE_RISE_HOURS = 3
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": PAPER_FEATURES,
     "prices": PAPER_FEATURES + PRICE_AHEAD,
     "prices+forecast": PAPER_FEATURES + PRICE_AHEAD + FORECAST_AHEAD,
     "on-off": PAPER_FEATURES + PRICE_AHEAD + ON_OFF_EXTRA,
+    "physics": PAPER_FEATURES + PHYSICS_EXTRA,
 }
 FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
                  "hour": "h since 00:00 EST (start of the step)",
@@ -30,11 +41,15 @@ FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_p
                  "mass_temp_c": "°C (last node of the zone state)", "on": "1 if the unit ran in the previous step",
                  "hours_in_state": f"h since the unit last switched, at most {HOURS_IN_STATE_CAP:g}",
                  "greedy_power_kw": "kW (power to reach Tmin next step, within [0, Pmax])",
-                 "max_power_kw": "kW (Pmax at the outdoor temperature)"}
+                 "max_power_kw": "kW (Pmax at the outdoor temperature)",
+                 "need_power_kw": "kW (electric power that reaches Tmin next step by the zone model, unclipped)",
+                 "price_rise_next_3h_cents_per_kwh": "cents/kWh (highest price of the next 3 h minus the price now)",
+                 "price_above_later_min_cents_per_kwh": "cents/kWh (price now minus the lowest later price of the day)",
+                 "price_above_later_mean_cents_per_kwh": "cents/kWh (price now minus the mean later price of the day)"}
 
 
 def feature_names(feature_set: str) -> tuple[str, ...]:
-    """Input names of a feature set: ``paper``, ``prices``, ``prices+forecast`` or ``on-off``."""
+    """Input names of a feature set: ``paper``, ``prices``, ``prices+forecast``, ``on-off`` or ``physics``."""
     if feature_set not in FEATURE_SETS:
         raise ConfigError(f"unknown feature set {feature_set!r}; allowed: {', '.join(FEATURE_SETS)}")
     return FEATURE_SETS[feature_set]
@@ -46,6 +61,17 @@ def feature_set_of(names) -> str:
         if tuple(names) == value:
             return key
     raise ConfigError(f"features {tuple(names)!r} are not one of the feature sets {', '.join(FEATURE_SETS)}")
+
+
+def needs_need_power(feature_set: str) -> bool:
+    """Whether the feature set includes ``need_power_kw`` (its caller computes it from the zone model)."""
+    return feature_set == "physics"
+
+
+def price_position(ahead: np.ndarray, price: np.ndarray) -> np.ndarray:
+    """The ``physics`` set's price inputs from the later prices (rows x AHEAD_HOURS) and the price now [cents/kWh]."""
+    return np.column_stack([ahead[:, :PRICE_RISE_HOURS].max(axis=1) - price, price - ahead.min(axis=1),
+                            price - ahead.mean(axis=1)])
 
 
 def needs_forecast(feature_set: str) -> bool:
@@ -75,7 +101,7 @@ def ahead_prices(day_price_cents_per_kwh, step_h: float) -> np.ndarray:
 
 def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
                    day_forecast_c=None, *, step_h: float = 1.0, mass_temp_c=None, on=None,
-                   steps_in_state=None, greedy_power_kw=None, max_power_kw=None) -> np.ndarray:
+                   steps_in_state=None, greedy_power_kw=None, max_power_kw=None, need_power_kw=None) -> np.ndarray:
     """Input rows of ``feature_set``.
 
     Parameters
@@ -96,6 +122,9 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         Needed by ``on-off``: the zone state's last node [°C], whether the unit ran in
         the previous step, the steps since it last switched, the greedy rule's power
         and Pmax [kW].
+    need_power_kw : array_like, shape (rows,), optional
+        Needed by ``physics``: the power that reaches Tmin next step, unclipped [kW]
+        (:func:`hvacil.runtime.need_power_kw`).
 
     Returns
     -------
@@ -110,7 +139,12 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
     out = np.column_stack(columns)
     if feature_set == "paper":
         return out
-    parts = [out, _ahead(prices, step, per_hour)]
+    ahead = _ahead(prices, step, per_hour)
+    if feature_set == "physics":
+        if need_power_kw is None:
+            raise ConfigError("feature set 'physics' needs the power that reaches Tmin next step (need_power_kw)")
+        return np.column_stack([out, np.asarray(need_power_kw, dtype=float), price_position(ahead, columns[2])])
+    parts = [out, ahead]
     if needs_forecast(feature_set):
         if day_forecast_c is None:
             raise ConfigError(f"feature set {feature_set!r} needs a forecast")

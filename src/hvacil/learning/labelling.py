@@ -23,7 +23,8 @@ from ..forecasts import ForecastModel, make_forecasts
 from ..optimize import DayOptimizer, Formulation
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
-from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast
+from ..runtime import need_power_kw
+from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast, needs_need_power
 
 LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
@@ -162,7 +163,7 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
         schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date,
                                    initial_status=status)
         row = {"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1],
-               "mass_temp_c": schedule.state[:-1, -1]}
+               "mass_temp_c": schedule.state[:-1, -1], "state": schedule.state[:-1]}
         if schedule.on is not None:
             row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
             status = end
@@ -177,11 +178,8 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
 def greedy_inputs(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
     """The ``greedy_power_kw`` and ``max_power_kw`` inputs of states (steps, n) under outdoor temperatures [kW]."""
-    model = params.model
-    limits = params.equipment.limits(model, outdoor_temp_c)
-    ideal = model.power_to_reach(params.comfort.lower_c, states, outdoor_temp_c)
-    greedy = np.clip(ideal * model.efficiency / limits.heat_per_kw, 0.0, limits.max_power_kw)
-    return greedy, limits.max_power_kw
+    pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
+    return np.clip(need_power_kw(params, states, outdoor_temp_c), 0.0, pmax), pmax
 
 
 def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, feature_set: str,
@@ -351,7 +349,7 @@ def _dataset_from_results(days, results, params, formulation, feature_set, forec
                   for key in ("mass_temp_c", "on", "steps_in_state", "greedy_power_kw", "max_power_kw")}
     table = build_day_table(days, feature_set, indoor_temp_c=np.stack([r["indoor_temp_c"] for r in results]),
                             power_kw=np.stack([r["power_kw"] for r in results]), forecast=forecast, seed=seed,
-                            params=params, **on_off)
+                            params=params, states=np.stack([r["state"] for r in results]), **on_off)
     return LabelledDataset(table, params, formulation, feature_set,
                            forecast.name if forecast is not None and needs_forecast(feature_set) else None)
 
@@ -360,8 +358,11 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
                     params: Parameters, forecast: ForecastModel | None = None, seed: int = 0,
                     mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
                     steps_in_state: np.ndarray | None = None, greedy_power_kw: np.ndarray | None = None,
-                    max_power_kw: np.ndarray | None = None) -> pd.DataFrame:
+                    max_power_kw: np.ndarray | None = None, states: np.ndarray | None = None) -> pd.DataFrame:
     """Rows of every step of ``days`` given the indoor temperature and the label of each, shape (days, steps).
+
+    ``states`` (days, steps, n), the zone model's state at each step, is needed by the
+    ``physics`` feature set (its ``need_power_kw`` input).
 
     Forecast features, if the set has them, are drawn hourly for day ``i`` with
     ``numpy.random.default_rng([seed, i])``, the seeding of closed-loop simulation,
@@ -376,12 +377,19 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
         hourly = make_forecasts(forecast, np.stack([d.outdoor_temp_c for d in days]), seed)[:, :horizon.hours]
         forecasts = hold_hourly(hourly, horizon.step_h)
     steps = outdoor.shape[1]
+    need = None
+    if needs_need_power(feature_set):
+        if states is None:
+            raise DataError(f"feature set {feature_set!r} needs the zone states of the labelled steps")
+        states = np.asarray(states, dtype=float)
+        need = need_power_kw(params, states.reshape(-1, states.shape[-1]), outdoor.ravel()).reshape(outdoor.shape)
     return build_feature_table(
         feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
         day_price_cents_per_kwh=np.stack([i[1] for i in inputs]), day_forecast_c=forecasts,
         power_kw=np.asarray(power_kw), step_h=horizon.step_h, mass_temp_c=mass_temp_c, on=on,
-        steps_in_state=steps_in_state, greedy_power_kw=greedy_power_kw, max_power_kw=max_power_kw)
+        steps_in_state=steps_in_state, greedy_power_kw=greedy_power_kw, max_power_kw=max_power_kw,
+        need_power_kw=need)
 
 
 def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_temp_c: np.ndarray,
@@ -389,7 +397,8 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
                         day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0,
                         mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
                         steps_in_state: np.ndarray | None = None, greedy_power_kw: np.ndarray | None = None,
-                        max_power_kw: np.ndarray | None = None) -> pd.DataFrame:
+                        max_power_kw: np.ndarray | None = None, need_power_kw: np.ndarray | None = None
+                        ) -> pd.DataFrame:
     """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
 
     ``steps`` gives the step of the day of each slot (slots may be fewer than a day's steps).
@@ -400,6 +409,7 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
     x = build_features(feature_set, step, outdoor_temp_c[row_day, step], indoor_temp_c.ravel(),
                        day_price_cents_per_kwh[row_day],
                        None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h,
+                       need_power_kw=None if need_power_kw is None else need_power_kw.ravel(),
                        **({} if on is None else {"mass_temp_c": mass_temp_c.ravel(), "on": on.ravel(),
                                                  "steps_in_state": steps_in_state.ravel(),
                                                  "greedy_power_kw": greedy_power_kw.ravel(),

@@ -1,0 +1,78 @@
+"""Days changed on purpose: shifted temperatures, injected price spikes and negative hours.
+
+The stress suite (:mod:`hvacil.experiments.stress`) builds its cases with these from
+the test days; ``hvacil label --augment`` adds changed copies of the training days,
+labelled by the optimiser like any other day, so that a network sees colder weather
+and real-time-like prices before it meets them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ..errors import ConfigError
+from .days import DaySet
+
+#: Real-time prices reach about 44 cents/kWh; a spike is this many times the day's mean price.
+SPIKE_FACTOR = (6.0, 12.0)
+SPIKE_HOURS = 2
+#: Real-time prices fall to about -21 cents/kWh; negative hours are drawn in this range [cents/kWh].
+NEGATIVE_PRICE = (-20.0, -2.0)
+NEGATIVE_HOURS = 3
+#: Negative hours start between 00:00 and this hour (they come at night, with wind and low load).
+NEGATIVE_LAST_START = 5
+#: What ``hvacil label --augment`` adds (each a set of changed copies of the days).
+AUGMENTATIONS = {
+    "cold": "every other day 12 K colder, the others 24 K colder",
+    "prices": "a third of the days with a price spike, another third with negative night hours",
+}
+
+
+def shift_temperatures(days: DaySet, kelvin: float) -> DaySet:
+    """The days with every outdoor temperature moved by ``kelvin`` [K]."""
+    return DaySet(tuple(dataclasses.replace(d, outdoor_temp_c=d.outdoor_temp_c + kelvin) for d in days), days.report)
+
+
+def map_prices(days: DaySet, change: Callable[[int, np.ndarray], np.ndarray]) -> DaySet:
+    """The days with prices ``change(index, prices)`` [cents/kWh]."""
+    return DaySet(tuple(dataclasses.replace(d, price_cents_per_kwh=change(i, d.price_cents_per_kwh))
+                        for i, d in enumerate(days)), days.report)
+
+
+def with_spike(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``SPIKE_HOURS`` consecutive hours from a random start at 6-12 times the day's mean price."""
+    out = np.array(prices, dtype=float)
+    start = int(rng.integers(0, out.size - SPIKE_HOURS + 1))
+    out[start:start + SPIKE_HOURS] = out.mean() * rng.uniform(*SPIKE_FACTOR)
+    return out
+
+
+def with_negative_hours(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """``NEGATIVE_HOURS`` consecutive night hours at -2 to -20 cents/kWh each."""
+    out = np.array(prices, dtype=float)
+    start = int(rng.integers(0, NEGATIVE_LAST_START + 1))
+    out[start:start + NEGATIVE_HOURS] = rng.uniform(*NEGATIVE_PRICE, size=NEGATIVE_HOURS)
+    return out
+
+
+def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
+    """``days`` followed by the changed copies ``kinds`` name (see :data:`AUGMENTATIONS`).
+
+    Drawn from ``numpy.random.default_rng([seed, 7001])``: the same copies every run
+    with the same seed, and other draws than the stress suite's.
+    """
+    unknown = [k for k in kinds if k not in AUGMENTATIONS]
+    if unknown:
+        raise ConfigError(f"unknown augmentation(s) {', '.join(map(repr, unknown))}; allowed: "
+                          f"{', '.join(AUGMENTATIONS)}")
+    rng = np.random.default_rng([seed, 7001])
+    out = days
+    if "cold" in kinds:
+        out = out.concat(shift_temperatures(days[::2], -12.0)).concat(shift_temperatures(days[1::2], -24.0))
+    if "prices" in kinds:
+        out = out.concat(map_prices(days[::3], lambda i, p: with_spike(p, rng)))
+        out = out.concat(map_prices(days[1::3], lambda i, p: with_negative_hours(p, rng)))
+    return out

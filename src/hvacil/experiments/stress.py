@@ -1,0 +1,201 @@
+"""The stress suite: every controller on days built from the packaged real data to lie outside the training data.
+
+Each case starts from the default test days (Detroit, January-March 2017, with the
+2020 day-ahead prices of the same dates) or the same dates in another city of the
+packaged Kaggle file, and changes one thing:
+
+========================  ==================================================================
+case                      what changes
+========================  ==================================================================
+``test days``             nothing (the reference)
+``colder -10 K``          every outdoor temperature 10 K lower
+``colder -20 K``          20 K lower (Detroit's coldest test hour becomes about -38 °C)
+``warmer +5 K``           5 K higher
+``Chicago``, ``Toronto``  that city's temperatures of the same dates (Kaggle file)
+``price spikes``          each day, two consecutive hours at a random start cost 6-12 times the
+                          day's mean price (real-time prices reach about 44 cents/kWh)
+``negative prices``       each day, three consecutive hours starting between 00:00 and 05:00
+                          cost -2 to -20 cents/kWh (real-time prices reach about -21)
+``real-time-like``        prices times log-normal noise (sigma 0.35) per hour, with the spikes
+                          and the negative hours above on alternate days
+``prices x3``             every price three times higher (cost weighs more against comfort)
+========================  ==================================================================
+
+The injected values are drawn from ``numpy.random.default_rng(seed)``; a case is
+the same every run with the same seed.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .._version import __version__
+from ..data import DaySet, load_default_test_days, load_default_train_days
+from ..data.augment import augment_days, map_prices, shift_temperatures, with_negative_hours, with_spike
+from ..data.days import load_kaggle_city_days
+from ..errors import ConfigError
+from ..files import write_json_atomic, write_text_atomic
+from ..learning.labelling import label_days
+from ..learning.network import MLPPolicy, TrainingSettings
+from ..params import Parameters
+from ..control.imitation import ImitationController
+from .controllers import build_controllers, needs_policy
+from .reproduce import Evaluation, evaluate_controllers, train_policy
+
+_LOG = logging.getLogger(__name__)
+
+STRESS_CASES = {
+    "test days": "the default test days, unchanged",
+    "colder -10 K": "outdoor temperatures 10 K lower",
+    "colder -20 K": "outdoor temperatures 20 K lower",
+    "warmer +5 K": "outdoor temperatures 5 K higher",
+    "Chicago": "Chicago's temperatures of the same dates (Kaggle file)",
+    "Toronto": "Toronto's temperatures of the same dates (Kaggle file)",
+    "price spikes": "two hours a day at 6-12 x the day's mean price",
+    "negative prices": "three night hours a day at -2 to -20 cents/kWh",
+    "real-time-like": "hourly log-normal price noise; spikes and negative hours on alternate days",
+    "prices x3": "every price x3",
+}
+#: The controllers of the stress table (specs of :mod:`hvacil.experiments.controllers`).
+STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat", "mpc:ar1-daily-high",
+                      "forecast-milp")
+#: The policies ``hvacil stress`` trains when given none: the paper's network, and the variant that holds up.
+DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("cold", "prices"))}
+
+
+def train_variants(params: Parameters, settings: TrainingSettings, variants: Mapping[str, tuple] = DEFAULT_VARIANTS,
+                   seed: int = 0, log: Callable[[str], None] | None = None) -> dict[str, MLPPolicy]:
+    """Label the default training days (with the variant's augmentation) and train each variant's network."""
+    log = log or _LOG.info
+    train = load_default_train_days()
+    out = {}
+    for label, (feature_set, augment) in variants.items():
+        start = time.perf_counter()
+        days = augment_days(train, augment, seed=seed) if augment else train
+        dataset = label_days(days, params, feature_set=feature_set)
+        out[label] = train_policy(dataset, settings)
+        log(f"[{label}] {feature_set} inputs, {len(days)} training days"
+            + (f" ({len(train)} + {len(days) - len(train)} augmented: {', '.join(augment)})" if augment else "")
+            + f", trained in {time.perf_counter() - start:.0f} s")
+    return out
+
+
+def _case(name: str, base: DaySet, rng: np.random.Generator) -> DaySet:
+    if name == "test days":
+        return base
+    shifts = {"colder -10 K": -10.0, "colder -20 K": -20.0, "warmer +5 K": 5.0}
+    if name in shifts:
+        return shift_temperatures(base, shifts[name])
+    if name in ("Chicago", "Toronto"):
+        return load_kaggle_city_days(name, base.dates[0], base.dates[-1])
+    if name == "price spikes":
+        return map_prices(base, lambda i, p: with_spike(p, rng))
+    if name == "negative prices":
+        return map_prices(base, lambda i, p: with_negative_hours(p, rng))
+    if name == "real-time-like":
+        def real_time(i, p):
+            noisy = p * rng.lognormal(0.0, 0.35, size=p.size)
+            return with_spike(noisy, rng) if i % 2 == 0 else with_negative_hours(noisy, rng)
+        return map_prices(base, real_time)
+    return map_prices(base, lambda i, p: 3.0 * p)  # prices x3
+
+
+def make_stress_cases(names: Sequence[str] | None = None, seed: int = 0) -> dict[str, DaySet]:
+    """The stress cases by name (all of :data:`STRESS_CASES` by default), built from the packaged data."""
+    names = list(STRESS_CASES) if names is None else list(names)
+    unknown = [n for n in names if n not in STRESS_CASES]
+    if unknown:
+        raise ConfigError(f"unknown stress case(s) {', '.join(map(repr, unknown))}; allowed: "
+                          f"{', '.join(STRESS_CASES)}")
+    base = load_default_test_days()
+    return {name: _case(name, base, np.random.default_rng([seed, index]))
+            for index, name in enumerate(STRESS_CASES) if name in names}
+
+
+@dataclass(frozen=True, slots=True)
+class StressResult:
+    """Every controller on every stress case, and how often each network met inputs it was not trained on."""
+
+    evaluations: dict[str, Evaluation]
+    ood_steps: dict[str, dict[str, int]]
+    seed: int
+    wall_time_s: dict[str, float] = field(default_factory=dict)
+
+    def regret_table(self):
+        """Objective regret [%] against the optimum: one row per controller, one column per case."""
+        import pandas as pd
+
+        return pd.DataFrame({case: {n: m.objective_regret_pct for n, m in e.metrics.items() if n != "optimum"}
+                             for case, e in self.evaluations.items()})
+
+
+def run_stress(policies: Mapping[str, MLPPolicy] | MLPPolicy | None, params: Parameters, cases: dict[str, DaySet],
+               *, controllers: Sequence[str] = STRESS_CONTROLLERS, seed: int = 0,
+               log: Callable[[str], None] | None = None) -> StressResult:
+    """Evaluate ``controllers`` on each case against its perfect-information optimum.
+
+    ``policies`` maps a label to a trained policy (one policy alone needs no label);
+    the imitation specs run once per policy, the other controllers once.
+    """
+    log = log or _LOG.info
+    if policies is None or isinstance(policies, MLPPolicy):
+        policies = {None: policies}
+    imitation = [s for s in controllers if needs_policy([s])]
+    others = [s for s in controllers if not needs_policy([s])]
+    evaluations, ood, times = {}, {}, {}
+    for name, days in cases.items():
+        start = time.perf_counter()
+        built: dict = {}
+        for label, policy in policies.items():  # fresh controllers: each counts its own out-of-range steps
+            if imitation:
+                built.update(build_controllers(imitation, params, policy, policy_label=label))
+        built.update(build_controllers(others, params))
+        evaluations[name] = evaluate_controllers(built, days, params, seed=seed)
+        guarded = {n: getattr(c, "inner", c) for n, c in built.items()}
+        ood[name] = {n: c.ood_steps for n, c in guarded.items() if isinstance(c, ImitationController)}
+        times[name] = time.perf_counter() - start
+        log(f"[{name}] {len(days)} days, {times[name]:.1f} s: " + ", ".join(
+            f"{n} {m.objective_regret_pct:.2f} %" for n, m in evaluations[name].metrics.items() if n != "optimum"))
+    return StressResult(evaluations, ood, seed, times)
+
+
+def format_stress_table(result: StressResult) -> str:
+    """The regret table as Markdown (a row per controller, a column per case), then each network's
+    out-of-range steps per case."""
+    table = result.regret_table()
+    cases = list(table.columns)
+    lines = ["| controller | " + " | ".join(cases) + " |", "|---|" + "---:|" * len(cases)]
+    for controller, row in table.iterrows():
+        lines.append(f"| {controller} | " + " | ".join(f"{v:.2f}" for v in row) + " |")
+    first = next(iter(result.ood_steps.values()))
+    guarded = [n for n in first if "(unguarded)" not in n]
+    if guarded:
+        steps = {case: e.results["optimum"].power_kw.size for case, e in result.evaluations.items()}
+        lines += ["", "Steps with an input outside the trained range (the greedy rule decided there):", "",
+                  "| network | " + " | ".join(cases) + " |", "|---|" + "---:|" * len(cases)]
+        for n in guarded:
+            lines.append(f"| {n} | " + " | ".join(f"{result.ood_steps[c][n]} of {steps[c]}" for c in cases) + " |")
+    return "\n".join(lines)
+
+
+def write_stress(out: Path, result: StressResult, inputs: dict | None = None) -> list[Path]:
+    """results.json and tables.md of a stress run into ``out``."""
+    out = Path(out)
+    payload = {"hvacil_version": __version__, "seed": result.seed, "case_definitions": STRESS_CASES,
+               "cases": {case: {"methods": {n: m.to_dict() for n, m in e.metrics.items()},
+                                "ood_steps": result.ood_steps[case], "days": len(e.results["optimum"].dates),
+                                "wall_time_s": result.wall_time_s.get(case)}
+                         for case, e in result.evaluations.items()}}
+    if inputs is not None:
+        payload["inputs"] = inputs
+    text = "\n".join(["# hvacil stress suite", "", f"Objective regret [%] against the perfect-information optimum "
+                      f"of each case; seed {result.seed}.", "", format_stress_table(result), "",
+                      "| case | what changes |", "|---|---|",
+                      *[f"| {k} | {v} |" for k, v in STRESS_CASES.items() if k in result.evaluations], ""])
+    return [write_json_atomic(out / "results.json", payload), write_text_atomic(out / "tables.md", text)]

@@ -1,0 +1,302 @@
+"""Learned control outside its training data: the out-of-range guard in closed loop, metrics with negative
+prices, controllers by name on a user's files, and the stress suite."""
+
+import dataclasses
+import hashlib
+import json
+
+import numpy as np
+import pytest
+
+from hvacil import PAPER
+from hvacil.cli import main
+from hvacil.control.base import Observation
+from hvacil.control.imitation import ImitationController
+from hvacil.control.planning import reference_controller
+from hvacil.control.rules import GreedyController
+from hvacil.data import DaySet
+from hvacil.errors import ConfigError, DataError
+from hvacil.evaluation.metrics import compute_metrics, regret_pct
+from hvacil.evaluation.simulation import simulate_controller
+from hvacil.experiments.controllers import build_controllers, needs_policy, parse_controller_list
+from hvacil.experiments.stress import STRESS_CASES, make_stress_cases, run_stress
+from hvacil.runtime import Runtime, greedy_power
+
+
+# --------------------------------------------------------------------------- regret with negative optima
+
+def test_regret_divides_by_the_size_of_the_optimum_so_worse_is_always_positive():
+    assert regret_pct(110.0, 100.0) == pytest.approx(10.0)
+    assert regret_pct(-90.0, -100.0) == pytest.approx(10.0)  # 10 cents worse than an optimum of -100 cents
+    assert regret_pct(-100.0, -100.0) == 0.0
+    assert np.isnan(regret_pct(5.0, 0.0))
+
+
+def test_a_day_of_negative_prices_keeps_regret_meaningful(test_days):
+    day = test_days[10]
+    negative = DaySet((dataclasses.replace(day, price_cents_per_kwh=np.full(24, -5.0)),))
+    optimum = simulate_controller(reference_controller(PAPER, negative), negative, PAPER)
+    greedy = simulate_controller(GreedyController(PAPER), negative, PAPER)
+    m_opt, m_greedy = compute_metrics(optimum, optimum, PAPER), compute_metrics(greedy, optimum, PAPER)
+    assert m_opt.objective_cents < 0  # paid to heat: the optimum heats to the band's top
+    assert m_greedy.objective_gap_cents > 0 and m_greedy.objective_regret_pct > 0
+    assert m_greedy.objective_regret_pct == pytest.approx(100 * m_greedy.objective_gap_cents
+                                                          / abs(m_opt.objective_cents))
+    # daily cost MAPE skips the day whose optimal cost is not positive, and says so
+    assert np.isnan(m_greedy.daily_cost_mape_pct) and m_greedy.daily_cost_mape_skipped_days == 1
+
+
+# --------------------------------------------------------------------------- the guard in closed loop
+
+def _observation(outdoor, indoor=19.0, hour=3, price=2.5):
+    return Observation(hour=hour, step=hour, indoor_temp_c=indoor, outdoor_temp_c=outdoor,
+                       price_cents_per_kwh=price, state=np.array([indoor]))
+
+
+def test_outside_the_trained_range_the_greedy_rule_decides_as_in_the_runtime(paper_policy, paper_policy_file):
+    guarded, raw = ImitationController(paper_policy), ImitationController(paper_policy, fallback="none")
+    runtime = Runtime.load(paper_policy_file, safety=False)
+    prices = np.full(24, 2.5)
+    inside = _observation(outdoor=-2.0)
+    assert guarded.decide(inside) == raw.decide(inside) == pytest.approx(paper_policy.decide(
+        np.array([-2.0, 19.0, 2.5, 3.0])))
+    assert guarded.ood_steps == 0
+    cold = _observation(outdoor=-45.0)
+    power, info = guarded.decide(cold)
+    assert power == pytest.approx(greedy_power(PAPER, np.array([19.0]), -45.0)) and power > 0
+    assert info == {"ood_steps": 1.0, "ood_fallback": 1.0} and guarded.ood_steps == 1
+    decision = runtime.decide(step=3, outdoor_temp_c=-45.0, indoor_temp_c=19.0, prices_cents_per_kwh=prices)
+    assert decision.ood_fallback and decision.power_kw == pytest.approx(power, abs=1e-12)
+    raw_power, raw_info = raw.decide(cold)
+    assert raw_info["ood_fallback"] == 0.0
+    assert raw_power == pytest.approx(paper_policy.decide(np.array([-45.0, 19.0, 2.5, 3.0])))
+    with pytest.raises(DataError, match="fallback='mpc' is not allowed"):
+        ImitationController(paper_policy, fallback="mpc")
+
+
+def test_in_closed_loop_every_out_of_range_step_is_the_greedy_power(paper_policy):
+    days = make_stress_cases(["colder -20 K"])["colder -20 K"][:5]
+    controller = ImitationController(paper_policy)
+    result = simulate_controller(controller, days, PAPER)
+    fell_back = result.info["ood_fallback"] == 1.0
+    assert fell_back.sum() == controller.ood_steps > 0
+    for d, k in zip(*np.nonzero(fell_back)):
+        expected = greedy_power(PAPER, result.state[d, k], result.outdoor_temp_c[d, k])
+        assert result.requested_power_kw[d, k] == pytest.approx(expected, abs=1e-12)
+
+
+# --------------------------------------------------------------------------- controllers by name
+
+def test_controller_lists_are_checked():
+    assert parse_controller_list("imitation, greedy,mpc:boptest-high") == ("imitation", "greedy", "mpc:boptest-high")
+    for text, message in (("greedy,nope", "unknown controller 'nope'"), ("greedy,greedy", "named twice"),
+                          ("mpc:fog", "unknown forecast 'fog'"), ("", "comma-separated"), ("greedy,", "comma")):
+        with pytest.raises(ConfigError, match=message):
+            parse_controller_list(text)
+    assert needs_policy(("greedy", "imitation+safety")) and not needs_policy(("greedy", "mpc"))
+    names = build_controllers(("greedy", "thermostat", "mpc", "forecast-milp", "forecast-milp:perfect"), PAPER)
+    assert list(names) == ["greedy one-step", "thermostat (hysteresis)", "MPC (ar1-daily-high)",
+                           "forecast-based MILP", "forecast-based MILP (perfect)"]
+    with pytest.raises(ConfigError, match="needs a trained policy"):
+        build_controllers(("imitation",), PAPER)
+
+
+def _write_user_files(folder, days):
+    """The days as a user's long-format temperature and price files (EST timestamps, $/MWh)."""
+    temps, prices = ["timestamp,outdoor_temp_c"], ["timestamp,price_usd_per_mwh"]
+    for day in days:
+        for h in range(24):
+            stamp = f"{day.date}T{h:02d}:00:00-05:00"
+            temps.append(f"{stamp},{float(day.outdoor_temp_c[h])!r}")
+            prices.append(f"{stamp},{float(day.price_cents_per_kwh[h]) * 10!r}")
+    (folder / "t.csv").write_text("\n".join(temps) + "\n")
+    (folder / "p.csv").write_text("\n".join(prices) + "\n")
+    return folder / "t.csv", folder / "p.csv"
+
+
+def test_evaluate_any_controllers_on_user_files(tmp_path, test_days, paper_policy_file, capsys):
+    temps, prices = _write_user_files(tmp_path, test_days[:4])
+    out = tmp_path / "e"
+    argv = ["evaluate", "--temperature", str(temps), "--prices", str(prices), "--out", str(out), "--quiet"]
+    assert main([*argv, "--model", str(paper_policy_file), "--controllers",
+                 "imitation,imitation+safety,greedy,thermostat,mpc:ar1-daily-high,forecast-milp"]) == 0
+    printed = capsys.readouterr().out
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["methods"]) == {"imitation learning", "imitation learning + safety", "greedy one-step",
+                                       "thermostat (hysteresis)", "MPC (ar1-daily-high)", "forecast-based MILP",
+                                       "optimum"}
+    assert "| greedy one-step | hvacil |" in printed
+    inputs = results["inputs"]
+    digests = {f["role"]: f["sha256"] for f in inputs["files"]}
+    for role, path in (("temperature", temps), ("prices", prices), ("model", paper_policy_file)):
+        assert digests[role] == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert inputs["days"] == {"n": 4, "first": str(test_days[0].date), "last": str(test_days[3].date)}
+    assert inputs["data"] == "user files" and inputs["seed"] == 0 and inputs["threads"]["cpu_affinity"] >= 1
+    assert results["out_of_range"]["imitation learning"]["ood_steps"] == 0
+    # rules and MPC need no model; the imitation controllers do, and say so
+    assert main([*argv, "--controllers", "greedy,mpc:perfect"]) == 0
+    assert set(json.loads((out / "results.json").read_text())["methods"]) == {"greedy one-step", "MPC (perfect)",
+                                                                             "optimum"}
+    capsys.readouterr()
+    assert main([*argv, "--controllers", "greedy,imitation"]) == 2
+    assert "need a trained policy: give --model FILE" in capsys.readouterr().err
+    assert main([*argv, "--controllers", "greedy,wrong"]) == 2
+    assert "unknown controller 'wrong'" in capsys.readouterr().err
+
+
+def test_evaluate_warns_and_falls_back_on_inputs_it_never_saw(tmp_path, test_days, paper_policy_file, capsys):
+    cold = [dataclasses.replace(d, outdoor_temp_c=d.outdoor_temp_c - 25.0) for d in test_days[:2]]
+    temps, prices = _write_user_files(tmp_path, cold)
+    out = tmp_path / "e"
+    assert main(["evaluate", "--temperature", str(temps), "--prices", str(prices), "--model",
+                 str(paper_policy_file), "--controllers", "imitation,imitation-unguarded", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "warning: imitation learning: outdoor_temp_c outside the trained range" in err
+    assert "the greedy rule decided there" in err and "the network extrapolated there" in err
+    report = json.loads((out / "results.json").read_text())["out_of_range"]
+    assert report["imitation learning"]["ood_steps"] == report["imitation learning"]["fallback_steps"] > 0
+    assert report["imitation learning (unguarded)"]["fallback_steps"] == 0
+
+
+def test_no_price_day_names_the_price_year_option(tmp_path, test_days, capsys):
+    (tmp_path / "a").mkdir(), (tmp_path / "b").mkdir()
+    temps, _ = _write_user_files(tmp_path / "a", test_days[:2])
+    _, prices = _write_user_files(tmp_path / "b", [dataclasses.replace(d, date=d.date.replace(year=2016))
+                                                   for d in test_days[:2]])
+    assert main(["evaluate", "--temperature", str(temps), "--prices", str(prices), "--controllers", "greedy",
+                 "--out", str(tmp_path / "e")]) == 2
+    assert "--price-year YEAR" in capsys.readouterr().err
+
+
+def test_compare_runs_on_user_files(tmp_path, test_days, capsys):
+    temps, prices = _write_user_files(tmp_path, test_days[:3])
+    out = tmp_path / "c"
+    assert main(["compare", "--scenario", "paper", "--temperature", str(temps), "--prices", str(prices),
+                 "--epochs", "2", "--dagger-iterations", "0", "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["inputs"]["days"]["n"] == 3 and results["inputs"]["data"] == "user files"
+    assert results["scenarios"]["paper"]["methods"]["optimum"]["n_days"] == 3
+    capsys.readouterr()
+    assert main(["compare", "--scenario", "paper", "--temperature", str(temps), "--out", str(out)]) == 2
+    assert "give both --temperature FILE and --prices FILE" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- the stress suite
+
+def test_stress_cases_change_what_they_say_and_nothing_else(test_days):
+    cases = make_stress_cases()
+    assert list(cases) == list(STRESS_CASES)
+    base_t, base_p = test_days.outdoor_temp_c, test_days.price_cents_per_kwh
+    for name, shift in (("colder -10 K", -10.0), ("colder -20 K", -20.0), ("warmer +5 K", 5.0)):
+        np.testing.assert_allclose(cases[name].outdoor_temp_c, base_t + shift)
+        np.testing.assert_array_equal(cases[name].price_cents_per_kwh, base_p)
+    for city in ("Chicago", "Toronto"):
+        assert cases[city].dates == test_days.dates
+        np.testing.assert_array_equal(cases[city].price_cents_per_kwh, base_p)
+        assert np.abs(cases[city].outdoor_temp_c - base_t).mean() > 1.0
+    spikes = cases["price spikes"].price_cents_per_kwh
+    changed = spikes != base_p
+    assert (changed.sum(axis=1) <= 2).all() and changed.any(axis=1).mean() > 0.9
+    assert (spikes[changed] >= 6 * base_p.mean(axis=1, keepdims=True).repeat(24, 1)[changed] - 1e-9).all()
+    negative = cases["negative prices"].price_cents_per_kwh
+    assert ((negative < 0).sum(axis=1) == 3).all()
+    assert negative.min() >= -20 and negative[negative < 0].max() <= -2
+    assert not (negative[:, 8:] < 0).any()  # night hours only
+    np.testing.assert_array_equal(cases["prices x3"].price_cents_per_kwh, 3 * base_p)
+    again, other = make_stress_cases(["real-time-like"]), make_stress_cases(["real-time-like"], seed=1)
+    np.testing.assert_array_equal(again["real-time-like"].price_cents_per_kwh,
+                                  cases["real-time-like"].price_cents_per_kwh)
+    assert not np.array_equal(other["real-time-like"].price_cents_per_kwh, cases["real-time-like"].price_cents_per_kwh)
+    with pytest.raises(ConfigError, match="unknown stress case"):
+        make_stress_cases(["colder -30 K"])
+
+
+def test_run_stress_counts_out_of_range_steps_per_case(paper_policy):
+    cases = {k: v[:3] for k, v in make_stress_cases(["test days", "colder -20 K"]).items()}
+    result = run_stress(paper_policy, PAPER, cases, controllers=("imitation", "greedy"))
+    assert result.ood_steps["test days"]["imitation learning"] < result.ood_steps["colder -20 K"]["imitation learning"]
+    table = result.regret_table()
+    assert list(table.columns) == ["test days", "colder -20 K"]
+    assert list(table.index) == ["imitation learning", "greedy one-step"]
+    two = run_stress({"a": paper_policy, "b": paper_policy}, PAPER, cases, controllers=("imitation", "greedy"))
+    assert list(two.regret_table().index) == ["imitation learning [a]", "imitation learning [b]", "greedy one-step"]
+    np.testing.assert_array_equal(two.regret_table().iloc[0], two.regret_table().iloc[1])
+
+
+def test_stress_through_the_cli(tmp_path, paper_policy_file, capsys):
+    out = tmp_path / "s"
+    assert main(["stress", "--model", str(paper_policy_file), "--cases", "test days,negative prices",
+                 "--controllers", "imitation,greedy", "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "| controller | test days | negative prices |" in printed and "| greedy one-step | 3.5" in printed
+    results = json.loads((out / "results.json").read_text())
+    assert set(results["cases"]) == {"test days", "negative prices"}
+    assert results["cases"]["negative prices"]["ood_steps"]["imitation learning"] > 0
+    assert "| negative prices | three night hours" in (out / "tables.md").read_text()
+    assert main(["stress", "--cases", "hotter", "--out", str(out)]) == 2
+    assert "unknown case(s) 'hotter'" in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- augmented days, physics inputs
+
+def test_augmented_days_are_the_days_plus_changed_copies(train_days):
+    from hvacil.data.augment import augment_days
+
+    days = train_days[:12]
+    cold = augment_days(days, ["cold"])
+    assert len(cold) == 24 and cold.dates[:12] == days.dates
+    np.testing.assert_allclose(cold.outdoor_temp_c[12:18], days.outdoor_temp_c[::2] - 12.0)
+    np.testing.assert_allclose(cold.outdoor_temp_c[18:], days.outdoor_temp_c[1::2] - 24.0)
+    prices = augment_days(days, ["prices"], seed=3)
+    assert len(prices) == 12 + 4 + 4
+    spiked, negative = prices.price_cents_per_kwh[12:16], prices.price_cents_per_kwh[16:]
+    assert ((spiked != days.price_cents_per_kwh[::3]).sum(axis=1) == 2).all()
+    assert ((negative < 0).sum(axis=1) == 3).all()
+    np.testing.assert_array_equal(prices.outdoor_temp_c[12:16], days.outdoor_temp_c[::3])
+    np.testing.assert_array_equal(augment_days(days, ["prices"], seed=3).price_cents_per_kwh,
+                                  prices.price_cents_per_kwh)
+    with pytest.raises(ConfigError, match="unknown augmentation"):
+        augment_days(days, ["hot"])
+
+
+def test_physics_inputs_of_the_labelled_rows_follow_the_zone_model(train_days):
+    from hvacil.learning.labelling import label_days
+    from hvacil.optimize import DayOptimizer
+
+    days = train_days[:2]
+    data = label_days(days, PAPER, feature_set="physics")
+    table = data.table
+    schedule = DayOptimizer(PAPER).solve_day(days[1])
+    rows = table[table["date"] == days[1].date]
+    indoor, outdoor, price = schedule.indoor_temp_c[:-1], days[1].outdoor_temp_c, days[1].price_cents_per_kwh
+    np.testing.assert_allclose(rows["indoor_temp_c"], indoor, atol=1e-9)
+    need = (PAPER.comfort.lower_c - (0.7 * indoor + 0.3 * outdoor)) / (0.3 * 2.5 / 0.252)
+    np.testing.assert_allclose(rows["need_power_kw"], need, atol=1e-9)
+    later = price[np.minimum(np.arange(24)[:, None] + np.arange(1, 24)[None, :], 23)]
+    np.testing.assert_allclose(rows["price_rise_next_3h_cents_per_kwh"], later[:, :3].max(axis=1) - price)
+    np.testing.assert_allclose(rows["price_above_later_mean_cents_per_kwh"], price - later.mean(axis=1))
+    np.testing.assert_allclose(rows["power_kw"], schedule.power_kw)
+
+
+def test_a_physics_policy_needs_more_heat_when_colder(train_days):
+    """Trained briefly on augmented days: over -45..10 °C at fixed indoor temperature and prices, the power
+    the network asks for never falls as it gets colder (beyond 0.1 kW of noise)."""
+    from hvacil.data.augment import augment_days
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+
+    days = augment_days(train_days[::6], ["cold"])
+    policy = train_policy(label_days(days, PAPER, feature_set="physics"), TrainingSettings(max_epochs=60))
+    controller = ImitationController(policy, fallback="none")
+    context = type("C", (), {"price_cents_per_kwh": np.full(24, 2.5), "step_h": 1.0, "outdoor_forecast_c": None})
+    controller.reset(context)
+    outdoor = np.linspace(10.0, -45.0, 56)
+    power = np.array([_power(controller.decide(_observation(t, indoor=19.0))) for t in outdoor])
+    assert (np.diff(power) > -0.1).all(), power
+    need = greedy_power(PAPER, np.array([19.0]), -45.0)  # what keeps 19 °C for one more hour at -45 °C
+    assert power[-1] > need - 0.5, (power[-1], need)
+
+
+def _power(decision):
+    return decision[0] if isinstance(decision, tuple) else decision
