@@ -300,3 +300,18 @@ def test_a_physics_policy_needs_more_heat_when_colder(train_days):
 
 def _power(decision):
     return decision[0] if isinstance(decision, tuple) else decision
+
+
+def test_a_negative_last_hour_in_the_paper_convention_is_warned_about(tmp_path, test_days, capsys):
+    from hvacil.params import Horizon, to_toml
+
+    days = [dataclasses.replace(d, price_cents_per_kwh=np.r_[d.price_cents_per_kwh[:-1], -4.0]) for d in test_days[:2]]
+    temps, prices = _write_user_files(tmp_path, days)
+    argv = ["evaluate", "--controllers", "greedy", "--temperature", str(temps), "--prices", str(prices), "--out",
+            str(tmp_path / "e")]
+    assert main(argv) == 0
+    assert "2 day(s) end with a negative price" in capsys.readouterr().err
+    continuous = tmp_path / "continuous.toml"
+    continuous.write_text(to_toml(PAPER.replace(horizon=Horizon(mode="continuous"))))
+    assert main([*argv, "--params", str(continuous)]) == 0
+    assert "negative price" not in capsys.readouterr().err

@@ -73,8 +73,9 @@ class ImitationFleet:
     """The trained network for N buildings: one batched numpy evaluation per step.
 
     The same decisions as N unguarded :class:`~hvacil.control.imitation.ImitationController`
-    (``fallback="none"``: no out-of-range guard here, the network decides everywhere; to round-off) with ``dtype=numpy.float64``; ``numpy.float32`` is about twice as
-    fast on large fleets and differs by about 1e-6 kW. Forecast feature sets and the
+    (``fallback="none"``: there is no out-of-range guard here, the network decides
+    everywhere), to round-off, with ``dtype=numpy.float64``; ``numpy.float32`` is about
+    twice as fast on large fleets and differs by about 1e-6 kW. Forecast feature sets and the
     ``physics`` set (each building's own zone model behind ``need_power_kw``) are not
     supported here.
     """
