@@ -315,3 +315,19 @@ def test_a_negative_last_hour_in_the_paper_convention_is_warned_about(tmp_path, 
     continuous.write_text(to_toml(PAPER.replace(horizon=Horizon(mode="continuous"))))
     assert main([*argv, "--params", str(continuous)]) == 0
     assert "negative price" not in capsys.readouterr().err
+
+
+def test_label_augments_and_trains_a_physics_policy_through_the_cli(tmp_path, capsys):
+    data, model = tmp_path / "a.parquet", tmp_path / "a.npz"
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-07", "--features", "physics", "--augment",
+                 "cold,prices", "--out", str(data), "--quiet"]) == 0
+    assert "labelled 16 days (384 rows)" in capsys.readouterr().out  # 6 + 6 colder + 2 spiked + 2 negative
+    assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
+                 "--controllers", "imitation,greedy", "--out", str(tmp_path / "e"), "--quiet"]) == 0
+    results = json.loads((tmp_path / "e" / "results.json").read_text())
+    report = results["out_of_range"]["imitation learning"]  # rebuilt for physics inputs from the trajectory
+    assert report["steps"] == 72 and report["ood_steps"] == report["fallback_steps"]
+    capsys.readouterr()
+    assert main(["label", "--augment", "cold,hot", "--out", str(data)]) == 2
+    assert "unknown augmentation(s) 'hot'" in capsys.readouterr().err

@@ -377,7 +377,7 @@ def _cmd_label(args: argparse.Namespace) -> int:
                          cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
-    print(f"labelled {dataset.n_days} days ({len(dataset.table)} rows) -> {path}")
+    print(f"labelled {len(days)} days ({len(dataset.table)} rows) -> {path}")
     return 0
 
 
