@@ -575,24 +575,16 @@ def _cmd_stress(args: argparse.Namespace) -> int:
     return 0
 
 
-def _augmentations(text: str) -> tuple[str, ...]:
-    names = tuple(n.strip() for n in text.split(","))
-    unknown = [n for n in names if n not in AUGMENTATIONS]
-    if unknown or not text.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: unknown augmentation(s) {', '.join(map(repr, unknown))}; "
-                                         f"allowed, comma-separated: {', '.join(AUGMENTATIONS)}")
-    return names
-
-
-def _cases(text: str) -> tuple[str, ...]:
-    from .experiments.stress import STRESS_CASES
-
-    names = tuple(n.strip() for n in text.split(","))
-    unknown = [n for n in names if n not in STRESS_CASES]
-    if unknown or not text.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: unknown case(s) {', '.join(map(repr, unknown))}; allowed, "
-                                         f"comma-separated: {', '.join(STRESS_CASES)}")
-    return names
+def _name_list(allowed, what: str):
+    """An argparse type for a comma-separated list of names from ``allowed`` (``what``: their kind, plural)."""
+    def convert(text: str) -> tuple[str, ...]:
+        names = tuple(n.strip() for n in text.split(","))
+        unknown = [n for n in names if n not in allowed]
+        if unknown or not text.strip():
+            raise argparse.ArgumentTypeError(f"{text!r}: unknown {what} {', '.join(map(repr, unknown))}; allowed, "
+                                             f"comma-separated: {', '.join(allowed)}")
+        return names
+    return convert
 
 
 def _cmd_export(args: argparse.Namespace) -> int:
@@ -756,7 +748,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "plus forecast temperatures")
     label.add_argument("--forecast", choices=FORECAST_NAMES, help="forecast model for --features prices+forecast")
     label.add_argument("--seed", type=SEED, default=0, help="seeds the forecasts and --augment (default 0)")
-    label.add_argument("--augment", type=_augmentations, metavar="LIST",
+    label.add_argument("--augment", type=_name_list(AUGMENTATIONS, "augmentation(s)"), metavar="LIST",
                        help="add changed copies of the days, labelled like the others (comma-separated): "
                             + "; ".join(f"{k} ({v})" for k, v in AUGMENTATIONS.items()))
     label.add_argument("--cache-dir", type=_path, metavar="DIR",
@@ -870,7 +862,8 @@ def build_parser() -> argparse.ArgumentParser:
     stress.add_argument("--controllers", type=_controllers, default=STRESS_CONTROLLERS, metavar="LIST",
                         help="comma-separated controllers (default: %s; see 'hvacil evaluate --help')"
                              % ",".join(STRESS_CONTROLLERS))
-    stress.add_argument("--cases", type=_cases, metavar="LIST", help="comma-separated cases (default: all)")
+    stress.add_argument("--cases", type=_name_list(STRESS_CASES, "case(s)"), metavar="LIST",
+                        help="comma-separated cases (default: all)")
     stress.add_argument("--params", metavar="TOML", type=_path, help="parameter file; default: the paper's values")
     stress.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
     stress.add_argument("--out", default=DEFAULT_OUT + "/stress", type=_path, metavar="DIR",

@@ -18,6 +18,7 @@ from ..control.planning import MPCController, PlanController, forecast_milp_cont
 from ..control.rules import GreedyController, HysteresisThermostat
 from ..control.safety import SafetyLayer
 from ..data import DaySet
+from ..data.augment import augment_days
 from ..equipment import IdealHeater
 from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
 from ..evaluation.report import pyplot, save_figure
@@ -34,6 +35,9 @@ from .scenario import Scenario
 IMITATION_PAPER = "imitation (paper inputs)"
 IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
+IMITATION_PHYSICS = "imitation (physics, augmented)"
+#: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
+PHYSICS_AUGMENT = ("cold", "prices")
 #: Training settings of the comparison: the reproduction's (one-cycle, 200 epochs, one thread).
 COMPARE_SETTINGS = TrainingSettings()
 
@@ -108,6 +112,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
                         validation=validation, seed=seed, progress=progress, log=log,
                         warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
+    physics_policy = train_policy(label_days(augment_days(train, PHYSICS_AUGMENT), params, progress=False,
+                                             feature_set="physics", cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration
     safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
@@ -115,6 +121,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
         IMITATION_PAPER: ImitationController(paper_policy, name=IMITATION_PAPER),
         IMITATION_DAGGER: ImitationController(dagger.policies[best], name=IMITATION_DAGGER),
         IMITATION_SAFE: safe,
+        IMITATION_PHYSICS: ImitationController(physics_policy, name=IMITATION_PHYSICS, params=params),
         **build_baselines(params),
     }
     for spec in user_controllers:
