@@ -30,35 +30,14 @@ def test_labelling_is_identical_whatever_the_number_of_workers(train_days, engin
     assert one.table.equals(two.table)
 
 
-@pytest.mark.parametrize("probe_s", [None, 1e-4])
-def test_on_off_milp_labels_are_identical_on_a_dask_cluster(train_days, probe_s, monkeypatch):
-    """On a cluster each MILP day is probed within PROBE_S first and re-solved, longest first, if it did not finish:
-    with the default probe these days finish in it; with 0.1 ms none does and every day is solved again."""
+def test_on_off_milp_labels_are_identical_on_a_dask_cluster(train_days):
     from hvacil.equipment import OnOffHeatPump
-    from hvacil.learning import labelling
 
-    if probe_s is not None:
-        monkeypatch.setattr(labelling, "PROBE_S", probe_s)
     params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
     days = train_days[::60][:4]  # one MILP day per task
     one = label_days(days, params, progress=False, feature_set="on-off")
     two = label_days(days, params, progress=False, feature_set="on-off", workers=2)
     assert one.table.equals(two.table) and set(one.table["on"]) <= {0.0, 1.0}
-
-
-def test_a_probe_that_runs_out_of_time_says_so_and_one_that_finishes_is_the_full_solve(train_days):
-    from hvacil.equipment import OnOffHeatPump
-    from hvacil.learning.labelling import _label_chunk, _probe_chunk
-    from hvacil.data import episode_inputs
-
-    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
-    day = train_days[60]
-    chunk = (params, "lp", [(day.date, *episode_inputs(day, 24, 1.0), float(day.outdoor_temp_c[0]))], False)
-    rows, gap = _probe_chunk(chunk, 60.0)
-    full = _label_chunk(chunk)
-    assert gap == 0.0 and all(np.array_equal(rows[0][k], full[0][k]) for k in full[0])
-    stopped, gap = _probe_chunk(chunk, 1e-6)
-    assert stopped is None and gap > 0
 
 
 def test_parquet_round_trip_keeps_parameters(tmp_path, train_days):

@@ -17,10 +17,10 @@ from .._lazy import require
 from .._version import __version__
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..equipment import OnOffStatus, trace_on_off
-from ..errors import DataError, SolverError
+from ..errors import DataError
 from ..files import write_atomic
 from ..forecasts import ForecastModel, make_forecasts
-from ..optimize import DayOptimizer, Formulation, SolveStatus
+from ..optimize import DayOptimizer, Formulation
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
 from ..runtime import need_power_kw
@@ -30,10 +30,6 @@ LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
 #: workers, so the warm starts, and therefore the labels, do not depend on how many workers ran.
 CHUNK_DAYS = 32
-#: On a cluster, each on/off (MILP) day is first given this long [s]; the days it does not finish are solved again
-#: without a limit, at a higher priority and those with the largest MIP gap first, so that a few hard days start
-#: early instead of last (longest-first scheduling, learnt from the probe). Results are those of one full solve.
-PROBE_S = 1.0
 _METADATA_KEY = b"hvacil"
 
 
@@ -157,21 +153,6 @@ def _label_chunk(args) -> list[dict]:
     return _solve_items(optimizer, chunk, chained)
 
 
-def _probe_chunk(args, limit_s: float) -> tuple[list[dict] | None, float]:
-    """A one-day :func:`_label_chunk` within ``limit_s``: its rows, or None and the MIP gap where HiGHS stopped
-    (infinite when it had no feasible schedule yet). A solve that ends within the limit is the full solve."""
-    params, formulation, chunk, _ = args
-    optimizer = DayOptimizer(params, formulation=formulation, time_limit_s=limit_s, accept_time_limit=True)
-    (date, outdoor, price, start), = chunk
-    try:
-        schedule = optimizer.solve(outdoor, price, start, date=date, initial_status=OnOffStatus())
-    except SolverError:
-        return None, float("inf")
-    if schedule.status is SolveStatus.TIME_LIMIT:
-        return None, schedule.mip_gap
-    return [_label_row(params, schedule, OnOffStatus(), outdoor)[0]], 0.0
-
-
 def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
     """Labels of consecutive days on one model (carrying the state, and an on/off unit's status, when chained)."""
     out = []
@@ -181,21 +162,17 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
             status = OnOffStatus()
         schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date,
                                    initial_status=status)
-        row, status = _label_row(optimizer.params, schedule, status, outdoor)
+        row = {"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1],
+               "mass_temp_c": schedule.state[:-1, -1], "state": schedule.state[:-1]}
+        if schedule.on is not None:
+            row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
+            status = end
+            row["greedy_power_kw"], row["max_power_kw"] = greedy_inputs(optimizer.params, schedule.state[:-1],
+                                                                        outdoor)
         if chained:
             carried = schedule.state[-1]
         out.append(row)
     return out
-
-
-def _label_row(params: Parameters, schedule, status: OnOffStatus, outdoor) -> tuple[dict, OnOffStatus]:
-    """One labelled day's arrays from its optimal schedule, and an on/off unit's status at its end."""
-    row = {"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1],
-           "mass_temp_c": schedule.state[:-1, -1], "state": schedule.state[:-1]}
-    if schedule.on is not None:
-        row["on"], row["steps_in_state"], status = trace_on_off(schedule.on, status)
-        row["greedy_power_kw"], row["max_power_kw"] = greedy_inputs(params, schedule.state[:-1], outdoor)
-    return row, status
 
 
 def greedy_inputs(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
@@ -268,30 +245,12 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
         raise DataError(f"cannot reach the Dask scheduler {scheduler or 'LocalCluster'!r}: {exc} (allowed: an "
                         "address such as tcp://host:8786)") from None
     try:
-        probe = all(len(c[2]) == 1 and c[0].equipment.on_off and not c[3] for c in chunks)
-        if probe:  # MILP days: probe each, then the unfinished ones longest (largest gap) first, at priority
-            futures = [client.submit(_probe_chunk, chunk, PROBE_S, pure=False) for chunk in chunks]
-        else:
-            futures = [client.submit(_label_chunk, chunk, pure=False) for chunk in chunks]
+        futures = [client.submit(_label_chunk, chunk, pure=False) for chunk in chunks]
         index = {f.key: i for i, f in enumerate(futures)}
-        retried: set = set()
         parts: list = [None] * len(chunks)
-        pending = as_completed(futures)
-        for future in pending:
-            i = index[future.key]
-            result = future.result()
-            if probe and future.key not in retried:
-                rows, gap = result
-                if rows is None:
-                    again = client.submit(_label_chunk, chunks[i], pure=False,
-                                          priority=1 + int(min(gap, 1.0) * 1000))
-                    index[again.key] = i
-                    retried.add(again.key)
-                    pending.add(again)
-                    continue
-                result = rows
-            parts[i] = result
-            bar.update(len(result))
+        for future in as_completed(futures):
+            parts[index[future.key]] = future.result()
+            bar.update(len(parts[index[future.key]]))
         return parts
     finally:
         client.close()
