@@ -28,6 +28,7 @@ def test_every_packaged_scenario_is_registered():
 @pytest.mark.parametrize("scenario, kwargs", [
     ("paper", {}), ("heat-pump-on-off", {}), ("two-node", {"features": "prices"}),
     ("continuous", {"episode_days": 2}), ("paper", {"features": "prices+forecast"}),
+    ("two-node", {"features": "physics"}),
 ])
 def test_gymnasiums_checker_passes(scenario, kwargs):
     with warnings.catch_warnings():
