@@ -329,3 +329,11 @@ def test_policy_metadata_forecast_is_recorded(tmp_path):
     path = train_policy(data, TrainingSettings(max_epochs=2)).save(tmp_path / "p.npz")
     assert load_policy(path).forecast == "boptest-low"
     assert json.loads(str(np.load(path)["metadata"]))["forecast"] == "boptest-low"
+
+
+def test_a_tokenizer_error_is_one_clean_line(tmp_path, capsys):
+    bad = tmp_path / "ragged.csv"
+    bad.write_text("timestamp\n" + "2019-01-01T00:00:00Z\n" * 3 + "a,b,c,d\n")
+    assert main(["solve", "--date", "2019-01-01", "--temperature", str(bad), "--prices", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("Expected 1 fields in line 5, saw 4"), err

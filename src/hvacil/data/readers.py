@@ -81,7 +81,7 @@ def _read_table(path: Path) -> pd.DataFrame:
         raise DataError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the file as UTF-8 "
                         "(Excel: 'CSV UTF-8')") from None
     except pd.errors.ParserError as exc:
-        raise DataError(f"{path}: not a readable CSV file: {exc}") from None
+        raise DataError(f"{path}: not a readable CSV file: {str(exc).strip()}") from None
     except pd.errors.EmptyDataError:
         raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None
     names = [h.strip() for h in header]
