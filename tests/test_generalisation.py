@@ -331,3 +331,42 @@ def test_label_augments_and_trains_a_physics_policy_through_the_cli(tmp_path, ca
     capsys.readouterr()
     assert main(["label", "--augment", "cold,hot", "--out", str(data)]) == 2
     assert "unknown augmentation(s) 'hot'" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def physics_policy(train_days):
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+
+    return train_policy(label_days(train_days[::10], PAPER, feature_set="physics"), TrainingSettings(max_epochs=5))
+
+
+@pytest.mark.parametrize("which", ["paper", "physics"])
+def test_the_out_of_range_report_counts_what_the_guard_counted(which, paper_policy, physics_policy):
+    """Rebuilt from the trajectory, the report finds exactly the steps the live guard handed to the greedy rule,
+    names each input's values seen and trained range, and follows its margin."""
+    from hvacil.evaluation.metrics import out_of_range_report
+    from hvacil.learning.features import feature_names
+    from hvacil.runtime import OOD_MARGIN
+
+    policy = paper_policy if which == "paper" else physics_policy
+    days = make_stress_cases(["colder -20 K"])["colder -20 K"][:4]
+    controller = ImitationController(policy, params=PAPER)
+    result = simulate_controller(controller, days, PAPER)
+    report = out_of_range_report(policy, result)
+    assert report["ood_steps"] == controller.ood_steps == int(np.nansum(result.info["ood_steps"])) > 0
+    assert report["steps"] == 96 and report["margin"] == OOD_MARGIN
+    names = feature_names(which)
+    outdoor = report["inputs"]["outdoor_temp_c"]
+    i = names.index("outdoor_temp_c")
+    assert outdoor["trained_min"] == policy.input_min_[i] and outdoor["trained_max"] == policy.input_max_[i]
+    low = policy.input_min_[i] - OOD_MARGIN * (policy.input_max_[i] - policy.input_min_[i])
+    below = result.outdoor_temp_c.ravel()[result.outdoor_temp_c.ravel() < low]
+    assert outdoor["steps"] == below.size and outdoor["min"] == below.min() and outdoor["max"] == below.max()
+    assert set(report["inputs"]) <= set(names)
+    wide = out_of_range_report(policy, result, margin=10.0)
+    assert wide["ood_steps"] == 0 and wide["inputs"] == {} and wide["margin"] == 10.0
+    unpadded = out_of_range_report(policy, result, margin=0.0)
+    assert unpadded["ood_steps"] >= report["ood_steps"]
+    assert out_of_range_report(dataclasses.replace(policy, input_min_=None), result) is None

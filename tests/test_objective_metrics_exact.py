@@ -90,3 +90,30 @@ def test_peak_power_at_every_step_length():
     ragged = np.zeros((1, 7))
     ragged[0, 6] = 30.0  # a partial last quarter hour is not averaged over missing minutes
     assert compute_peak_power_kw(ragged, 1 / 12) == 0.0
+
+
+def test_every_total_by_hand_at_quarter_hour_steps_and_a_negative_optimum():
+    params = PAPER.replace(horizon=Horizon(hours=1, step_h=0.25))
+    temps = [[20.0] * 5, [20.0] * 5]
+    price = [[-4.0, -4.0, -4.0, -4.0], [2.0, 2.0, 2.0, 2.0]]
+    optimum = _result([[8.0, 8.0, 8.0, 8.0], [0.0, 0.0, 0.0, 0.0]], temps, price, step_h=0.25)
+    method = _result([[4.0, 4.0, 4.0, 4.0], [2.0, 0.0, 0.0, 0.0]], temps, price, step_h=0.25, decision_s=0.9,
+                     reset_s=3.0)
+    method = type(method)(**{**{f: getattr(method, f) for f in method.__dataclass_fields__}, "clipped_steps": 3})
+    m = compute_metrics(method, optimum, params)
+    assert m.energy_kwh == pytest.approx((16.0 + 2.0) * 0.25)
+    assert m.cost_cents == pytest.approx(-16.0 + 1.0)  # -4 c x 4 kW x 1 h, then 2 c x 2 kW x 0.25 h
+    optimum_objective = -32.0
+    assert m.objective_gap_cents == pytest.approx(-15.0 - optimum_objective)
+    assert m.objective_regret_pct == pytest.approx(100.0 * 17.0 / 32.0)  # worse than a negative optimum: > 0
+    assert m.time_ratio == pytest.approx((0.9 * 8 + 3.0 * 2) / (8 * 0.25 * 3600.0))
+    assert m.peak_power_kw == 4.0 and m.clipped_steps == 3 and m.n_days == 2
+    assert m.daily_cost_mape_skipped_days == 2  # optimal costs -32 and 0: neither is a positive denominator
+    assert np.isnan(m.daily_cost_mape_pct)
+
+
+def test_a_tiny_optimum_has_no_regret_and_the_threshold_is_inclusive():
+    from hvacil.evaluation.metrics import ZERO_OBJECTIVE_CENTS, regret_pct
+
+    assert np.isnan(regret_pct(1.0, ZERO_OBJECTIVE_CENTS)) and np.isnan(regret_pct(1.0, -ZERO_OBJECTIVE_CENTS))
+    assert regret_pct(2.0 * ZERO_OBJECTIVE_CENTS, 1.5 * ZERO_OBJECTIVE_CENTS) == pytest.approx(100.0 / 3.0)

@@ -49,3 +49,51 @@ def test_dagger_keeps_its_best_validation_round_not_its_worst_or_last():
     no_validation = DaggerResult(policy=policies[-1], dataset=None, history=[{}, {}, {}], policies=policies)
     assert no_validation.best_iteration == 2
     assert np.argmin([h["objective_regret_pct"] for h in history]) == 1
+
+
+def test_the_figures_hold_the_numbers_and_labels_they_claim(tmp_path, monkeypatch, test_days):
+    """The figures' content, read from the matplotlib objects before saving: data, titles, axis labels, legends."""
+    from hvacil import PAPER
+    from hvacil.control.planning import reference_controller
+    from hvacil.control.rules import GreedyController
+    from hvacil.evaluation import report
+    from hvacil.evaluation.metrics import compute_daily_costs, compute_daily_power_errors
+    from hvacil.evaluation.simulation import simulate_controller
+    from hvacil.objective import controlled_temps
+
+    saved = {}
+    monkeypatch.setattr(report, "save_figure", lambda fig, path: saved.setdefault(path.name, fig) and path)
+    days = test_days[:5]
+    optimum = simulate_controller(reference_controller(PAPER, days), days, PAPER)
+    greedy = simulate_controller(GreedyController(PAPER), days, PAPER)
+    paths = report.plot_daily_errors({"greedy": greedy, "optimum": optimum}, optimum, tmp_path)
+    assert [p.name for p in paths] == ["daily_power_mae.png", "daily_power_mape.png", "daily_cost_mae.png",
+                                       "daily_cost_mape.png"]
+    mae, mape, _ = compute_daily_power_errors(greedy.power_kw, optimum.power_kw)
+    cost_error = np.abs(compute_daily_costs(greedy) - compute_daily_costs(optimum))
+    expected = {"daily_power_mae.png": (mae, "kW", "MAE of hourly power"),
+                "daily_power_mape.png": (mape, "%", "MAPE of hourly power"),
+                "daily_cost_mae.png": (cost_error, "cents", "MAE of daily energy cost"),
+                "daily_cost_mape.png": (100 * cost_error / compute_daily_costs(optimum), "%", "MAPE of daily energy")}
+    for name, (values, unit, title) in expected.items():
+        ax = saved[name].axes[0]
+        assert ax.get_ylabel() == unit and ax.get_title().startswith(title)
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == ["greedy", "optimum"]
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), values)
+        assert list(ax.lines[0].get_xdata()) == days.dates
+        np.testing.assert_allclose(np.nan_to_num(ax.lines[1].get_ydata()), 0.0, atol=1e-9)
+    report.plot_indoor_temperatures({"greedy": greedy, "optimum": optimum}, PAPER, tmp_path / "t.png")
+    axes = saved["t.png"].axes
+    assert len(axes) == 2 and axes[-1].get_xlabel() == "test day" and axes[0].get_ylabel() == "°C"
+    temps = controlled_temps(greedy.indoor_temp_c, PAPER)
+    np.testing.assert_allclose(axes[0].lines[0].get_ydata(), temps.ravel())
+    np.testing.assert_allclose(axes[0].lines[0].get_xdata(), np.arange(temps.size) / temps.shape[1])
+    assert axes[0].get_title() == (f"greedy: {temps.min():.1f}-{temps.max():.1f} °C, mean {temps.mean():.2f}, "
+                                   f"σ {temps.std():.2f}")
+    forecast = days.outdoor_temp_c + 1.0
+    report.plot_forecast(days, forecast, tmp_path / "f.png")
+    ax = saved["f.png"].axes[0]
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), forecast.ravel())
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), days.outdoor_temp_c.ravel())
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["forecast (real + N(0.5 °F, 6 °F))", "real"]
+    assert ax.get_ylabel() == "°C"
