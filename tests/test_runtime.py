@@ -1,5 +1,6 @@
 """The numpy-only runtime: same decisions as the closed loop, OOD fallback reported, bad files refused."""
 
+import hashlib
 import json
 import subprocess
 import sys
@@ -106,9 +107,34 @@ def _meta(key, value):
     (_meta("feature_names", ["a", "b"]), r"feature_names \['a', 'b'\] are not one of the feature sets"),
     (_meta("input_range", {"min": [0]}), r"input_range must hold 'min' and 'max'"),
     (_meta("settings", {"hidden_sizes": [7, 7]}), r"training settings|hidden_sizes"),
+    (lambda a: [a.pop(k) for k in list(a) if k.startswith("weight_")],
+     r"the policy's weight_0\.\.weight_0 and bias_0\.\. arrays are incomplete$"),
+    (lambda a: a.pop("bias_2"), r"the policy's weight_0\.\.weight_2 and bias_0\.\. arrays are incomplete$"),
+    (lambda a: a.__setitem__("metadata", np.array("[1, 2]")), r"the policy's metadata is not a JSON object$"),
+    (_meta("format", "x"), r"policy format 'x'; this hvacil reads 'hvacil-policy-1'$"),
+    (lambda a: a.__setitem__("metadata", np.array(json.dumps(
+        {k: v for k, v in json.loads(str(a["metadata"])).items() if k not in ("input_mean", "settings")}))),
+     r"the policy's metadata lacks input_mean, settings$"),
+    (lambda a: (a.__setitem__("weight_2", np.zeros((100, 2))), a.__setitem__("bias_2", np.zeros(2))),
+     r"the last layer has 2 outputs; a policy has one \(power\)$"),
+    (lambda a: a.__setitem__("weight_0", a["weight_0"].astype(np.float32)), None),
+    (_meta("input_mean", [0.0, 1.0, 2.0]), r"metadata input_mean must be 4 finite numbers$"),
+    (_meta("input_mean", "abcd"), r"metadata input_mean must be 4 finite numbers$"),
+    (_meta("input_scale", [1.0, float("nan"), 1.0, 1.0]), r"metadata input_scale must be 4 finite numbers$"),
+    (_meta("output_mean", "x"), r"metadata output_mean='x'; allowed: a finite number$"),
+    (_meta("output_mean", float("inf")), r"metadata output_mean=inf; allowed: a finite number$"),
+    (_meta("input_range", {"min": [0.0] * 4, "max": [1.0, 1.0, float("nan"), 1.0]}),
+     r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
+    (_meta("input_range", {"min": [0.0, float("nan"), 0.0, 0.0], "max": [1.0] * 4}),
+     r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
 ])
 def test_damaged_policy_files_are_refused_by_name(paper_policy_file, tmp_path, change, message):
     bad = _rewrite(paper_policy_file, tmp_path / "bad.npz", change)
+    if message is None:  # not damaged: float32 weights are read as float64
+        file = read_policy_file(bad)
+        assert file.weights[0].dtype == np.float64 and file.path == bad
+        assert file.sha256 == hashlib.sha256(bad.read_bytes()).hexdigest()
+        return
     with pytest.raises(DataError, match=r"bad.npz: .*" + message):
         load_policy(bad)
 
@@ -121,6 +147,14 @@ def test_truncated_random_and_pickled_files_are_refused(paper_policy_file, tmp_p
     for name in ("cut.npz", "random.npz", "empty.npz"):
         with pytest.raises(DataError, match=name + r": not an hvacil policy file \(not a readable .npz archive"):
             Runtime.load(tmp_path / name)
+    with pytest.raises(DataError, match=r"random.npz: not an hvacil policy file \(not a readable .npz archive: it "
+                                        r"does not start as a zip file\)$"):
+        Runtime.load(tmp_path / "random.npz")
+    with pytest.raises(DataError, match=r"cut.npz: not an hvacil policy file \(not a readable .npz archive: "
+                                        r"BadZipFile: "):
+        Runtime.load(tmp_path / "cut.npz")
+    with pytest.raises(DataError, match=r"nope.npz: file not found$"):
+        Runtime.load(tmp_path / "nope.npz")
     with zipfile.ZipFile(tmp_path / "pickle.npz", "w") as archive:
         import io
         buffer = io.BytesIO()
