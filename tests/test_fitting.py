@@ -108,3 +108,63 @@ def test_log_reader_refuses_gaps_and_bad_steps(tmp_path, test_days):
     frame.drop(columns=["heat_kw"]).to_csv(tmp_path / "noheat.csv", index=False)
     with pytest.raises(DataError, match=r"need exactly one of the columns heat_kw or power_kw"):
         read_zone_log(tmp_path / "noheat.csv")
+
+
+def _tiny_log(rows=6, step_min=60, **columns):
+    stamps = pd.date_range("2017-01-01 00:00", periods=rows, freq=f"{step_min}min").strftime("%Y-%m-%dT%H:%M:%S-05:00")
+    frame = {"timestamp": list(stamps), "indoor_temp_c": ["20.5"] * rows, "outdoor_temp_c": ["-3.0"] * rows,
+             "heat_kw": ["4.0"] * rows}
+    frame.update(columns)
+    return pd.DataFrame({k: v for k, v in frame.items() if v is not None})
+
+
+@pytest.mark.parametrize("frame, options, message", [
+    (_tiny_log(rows=2), {}, r"log.csv: 2 data rows; a log needs many days of rows$"),
+    (_tiny_log(rows=3), {}, None),
+    (_tiny_log(heat_kw=None), {}, r"log.csv, line 1: need exactly one of the columns heat_kw or power_kw; found: "
+                                  r"timestamp, indoor_temp_c, outdoor_temp_c$"),
+    (_tiny_log(indoor_temp_c=None), {}, r"log.csv.*indoor_temp_c"),
+    (_tiny_log(step_min=120), {}, r"log.csv: step of 120 min; allowed: a step that divides an hour \(60, 30, 20, "
+                                  r"15, 10, \.\.\. min\)$"),
+    (_tiny_log(step_min=45), {}, r"log.csv: step of 45 min; allowed: a step that divides an hour"),
+    (_tiny_log(indoor_temp_c=["20"] * 5 + [""]), {}, r"log.csv, line 7, field indoor_temp_c: missing value \(1 "
+                                                     r"missing in all\); allowed: a number in every row of a log "
+                                                     r"\(fill or cut the log\)$"),
+    (_tiny_log(indoor_temp_c=["20"] * 5 + ["99"]), {}, r"log.csv, line 7, field indoor_temp_c: implausible value "
+                                                       r"'99'; allowed: -40 to 60 °C$"),
+    (_tiny_log(outdoor_temp_c=["270.1"] * 6), {}, r"log.csv, line 2, field outdoor_temp_c: implausible value "
+                                                  r"'270.1'; allowed: -90 to 60 °C \(a value near 273 is Kelvin, "
+                                                  r"not °C\)$"),
+    (_tiny_log(outdoor_temp_c=["1"] * 5 + [""]), {}, r"field outdoor_temp_c: missing value \(1 missing in all\); "
+                                                     r"allowed: a number in every row of a log"),
+    (_tiny_log(heat_kw=["-1"] + ["4"] * 5), {}, r"log.csv, line 2, field heat_kw: implausible value '-1'; allowed: "
+                                                r"0 to 1000 kW$"),
+    (_tiny_log(heat_kw=["4"] * 5 + [""]), {}, r"field heat_kw: missing value .*every row of a log"),
+    (_tiny_log(heat_kw=None, power_kw=["2"] * 6), {"efficiency": 0.0}, r"log.csv: the log gives power_kw; give the "
+                                                                        r"heater's efficiency \(> 0, heat per unit of "
+                                                                        r"electric power\), got 0\.0$"),
+    (_tiny_log(heat_kw=None, power_kw=["2"] * 5 + ["x"]), {"efficiency": 0.5}, r"log.csv, line 7, field power_kw: "
+                                                                               r"unparsable number 'x'; allowed: a "
+                                                                               r"decimal number in kW$"),
+    (_tiny_log(heat_kw=None, power_kw=["2"] * 5 + [""]), {"efficiency": 0.5}, r"field power_kw: missing value"),
+])
+def test_every_log_message_names_the_file_line_field_and_what_is_allowed(tmp_path, frame, options, message):
+    path = tmp_path / "log.csv"
+    frame.to_csv(path, index=False)
+    if message is None:
+        log = read_zone_log(path, **options)
+        assert log.step_h == 1.0 and log.source == str(path) and len(log.timestamps) == 3
+        np.testing.assert_array_equal(log.indoor_temp_c, [20.5] * 3)
+        return
+    with pytest.raises(DataError, match=message):
+        read_zone_log(path, **options)
+
+
+def test_a_log_in_electric_power_at_half_hour_steps_is_read_exactly(tmp_path):
+    path = tmp_path / "log.csv"
+    _tiny_log(step_min=30, heat_kw=None, power_kw=["2", "0", "1.5", "3", "0.25", "1"]).to_csv(path, index=False)
+    log = read_zone_log(path, efficiency=0.5)  # an efficiency below 1 is allowed (a resistive heater's losses)
+    assert log.step_h == 0.5
+    np.testing.assert_allclose(log.heat_kw, [1.0, 0.0, 0.75, 1.5, 0.125, 0.5])
+    np.testing.assert_array_equal(log.outdoor_temp_c, [-3.0] * 6)
+    assert log.timestamps[1] - log.timestamps[0] == pd.Timedelta(minutes=30) and str(log.timestamps.tz) == "UTC"

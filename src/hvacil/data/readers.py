@@ -143,7 +143,9 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
 
 
 def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing: bool,
-                  valid: tuple[float, float], unit: str, hint: str) -> np.ndarray:
+                  valid: tuple[float, float], unit: str, hint: str,
+                  fill_hint: str = "a number in every hour, or on_incomplete='drop' (--drop-incomplete) to drop "
+                                   "the days that contain missing values") -> np.ndarray:
     stripped = text.str.strip()
     missing = (stripped == "") | stripped.str.lower().isin(["nan", "na", "null"])
     values = pd.to_numeric(stripped.where(~missing), errors="coerce").to_numpy(dtype=float)
@@ -157,8 +159,7 @@ def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing
         rows = np.flatnonzero(missing.to_numpy())
         raise DataError(
             f"{path}, line {_line(rows[0])}, field {field_name}: missing value ({len(rows)} missing in all); "
-            "allowed: a number in every hour, or on_incomplete='drop' (--drop-incomplete) to drop the days "
-            "that contain missing values")
+            f"allowed: {fill_hint}")
     lo, hi = valid
     out = (values < lo) | (values > hi)
     if out.any():
@@ -405,17 +406,18 @@ def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneL
     if step_h > 1.0 or abs(per_hour - round(per_hour)) > 1e-9:
         raise DataError(f"{path}: step of {step_h * 60:g} min; allowed: a step that divides an hour "
                         "(60, 30, 20, 15, 10, ... min)")
+    fill = "a number in every row of a log (fill or cut the log)"
     indoor = _parse_values(path, table["indoor_temp_c"], "indoor_temp_c", allow_missing=False,
-                           valid=INDOOR_TEMP_C_RANGE, unit="°C", hint="")
+                           valid=INDOOR_TEMP_C_RANGE, unit="°C", hint="", fill_hint=fill)
     outdoor = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=False,
-                            valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
+                            valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)", fill_hint=fill)
     if "heat_kw" in table.columns:
         heat = _parse_values(path, table["heat_kw"], "heat_kw", allow_missing=False, valid=HEAT_KW_RANGE,
-                             unit="kW", hint="")
+                             unit="kW", hint="", fill_hint=fill)
     else:
         if efficiency is None or not efficiency > 0:
             raise DataError(f"{path}: the log gives power_kw; give the heater's efficiency (> 0, heat per unit of "
                             f"electric power), got {efficiency!r}")
         heat = efficiency * _parse_values(path, table["power_kw"], "power_kw", allow_missing=False,
-                                          valid=HEAT_KW_RANGE, unit="kW", hint="")
+                                          valid=HEAT_KW_RANGE, unit="kW", hint="", fill_hint=fill)
     return ZoneLog(index, step_h, indoor, outdoor, heat, str(path))
