@@ -1,5 +1,6 @@
 """The numpy-only runtime: same decisions as the closed loop, OOD fallback reported, bad files refused."""
 
+import dataclasses
 import hashlib
 import json
 import subprocess
@@ -314,3 +315,65 @@ def test_evaluate_warns_about_inputs_outside_the_trained_range(tmp_path, capsys)
     runtime = Runtime.load(model)
     row = np.array([seen["min"], 20.0, 2.5, 3.0])
     assert [r.name for r in runtime.out_of_range(row)] == ["outdoor_temp_c"]
+
+
+def test_the_folded_network_is_the_scaled_network_by_hand(paper_policy_file):
+    """An independent forward pass from the file's raw arrays: scale the inputs, run the layers, unscale."""
+    file = read_policy_file(paper_policy_file)
+    meta = file.metadata
+    x = np.random.default_rng(5).normal([0.0, 20.0, 3.0, 12.0], [8.0, 2.0, 2.0, 7.0], size=(50, 4))
+    h = (x - np.array(meta["input_mean"])) / np.array(meta["input_scale"])
+    for w, b in zip(file.weights[:-1], file.biases[:-1]):
+        h = np.maximum(h @ w + b, 0.0)
+    expected = (h @ file.weights[-1] + file.biases[-1])[:, 0] * meta["output_scale"] + meta["output_mean"]
+    np.testing.assert_allclose(Runtime(file).predict(x), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_runtime_options_and_its_widened_ranges(paper_policy_file):
+    from hvacil.equipment import HeatPump
+    from hvacil.errors import ModelMismatchError
+    from hvacil.runtime import OOD_MARGIN
+
+    file = read_policy_file(paper_policy_file)
+    runtime = Runtime(file)
+    low, high = np.array(file.metadata["input_range"]["min"]), np.array(file.metadata["input_range"]["max"])
+    np.testing.assert_allclose(runtime.input_low, low - OOD_MARGIN * (high - low))
+    np.testing.assert_allclose(runtime.input_high, high + OOD_MARGIN * (high - low))
+    assert runtime.safety and not Runtime(file, safety=False).safety
+    heat_pump = PAPER.replace(equipment=HeatPump())
+    assert not Runtime(file, heat_pump, allow_mismatch=True).safety  # the comfort rule is the ideal heater's
+    with pytest.raises(ModelMismatchError, match=r"policy.npz: the policy imitates other parameters "
+                                                 r"\(equipment: model None, given \{'kind': 'heat-pump'"):
+        Runtime(file, heat_pump)
+    heavy = PAPER.replace(zone=dataclasses.replace(PAPER.zone, inertia=0.9, max_power_kw=12.0))
+    with pytest.raises(ModelMismatchError, match=r"\(zone\.inertia: model 0\.7, given 0\.9; zone\.max_power_kw: "
+                                                 r"model 15\.0, given 12\.0\); retrain it for these parameters, or "
+                                                 r"pass allow_mismatch=True \(--allow-mismatch\) to use it anyway$"):
+        Runtime(file, heavy)
+    with pytest.raises(DataError, match=r"^fallback='mpc' is not allowed; allowed: greedy, none$"):
+        Runtime(file, fallback="mpc")
+
+
+def test_quarter_hour_inputs_look_an_hour_ahead_per_hour(train_days, test_days, tmp_path):
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.features import build_features
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import Horizon
+
+    params = PAPER.replace(horizon=Horizon(step_h=0.25))
+    for feature_set in ("prices", "physics"):
+        policy = train_policy(label_days(train_days[:2], params, feature_set=feature_set, progress=False),
+                              TrainingSettings(max_epochs=1))
+        runtime = Runtime(read_policy_file(policy.save(tmp_path / f"{feature_set}.npz")))
+        prices = np.repeat(test_days[0].price_cents_per_kwh, 4) + np.tile([0.0, 0.1, 0.2, 0.3], 24)
+        for step in (0, 5, 50, 95):
+            row = runtime.inputs(step=step, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+            assert row[3] == step * 0.25
+            need = None if feature_set == "prices" else [params.model.power_to_reach_one(19.0, np.array([19.5]), -2.0)]
+            expected = build_features(feature_set, [step], [-2.0], [19.5], prices[None, :], step_h=0.25,
+                                      need_power_kw=need)[0]
+            np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
+        if feature_set == "prices":
+            assert row[4] == prices[min(95, 95 + 4)] and runtime.inputs(
+                step=10, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=prices)[4] == prices[14]
