@@ -274,3 +274,64 @@ def test_a_byte_order_mark_is_read_like_plain_utf8(tmp_path):
     assert kaggle_bom.values.equals(read_temperature_file(tmp_path / "plain_k.csv").values)
     (tmp_path / "p.toml").write_bytes(b"\xef\xbb\xbf" + to_toml(PAPER).encode())
     assert read_parameters(tmp_path / "p.toml") == PAPER
+
+
+def _price_file(tmp_path, stamps, values, name="p.csv"):
+    path = tmp_path / name
+    path.write_text("timestamp,price_usd_per_mwh\n" + "".join(f"{t},{v}\n" for t, v in zip(stamps, values)))
+    return path
+
+
+HOURS_Z = [f"2019-01-01T{h:02d}:00:00Z" for h in range(24)]
+
+
+@pytest.mark.parametrize("stamps, values, options, message", [
+    (HOURS_Z, ["30"] * 23 + [""], {}, r"p.csv, line 25, field price_usd_per_mwh: missing value \(1 missing in all\); "
+                                      r"allowed: a number in every hour, or on_incomplete='drop' \(--drop-incomplete\) "
+                                      r"to drop the days that contain missing values$"),
+    (HOURS_Z, ["30"] * 23 + ["20000"], {}, r"p.csv, line 25, field price_usd_per_mwh: implausible value '20000'; "
+                                           r"allowed: -1000 to 10000 \$/MWh$"),
+    (HOURS_Z, ["30"] * 23 + ["abc"], {}, r"p.csv, line 25, field price_usd_per_mwh: unparsable number 'abc'; "
+                                         r"allowed: a decimal number in \$/MWh$"),
+    ([t[:-1] for t in HOURS_Z], ["30"] * 24, {}, r"p.csv, line 2, field timestamp: unparsable timestamp "
+                                                 r"'2019-01-01T00:00:00'; allowed: ISO 8601 with an explicit UTC "
+                                                 r"offset, e.g. 2019-01-01T00:00:00-05:00$"),
+    (HOURS_Z[:23] + ["2019-01-01T23:00:30Z"], ["30"] * 24, {}, r"p.csv, line 25, field timestamp: timestamp "
+                                                               r"'2019-01-01T23:00:30Z' is not on the hour; allowed: "
+                                                               r"hourly timestamps \(minutes and seconds 0\)$"),
+    (HOURS_Z[:23] + [HOURS_Z[3]], ["30"] * 24, {}, r"p.csv, line 25, field timestamp: duplicate timestamp "
+                                                   r"'2019-01-01T03:00:00Z' \(first at line 5\); allowed: each hour "
+                                                   r"once$"),
+    (HOURS_Z[:22] + [HOURS_Z[23], HOURS_Z[22]], ["30"] * 24, {}, r"p.csv, line 25, field timestamp: timestamp "
+                                                                 r"'2019-01-01T22:00:00Z' is earlier than the line "
+                                                                 r"before \('2019-01-01T23:00:00Z'\); allowed: "
+                                                                 r"increasing timestamps$"),
+    (HOURS_Z, ["30"] * 23 + [""], {"on_incomplete": "drop"}, None),
+])
+def test_every_price_file_message_to_its_end(tmp_path, stamps, values, options, message):
+    from hvacil.data import read_price_csv
+
+    path = _price_file(tmp_path, stamps, values)
+    if message is None:  # missing hours are kept as NaN when asked to, for the day builder to drop and report
+        series = read_price_csv(path, **options)
+        assert np.isnan(series.values.iloc[-1]) and series.values.iloc[0] == pytest.approx(3.0)
+        assert series.quantity == "price_cents_per_kwh" and series.values.name == "price_cents_per_kwh"
+        assert series.source == str(path) and str(series.values.index.tz) == "UTC"
+        return
+    with pytest.raises(DataError, match=message):
+        read_price_csv(path, **options)
+
+
+def test_a_kaggle_file_with_a_bad_timestamp_names_its_format(tmp_path):
+    from hvacil.data import read_kaggle_temperature
+
+    path = tmp_path / "k.csv"
+    path.write_text("datetime,Detroit\n" + "".join(f"2017-01-01 {h:02d}:00:00,270.0\n" for h in range(23))
+                    + "2017-01-01T23:00:00Z,270.0\n")
+    with pytest.raises(DataError, match=r"k.csv, line 25, field datetime: unparsable timestamp "
+                                        r"'2017-01-01T23:00:00Z'; allowed: YYYY-MM-DD HH:MM:SS \(UTC, no offset\)$"):
+        read_kaggle_temperature(path, "Detroit")
+    path.write_text("datetime,Detroit\n" + "".join(f"2017-01-01 {h:02d}:00:00,270.0\n" for h in range(24)))
+    series = read_kaggle_temperature(path, "Detroit")
+    assert str(series.values.index.tz) == "UTC" and series.values.index[5].hour == 5
+    assert series.values.iloc[0] == pytest.approx(270.0 - 273.15) and series.quantity == "outdoor_temp_c"
