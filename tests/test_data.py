@@ -335,3 +335,68 @@ def test_a_kaggle_file_with_a_bad_timestamp_names_its_format(tmp_path):
     series = read_kaggle_temperature(path, "Detroit")
     assert str(series.values.index.tz) == "UTC" and series.values.index[5].hour == 5
     assert series.values.iloc[0] == pytest.approx(270.0 - 273.15) and series.quantity == "outdoor_temp_c"
+
+
+def test_the_table_reader_takes_a_bom_and_spaces_and_refuses_folders_non_utf8_and_twin_columns(tmp_path):
+    from hvacil.data import read_price_csv, read_temperature_file
+
+    bom = _price_file(tmp_path, HOURS_Z, ["30"] * 24, name="bom.csv")
+    bom.write_bytes("\ufeff".encode() + bom.read_bytes().replace(b",", b", "))  # Excel's BOM, spaces after commas
+    assert read_price_csv(bom).values.iloc[0] == pytest.approx(3.0)
+    (tmp_path / "data").mkdir()
+    with pytest.raises(DataError, match=r"data: is a folder; expected a CSV file$"):
+        read_price_csv(tmp_path / "data")
+    latin = tmp_path / "latin.csv"
+    latin.write_bytes(b"timestamp,price_usd_per_mwh\n2019-01-01T00:00:00Z,30\xe9\n")
+    with pytest.raises(DataError, match=r"latin.csv: not UTF-8 text \(byte \d+: [^)]+\); save the file as UTF-8 "
+                                        r"\(Excel: 'CSV UTF-8'\)$"):
+        read_price_csv(latin)
+    with pytest.raises(DataError, match=r"latin.csv: not UTF-8 text \(byte \d+: [^)]+\); save the file as UTF-8$"):
+        read_temperature_file(latin)
+    twins = tmp_path / "twins.csv"
+    twins.write_text("timestamp,price_usd_per_mwh,price_usd_per_mwh\n2019-01-01T00:00:00Z,30,31\n")
+    with pytest.raises(DataError, match=r"twins.csv, line 1: column\(s\) price_usd_per_mwh appear more than once; "
+                                        r"allowed: each column once \(hvacil does not choose between two columns of "
+                                        r"the same name\)$"):
+        read_price_csv(twins)
+    with pytest.raises(DataError, match=r"nowhere.csv: file not found$"):
+        read_temperature_file(tmp_path / "nowhere.csv")
+    with pytest.raises(DataError, match=r"data: is a folder; expected a CSV file$"):
+        read_temperature_file(tmp_path / "data")
+
+
+def test_the_temperature_file_reader_passes_its_options_on(tmp_path):
+    from hvacil.data import read_temperature_file
+
+    kaggle = tmp_path / "k.csv"
+    kaggle.write_text("datetime,Detroit,Chicago\n" + "".join(f"2017-01-01 {h:02d}:00:00,270.0,{'' if h == 3 else 260}\n"
+                                                             for h in range(24)))
+    chicago = read_temperature_file(kaggle, "Chicago", on_incomplete="drop")
+    assert np.isnan(chicago.values.iloc[3]) and chicago.values.iloc[0] == pytest.approx(260 - 273.15)
+    with pytest.raises(DataError, match=r"field Chicago: missing value"):
+        read_temperature_file(kaggle, "Chicago")
+    assert read_temperature_file(kaggle).values.iloc[3] == pytest.approx(270 - 273.15)  # Detroit by default
+    long = tmp_path / "long.csv"
+    stamps = pd.date_range("2019-01-01", periods=24 * 20, freq="h", tz="UTC").strftime("%Y-%m-%dT%H:%M:%SZ")
+    long.write_text("timestamp,outdoor_temp_c\n" + "".join(f"{t},{55 if i else ''}\n" for i, t in enumerate(stamps)))
+    hot = read_temperature_file(long, on_incomplete="drop", check_units=False)  # a hot month, taken as asked
+    assert np.isnan(hot.values.iloc[0]) and hot.values.iloc[1] == 55.0
+    with pytest.raises(DataError, match=r"long.csv, field outdoor_temp_c: month 2019-01 averages 55.0 °C"):
+        read_temperature_file(long, on_incomplete="drop")  # the unit check: a month averaging above 40 °C
+    with pytest.raises(DataError, match=r"long.csv, line 1: a city was given but the header is "
+                                        r"'timestamp,outdoor_temp_c'; allowed with a city: Kaggle's layout "
+                                        r"'datetime,<city>,...'$"):
+        read_temperature_file(long, "Detroit")
+
+
+def test_a_zone_log_as_a_table(tmp_path):
+    from hvacil.data import read_zone_log
+
+    path = tmp_path / "log.csv"
+    path.write_text("timestamp,indoor_temp_c,outdoor_temp_c,heat_kw\n" + "".join(
+        f"2017-01-01T{h:02d}:00:00-05:00,{20 + h / 10},{-h},{h}\n" for h in range(4)))
+    frame = read_zone_log(path).to_pandas()
+    assert list(frame.columns) == ["indoor_temp_c", "outdoor_temp_c", "heat_kw"]
+    np.testing.assert_allclose(frame["heat_kw"], [0, 1, 2, 3])
+    np.testing.assert_allclose(frame["outdoor_temp_c"], [0, -1, -2, -3])
+    assert frame.index[0] == pd.Timestamp("2017-01-01 05:00", tz="UTC")
