@@ -97,3 +97,37 @@ def test_the_figures_hold_the_numbers_and_labels_they_claim(tmp_path, monkeypatc
     np.testing.assert_allclose(ax.lines[1].get_ydata(), days.outdoor_temp_c.ravel())
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["forecast (real + N(0.5 °F, 6 °F))", "real"]
     assert ax.get_ylabel() == "°C"
+
+
+def test_table_headers_notes_and_missing_values_word_for_word():
+    from hvacil import PAPER
+    from hvacil.evaluation.report import format_mape_notes
+    from hvacil.params import Horizon
+
+    m = _metrics(hourly_power_mape_pct=float("nan"), daily_cost_mape_pct=float("nan"), objective_regret_pct=np.nan,
+                 hourly_power_mape_skipped_hours=97, daily_cost_mape_skipped_days=2)
+    paper = format_paper_table({"x": m}).splitlines()
+    assert paper[:2] == ["| method | source | hourly power MAE [kW] / MAPE [%] | daily cost MAE [cents] / MAPE [%] | "
+                         "indoor °C min-max (mean) | σ [K] |", "|---|---|---|---|---|---:|"]
+    assert "| 0.0000 / n/a | 0.000 / n/a |" in paper[2]
+    extended = format_extended_table({"x": m}).splitlines()
+    assert extended[:2] == ["| method | discomfort [K·h] | energy [kWh] | cost [cents] | objective [cents] | "
+                            "regret [%] | decision [µs/step] | planning [ms/day] | clipped steps |",
+                            "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    assert "| n/a |" in extended[2]
+    notes = ("MAPE of hourly power skips the 97 hours whose optimal power is 0; MAPE of daily cost skips 2 days whose "
+             "optimal cost is 0 or less. Indoor temperatures are those of ")
+    assert format_mape_notes({"x": m}) == notes + "the controlled slots 2..24 (2..25 in continuous operation)."
+    assert format_mape_notes({"x": m}, PAPER) == notes + "the counted slots 2..24."
+    continuous = PAPER.replace(horizon=Horizon(mode="continuous"))
+    assert format_mape_notes({"x": m}, continuous) == notes + "the counted slots 2..25."
+    table = pd.DataFrame([{"alpha_cents_per_f_h": 4.0, "alpha_cents_per_kh": 7.2, "indoor_temp_min_c": 19.0,
+                           "indoor_temp_max_c": 24.0, "energy_cost_cents": 1234.5, "discomfort_kh": 0.5,
+                           "paper_indoor_temp_min_c": np.nan, "paper_indoor_temp_max_c": np.nan,
+                           "paper_energy_cost_cents": np.nan}])
+    alpha = format_alpha_table(table, 10).splitlines()
+    assert alpha[:4] == ["Effects of alpha over 10 days (indoor temperature of slots 2..24)", "",
+                         "| alpha [c/(°F·h)] | alpha [c/(K·h)] | indoor °C (°F) min-max | energy cost [cents] | "
+                         "discomfort [K·h] | paper °C min-max | paper cost [cents] |",
+                         "|---:|---:|---|---:|---:|---|---:|"]
+    assert alpha[-1].endswith("| — | — |")

@@ -79,8 +79,8 @@ def format_mape_notes(metrics: Mapping[str, Metrics], params: Parameters | None 
     where = (f"the counted {counted_slots_text(params)}" if params is not None
              else "the controlled slots 2..24 (2..25 in continuous operation)")
     return (f"MAPE of hourly power skips the {first.hourly_power_mape_skipped_hours} hours whose optimal power "
-            f"is 0; MAPE of daily cost skips {first.daily_cost_mape_skipped_days} days whose optimal cost is 0. "
-            f"Indoor temperatures are those of {where}.")
+            f"is 0; MAPE of daily cost skips {first.daily_cost_mape_skipped_days} days whose optimal cost is 0 or "
+            f"less. Indoor temperatures are those of {where}.")
 
 
 def format_alpha_table(table, n_days: int, params: Parameters | None = None) -> str:
