@@ -117,3 +117,15 @@ def test_a_tiny_optimum_has_no_regret_and_the_threshold_is_inclusive():
 
     assert np.isnan(regret_pct(1.0, ZERO_OBJECTIVE_CENTS)) and np.isnan(regret_pct(1.0, -ZERO_OBJECTIVE_CENTS))
     assert regret_pct(2.0 * ZERO_OBJECTIVE_CENTS, 1.5 * ZERO_OBJECTIVE_CENTS) == pytest.approx(100.0 / 3.0)
+
+
+def test_the_objective_breakdown_carries_its_start_penalties():
+    from hvacil.equipment import OnOffHeatPump
+
+    params = PAPER.replace(horizon=Horizon(hours=2), equipment=OnOffHeatPump(start_cost_cents=10.0))
+    parts = compute_objective(np.array([[1.0, 0.0]]), np.array([[2.0, 2.0]]), np.array([[20.0, 20.0, 20.0]]), params,
+                              np.array([3.0]))
+    np.testing.assert_allclose(parts.start_cents, [30.0])
+    np.testing.assert_allclose(parts.objective_cents, [2.0 + 30.0])
+    assert compute_objective(np.array([1.0, 0.0]), np.array([2.0, 2.0]), np.array([20.0] * 3), params,
+                             2.0).start_cents == 20.0
