@@ -214,6 +214,13 @@ def _report_days(days: DaySet, packaged: bool = False) -> None:
         log.info(f"days: {len(days)} selected; {report.describe()}")
 
 
+def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet]) -> DaySet:
+    """The packaged days a command runs on: ``default()`` unless --start, --end or --months choose a period."""
+    if args.start is None and args.end is None and args.months is None:
+        return default()
+    return _packaged_period(args.start, args.end, _excluded_months(args))
+
+
 def _packaged_period(start, end, exclude_months=(6, 7, 8)) -> DaySet:
     days = load_packaged_days(start, end, exclude_months=exclude_months)
     _report_days(days, packaged=True)
@@ -366,8 +373,7 @@ def _cmd_label(args: argparse.Namespace) -> int:
     params = _params(args)
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = (load_default_train_days() if args.start is None and args.end is None and args.months is None
-                else _packaged_period(args.start, args.end, _excluded_months(args)))
+        days = _packaged_days(args, load_default_train_days)
     forecast = forecast_model(args.forecast) if args.forecast else None
     if args.augment:
         n = len(days)
@@ -463,8 +469,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch) if args.model else None
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = (load_default_test_days() if args.start is None and args.end is None and args.months is None
-                else _packaged_period(args.start, args.end, _excluded_months(args)))
+        days = _packaged_days(args, load_default_test_days)
     start = time.perf_counter()
     forecast = _policy_forecast(policy, args) if policy is not None else None
     if policy is None and args.forecast:
@@ -518,8 +523,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     test = _user_days(args, start=args.start, end=args.end, params=chosen[0].params if chosen else None)
     where = "your files" if test is not None else "packaged"
     if test is None:
-        test = (load_default_test_days() if args.start is None and args.end is None and args.months is None
-                else _packaged_period(args.start, args.end, _excluded_months(args)))
+        test = _packaged_days(args, load_default_test_days)
     log(f"{len(chosen)} scenario(s); {len(train)} training, {len(validation)} validation "
         f"(Apr-May, Sep-Nov 2017) and {len(test)} test days ({where}, {test.dates[0]} to {test.dates[-1]})")
     start = time.perf_counter()

@@ -201,6 +201,13 @@ def forward_folded(weights: Sequence[np.ndarray], biases: Sequence[np.ndarray], 
     return (h @ weights[-1] + biases[-1])[:, 0]
 
 
+def widened_range(low, high, margin: float = OOD_MARGIN) -> tuple[np.ndarray, np.ndarray]:
+    """Each input's training range widened by ``margin`` of its width: outside it an input counts as unseen."""
+    low, high = np.asarray(low, dtype=float), np.asarray(high, dtype=float)
+    pad = margin * (high - low)
+    return low - pad, high + pad
+
+
 def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> float:
     """The ideal heater's power moved so that next step's model temperature stays in the comfort band.
 
@@ -335,8 +342,7 @@ class Runtime:
             #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
             self.trained_low = np.asarray(ranges["min"], dtype=float)
             self.trained_high = np.asarray(ranges["max"], dtype=float)
-            pad = OOD_MARGIN * (self.trained_high - self.trained_low)
-            self.input_low, self.input_high = self.trained_low - pad, self.trained_high + pad
+            self.input_low, self.input_high = widened_range(self.trained_low, self.trained_high)
         else:
             self.trained_low = self.trained_high = self.input_low = self.input_high = None
 

@@ -10,7 +10,7 @@ from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES
                                  feature_set_of, needs_forecast)
 from ..learning.network import MLPPolicy
 from ..params import Parameters
-from ..runtime import FALLBACKS, OOD_MARGIN, greedy_power, need_power_and_max
+from ..runtime import FALLBACKS, greedy_power, need_power_and_max, widened_range
 from .base import DayContext, Observation
 from .rules import heat_pump_greedy_power, observed_state
 
@@ -23,8 +23,8 @@ class ImitationController:
     forecast it asks for; never the real future.
 
     Like :class:`hvacil.runtime.Runtime`, it guards against inputs the network never
-    saw: when an input lies outside the training range widened by ``OOD_MARGIN`` of
-    its width, the one-step greedy rule decides instead (``fallback="greedy"``, the
+    saw: when an input lies outside the training range widened by
+    ``hvacil.runtime.OOD_MARGIN`` of its width, the one-step greedy rule decides instead (``fallback="greedy"``, the
     default) or the network anyway (``"none"``). Such a step's info holds
     ``ood_steps`` = 1 and ``ood_fallback`` = 1 or 0 (NaN on other steps), and
     :attr:`ood_steps` counts them over everything simulated.
@@ -45,8 +45,7 @@ class ImitationController:
         self.params = params if params is not None else policy.params
         self.ood_steps = 0
         if policy.input_min_ is not None:
-            pad = OOD_MARGIN * (policy.input_max_ - policy.input_min_)
-            self._low, self._high = policy.input_min_ - pad, policy.input_max_ + pad
+            self._low, self._high = widened_range(policy.input_min_, policy.input_max_)
         else:
             self._low = self._high = None
         self._x = np.zeros(len(PAPER_FEATURES))

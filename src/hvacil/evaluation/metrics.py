@@ -186,7 +186,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     rebuilt (forecasts, an on/off unit's state).
     """
     from ..learning.features import build_features, feature_set_of
-    from ..runtime import OOD_MARGIN, need_power_kw
+    from ..runtime import OOD_MARGIN, need_power_kw, widened_range
 
     margin = OOD_MARGIN if margin is None else margin
 
@@ -204,8 +204,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),
                           np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h,
                           need_power_kw=need)
-    pad = margin * (policy.input_max_ - policy.input_min_)
-    low, high = policy.input_min_ - pad, policy.input_max_ + pad
+    low, high = widened_range(policy.input_min_, policy.input_max_, margin)
     outside = (rows < low) | (rows > high)
     inputs = {}
     for i in np.flatnonzero(outside.any(axis=0)):
