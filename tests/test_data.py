@@ -400,3 +400,22 @@ def test_a_zone_log_as_a_table(tmp_path):
     np.testing.assert_allclose(frame["heat_kw"], [0, 1, 2, 3])
     np.testing.assert_allclose(frame["outdoor_temp_c"], [0, -1, -2, -3])
     assert frame.index[0] == pd.Timestamp("2017-01-01 05:00", tz="UTC")
+
+
+def test_kaggle_messages_word_for_word_and_missing_hours_refused_by_default(tmp_path):
+    path = tmp_path / "k.csv"
+    rows = "".join(f"2017-01-01 {h:02d}:00:00,{270 + h / 10:.1f}\n" for h in range(24))
+    path.write_text("datetime,Detroit\n" + rows.replace(",270.3", ",-1.5"))
+    with pytest.raises(DataError, match=r"k.csv, line 5, field Detroit: implausible value '-1.5'; allowed: 180 to 335 "
+                                        r"K \(Kaggle temperatures are in Kelvin; is this column in °C\?\)$"):
+        read_kaggle_temperature(path)
+    path.write_text("when,Detroit\n" + rows)
+    with pytest.raises(DataError, match=r"k.csv, line 1: missing column\(s\) datetime; found: when, Detroit$"):
+        read_kaggle_temperature(path)
+    path.write_text("datetime,Detroit\n" + rows.replace(",270.3", ","))
+    with pytest.raises(DataError, match=r"k.csv, line 5, field Detroit: missing value \(1 missing in all\); allowed: "
+                                        r"a number in every hour, or on_incomplete='drop' \(--drop-incomplete\) to "
+                                        r"drop the days that contain missing values$"):
+        read_kaggle_temperature(path)
+    dropped = read_kaggle_temperature(path, on_incomplete="drop")
+    assert dropped.values.name == "outdoor_temp_c" and np.isnan(dropped.values.iloc[3])

@@ -146,7 +146,28 @@ def _tiny_log(rows=6, step_min=60, **columns):
     (_tiny_log(heat_kw=None, power_kw=["2"] * 5 + ["x"]), {"efficiency": 0.5}, r"log.csv, line 7, field power_kw: "
                                                                                r"unparsable number 'x'; allowed: a "
                                                                                r"decimal number in kW$"),
-    (_tiny_log(heat_kw=None, power_kw=["2"] * 5 + [""]), {"efficiency": 0.5}, r"field power_kw: missing value"),
+    (_tiny_log(heat_kw=None, power_kw=["2"] * 5 + [""]), {"efficiency": 0.5}, r"log.csv, line 7, field power_kw: "
+                                                                              r"missing value \(1 missing in all\); "
+                                                                              r"allowed: a number in every row of a "
+                                                                              r"log \(fill or cut the log\)$"),
+    (_tiny_log(heat_kw=None, power_kw=["-1"] + ["2"] * 5), {"efficiency": 0.5}, r"log.csv, line 2, field power_kw: "
+                                                                                r"implausible value '-1'; allowed: 0 "
+                                                                                r"to 1000 kW$"),
+    (_tiny_log(heat_kw=["4"] * 5 + [""]), {}, r"log.csv, line 7, field heat_kw: missing value \(1 missing in all\); "
+                                              r"allowed: a number in every row of a log \(fill or cut the log\)$"),
+    (_tiny_log(timestamp=["2017-01-01T00:00:00-05:00"] * 5 + ["2017-01-01 05:00"]), {},
+     r"log.csv, line 7, field timestamp: unparsable timestamp '2017-01-01 05:00'; allowed: ISO 8601 with an explicit "
+     r"UTC offset, e.g. 2019-01-01T00:00:00-05:00$"),
+    (_tiny_log(timestamp=[f"2017-01-01T00:{m:02d}:00-05:00" for m in (0, 15, 45, 50, 55, 59)]), {},
+     r"log.csv, line 4, field timestamp: step of 30 min after line 3, but the log starts with 15 min steps; "
+     r"allowed: one regular step, no gaps \(fill or cut the log\)$"),
+    (_tiny_log(timestamp=["2017-01-01T00:00:00-05:00", "2017-01-01T00:10:00-05:00", "2017-01-01T00:10:00-05:00",
+                          "2017-01-01T00:20:00-05:00", "2017-01-01T00:30:00-05:00", "2017-01-01T00:40:00-05:00"]), {},
+     r"log.csv, line 4, field timestamp: duplicate timestamp '2017-01-01T00:10:00-05:00' \(first at line 3\); "
+     r"allowed: each time once$"),
+    (_tiny_log(step_min=40), {}, r"log.csv: step of 40 min; allowed: a step that divides an hour \(60, 30, 20, 15, "
+                                 r"10, \.\.\. min\)$"),
+    (_tiny_log(step_min=90), {}, r"log.csv: step of 90 min; allowed: a step that divides an hour"),
 ])
 def test_every_log_message_names_the_file_line_field_and_what_is_allowed(tmp_path, frame, options, message):
     path = tmp_path / "log.csv"

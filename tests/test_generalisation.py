@@ -370,3 +370,43 @@ def test_the_out_of_range_report_counts_what_the_guard_counted(which, paper_poli
     unpadded = out_of_range_report(policy, result, margin=0.0)
     assert unpadded["ood_steps"] >= report["ood_steps"]
     assert out_of_range_report(dataclasses.replace(policy, input_min_=None), result) is None
+
+
+def test_the_out_of_range_report_by_hand_for_every_input(physics_policy, train_days):
+    """Each input's count against its widened range, every input rebuilt by hand from the trajectory (DESIGN's
+    single zone), so that an input the report leaves out or rebuilds wrongly shows."""
+    from hvacil.evaluation.metrics import out_of_range_report
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.features import feature_names
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.runtime import OOD_MARGIN
+
+    days = make_stress_cases(["colder -20 K"])["colder -20 K"][:3]
+    result = simulate_controller(ImitationController(physics_policy, params=PAPER, fallback="none"), days, PAPER)
+    outdoor, indoor, price = result.outdoor_temp_c, result.indoor_temp_c[:, :-1], result.price_cents_per_kwh
+    hour = np.tile(np.arange(24.0), (3, 1))
+    need = (19.0 - 0.7 * indoor - 0.3 * outdoor) * 0.252 / (0.3 * 2.5)
+    later = price[:, np.minimum(np.arange(24)[:, None] + np.arange(1, 24)[None, :], 23)]  # (days, 24, 23)
+    rise, above_min, above_mean = (later[..., :3].max(-1) - price, price - later.min(-1), price - later.mean(-1))
+    by_hand = [outdoor, indoor, price, hour, need, rise, above_min, above_mean]
+    report = out_of_range_report(physics_policy, result)
+    low, high = physics_policy.input_min_, physics_policy.input_max_
+    pad = OOD_MARGIN * (high - low)
+    outside_any = np.zeros(outdoor.shape, dtype=bool)
+    for i, (name, values) in enumerate(zip(feature_names("physics"), by_hand)):
+        outside = (values < low[i] - pad[i]) | (values > high[i] + pad[i])
+        outside_any |= outside
+        if outside.any():
+            entry = report["inputs"][name]
+            assert entry["steps"] == outside.sum() and entry["min"] == pytest.approx(values[outside].min())
+            assert entry["max"] == pytest.approx(values[outside].max())
+        else:
+            assert name not in report["inputs"]
+    assert "need_power_kw" in report["inputs"]
+    assert report["ood_steps"] == outside_any.sum()
+    assert out_of_range_report(physics_policy, dataclasses.replace(result, state=None)) is None
+    prices_policy = train_policy(label_days(train_days[:3], PAPER, feature_set="prices", progress=False),
+                                 TrainingSettings(max_epochs=1))
+    prices_report = out_of_range_report(prices_policy, result)
+    assert prices_report["steps"] == 72 and "outdoor_temp_c" in prices_report["inputs"]

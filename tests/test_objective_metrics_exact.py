@@ -129,3 +129,26 @@ def test_the_objective_breakdown_carries_its_start_penalties():
     np.testing.assert_allclose(parts.objective_cents, [2.0 + 30.0])
     assert compute_objective(np.array([1.0, 0.0]), np.array([2.0, 2.0]), np.array([20.0] * 3), params,
                              2.0).start_cents == 20.0
+
+
+def test_evaluate_objective_takes_a_full_state_or_a_start_temperature():
+    """A two-node house from a state with a cold mass, for one day and for a batch, against the model by hand."""
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.objective import evaluate_objective
+
+    params = packaged_scenarios()["two-node"].params.replace(horizon=Horizon(mode="paper"))
+    model = params.model
+    rng = np.random.default_rng(3)
+    power, outdoor, price = rng.uniform(0, 8, 24), rng.uniform(-10, 5, 24), rng.uniform(1, 6, 24)
+    state = np.array([20.0, 12.0])
+    temps = model.indoor_temp_c(model.simulate(state, outdoor, power))
+    expected = compute_objective(power, price, temps, params)
+    one = evaluate_objective(power, outdoor, price, state, params)
+    assert one.objective_cents == pytest.approx(expected.objective_cents, abs=1e-12)
+    batch = evaluate_objective(power[None], outdoor[None], price[None], state[None], params)
+    assert batch.objective_cents[0] == pytest.approx(expected.objective_cents, abs=1e-12)
+    start = evaluate_objective(power, outdoor, price, 20.0, params)  # every node at 20 °C
+    uniform = compute_objective(power, price, model.indoor_temp_c(model.simulate(np.array([20.0, 20.0]), outdoor,
+                                                                                  power)), params)
+    assert start.objective_cents == pytest.approx(uniform.objective_cents, abs=1e-12)
+    assert start.objective_cents != pytest.approx(one.objective_cents)

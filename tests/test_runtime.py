@@ -289,11 +289,24 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
         np.testing.assert_allclose(row, expected, rtol=0, atol=1e-12)
         assert runtime.decide(**kwargs).network_power_kw == pytest.approx(float(policy.predict(row[None, :])[0]),
                                                                           abs=1e-9)
-    with pytest.raises(DataError, match="give on and steps_in_state" if feature_set == "on-off" else
-                       "outdoor_forecast_c" if feature_set == "prices+forecast" else "must hold the day's 24"):
+    with pytest.raises(DataError, match=r"^this policy drives an on/off unit: give on and steps_in_state$"
+                       if feature_set == "on-off" else
+                       r"^this policy uses the day's outdoor forecast: give outdoor_forecast_c$"
+                       if feature_set == "prices+forecast" else r"^prices_cents_per_kwh must hold the day's 24 values "
+                       r"\(one per step\), got shape \(23,\)$"):
         runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
                        prices_cents_per_kwh=context.price_cents_per_kwh[:-1] if feature_set in ("prices", "physics")
                        else context.price_cents_per_kwh)
+    if feature_set == "prices+forecast":
+        with pytest.raises(DataError, match=r"^outdoor_forecast_c must hold the day's 24 values \(one per step\), "
+                                            r"got shape \(23,\)$"):
+            runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
+                           prices_cents_per_kwh=context.price_cents_per_kwh,
+                           outdoor_forecast_c=context.outdoor_forecast_c[:-1])
+    if feature_set == "on-off":  # without a state, every node at the indoor temperature
+        row = runtime.inputs(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, on=True, steps_in_state=2,
+                             prices_cents_per_kwh=context.price_cents_per_kwh)
+        assert row[4 + 23] == 20.5
 
 
 def test_evaluate_warns_about_inputs_outside_the_trained_range(tmp_path, capsys):
@@ -377,3 +390,132 @@ def test_quarter_hour_inputs_look_an_hour_ahead_per_hour(train_days, test_days, 
         if feature_set == "prices":
             assert row[4] == prices[min(95, 95 + 4)] and runtime.inputs(
                 step=10, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=prices)[4] == prices[14]
+
+
+def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runtime(paper_policy_file, test_days):
+    """Powers between 0 and 1 kW stay as they are: clipping is at 0 and Pmax, nowhere else."""
+    from hvacil.runtime import comfort_projection
+
+    # DESIGN: power to reach T* next step = (T* - 0.7 T - 0.3 T_out) A / ((1 - 0.7) eta), A 0.252 kW/K, eta 2.5
+    per_kelvin = 0.252 / (0.3 * 2.5)
+    state = np.array([19.0])
+    need = (19.0 - 0.7 * 19.0 - 0.3 * 14.0) * per_kelvin  # 0.504 kW
+    most = (24.0 - 0.7 * 19.0 - 0.3 * 14.0) * per_kelvin  # 2.184 kW
+    assert greedy_power(PAPER, state, 14.0) == pytest.approx(need, abs=1e-12)
+    assert comfort_projection(PAPER, state, 14.0, 0.0) == pytest.approx(need, abs=1e-12)
+    assert comfort_projection(PAPER, state, 14.0, 3.0) == pytest.approx(most, abs=1e-12)
+    warm_most = (24.0 - 0.7 * 19.0 - 0.3 * 30.7) * per_kelvin  # about 0.5 kW; Tmin needs no heat
+    assert 0 < warm_most < 1 and greedy_power(PAPER, state, 30.7) == 0.0
+    assert comfort_projection(PAPER, state, 30.7, 2.0) == pytest.approx(warm_most, abs=1e-12)
+    runtime = Runtime.load(paper_policy_file, safety=False, fallback="none")
+    runtime.predict = lambda rows: np.array([0.5])  # a network that asks for half a kilowatt
+    prices = list(test_days)[0].price_cents_per_kwh
+    decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert decision.power_kw == 0.5 and decision.network_power_kw == 0.5 and decision.max_power_kw == 15.0
+    assert decision.to_dict()["max_power_kw"] == 15.0
+    runtime.predict = lambda rows: np.array([-0.5])
+    assert runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).power_kw == 0
+
+
+def test_runtime_messages_and_boundaries(paper_policy_file, test_days, tmp_path):
+    runtime = Runtime.load(paper_policy_file)
+    prices = list(test_days)[0].price_cents_per_kwh
+    with pytest.raises(DataError, match=r"^inputs must have shape \(rows, 4\)$"):
+        runtime.predict(np.zeros(4))
+    with pytest.raises(DataError, match=r"^inputs must have shape \(rows, 4\)$"):
+        runtime.predict(np.zeros((1, 5)))
+    with pytest.raises(DataError, match=r"^outdoor_temp_c=nan; allowed: a finite number \[°C\]$"):
+        runtime.decide(step=0, outdoor_temp_c=float("nan"), indoor_temp_c=20.0, prices_cents_per_kwh=prices)
+    with pytest.raises(DataError, match=r"^indoor_temp_c='20'; allowed: a finite number \[°C\]$"):
+        runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c="20", prices_cents_per_kwh=prices)
+    with pytest.raises(DataError, match=r"^prices_cents_per_kwh holds NaN or infinite values$"):
+        runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=[np.nan] * 24)
+    for state in ([20.0, 21.0], [np.nan]):
+        with pytest.raises(DataError, match=r"^state must be 1 finite temperatures \(indoor_temp_c\)$"):
+            runtime.decide(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0, prices_cents_per_kwh=prices, state=state)
+    # The trained range's ends (widened) are inside it; just beyond them is not.
+    assert runtime.out_of_range(runtime.input_low.copy()) == ()
+    assert runtime.out_of_range(runtime.input_high.copy()) == ()
+    above = runtime.input_high.copy()
+    above[1] = np.nextafter(above[1], np.inf)
+    assert [r.name for r in runtime.out_of_range(above)] == ["indoor_temp_c"]
+    # The parameters given to load are the ones it runs with.
+    heavy = PAPER.replace(zone=dataclasses.replace(PAPER.zone, inertia=0.9))
+    assert Runtime.load(paper_policy_file, heavy, allow_mismatch=True).params == heavy
+    # A policy that records no trained range is run without the guard, and says nothing is out of range.
+    def drop_range(arrays):
+        meta = json.loads(str(arrays["metadata"]))
+        meta.pop("input_range")
+        arrays["metadata"] = np.array(json.dumps(meta))
+    bare = Runtime.load(_rewrite(paper_policy_file, tmp_path / "norange.npz", drop_range))
+    assert bare.input_low is None and bare.trained_low is None and bare.out_of_range(np.zeros(4)) == ()
+    cold = bare.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert not cold.ood_fallback and cold.out_of_range == ()
+
+
+def test_runtime_inputs_of_a_two_node_house_use_the_given_state(train_days, test_days, tmp_path):
+    """The physics input from the full state (mass node included), not from the indoor temperature alone."""
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import Horizon
+
+    params = packaged_scenarios()["two-node"].params.replace(horizon=Horizon(mode="paper"))
+    policy = train_policy(label_days(train_days[:2], params, feature_set="physics", progress=False),
+                          TrainingSettings(max_epochs=1))
+    runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")))
+    prices = test_days[0].price_cents_per_kwh
+    state = np.array([19.5, 12.0])
+    row = runtime.inputs(step=3, outdoor_temp_c=-5.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices, state=state)
+    model = params.model
+    assert row[4] == pytest.approx(model.power_to_reach_one(19.0, state, -5.0), abs=1e-12)
+    uniform = runtime.inputs(step=3, outdoor_temp_c=-5.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+    assert uniform[4] == pytest.approx(model.power_to_reach_one(19.0, np.array([19.5, 19.5]), -5.0), abs=1e-12)
+    assert uniform[4] != pytest.approx(row[4])
+
+
+def test_unreadable_and_undecodable_policy_files_and_missing_parameters_by_message(paper_policy, paper_policy_file,
+                                                                                   tmp_path):
+    import struct
+
+    from hvacil.runtime import check_parameters
+
+    long_name = tmp_path / ("x" * 300 + ".npz")
+    with pytest.raises(DataError, match=r"x\.npz: cannot read: File name too long$"):
+        read_policy_file(long_name)
+    header = b"{not a header}".ljust(118) + b"\n"
+    with zipfile.ZipFile(tmp_path / "header.npz", "w") as archive:
+        archive.writestr("metadata.npy", b"\x93NUMPY\x01\x00" + struct.pack("<H", len(header)) + header)
+    with pytest.raises(DataError, match=r"header.npz: not an hvacil policy file \(not a readable \.npz archive: "
+                                        r"Cannot parse header: '\{not a header\}"):
+        read_policy_file(tmp_path / "header.npz")
+    with zipfile.ZipFile(tmp_path / "pickle.npz", "w") as archive:
+        import io
+        buffer = io.BytesIO()
+        np.save(buffer, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+        archive.writestr("metadata.npy", buffer.getvalue())
+    with pytest.raises(DataError, match=r"pickle.npz: not an hvacil policy file \(it holds pickled objects, which "
+                                        r"hvacil never loads\)$"):
+        read_policy_file(tmp_path / "pickle.npz")
+    names = _rewrite(paper_policy_file, tmp_path / "names.npz", _meta("feature_names", ["a"]))
+    with pytest.raises(DataError, match=r"names.npz: feature_names \['a'\] are not one of the feature sets paper, "
+                                        r"prices, prices\+forecast, on-off, physics"):
+        read_policy_file(names)
+    bare = paper_policy.__class__(settings=paper_policy.settings, weights_=paper_policy.weights_,
+                                  biases_=paper_policy.biases_, input_mean_=paper_policy.input_mean_,
+                                  input_scale_=paper_policy.input_scale_, output_mean_=paper_policy.output_mean_,
+                                  output_scale_=paper_policy.output_scale_).save(tmp_path / "bare.npz")
+    with pytest.raises(ModelMismatchError, match=r"bare.npz: the policy does not record the parameters it imitates, "
+                                                 r"so they cannot be checked against these; pass allow_mismatch=True "
+                                                 r"\(--allow-mismatch\) to use it anyway$"):
+        Runtime(read_policy_file(bare), PAPER)
+    heavy = PAPER.replace(zone=dataclasses.replace(PAPER.zone, inertia=0.9))
+    with pytest.raises(ModelMismatchError, match=r"the policy imitates other parameters"):
+        check_parameters(read_policy_file(paper_policy_file), heavy)  # checked unless asked not to
+    assert check_parameters(read_policy_file(paper_policy_file), heavy, allow_mismatch=True) == heavy
+    broken = _rewrite(paper_policy_file, tmp_path / "params.npz", _meta("params", {"zone": {"inertia": "x"}}))
+    from hvacil.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"params.npz: missing section \[comfort\]$"):
+        Runtime.load(broken)

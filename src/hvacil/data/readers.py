@@ -403,7 +403,7 @@ def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneL
                         f"line {_line(row - 1)}, but the log starts with {step_h * 60:g} min steps; allowed: one "
                         "regular step, no gaps (fill or cut the log)")
     per_hour = 1.0 / step_h
-    if step_h > 1.0 or abs(per_hour - round(per_hour)) > 1e-9:
+    if abs(per_hour - round(per_hour)) > 1e-9:  # also every step above an hour (0 < per_hour < 1)
         raise DataError(f"{path}: step of {step_h * 60:g} min; allowed: a step that divides an hour "
                         "(60, 30, 20, 15, 10, ... min)")
     fill = "a number in every row of a log (fill or cut the log)"
