@@ -419,3 +419,35 @@ def test_kaggle_messages_word_for_word_and_missing_hours_refused_by_default(tmp_
         read_kaggle_temperature(path)
     dropped = read_kaggle_temperature(path, on_incomplete="drop")
     assert dropped.values.name == "outdoor_temp_c" and np.isnan(dropped.values.iloc[3])
+
+
+def test_temperature_file_defaults_and_messages_word_for_word(tmp_path):
+    """Missing hours and hot months are refused unless asked; the plausibility check's ends; every message whole."""
+    from hvacil.data import read_temperature_file
+
+    index = _hours("2019-07-01 05:00", 72)  # exactly the fewest hours a month needs to be checked
+    hot = write_long(tmp_path / "hot.csv", index, np.full(72, 45.0))
+    message = (r"hot.csv, field outdoor_temp_c: month 2019-07 averages 45.0 °C; allowed: monthly means up to 40 °C "
+               r"\(is the file in °F\? convert it to °C; or skip this check with --skip-plausibility-checks\)$")
+    for reader in (read_temperature_csv, read_temperature_file):
+        with pytest.raises(DataError, match=message):
+            reader(hot)
+    assert read_temperature_csv(hot, check_units=False).values.mean() == 45.0
+    assert read_temperature_csv(write_long(tmp_path / "warm.csv", index, np.full(72, 40.0))).values.mean() == 40.0
+    short = write_long(tmp_path / "short.csv", index[:71], np.full(71, 45.0))  # too few hours to judge a month
+    assert read_temperature_csv(short).values.name == "outdoor_temp_c"
+    values = np.full(72, 1.5).astype(object)
+    values[4] = ""
+    hole = write_long(tmp_path / "hole.csv", index, values)
+    for reader in (read_temperature_csv, read_temperature_file):
+        with pytest.raises(DataError, match=r"hole.csv, line 6, field outdoor_temp_c: missing value \(1 missing in "
+                                            r"all\); allowed: a number in every hour, or on_incomplete='drop' "
+                                            r"\(--drop-incomplete\) to drop the days that contain missing values$"):
+            reader(hole)
+    values[4] = "272.5"
+    kelvin = write_long(tmp_path / "kelvin.csv", index, values)
+    with pytest.raises(DataError, match=r"kelvin.csv, line 6, field outdoor_temp_c: implausible value '272.5'; "
+                                        r"allowed: -90 to 60 °C \(a value near 273 is Kelvin, not °C\)$"):
+        read_temperature_file(kelvin)
+    with pytest.raises(DataError, match=r"x\.csv: cannot read: File name too long$"):
+        read_temperature_file(tmp_path / ("x" * 300 + ".csv"))

@@ -41,13 +41,13 @@ def test_all_metrics_on_a_hand_computed_example():
     assert m.energy_kwh == pytest.approx(4.5) and m.cost_cents == pytest.approx(6.0)
     objective = 6.0 + PAPER.alpha_cents_per_kh * 0.5
     assert m.objective_regret_pct == pytest.approx(100 * (objective - 6.0) / 6.0)
-    assert m.decision_time_us == pytest.approx(2.0)
+    assert m.decision_time_us == pytest.approx(2.0, rel=1e-12)
 
 
 def test_metrics_refuse_different_days():
     one_day = _result("a", [[1.0]], [[0, 19]], [[1.0]])
     two_days = _result("b", [[1.0], [1.0]], [[0, 19], [0, 19]], [[1.0], [1.0]])
-    with pytest.raises(ValueError, match="different days"):
+    with pytest.raises(ValueError, match="^result and optimum cover different days$"):
         compute_metrics(one_day, two_days, PAPER)
 
 

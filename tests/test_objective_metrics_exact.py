@@ -1,5 +1,7 @@
 """Hand-computed references for the objective's counted slots and every metric (mutation-testing targets)."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -68,7 +70,10 @@ def test_regret_includes_start_penalties_and_the_time_ratio_counts_planning():
     assert m.objective_cents == pytest.approx(2.0 + 30.0)
     assert m.objective_regret_pct == pytest.approx(100.0 * (32.0 - 12.0) / 12.0)
     assert m.time_ratio == pytest.approx((0.5 * 2 + 36.0) / (2 * 3600.0))
-    assert m.decision_time_us == pytest.approx(5e5) and m.planning_time_ms_per_day == pytest.approx(36000.0)
+    assert m.decision_time_us == pytest.approx(5e5, rel=1e-12)
+    assert m.planning_time_ms_per_day == pytest.approx(36000.0, rel=1e-12)
+    unknown = compute_metrics(_result([[1.0, 1.0]], temps, price), _result([[1.0, 1.0]], temps, price), params)
+    assert unknown.objective_cents == pytest.approx(2.0) and np.isnan(unknown.starts)  # no starts recorded: none
 
 
 def test_a_zero_optimum_gives_no_regret_figure_not_a_crash():
@@ -76,8 +81,11 @@ def test_a_zero_optimum_gives_no_regret_figure_not_a_crash():
     temps = [[20.0, 20.0, 20.0]]
     optimum = _result([[0.0, 0.0]], temps, [[1.0, 1.0]])
     method = _result([[1.0, 0.0]], temps, [[1.0, 1.0]])
-    m = compute_metrics(method, optimum, params)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # nothing to average is not a numpy warning for the user
+        m = compute_metrics(method, optimum, params)
     assert np.isnan(m.objective_regret_pct) and np.isnan(m.daily_cost_mape_pct)
+    assert np.isnan(m.hourly_power_mape_pct)
     assert m.daily_cost_mape_skipped_days == 1 and m.hourly_power_mape_skipped_hours == 2
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from hvacil.evaluation.metrics import Metrics
 from hvacil.evaluation.report import format_alpha_table, format_extended_table, format_paper_table
@@ -90,9 +91,23 @@ def test_the_figures_hold_the_numbers_and_labels_they_claim(tmp_path, monkeypatc
     np.testing.assert_allclose(axes[0].lines[0].get_xdata(), np.arange(temps.size) / temps.shape[1])
     assert axes[0].get_title() == (f"greedy: {temps.min():.1f}-{temps.max():.1f} °C, mean {temps.mean():.2f}, "
                                    f"σ {temps.std():.2f}")
+    band = axes[0].patches[0].get_path().get_extents(axes[0].patches[0].get_patch_transform()
+                                                     + axes[0].patches[0].get_data_transform()
+                                                     - axes[0].transData)
+    assert (band.y0, band.y1) == pytest.approx((PAPER.comfort.lower_c, PAPER.comfort.upper_c))
+    three = {"greedy": greedy, "optimum": optimum, "again": greedy}
+    report.plot_indoor_temperatures(three, PAPER, tmp_path / "t3.png")
+    axes3 = saved["t3.png"].axes
+    assert [a.get_xlabel() for a in axes3] == ["", "", "test day"]  # on the bottom panel only
+    assert all(axes3[0].get_shared_x_axes().joined(axes3[0], a) and axes3[0].get_shared_y_axes().joined(axes3[0], a)
+               for a in axes3[1:])  # one time axis and one temperature scale for every method
+    assert saved["t3.png"].get_size_inches()[1] == pytest.approx(1.5 * saved["t.png"].get_size_inches()[1])
     forecast = days.outdoor_temp_c + 1.0
     report.plot_forecast(days, forecast, tmp_path / "f.png")
     ax = saved["f.png"].axes[0]
+    hours = [pd.Timestamp(d) + pd.Timedelta(hours=h) for d in days.dates for h in range(24)]
+    for line in ax.lines:  # both against the hour of each value
+        assert list(pd.to_datetime(line.get_xdata())) == hours
     np.testing.assert_allclose(ax.lines[0].get_ydata(), forecast.ravel())
     np.testing.assert_allclose(ax.lines[1].get_ydata(), days.outdoor_temp_c.ravel())
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["forecast (real + N(0.5 °F, 6 °F))", "real"]
@@ -131,3 +146,13 @@ def test_table_headers_notes_and_missing_values_word_for_word():
                          "discomfort [K·h] | paper °C min-max | paper cost [cents] |",
                          "|---:|---:|---|---:|---:|---|---:|"]
     assert alpha[-1].endswith("| — | — |")
+
+
+def test_a_figure_is_written_as_a_png_in_one_step(tmp_path):
+    from hvacil.evaluation import report
+
+    fig, ax = report.pyplot().subplots(figsize=report.WIDE_FIGURE)
+    ax.plot([0, 1], [2, 3])
+    path = report.save_figure(fig, tmp_path / "figures" / "line.png")
+    assert path == tmp_path / "figures" / "line.png"
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and [p.name for p in path.parent.iterdir()] == ["line.png"]

@@ -11,7 +11,7 @@ import threading
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from .errors import ConfigError
+from .errors import ConfigError, DataError
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -130,3 +130,14 @@ def check_writable(path: str | Path, kind: str) -> None:
         raise ConfigError(f"--out {path}: {existing} is a file, so {path} cannot be created")
     if not os.access(existing, os.W_OK | os.X_OK):
         raise ConfigError(f"--out {path}: no permission to write in {existing}")
+
+
+def refuse_folder(path: Path, expected: str) -> None:
+    """Refuse a folder given where a file is read (:class:`DataError` naming ``expected``), and a path the system
+    cannot even look at (a name too long, a loop of links) with the system's reason, not a traceback."""
+    try:
+        folder = path.is_dir()
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if folder:
+        raise DataError(f"{path}: is a folder; expected {expected}")

@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import DataError
+from ..files import refuse_folder
 from ..units import kelvin_to_celsius, usd_per_mwh_to_cents_per_kwh
 
 OnIncomplete = Literal["raise", "drop"]
@@ -66,8 +67,7 @@ class HourlySeries:
 # --------------------------------------------------------------------------- readers
 
 def _read_table(path: Path) -> pd.DataFrame:
-    if path.is_dir():
-        raise DataError(f"{path}: is a folder; expected a CSV file")
+    refuse_folder(path, "a CSV file")
     try:
         # utf-8-sig: a byte-order mark (Excel's "CSV UTF-8") is dropped, not read into the first column name
         table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, encoding="utf-8-sig")
@@ -303,8 +303,7 @@ def read_temperature_file(path: str | Path, city: str | None = None, *,
     defaults to Detroit); a header ``timestamp,outdoor_temp_c`` is the long layout.
     """
     path = Path(path)
-    if path.is_dir():
-        raise DataError(f"{path}: is a folder; expected a CSV file")
+    refuse_folder(path, "a CSV file")
     try:
         with open(path, encoding="utf-8-sig") as handle:
             header = handle.readline().strip().split(",")

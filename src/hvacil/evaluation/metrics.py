@@ -90,15 +90,25 @@ def compute_daily_costs(result: ClosedLoopResult) -> np.ndarray:
     return compute_cost_cents(result.power_kw, result.price_cents_per_kwh, result.step_h)
 
 
+def compute_daily_cost_errors(result: ClosedLoopResult, optimum: ClosedLoopResult
+                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-day absolute error of the energy cost against the optimum's [cents], the same as a percentage of the
+    optimal cost [%] (NaN on days whose optimal cost is ``ZERO_COST_CENTS`` or less: no meaningful denominator), and
+    which days have one."""
+    cost_opt = compute_daily_costs(optimum)
+    error = np.abs(compute_daily_costs(result) - cost_opt)
+    counted = cost_opt > ZERO_COST_CENTS
+    mape = np.full(error.shape, np.nan)
+    mape[counted] = 100.0 * error[counted] / cost_opt[counted]
+    return error, mape, counted
+
+
 def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params: Parameters) -> Metrics:
     """All metrics of ``result`` against the perfect-information ``optimum`` on the same days."""
     if result.dates != optimum.dates:
         raise ValueError("result and optimum cover different days")
     mae, mape, skipped_hours = compute_daily_power_errors(result.power_kw, optimum.power_kw)
-    cost = compute_daily_costs(result)
-    cost_opt = compute_daily_costs(optimum)
-    cost_error = np.abs(cost - cost_opt)
-    positive = cost_opt > ZERO_COST_CENTS
+    cost_error, cost_mape, positive = compute_daily_cost_errors(result, optimum)
     temps = controlled_temps(result.indoor_temp_c, params)
     parts = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
                               0.0 if result.starts is None else result.starts)
@@ -112,8 +122,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         hourly_power_mape_pct=float(np.nanmean(mape)) if np.isfinite(mape).any() else float("nan"),
         hourly_power_mape_skipped_hours=skipped_hours,
         daily_cost_mae_cents=float(cost_error.mean()),
-        daily_cost_mape_pct=float(100.0 * (cost_error[positive] / cost_opt[positive]).mean())
-        if positive.any() else float("nan"),
+        daily_cost_mape_pct=float(cost_mape[positive].mean()) if positive.any() else float("nan"),
         daily_cost_mape_skipped_days=int((~positive).sum()),
         indoor_temp_min_c=float(temps.min()),
         indoor_temp_max_c=float(temps.max()),
@@ -121,7 +130,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         indoor_temp_std_c=float(temps.std()),  # eq. deviation: population standard deviation
         discomfort_kh=discomfort,
         energy_kwh=float(result.power_kw.sum() * result.step_h),
-        cost_cents=float(cost.sum()),
+        cost_cents=float(compute_daily_costs(result).sum()),
         objective_cents=objective,
         objective_regret_pct=regret_pct(objective, objective_opt),
         decision_time_us=float(result.decision_time_s.mean() * 1e6),

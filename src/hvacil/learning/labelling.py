@@ -18,7 +18,7 @@ from .._version import __version__
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..equipment import OnOffStatus, trace_on_off
 from ..errors import DataError
-from ..files import write_atomic
+from ..files import refuse_folder, write_atomic
 from ..forecasts import ForecastModel, make_forecasts
 from ..optimize import DayOptimizer, Formulation
 from ..params import Parameters, parameters_from_dict
@@ -115,8 +115,7 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
     """Read a data set written by :meth:`LabelledDataset.save`."""
     path = Path(path)
     pa, pq = _pyarrow("reading a labelled data set (Parquet)")
-    if path.is_dir():
-        raise DataError(f"{path}: is a folder; expected a data set file written by 'hvacil label'")
+    refuse_folder(path, "a data set file written by 'hvacil label'")
     try:
         table = pq.read_table(path)
     except FileNotFoundError:
