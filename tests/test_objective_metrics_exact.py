@@ -160,3 +160,22 @@ def test_evaluate_objective_takes_a_full_state_or_a_start_temperature():
                                                                                   power)), params)
     assert start.objective_cents == pytest.approx(uniform.objective_cents, abs=1e-12)
     assert start.objective_cents != pytest.approx(one.objective_cents)
+
+
+def test_the_breakdown_and_the_metrics_as_tables():
+    from hvacil.equipment import OnOffHeatPump
+
+    params = PAPER.replace(horizon=Horizon(hours=2), equipment=OnOffHeatPump(start_cost_cents=10.0))
+    parts = compute_objective([[1.0, 2.0], [0.0, 1.0]], [[1.0, 2.0], [3.0, 1.0]],
+                              [[20.0, 18.0, 20.0], [20.0, 20.0, 25.0]], params, starts=[1.0, 0.0])
+    table = parts.to_pandas()
+    assert list(table.columns) == ["cost_cents", "discomfort_kh", "start_cents", "objective_cents"]
+    np.testing.assert_allclose(table.to_numpy(), [[5.0, 1.0, 10.0, 15.0 + params.alpha_cents_per_kh],
+                                                  [1.0, 0.0, 0.0, 1.0]])
+    one = compute_objective([1.0, 2.0], [1.0, 2.0], [20.0, 18.0, 20.0], params, starts=2.0).to_pandas()
+    assert one.shape == (1, 4) and one["start_cents"].iloc[0] == 20.0
+    optimum = _result([[1.0, 1.0]], [[20.0, 20.0, 20.0]], [[1.0, 1.0]])
+    metrics = compute_metrics(optimum, optimum, PAPER.replace(horizon=Horizon(hours=2)))
+    frame = metrics.to_pandas()
+    assert frame.shape == (1, len(metrics.to_dict())) and list(frame.columns) == list(metrics.to_dict())
+    assert frame["cost_cents"].iloc[0] == 2.0 and frame["objective_regret_pct"].iloc[0] == 0.0

@@ -112,6 +112,25 @@ def test_the_figures_hold_the_numbers_and_labels_they_claim(tmp_path, monkeypatc
     np.testing.assert_allclose(ax.lines[1].get_ydata(), days.outdoor_temp_c.ravel())
     assert [t.get_text() for t in ax.get_legend().get_texts()] == ["forecast (real + N(0.5 °F, 6 °F))", "real"]
     assert ax.get_ylabel() == "°C"
+    train = days[:3]
+    report.plot_outdoor_temperatures(train, days, tmp_path / "o.png")
+    left, right = saved["o.png"].axes
+    assert left.get_title() == "Outdoor temperature, training days (3)"
+    assert right.get_title() == "Outdoor temperature, test days (5)"
+    assert left.get_ylabel() == right.get_ylabel() == "°C"
+    for side, part in ((left, train), (right, days)):
+        np.testing.assert_array_equal(side.lines[0].get_ydata(), part.outdoor_temp_c.ravel())
+        assert list(pd.to_datetime(side.lines[0].get_xdata())) == [pd.Timestamp(d) + pd.Timedelta(hours=h)
+                                                                  for d in part.dates for h in range(24)]
+    report.plot_prices(train, days, tmp_path / "p.png")
+    prices = saved["p.png"].axes[0]
+    assert prices.get_ylabel() == "cents/kWh" and prices.get_title() == "Michigan day-ahead price (MISO, MICHIGAN.HUB)"
+    assert [t.get_text() for t in prices.get_legend().get_texts()] == ["training (2019 prices)", "test (2020 prices)"]
+    for line, part in zip(prices.lines, (train, days)):  # in time order of the price dates
+        times = [pd.Timestamp(d.price_date) + pd.Timedelta(hours=h) for d in part for h in range(24)]
+        order = np.argsort(np.array(times, dtype="datetime64[ns]"), kind="stable")
+        np.testing.assert_array_equal(line.get_ydata(), part.price_cents_per_kwh.ravel()[order])
+        assert list(pd.to_datetime(line.get_xdata())) == [times[i] for i in order]
 
 
 def test_table_headers_notes_and_missing_values_word_for_word():

@@ -519,3 +519,15 @@ def test_unreadable_and_undecodable_policy_files_and_missing_parameters_by_messa
 
     with pytest.raises(ConfigError, match=r"params.npz: missing section \[comfort\]$"):
         Runtime.load(broken)
+
+
+def test_runtime_describes_the_model_it_runs(paper_policy_file):
+    file = read_policy_file(paper_policy_file)
+    runtime = Runtime(file)
+    described = runtime.describe()
+    assert described == {"version": runtime.version, "hvacil_version": hvacil.__version__, "sha256": file.sha256,
+                         "feature_set": "paper", "feature_names": ["outdoor_temp_c", "indoor_temp_c",
+                                                                  "price_cents_per_kwh", "hour"],
+                         "params": PAPER.to_dict(), "trained_ranges": file.metadata["input_range"],
+                         "runtime_hvacil_version": hvacil.__version__}
+    assert json.loads(json.dumps(described)) == described  # what a building system logs as JSON
