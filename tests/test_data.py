@@ -451,3 +451,62 @@ def test_temperature_file_defaults_and_messages_word_for_word(tmp_path):
         read_temperature_file(kelvin)
     with pytest.raises(DataError, match=r"x\.csv: cannot read: File name too long$"):
         read_temperature_file(tmp_path / ("x" * 300 + ".csv"))
+
+
+def test_timestamps_across_a_clock_change_mixed_iso_forms_and_missing_markers(tmp_path):
+    """Offsets that change with daylight saving time, 'T' or ' ' between date and time, NaN/NA/null as missing."""
+    lines = ["timestamp,outdoor_temp_c", "2019-03-10T00:00:00-05:00,1.0", "2019-03-10 01:00:00-05:00,2.0",
+             "2019-03-10T03:00:00-04:00,3.0", "2019-03-10T08:00:00Z,60", "2019-03-10T09:00:00+00:00,-90"]
+    path = tmp_path / "dst.csv"
+    path.write_text("\n".join(lines) + "\n")
+    series = read_temperature_csv(path, check_units=False).values
+    assert str(series.index.tz) == "UTC" and list(series.index.hour) == [5, 6, 7, 8, 9]
+    assert list(series) == [1.0, 2.0, 3.0, 60.0, -90.0]  # the range's ends are allowed
+    for marker in ("NaN", "NA", "null", "nan", "NULL"):
+        path.write_text("\n".join(lines[:3] + [f"2019-03-10T03:00:00-04:00,{marker}"]) + "\n")
+        with pytest.raises(DataError, match=r"dst.csv, line 4, field outdoor_temp_c: missing value \(1 missing"):
+            read_temperature_csv(path)
+    kaggle = tmp_path / "k.csv"
+    kaggle.write_text("datetime,Detroit\n2017-01-01 00:00:00,270\n2017-01-01 01:00,270\n")
+    with pytest.raises(DataError, match=r"k.csv, line 3, field datetime: unparsable timestamp '2017-01-01 01:00'; "
+                                        r"allowed: YYYY-MM-DD HH:MM:SS \(UTC, no offset\)$"):
+        read_kaggle_temperature(kaggle)
+
+
+def test_column_messages_and_price_checks_word_for_word(tmp_path, monkeypatch):
+    one = tmp_path / "one.csv"
+    one.write_text("timestamp\n2019-01-01T00:00:00-05:00\n")
+    with pytest.raises(DataError, match=r"one.csv, line 1: missing column\(s\) price_usd_per_mwh; found: timestamp$"):
+        read_price_csv(one)
+    semicolons = tmp_path / "semi.csv"
+    semicolons.write_text("timestamp;price_usd_per_mwh\n2019-01-01T00:00:00-05:00;21,5\n")
+    with pytest.raises(DataError, match=r"semi.csv, line 1: missing column\(s\) timestamp, price_usd_per_mwh; found: "
+                                        r"timestamp;price_usd_per_mwh; the header is separated by ';' \(a spreadsheet "
+                                        r"export with decimal commas\?\): hvacil reads comma-separated files with '\.' "
+                                        r"as the decimal point$"):
+        read_price_csv(semicolons)
+    twins = tmp_path / "twins.csv"
+    twins.write_text("timestamp,a,b,a,b\n2019-01-01T00:00:00-05:00,1,2,3,4\n")
+    with pytest.raises(DataError, match=r"twins.csv, line 1: column\(s\) a, b appear more than once"):
+        read_price_csv(twins)
+    index = _hours("2019-01-01 05:00", 72)  # exactly the fewest hours a month needs to be checked on its own
+    for value, looks in ((1.0, r"cents/kWh: multiply by 10"), (0.5, r"cents/kWh: multiply by 10"),
+                         (0.4, r"\$/kWh: multiply by 1000")):
+        path = write_long(tmp_path / "p.csv", index, np.full(72, value), column="price_usd_per_mwh")
+        with pytest.raises(DataError, match=rf"p.csv, field price_usd_per_mwh: month 2019-01 has a median price of "
+                                            rf"{value:g} \$/MWh; allowed: a monthly median of at least 5 \$/MWh \(it "
+                                            rf"looks like {looks}; 1 month checked; skip this check with "
+                                            r"--skip-plausibility-checks\)$"):
+            read_price_csv(path)
+    assert read_price_csv(write_long(tmp_path / "floor.csv", index, np.full(72, 5.0),
+                                     column="price_usd_per_mwh")).values.iloc[0] == pytest.approx(0.5)
+    holes = np.full(72, 30.0).astype(object)
+    holes[3] = ""
+    with pytest.raises(DataError, match=r"p.csv, line 5, field price_usd_per_mwh: missing value \(1 missing in all\)"):
+        read_price_csv(write_long(tmp_path / "p.csv", index, holes, column="price_usd_per_mwh"))
+
+    def refused(*args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(pd, "read_csv", refused)
+    with pytest.raises(DataError, match=r"floor.csv: cannot read: permission denied$"):
+        read_price_csv(tmp_path / "floor.csv")

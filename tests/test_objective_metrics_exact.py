@@ -179,3 +179,22 @@ def test_the_breakdown_and_the_metrics_as_tables():
     frame = metrics.to_pandas()
     assert frame.shape == (1, len(metrics.to_dict())) and list(frame.columns) == list(metrics.to_dict())
     assert frame["cost_cents"].iloc[0] == 2.0 and frame["objective_regret_pct"].iloc[0] == 0.0
+
+
+def test_sub_hourly_discomfort_start_penalty_and_peak_by_hand():
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.objective import compute_start_discomfort_kh
+
+    half = PAPER.replace(horizon=Horizon(hours=1, step_h=0.5), equipment=OnOffHeatPump(start_cost_cents=10.0))
+    parts = compute_objective([2.0, 0.0], [3.0, 3.0], [20.0, 17.0, 30.0], half)  # T[2] = 17 counts, 2 K for 0.5 h
+    assert parts.discomfort_kh == pytest.approx(1.0) and parts.cost_cents == pytest.approx(3.0)
+    assert parts.start_cents == 0.0  # no starts given: none
+    assert parts.objective_cents == pytest.approx(3.0 + PAPER.alpha_cents_per_kh * 1.0)
+    np.testing.assert_allclose(compute_start_discomfort_kh(np.array([16.0, 20.0]), half), [1.5, 0.0])
+    chained = half.replace(horizon=Horizon(hours=1, step_h=0.5, mode="continuous"))
+    zero = compute_start_discomfort_kh(np.array([16.0, 20.0, 30.0]), chained)
+    assert zero.shape == (3,) and not zero.any()
+    # Largest quarter-hour mean: 7.5-minute steps are averaged in pairs, 15-minute and longer steps are their own.
+    eighth = np.array([[0.0, 10.0, 4.0, 4.0, 10.0, 0.0, 1.0, 2.0]])
+    assert compute_peak_power_kw(eighth, 0.125) == pytest.approx(5.0)
+    assert compute_peak_power_kw(eighth, 0.25) == 10.0 and compute_peak_power_kw([3.0, 7.0], 1.0) == 7.0

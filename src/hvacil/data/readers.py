@@ -290,8 +290,8 @@ def check_price_months(path, usd_per_mwh: pd.Series) -> list[str]:
         looks = "cents/kWh: multiply by 10" if median >= 0.5 else "$/kWh: multiply by 1000"
         raise DataError(f"{path}, field price_usd_per_mwh: {month} has a median price of {median:g} $/MWh; "
                         f"allowed: a monthly median of at least {PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH:g} $/MWh "
-                        f"(it looks like {looks}; {len(months)} months checked; skip this check with "
-                        "--skip-plausibility-checks)")
+                        f"(it looks like {looks}; {len(months)} month{'' if len(months) == 1 else 's'} checked; skip "
+                        "this check with --skip-plausibility-checks)")
     return list(months.index)
 
 
