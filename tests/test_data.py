@@ -510,3 +510,31 @@ def test_column_messages_and_price_checks_word_for_word(tmp_path, monkeypatch):
     monkeypatch.setattr(pd, "read_csv", refused)
     with pytest.raises(DataError, match=r"floor.csv: cannot read: permission denied$"):
         read_price_csv(tmp_path / "floor.csv")
+
+
+def test_a_bad_on_incomplete_is_refused_by_every_reader(tmp_path):
+    from hvacil.data import read_temperature_file
+    from hvacil.errors import ConfigError
+
+    for reader in (read_temperature_csv, read_price_csv, read_kaggle_temperature, read_temperature_file):
+        with pytest.raises(ConfigError, match=r"^on_incomplete='skip'; allowed: raise, drop$"):
+            reader(tmp_path / "any.csv", on_incomplete="skip")
+
+
+def test_unreadable_links_foreign_dates_and_impossible_timestamps_by_message(tmp_path):
+    from hvacil.data import read_temperature_file
+
+    (tmp_path / "a.csv").symlink_to(tmp_path / "b.csv")
+    (tmp_path / "b.csv").symlink_to(tmp_path / "a.csv")
+    with pytest.raises(DataError, match=r"a.csv: cannot read: Too many levels of symbolic links$"):
+        read_temperature_file(tmp_path / "a.csv")
+    kaggle = tmp_path / "k.csv"
+    kaggle.write_text("datetime,Detroit\n" + "".join(f"01/{d:02d}/2017 00:00:00,270\n" for d in range(1, 4)))
+    with pytest.raises(DataError, match=r"k.csv, line 2, field datetime: unparsable timestamp '01/01/2017 00:00:00'; "
+                                        r"allowed: YYYY-MM-DD HH:MM:SS \(UTC, no offset\)$"):
+        read_kaggle_temperature(kaggle)
+    month13 = write_long(tmp_path / "t.csv", _hours("2019-01-01 05:00", 3), [1.0, 2.0, 3.0])
+    month13.write_text(month13.read_text().replace("2019-01-01T02:00:00-05:00", "2019-13-01T02:00:00-05:00"))
+    with pytest.raises(DataError, match=r"t.csv, line 4, field timestamp: unparsable timestamp "
+                                        r"'2019-13-01T02:00:00-05:00'; allowed: ISO 8601 with an explicit UTC offset"):
+        read_temperature_csv(month13)

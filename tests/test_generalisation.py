@@ -410,3 +410,14 @@ def test_the_out_of_range_report_by_hand_for_every_input(physics_policy, train_d
                                  TrainingSettings(max_epochs=1))
     prices_report = out_of_range_report(prices_policy, result)
     assert prices_report["steps"] == 72 and "outdoor_temp_c" in prices_report["inputs"]
+
+
+def test_the_out_of_range_report_reads_the_hour_at_quarter_hour_steps(paper_policy, test_days):
+    from hvacil.control.rules import GreedyController
+    from hvacil.evaluation.metrics import out_of_range_report
+    from hvacil.params import Horizon
+
+    quarter = PAPER.replace(horizon=Horizon(step_h=0.25))
+    result = simulate_controller(GreedyController(quarter), test_days[:2], quarter)
+    report = out_of_range_report(paper_policy, result)
+    assert report["steps"] == 2 * 96 and "hour" not in report["inputs"]  # 0..23.75 h, inside the trained 0..23

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -38,6 +40,39 @@ def test_on_off_milp_labels_are_identical_on_a_dask_cluster(train_days):
     one = label_days(days, params, progress=False, feature_set="on-off")
     two = label_days(days, params, progress=False, feature_set="on-off", workers=2)
     assert one.table.equals(two.table) and set(one.table["on"]) <= {0.0, 1.0}
+    pool = label_days(days, params, progress=False, feature_set="on-off", workers=2, engine="processes")
+    assert one.table.equals(pool.table)  # taken in the likely-longest-first order, returned in day order
+
+
+def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
+    """The relaxation's fractional on/off count: zero on a day the unit never needs, more on days that cycle;
+    the workers take the days in decreasing count, ties in day order."""
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.learning import labelling
+    from hvacil.learning.labelling import relaxation_work
+    from hvacil.data import episode_inputs
+
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
+    days = list(train_days[::60][:4])
+    items = [(d.date, *episode_inputs(d, 24, 1.0), 30.0 if i == 0 else float(d.outdoor_temp_c[0]))
+             for i, d in enumerate(days)]
+    work = relaxation_work(params, items)
+    warm = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0),
+                         comfort=dataclasses.replace(PAPER.comfort, lower_c=-80.0))
+    assert relaxation_work(warm, items[:1]) == [0]  # no heat is ever needed: nothing to branch on
+    assert all(isinstance(w, int) and w >= 0 for w in work) and max(work) > 0
+    seen = {}
+
+    def spy(chunks, workers, engine, scheduler, bar, order=None):
+        seen["order"] = order
+        return [labelling._label_chunk(c) for c in chunks]
+    monkeypatch.setattr(labelling, "_run_chunks", spy)
+    label_days(days, params, progress=False, workers=2, feature_set="on-off")
+    expected_work = relaxation_work(params, [(d.date, *episode_inputs(d, 24, 1.0), float(d.outdoor_temp_c[0]))
+                                             for d in days])
+    assert seen["order"] == sorted(range(4), key=lambda i: (-expected_work[i], i))
+    label_days(days, params, progress=False, workers=1, feature_set="on-off")
+    assert seen["order"] is None  # one worker: no point in probing
 
 
 def test_parquet_round_trip_keeps_parameters(tmp_path, train_days):

@@ -74,6 +74,7 @@ def test_regret_includes_start_penalties_and_the_time_ratio_counts_planning():
     assert m.planning_time_ms_per_day == pytest.approx(36000.0, rel=1e-12)
     unknown = compute_metrics(_result([[1.0, 1.0]], temps, price), _result([[1.0, 1.0]], temps, price), params)
     assert unknown.objective_cents == pytest.approx(2.0) and np.isnan(unknown.starts)  # no starts recorded: none
+    assert unknown.objective_regret_pct == 0.0  # for the optimum too
 
 
 def test_a_zero_optimum_gives_no_regret_figure_not_a_crash():
@@ -198,3 +199,17 @@ def test_sub_hourly_discomfort_start_penalty_and_peak_by_hand():
     eighth = np.array([[0.0, 10.0, 4.0, 4.0, 10.0, 0.0, 1.0, 2.0]])
     assert compute_peak_power_kw(eighth, 0.125) == pytest.approx(5.0)
     assert compute_peak_power_kw(eighth, 0.25) == 10.0 and compute_peak_power_kw([3.0, 7.0], 1.0) == 7.0
+
+
+def test_a_power_or_a_cost_at_the_zero_threshold_counts_as_zero():
+    """MAPE skips optimal powers and costs at or below the thresholds: exactly at them is skipped too."""
+    from hvacil.evaluation.metrics import ZERO_COST_CENTS, ZERO_POWER_KW, compute_daily_cost_errors, \
+        compute_daily_power_errors
+
+    mae, mape, skipped = compute_daily_power_errors(np.array([[1.0, 2.0]]), np.array([[ZERO_POWER_KW, 1.0]]))
+    assert skipped == 1 and mape[0] == pytest.approx(100.0) and mae[0] == pytest.approx((1.0 - 1e-6 + 1.0) / 2)
+    price = ZERO_COST_CENTS / 2.0  # two hours of 1 kW: an optimal day's cost of exactly ZERO_COST_CENTS
+    optimum = _result([[1.0, 1.0]], [[20.0] * 3], [[price, price]])
+    method = _result([[2.0, 1.0]], [[20.0] * 3], [[price, price]])
+    error, cost_mape, counted = compute_daily_cost_errors(method, optimum)
+    assert not counted[0] and np.isnan(cost_mape[0]) and error[0] == pytest.approx(price)

@@ -175,3 +175,50 @@ def test_a_figure_is_written_as_a_png_in_one_step(tmp_path):
     path = report.save_figure(fig, tmp_path / "figures" / "line.png")
     assert path == tmp_path / "figures" / "line.png"
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and [p.name for p in path.parent.iterdir()] == ["line.png"]
+
+
+def test_every_figure_wears_the_house_style(tmp_path, monkeypatch, test_days):
+    """Sizes, line widths, markers and the comfort band's colour come from the module's style constants."""
+    from hvacil import PAPER
+    from hvacil.control.planning import reference_controller
+    from hvacil.evaluation import report
+    from hvacil.evaluation.simulation import simulate_controller
+
+    saved = {}
+    monkeypatch.setattr(report, "save_figure", lambda fig, path: saved.setdefault(path.name, fig) and path)
+    days = test_days[:3]
+    optimum = simulate_controller(reference_controller(PAPER, days), days, PAPER)
+    report.plot_daily_errors({"optimum": optimum}, optimum, tmp_path)
+    report.plot_indoor_temperatures({"optimum": optimum}, PAPER, tmp_path / "t.png")
+    report.plot_forecast(days, days.outdoor_temp_c, tmp_path / "f.png")
+    report.plot_outdoor_temperatures(days, days, tmp_path / "o.png")
+    report.plot_prices(days, days, tmp_path / "p.png")
+    size = {name: tuple(fig.get_size_inches()) for name, fig in saved.items()}
+    assert size["daily_power_mae.png"] == report.DAILY_FIGURE
+    assert size["f.png"] == size["o.png"] == size["p.png"] == report.WIDE_FIGURE
+    assert size["t.png"] == report.PANEL_FIGURE
+    daily = saved["daily_power_mae.png"].axes[0].lines[0]
+    assert (daily.get_marker(), daily.get_markersize(), daily.get_linewidth()) == ("o", 2.5, 0.8)
+    assert saved["t.png"].axes[0].lines[0].get_linewidth() == report.THIN_LINE["lw"]
+    band = saved["t.png"].axes[0].patches[0]
+    assert band.get_alpha() == 0.1 and band.get_linewidth() == 0
+    assert band.get_facecolor()[:3] == pytest.approx((0.172549, 0.627451, 0.172549), abs=1e-6)  # tab:green
+    assert [line.get_linewidth() for line in saved["f.png"].axes[0].lines] == [0.5, 0.8]
+    assert saved["p.png"].axes[0].lines[0].get_linewidth() == 0.5
+    dots = saved["o.png"].axes[0].lines[0]
+    assert (dots.get_marker(), dots.get_linestyle(), dots.get_markersize()) == (".", "None", 1)
+    left, right = saved["o.png"].axes
+    assert left.get_position().width == pytest.approx(3 * right.get_position().width, rel=0.05)
+    labels = saved["daily_power_mae.png"].axes[0].get_xticklabels()
+    assert labels and all(t.get_rotation() == 30 for t in labels)
+
+
+def test_figures_name_what_they_need_when_matplotlib_is_missing(monkeypatch):
+    from hvacil.errors import MissingDependencyError
+    from hvacil.evaluation import report
+
+    def missing(module, purpose):
+        raise MissingDependencyError(f"{purpose} needs matplotlib")
+    monkeypatch.setattr(report, "require", missing)
+    with pytest.raises(MissingDependencyError, match="^drawing figures needs matplotlib$"):
+        report.pyplot().subplots()

@@ -128,6 +128,12 @@ def _meta(key, value):
      r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
     (_meta("input_range", {"min": [0.0, float("nan"), 0.0, 0.0], "max": [1.0] * 4}),
      r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
+    (_meta("input_mean", ["a", "b", "c", "d"]), r"metadata input_mean must be 4 finite numbers$"),  # was a traceback
+    (_meta("input_scale", [1.0, "2", 1.0, 1.0]), r"metadata input_scale must be 4 finite numbers$"),
+    (_meta("input_scale", [True] * 4), r"metadata input_scale must be 4 finite numbers$"),
+    (_meta("input_range", {"min": ["a"] * 4, "max": [1.0] * 4}),
+     r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
+    (_meta("input_range", [[0.0] * 4, [1.0] * 4]), r"metadata input_range must hold 'min' and 'max', 4 finite"),
 ])
 def test_damaged_policy_files_are_refused_by_name(paper_policy_file, tmp_path, change, message):
     bad = _rewrite(paper_policy_file, tmp_path / "bad.npz", change)
@@ -303,6 +309,11 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
             runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
                            prices_cents_per_kwh=context.price_cents_per_kwh,
                            outdoor_forecast_c=context.outdoor_forecast_c[:-1])
+    if feature_set == "on-off":
+        for on, since in ((True, None), (None, 3)):
+            with pytest.raises(DataError, match=r"^this policy drives an on/off unit: give on and steps_in_state$"):
+                runtime.inputs(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, on=on, steps_in_state=since,
+                               prices_cents_per_kwh=context.price_cents_per_kwh)
     if feature_set == "on-off":  # without a state, every node at the indoor temperature
         row = runtime.inputs(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, on=True, steps_in_state=2,
                              prices_cents_per_kwh=context.price_cents_per_kwh)
@@ -412,7 +423,13 @@ def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runti
     prices = list(test_days)[0].price_cents_per_kwh
     decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
     assert decision.power_kw == 0.5 and decision.network_power_kw == 0.5 and decision.max_power_kw == 15.0
-    assert decision.to_dict()["max_power_kw"] == 15.0
+    assert decision.to_dict() == {"power_kw": 0.5, "network_power_kw": 0.5, "setpoint_c": decision.setpoint_c,
+                                  "max_power_kw": 15.0, "safety_acted": False, "ood_fallback": False,
+                                  "out_of_range": []}
+    # DESIGN: T+ = 0.7 T + 0.3 (T_out + eta p / A)
+    assert decision.setpoint_c == pytest.approx(0.7 * 19.5 + 0.3 * (-2.0 + 2.5 * 0.5 / 0.252), abs=1e-12)
+    far = runtime.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).to_dict()
+    assert far["out_of_range"][0].startswith("outdoor_temp_c=-45 outside the trained range [")
     runtime.predict = lambda rows: np.array([-0.5])
     assert runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).power_kw == 0
 
@@ -470,6 +487,8 @@ def test_runtime_inputs_of_a_two_node_house_use_the_given_state(train_days, test
     row = runtime.inputs(step=3, outdoor_temp_c=-5.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices, state=state)
     model = params.model
     assert row[4] == pytest.approx(model.power_to_reach_one(19.0, state, -5.0), abs=1e-12)
+    with pytest.raises(DataError, match=r"^state must be 2 finite temperatures \(indoor_temp_c, mass_temp_c\)$"):
+        runtime.inputs(step=3, outdoor_temp_c=-5.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices, state=[19.5])
     uniform = runtime.inputs(step=3, outdoor_temp_c=-5.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
     assert uniform[4] == pytest.approx(model.power_to_reach_one(19.0, np.array([19.5, 19.5]), -5.0), abs=1e-12)
     assert uniform[4] != pytest.approx(row[4])
@@ -531,3 +550,18 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
                          "params": PAPER.to_dict(), "trained_ranges": file.metadata["input_range"],
                          "runtime_hvacil_version": hvacil.__version__}
     assert json.loads(json.dumps(described)) == described  # what a building system logs as JSON
+
+
+def test_an_on_off_unit_in_a_one_node_house_reads_its_only_node(train_days, test_days, tmp_path):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+
+    params = PAPER.replace(equipment=OnOffHeatPump())
+    policy = train_policy(label_days(train_days[:2], params, feature_set="on-off", progress=False),
+                          TrainingSettings(max_epochs=1))
+    runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")))
+    row = runtime.inputs(step=2, outdoor_temp_c=-3.0, indoor_temp_c=19.25, on=False, steps_in_state=4,
+                         prices_cents_per_kwh=test_days[0].price_cents_per_kwh)
+    assert row[4 + 23] == 19.25 and row[4 + 24] == 0.0 and row[4 + 25] == 4.0  # mass (the one node), on, hours

@@ -120,10 +120,9 @@ def read_policy_file(path: str | Path) -> PolicyFile:
     if width != 1:
         raise DataError(f"{path}: the last layer has {width} outputs; a policy has one (power)")
     for key in ("input_mean", "input_scale"):
-        value = np.asarray(meta[key], dtype=np.float64) if isinstance(meta[key], list) else np.array([])
-        if value.shape != (len(names),) or not np.isfinite(value).all():
+        if _finite_numbers(meta[key], len(names)) is None:
             raise DataError(f"{path}: metadata {key} must be {len(names)} finite numbers")
-    if np.any(np.asarray(meta["input_scale"], dtype=float) <= 0):
+    if np.any(_finite_numbers(meta["input_scale"], len(names)) <= 0):
         raise DataError(f"{path}: metadata input_scale must be > 0")
     for key in ("output_mean", "output_scale"):
         if not isinstance(meta[key], (int, float)) or not math.isfinite(meta[key]):
@@ -132,13 +131,20 @@ def read_policy_file(path: str | Path) -> PolicyFile:
         raise DataError(f"{path}: metadata output_scale={meta['output_scale']!r}; allowed: a number > 0")
     ranges = meta.get("input_range")
     if ranges is not None:
-        ok = isinstance(ranges, dict) and all(isinstance(ranges.get(k), list) and len(ranges[k]) == len(names)
-                                              for k in ("min", "max"))
-        if not ok or not (np.isfinite(np.asarray(ranges["min"], dtype=float)).all()
-                          and np.isfinite(np.asarray(ranges["max"], dtype=float)).all()):
+        if not isinstance(ranges, dict) or any(_finite_numbers(ranges.get(k), len(names)) is None
+                                               for k in ("min", "max")):
             raise DataError(f"{path}: metadata input_range must hold 'min' and 'max', {len(names)} finite numbers "
                             "each")
     return PolicyFile(path, meta, weights, biases, hashlib.sha256(raw).hexdigest())
+
+
+def _finite_numbers(value, n: int) -> np.ndarray | None:
+    """``value`` as ``n`` finite floats if it is a JSON list of that many numbers, else None."""
+    if not isinstance(value, list) or len(value) != n or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        return None
+    array = np.array(value, dtype=float)
+    return array if np.isfinite(array).all() else None
 
 
 def check_parameters(file: PolicyFile, params: Parameters | None, allow_mismatch: bool = False

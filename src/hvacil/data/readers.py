@@ -10,7 +10,7 @@ from typing import Literal, Sequence
 import numpy as np
 import pandas as pd
 
-from ..errors import DataError
+from ..errors import ConfigError, DataError
 from ..files import refuse_folder
 from ..units import kelvin_to_celsius, usd_per_mwh_to_cents_per_kwh
 
@@ -169,6 +169,13 @@ def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing
     return values
 
 
+def _allow_missing(on_incomplete: str) -> bool:
+    """Whether missing values are kept (``"drop"``: the days holding them are dropped later) or refused."""
+    if on_incomplete not in ("raise", "drop"):
+        raise ConfigError(f"on_incomplete={on_incomplete!r}; allowed: raise, drop")
+    return on_incomplete == "drop"
+
+
 def _check_columns(path: Path, table: pd.DataFrame, required: Sequence[str]) -> None:
     missing = [c for c in required if c not in table.columns]
     if missing:
@@ -200,6 +207,7 @@ def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incom
     HourlySeries
         ``outdoor_temp_c`` [°C].
     """
+    allow_missing = _allow_missing(on_incomplete)
     path = Path(path)
     table = _read_table(path)
     _check_columns(path, table, ["datetime"])
@@ -207,7 +215,7 @@ def read_kaggle_temperature(path: str | Path, city: str = "Detroit", *, on_incom
         cities = [c for c in table.columns if c != "datetime"]
         raise DataError(f"{path}, line 1: no column for city {city!r}; allowed: {', '.join(cities)}")
     index = _parse_timestamps(path, table["datetime"], "datetime", naive_utc=True)
-    kelvin = _parse_values(path, table[city], city, allow_missing=on_incomplete == "drop", valid=TEMP_K_RANGE,
+    kelvin = _parse_values(path, table[city], city, allow_missing=allow_missing, valid=TEMP_K_RANGE,
                            unit="K", hint=" (Kaggle temperatures are in Kelvin; is this column in °C?)")
     return HourlySeries(pd.Series(kelvin_to_celsius(kelvin), index=index, name="outdoor_temp_c"),
                         "outdoor_temp_c", f"{path} [{city}]")
@@ -227,11 +235,12 @@ def read_temperature_csv(path: str | Path, *, on_incomplete: OnIncomplete = "rai
         Refuse a file with a month averaging above ``TEMP_MONTH_MEAN_CEILING_C`` (a file
         in °F under a °C header).
     """
+    allow_missing = _allow_missing(on_incomplete)
     path = Path(path)
     table = _read_table(path)
     _check_columns(path, table, ["timestamp", "outdoor_temp_c"])
     index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
-    values = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=on_incomplete == "drop",
+    values = _parse_values(path, table["outdoor_temp_c"], "outdoor_temp_c", allow_missing=allow_missing,
                            valid=TEMP_C_RANGE, unit="°C", hint=" (a value near 273 is Kelvin, not °C)")
     series = pd.Series(values, index=index, name="outdoor_temp_c")
     if check_units:
@@ -261,11 +270,12 @@ def read_price_csv(path: str | Path, *, on_incomplete: OnIncomplete = "raise", c
         ``PRICE_MONTH_MEDIAN_FLOOR_USD_PER_MWH``: a month of cents/kWh or $/kWh
         values is refused, naming the month (negative and zero prices are allowed).
     """
+    allow_missing = _allow_missing(on_incomplete)
     path = Path(path)
     table = _read_table(path)
     _check_columns(path, table, ["timestamp", "price_usd_per_mwh"])
     index = _parse_timestamps(path, table["timestamp"], "timestamp", naive_utc=False)
-    usd = _parse_values(path, table["price_usd_per_mwh"], "price_usd_per_mwh", allow_missing=on_incomplete == "drop",
+    usd = _parse_values(path, table["price_usd_per_mwh"], "price_usd_per_mwh", allow_missing=allow_missing,
                         valid=PRICE_USD_PER_MWH_RANGE, unit="$/MWh", hint="")
     if check_units:
         check_price_months(path, pd.Series(usd, index=index))
@@ -302,6 +312,7 @@ def read_temperature_file(path: str | Path, city: str | None = None, *,
     A header starting with ``datetime`` is Kaggle's layout (Kelvin, UTC; ``city``
     defaults to Detroit); a header ``timestamp,outdoor_temp_c`` is the long layout.
     """
+    _allow_missing(on_incomplete)  # a bad option before any file is read
     path = Path(path)
     refuse_folder(path, "a CSV file")
     try:
