@@ -538,3 +538,10 @@ def test_unreadable_links_foreign_dates_and_impossible_timestamps_by_message(tmp
     with pytest.raises(DataError, match=r"t.csv, line 4, field timestamp: unparsable timestamp "
                                         r"'2019-13-01T02:00:00-05:00'; allowed: ISO 8601 with an explicit UTC offset"):
         read_temperature_csv(month13)
+
+
+def test_a_twin_first_column_behind_a_byte_order_mark_is_found(tmp_path):
+    path = tmp_path / "bom.csv"
+    path.write_bytes(b"\xef\xbb\xbf" + b"timestamp,outdoor_temp_c,timestamp\n2019-01-01T00:00:00-05:00,1.0,x\n")
+    with pytest.raises(DataError, match=r"bom.csv, line 1: column\(s\) timestamp appear more than once"):
+        read_temperature_csv(path)

@@ -421,3 +421,17 @@ def test_the_out_of_range_report_reads_the_hour_at_quarter_hour_steps(paper_poli
     result = simulate_controller(GreedyController(quarter), test_days[:2], quarter)
     report = out_of_range_report(paper_policy, result)
     assert report["steps"] == 2 * 96 and "hour" not in report["inputs"]  # 0..23.75 h, inside the trained 0..23
+
+
+def test_an_input_at_the_end_of_its_range_is_inside_it(paper_policy, test_days):
+    """With no margin, a value equal to the trained minimum or maximum is in range; beyond it is not."""
+    from hvacil.control.rules import GreedyController
+    from hvacil.evaluation.metrics import out_of_range_report
+
+    result = simulate_controller(GreedyController(PAPER), test_days[:1], PAPER)
+    low, high = paper_policy.input_min_[0], paper_policy.input_max_[0]
+    at_ends = dataclasses.replace(result, outdoor_temp_c=np.where(np.arange(24) % 2 == 0, low, high)[None, :])
+    assert "outdoor_temp_c" not in out_of_range_report(paper_policy, at_ends, margin=0.0)["inputs"]
+    beyond = dataclasses.replace(at_ends, outdoor_temp_c=at_ends.outdoor_temp_c + np.where(
+        np.arange(24) % 2 == 0, -1e-9, 1e-9)[None, :])
+    assert out_of_range_report(paper_policy, beyond, margin=0.0)["inputs"]["outdoor_temp_c"]["steps"] == 24

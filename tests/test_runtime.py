@@ -565,3 +565,17 @@ def test_an_on_off_unit_in_a_one_node_house_reads_its_only_node(train_days, test
     row = runtime.inputs(step=2, outdoor_temp_c=-3.0, indoor_temp_c=19.25, on=False, steps_in_state=4,
                          prices_cents_per_kwh=test_days[0].price_cents_per_kwh)
     assert row[4 + 23] == 19.25 and row[4 + 24] == 0.0 and row[4 + 25] == 4.0  # mass (the one node), on, hours
+
+
+def test_a_move_of_exactly_the_tolerance_is_not_counted_as_the_safety_layer_acting(paper_policy_file, test_days,
+                                                                                   monkeypatch):
+    from hvacil import runtime as runtime_module
+    from hvacil.runtime import ACT_TOLERANCE_KW
+
+    runtime = Runtime.load(paper_policy_file, fallback="none")
+    runtime.predict = lambda rows: np.array([0.0])  # from 0 kW the move is exactly the tolerance, no round-off
+    prices = list(test_days)[0].price_cents_per_kwh
+    for moved, acted in ((ACT_TOLERANCE_KW, False), (2 * ACT_TOLERANCE_KW, True)):
+        monkeypatch.setattr(runtime_module, "comfort_projection", lambda params, x, outdoor, power, d=moved: power + d)
+        decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
+        assert decision.safety_acted is acted and decision.power_kw == moved

@@ -17,9 +17,9 @@ from ..units import celsius_to_fahrenheit
 from .metrics import Metrics, compute_daily_cost_errors, compute_daily_power_errors
 from .simulation import ClosedLoopResult
 
-#: The paper's Section V results (Jan-Mar 2016): method -> metric -> value.
-#: Figure styling: sizes [inches], line widths, markers, colours. Module constants, so that every figure looks
-#: alike; mutation testing (mutmut mutates function bodies) leaves them alone, as no test should pin a line width.
+#: Figure styling: sizes [inches], line widths, markers, colours, in one place so that every figure looks alike
+#: (the tests check that each figure wears them; mutation testing, which mutates function bodies, leaves the
+#: values themselves alone).
 WIDE_FIGURE = (12, 3.5)
 DAILY_FIGURE = (10, 3.5)
 PANEL_FIGURE = (12, 2.6)  # width, height per panel
@@ -31,6 +31,7 @@ COMFORT_BAND = {"color": "tab:green", "alpha": 0.1, "lw": 0}
 ROTATED_DATES = {"axis": "x", "labelrotation": 30}
 PNG = {"format": "png", "dpi": 110, "bbox_inches": "tight"}
 
+#: The paper's Section V results (Jan-Mar 2016): method -> metric -> value.
 PAPER_RESULTS = {
     "imitation learning": {"hourly_power_mae_kw": 0.02, "hourly_power_mape_pct": 1.7, "daily_cost_mae_cents": 0.5,
                            "daily_cost_mape_pct": 0.7, "indoor_temp_min_c": 18.8, "indoor_temp_max_c": 20.6,
