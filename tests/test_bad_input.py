@@ -316,6 +316,25 @@ def test_ctrl_c_during_reproduce_stops_cleanly_and_writes_nothing(tmp_path):
     assert not out.exists() and os.listdir(tmp_path) == []
 
 
+def test_ctrl_c_leaves_no_traceback_from_a_librarys_clean_up_at_exit():
+    """A Dask LocalCluster stopped while its workers start fails in Dask's own atexit hook; after the interrupt
+    line nothing else is printed (the hook's failure is simulated: the real one depends on the moment)."""
+    script = (
+        "import atexit, sys\n"
+        "import hvacil.cli as cli\n"
+        "def interrupted(args):\n"
+        "    raise KeyboardInterrupt\n"
+        "def failing_clean_up():\n"
+        "    raise AssertionError('Status.init')\n"
+        "atexit.register(failing_clean_up)\n"
+        "cli._cmd_solve = interrupted\n"
+        "sys.exit(cli.main(['solve', '--date', '2017-01-10']))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 130
+    assert out.stderr.strip().splitlines() == ["hvacil: interrupted; files already written are complete, none is "
+                                               "half-written"]
+
+
 def test_policy_metadata_forecast_is_recorded(tmp_path):
     from hvacil import load_default_train_days
     from hvacil.experiments.reproduce import train_policy

@@ -120,3 +120,18 @@ def test_labelled_data_sets_are_cached_by_content(tmp_path, train_days):
     assert len(keys) == 4
     label_days(days, PAPER.replace(alpha_cents_per_kh=3.6), progress=False, cache_dir=tmp_path)
     assert len(list(tmp_path.glob("labels-*.parquet"))) == 2
+
+
+def test_dask_workers_leave_ctrl_c_to_the_hvacil_process():
+    """The workers' preload ignores SIGINT (a terminal's Ctrl-C reaches the whole process group; hvacil itself
+    handles it and closes the cluster)."""
+    import signal
+
+    from hvacil import _dask_worker
+
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        _dask_worker.dask_setup(object())
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, before)

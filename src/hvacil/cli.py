@@ -928,6 +928,10 @@ def _one_line(message: str) -> str:
     return "".join(ch if ch.isprintable() or ch == " " else repr(ch)[1:-1] for ch in message)
 
 
+def _ignore_unraisable(unraisable) -> None:
+    """After an interrupt: exceptions in clean-up at exit are not reported (see :func:`main`)."""
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``hvacil``; returns the exit status.
 
@@ -958,6 +962,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         print("hvacil: interrupted; files already written are complete, none is half-written", file=sys.stderr)
+        # A library's own clean-up at exit can fail after an interrupt (Dask's, for a LocalCluster stopped while
+        # its workers were starting) and would print a traceback after this line: the line is the report.
+        sys.unraisablehook = _ignore_unraisable
         return 130
     except BrokenPipeError:  # the reader of the output went away (hvacil solve | head): stop quietly
         devnull = os.open(os.devnull, os.O_WRONLY)

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 import json
+import signal
+import threading
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures import as_completed as as_completed_futures
 from dataclasses import dataclass
@@ -224,6 +227,20 @@ def relaxation_work(params: Parameters, items) -> list[int]:
     return work
 
 
+@contextlib.contextmanager
+def _sigint_held():
+    """Hold SIGINT (Ctrl-C) for the block where the platform allows it; a Ctrl-C meanwhile is delivered after it."""
+    block = getattr(signal, "pthread_sigmask", None)
+    if block is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = block(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        yield
+    finally:
+        block(signal.SIG_SETMASK, previous)
+
+
 def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, bar,
                 order: Sequence[int] | None = None) -> list[list[dict]]:
     """Solve the chunks on one process, a process pool or a Dask cluster; results in chunk order.
@@ -253,9 +270,14 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
     cluster = None
     try:
         if scheduler is None:  # one single-threaded worker process per core asked for
-            # Dask's own shutdown warnings (after Ctrl-C, say) would bury hvacil's one-line message.
-            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                   silence_logs=logging.CRITICAL)
+            # Dask's own shutdown warnings (after Ctrl-C, say) would bury hvacil's one-line message. Ctrl-C is
+            # held while the workers start (a worker process interrupted half-spawned prints a traceback of its
+            # own) and delivered right after; the workers inherit the mask, so a Ctrl-C at the terminal reaches
+            # only this process, which closes the cluster.
+            with _sigint_held():
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=logging.CRITICAL,
+                                       preload=["hvacil._dask_worker"])
             client = Client(cluster)
         else:
             client = Client(scheduler, timeout="20s")
