@@ -124,6 +124,7 @@ def _meta(key, value):
     (_meta("input_scale", [1.0, float("nan"), 1.0, 1.0]), r"metadata input_scale must be 4 finite numbers$"),
     (_meta("output_mean", "x"), r"metadata output_mean='x'; allowed: a finite number$"),
     (_meta("output_mean", float("inf")), r"metadata output_mean=inf; allowed: a finite number$"),
+    (_meta("output_scale", True), r"metadata output_scale=True; allowed: a finite number$"),
     (_meta("input_range", {"min": [0.0] * 4, "max": [1.0, 1.0, float("nan"), 1.0]}),
      r"metadata input_range must hold 'min' and 'max', 4 finite numbers each$"),
     (_meta("input_range", {"min": [0.0, float("nan"), 0.0, 0.0], "max": [1.0] * 4}),

@@ -125,7 +125,7 @@ def read_policy_file(path: str | Path) -> PolicyFile:
     if np.any(_finite_numbers(meta["input_scale"], len(names)) <= 0):
         raise DataError(f"{path}: metadata input_scale must be > 0")
     for key in ("output_mean", "output_scale"):
-        if not isinstance(meta[key], (int, float)) or not math.isfinite(meta[key]):
+        if not isinstance(meta[key], (int, float)) or isinstance(meta[key], bool) or not math.isfinite(meta[key]):
             raise DataError(f"{path}: metadata {key}={meta[key]!r}; allowed: a finite number")
     if meta["output_scale"] <= 0:
         raise DataError(f"{path}: metadata output_scale={meta['output_scale']!r}; allowed: a number > 0")
