@@ -119,10 +119,11 @@ def read_policy_file(path: str | Path) -> PolicyFile:
         width = w.shape[1]
     if width != 1:
         raise DataError(f"{path}: the last layer has {width} outputs; a policy has one (power)")
-    for key in ("input_mean", "input_scale"):
-        if _finite_numbers(meta[key], len(names)) is None:
+    scaling = {key: _finite_numbers(meta[key], len(names)) for key in ("input_mean", "input_scale")}
+    for key, value in scaling.items():
+        if value is None:
             raise DataError(f"{path}: metadata {key} must be {len(names)} finite numbers")
-    if np.any(_finite_numbers(meta["input_scale"], len(names)) <= 0):
+    if np.any(scaling["input_scale"] <= 0):
         raise DataError(f"{path}: metadata input_scale must be > 0")
     for key in ("output_mean", "output_scale"):
         if not isinstance(meta[key], (int, float)) or isinstance(meta[key], bool) or not math.isfinite(meta[key]):

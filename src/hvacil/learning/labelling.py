@@ -270,10 +270,10 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
     cluster = None
     try:
         if scheduler is None:  # one single-threaded worker process per core asked for
-            # Dask's own shutdown warnings (after Ctrl-C, say) would bury hvacil's one-line message. Ctrl-C is
-            # held while the workers start (a worker process interrupted half-spawned prints a traceback of its
-            # own) and delivered right after; the workers inherit the mask, so a Ctrl-C at the terminal reaches
-            # only this process, which closes the cluster.
+            # Dask's own shutdown warnings (after Ctrl-C, say) would bury hvacil's one-line message. A Ctrl-C sent
+            # to this process while the workers start is held and delivered right after (interrupted mid-start, the
+            # cluster's clean-up failed); the workers themselves ignore Ctrl-C from their preload on, and this
+            # process closes the cluster.
             with _sigint_held():
                 cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                        dashboard_address=":0", silence_logs=logging.CRITICAL,
