@@ -235,3 +235,87 @@ def test_what_models_the_ideal_heater_only_refuses_a_heat_pump(test_days):
         SafetyLayer(GreedyController(ON_OFF), ON_OFF)
     with pytest.raises(ConfigError, match="DAgger relabels every visited step with a MILP"):
         run_dagger(test_days[:2], ON_OFF)
+
+
+def _guard(state_c, outdoor_c, power_kw, status, params=ON_OFF):
+    from hvacil.runtime import on_off_comfort_guard
+    return on_off_comfort_guard(params, np.array([state_c]), outdoor_c, power_kw, status)
+
+
+def test_the_comfort_guard_keeps_a_unit_on_that_could_not_coast_its_rest_time():
+    # ON_OFF: one node, hourly, inertia 0.7; min on 2 h, min off 2 h; Tmin 19 °C.
+    _, pmin, pmax = ON_OFF.equipment.limits_one(ON_OFF.model, -5.0)
+    min_on, min_off = ON_OFF.equipment.min_steps(1.0)
+    assert (min_on, min_off) == (2, 2)
+    eps, outdoor = 0.7, -5.0
+
+    def coast(temp, steps):  # the zone with the unit off: T -> Tout + eps^k (T - Tout)
+        return outdoor + eps ** steps * (temp - outdoor)
+
+    # 30 °C coasts one hour above 19 °C (19.5) but not two (12.2): a unit asked to stop keeps running.
+    assert coast(30.0, 1) > 19.0 > coast(30.0, 2)
+    kept = _guard(30.0, outdoor, 0.0, OnOffStatus(True, 5))
+    assert pmin <= kept <= pmax and kept > 0
+    # 45 °C coasts both hours above 19 °C (30.0, 19.5): it may stop.
+    assert coast(45.0, 2) > 19.0
+    assert _guard(45.0, outdoor, 0.0, OnOffStatus(True, 5)) == 0.0
+    # Already off and rested: only the next step counts (it can start again then).
+    assert _guard(30.0, outdoor, 0.0, OnOffStatus(False, 5)) == 0.0
+    started = _guard(25.0, outdoor, 0.0, OnOffStatus(False, 5))   # 25 °C -> 16.0 °C next hour: start
+    assert coast(25.0, 1) < 19.0 and pmin <= started <= pmax
+    # Within its rest time it stays off, however cold: the plant would refuse a start.
+    assert _guard(10.0, outdoor, 0.0, OnOffStatus(False, 1)) == 0.0
+
+
+def test_the_comfort_guard_runs_at_least_the_power_that_reaches_tmin():
+    from hvacil.control.rules import compute_power_to_reach
+    outdoor = -5.0
+    _, pmin, pmax = ON_OFF.equipment.limits_one(ON_OFF.model, outdoor)
+    for temp in (17.0, 18.5, 19.5):
+        need = compute_power_to_reach(19.0, temp, outdoor, ON_OFF)
+        started = _guard(temp, outdoor, 0.0, OnOffStatus(False, 9))
+        assert started == pytest.approx(min(max(need, pmin), pmax))
+        # A running unit asked for less than the need gets the need; asked for more, keeps its request.
+        assert _guard(temp, outdoor, pmin, OnOffStatus(True, 9)) == pytest.approx(min(max(need, pmin), pmax))
+        assert _guard(temp, outdoor, pmax, OnOffStatus(True, 9)) == pytest.approx(pmax)
+    # Out of reach: Pmax, never more.
+    assert _guard(-20.0, outdoor, 0.0, OnOffStatus(False, 9)) == pytest.approx(pmax)
+
+
+def test_the_comfort_guard_only_sends_commands_the_plant_accepts():
+    rng = np.random.default_rng(3)
+    params = ON_OFF.replace(horizon=Horizon(step_h=0.25), equipment=OnOffHeatPump(min_on_h=1.0, min_off_h=0.5))
+    min_on, min_off = params.equipment.min_steps(0.25)
+    for _ in range(2000):
+        outdoor = float(rng.uniform(-25.0, 15.0))
+        status = OnOffStatus(bool(rng.integers(2)), int(rng.integers(1, 8)))
+        state = np.array([float(rng.uniform(5.0, 30.0))])
+        from hvacil.runtime import on_off_comfort_guard
+        command = on_off_comfort_guard(params, state, outdoor, float(rng.uniform(-3.0, 12.0)), status)
+        _, pmin, pmax = params.equipment.limits_one(params.model, outdoor)
+        applied, changed = enforce_on_off(command, status, pmin, pmax, min_on, min_off)
+        assert not changed and applied == command
+        # Whenever the unit may run and the zone would be below Tmin next step without heat, it runs.
+        may_run = status.on or status.steps_in_state >= min_off
+        if may_run and params.model.indoor_one(params.model.step_one(state, outdoor, 0.0)) < 19.0:
+            assert command > 0
+
+
+def test_the_comfort_guard_layer_reports_its_moves_and_refuses_other_equipment(test_days):
+    from hvacil.control.rules import GreedyController
+    params = ON_OFF.replace(horizon=Horizon(mode="continuous"))
+    days = test_days[:3]
+    plain = simulate_controller(FeasibilityLayer(GreedyController(params), params), days, params)
+    layer = FeasibilityLayer(GreedyController(params), params, comfort_guard=True)
+    assert layer.name == "greedy one-step + comfort guard"
+    guarded = simulate_controller(layer, days, params)
+    assert guarded.clipped_steps == 0
+    moved = guarded.info["guard_change_kw"]
+    assert (moved > 0).any() and np.array_equal(guarded.info["guard_acted"] > 0, moved > 1e-3)
+    # The greedy rule stops a unit whose rest time then chills the zone: the guard keeps it warm.
+    def shortfall(result):  # below Tmin after the first day's warm-up from the cold start
+        return np.maximum(19.0 - result.indoor_temp_c[1:], 0.0).sum()
+
+    assert shortfall(plain) > 1.0 and shortfall(guarded) < 0.1 * shortfall(plain)
+    with pytest.raises(ConfigError, match=r"comfort guard is for on/off units .*'ideal'"):
+        FeasibilityLayer(GreedyController(PAPER), PAPER, comfort_guard=True)

@@ -32,7 +32,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._version import __version__
-from .equipment import IdealHeater
+from .equipment import IdealHeater, OnOffStatus, enforce_on_off
 from .errors import DataError, ModelMismatchError
 from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast,
                                 price_position)
@@ -228,6 +228,39 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     lo = min(max(need, 0.0), model.max_power_kw)
     hi = min(max(most, 0.0), model.max_power_kw)
     return min(max(power_kw, lo), max(lo, hi))
+
+
+def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
+                         status: OnOffStatus) -> float:
+    """An on/off unit's command by the plant's rule, then moved so that the zone does not cool below Tmin
+    where it could have been prevented [kW].
+
+    The plant's rule (:func:`hvacil.equipment.enforce_on_off`) decides first. Then, with
+    the outdoor temperature held at its measurement and the zone model: a running unit
+    gets at least the power that reaches Tmin next step (within Pmax); a unit left off
+    although it may run is started, at that power but at least its least power, when
+    the zone would fall below Tmin without heat before it could next start: within its
+    minimum off time if it is switching off now, next step if it is already off. A unit
+    that must stay off (within its minimum off time) stays off. Only the lower comfort
+    bound is guarded: an on/off unit's least power can overshoot the upper one, which
+    costs energy and no discomfort.
+    """
+    equipment, model = params.equipment, params.model
+    heat_per_kw, pmin, pmax = equipment.limits_one(model, outdoor_temp_c)
+    min_on, min_off = equipment.min_steps(params.horizon.step_h)
+    command, _ = enforce_on_off(power_kw, status, pmin, pmax, min_on, min_off)
+    lower = params.comfort.lower_c
+    need = model.power_to_reach_one(lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
+    if command > 0.0:
+        return min(max(command, need), pmax)
+    if not status.on and status.steps_in_state < min_off:
+        return 0.0
+    x = np.asarray(state, dtype=float)
+    for _ in range(min_off if status.on else 1):
+        x = model.step_one(x, outdoor_temp_c, 0.0)
+        if model.indoor_one(x) < lower:
+            return min(max(pmin, need), pmax)
+    return 0.0
 
 
 def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:

@@ -7,7 +7,7 @@ from typing import Any, Mapping
 from ..equipment import IdealHeater, OnOffStatus, enforce_on_off
 from ..errors import ConfigError
 from ..params import Parameters
-from ..runtime import ACT_TOLERANCE_KW, comfort_projection
+from ..runtime import ACT_TOLERANCE_KW, comfort_projection, on_off_comfort_guard
 from .base import Controller, ControllerWrapper, Observation
 from .rules import observed_state, step_limits
 
@@ -54,21 +54,44 @@ class FeasibilityLayer(ControllerWrapper):
     within its minimum on or off time is refused, and a running unit's power is held
     in its modulation range. So the plant never receives an impossible command.
     Each decision's info holds ``feasibility_change_kw``.
+
+    ``comfort_guard=True`` (on/off units only) adds the comfort rule of
+    :func:`hvacil.runtime.on_off_comfort_guard`: the unit is not switched off, or left
+    off, into a zone that would cool below Tmin before it could start again, and runs
+    at least at the power that reaches Tmin next step. Steps the objective does not
+    count (the paper convention's last step) are left to the plant's rule alone. The
+    info then also holds ``guard_change_kw`` (how far the guard moved the plant's
+    command) and ``guard_acted``.
     """
 
-    def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
-        super().__init__(inner, name or f"{inner.name} + feasibility")
-        self.params = params
+    def __init__(self, inner: Controller, params: Parameters, name: str | None = None, *,
+                 comfort_guard: bool = False) -> None:
         equipment = params.equipment
         self._on_off = bool(equipment.on_off)
+        if comfort_guard and not self._on_off:
+            raise ConfigError(f"{name or inner.name}: the comfort guard is for on/off units (equipment "
+                              f"{equipment.kind!r}); use SafetyLayer for the ideal heater")
+        suffix = " + comfort guard" if comfort_guard else " + feasibility"
+        super().__init__(inner, name or f"{inner.name}{suffix}")
+        self.params = params
+        self.comfort_guard = bool(comfort_guard)
         self._min_steps = equipment.min_steps(params.horizon.step_h) if self._on_off else (0, 0)
 
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
         _, pmin, pmax = step_limits(self.params, observation.outdoor_temp_c)
-        if self._on_off:
-            status = OnOffStatus(bool(observation.on), int(observation.steps_in_state))
-            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
-        else:
+        if not self._on_off:
             command = min(max(power_kw, 0.0), pmax)
-        return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
+            return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
+        status = OnOffStatus(bool(observation.on), int(observation.steps_in_state))
+        command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
+        if not self.comfort_guard:
+            return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
+        horizon = self.params.horizon
+        guarded = command
+        if horizon.penalises_terminal or observation.step != horizon.steps - 1:
+            state = observed_state(self.params.model, observation)
+            guarded = on_off_comfort_guard(self.params, state, observation.outdoor_temp_c, power_kw, status)
+        change = abs(guarded - command)
+        return guarded, {**info, "feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
+                         "guard_acted": change > ACT_TOLERANCE_KW}
