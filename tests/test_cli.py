@@ -333,9 +333,13 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     tiny = results["scenarios"]["tiny on-off"]
     assert tiny["run"]["test_days"] == 7 and tiny["params"]["equipment"]["kind"] == "on-off-heat-pump"
     methods = tiny["methods"]
-    assert {"imitation (+prices, on/off state) + feasibility", "MILP-MPC (ar1-daily-medium)",
-            "LP-relaxation MPC + repair (ar1-daily-medium)", "greedy one-step", "optimum"} == set(methods) - {
+    assert {"imitation (+prices, on/off state) + feasibility", "imitation (+prices, on/off state) + comfort guard",
+            "MILP-MPC (ar1-daily-medium)", "LP-relaxation MPC + repair (ar1-daily-medium)", "greedy one-step",
+            "greedy one-step + comfort guard", "thermostat (hysteresis) + comfort guard", "optimum"} == set(methods) - {
         "thermostat (hysteresis)"}
+    # The guard keeps the rules' zones warmer than the plant's rule alone does.
+    for rule in ("greedy one-step", "thermostat (hysteresis)"):
+        assert methods[f"{rule} + comfort guard"]["discomfort_kh"] < methods[rule]["discomfort_kh"]
     # Every controller acted through the feasibility layer: the plant never had to change a command.
     assert all(m["clipped_steps"] == 0 for m in methods.values())
     assert all(m["starts"] >= 1 for m in methods.values())

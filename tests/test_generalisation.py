@@ -435,3 +435,16 @@ def test_an_input_at_the_end_of_its_range_is_inside_it(paper_policy, test_days):
     beyond = dataclasses.replace(at_ends, outdoor_temp_c=at_ends.outdoor_temp_c + np.where(
         np.arange(24) % 2 == 0, -1e-9, 1e-9)[None, :])
     assert out_of_range_report(paper_policy, beyond, margin=0.0)["inputs"]["outdoor_temp_c"]["steps"] == 24
+
+
+def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_policy):
+    from hvacil.control.safety import FeasibilityLayer, SafetyLayer
+    from hvacil.equipment import HeatPump, OnOffHeatPump
+
+    on_off = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0))
+    built = build_controllers(("imitation+safety",), on_off, paper_policy)["imitation learning + safety"]
+    assert isinstance(built, FeasibilityLayer) and built.comfort_guard
+    assert isinstance(build_controllers(("imitation+safety",), PAPER, paper_policy)["imitation learning + safety"],
+                      SafetyLayer)
+    with pytest.raises(ConfigError, match="use FeasibilityLayer for heat pumps"):
+        build_controllers(("imitation+safety",), PAPER.replace(equipment=HeatPump()), paper_policy)

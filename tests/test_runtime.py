@@ -580,3 +580,52 @@ def test_a_move_of_exactly_the_tolerance_is_not_counted_as_the_safety_layer_acti
         monkeypatch.setattr(runtime_module, "comfort_projection", lambda params, x, outdoor, power, d=moved: power + d)
         decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
         assert decision.safety_acted is acted and decision.power_kw == moved
+
+
+def test_the_runtime_guards_an_on_off_unit_as_the_closed_loop_does(train_days, test_days, tmp_path):
+    """safety=True on an on/off unit: the runtime's power is the comfort guard's, step by step."""
+    from hvacil.control.base import split_decision
+    from hvacil.control.safety import FeasibilityLayer
+    from hvacil.evaluation.simulation import simulate_controller
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import Horizon
+
+    params = packaged_scenarios()["heat-pump-on-off"].params.replace(horizon=Horizon(mode="continuous"))
+    policy = train_policy(label_days(list(train_days)[:3], params, feature_set="on-off", progress=False),
+                          TrainingSettings(max_epochs=2))
+    runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")), fallback="none")
+    assert runtime.safety
+    seen = []
+
+    class Check(FeasibilityLayer):
+        def reset(self, context):
+            self.prices = context.price_cents_per_kwh
+            super().reset(context)
+
+        def decide(self, observation):
+            power, info = split_decision(super().decide(observation))
+            decision = runtime.decide(step=observation.step, outdoor_temp_c=observation.outdoor_temp_c,
+                                      indoor_temp_c=observation.indoor_temp_c, prices_cents_per_kwh=self.prices,
+                                      state=observation.state, on=observation.on,
+                                      steps_in_state=observation.steps_in_state)
+            seen.append((decision.power_kw, power, decision.safety_acted, info["guard_acted"]))
+            return power, info
+
+    simulate_controller(Check(ImitationController(policy, fallback="none"), params, comfort_guard=True),
+                        list(test_days)[:3], params)
+    got, expected, acted, guard_acted = map(np.array, zip(*seen))
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(acted, guard_acted)
+    assert acted.any()
+    # A policy that does not read the unit's state still needs it behind the guard, and says so.
+    paper = train_policy(label_days(list(train_days)[:2], params, progress=False), TrainingSettings(max_epochs=2))
+    blind = Runtime(read_policy_file(paper.save(tmp_path / "paper.npz")), fallback="none")
+    asked = dict(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, prices_cents_per_kwh=np.full(24, 3.0))
+    with pytest.raises(DataError, match=r"^the comfort guard of an on/off unit needs its state: give on and "
+                                        r"steps_in_state \(or load the runtime with safety=False\)$"):
+        blind.decide(**asked)
+    unguarded = Runtime(read_policy_file(tmp_path / "paper.npz"), fallback="none", safety=False).decide(**asked)
+    assert not unguarded.safety_acted

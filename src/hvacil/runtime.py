@@ -13,7 +13,8 @@ box installs ``numpy`` and ``hvacil`` without its dependencies (``pip install nu
     decision.power_kw, decision.setpoint_c
 
 A decision is the network's power held within what the equipment can do, moved by
-the comfort safety rule when it would leave the band next step (ideal heater),
+the comfort safety rule when it would leave the band next step (ideal heater; for
+an on/off unit the comfort guard, which also keeps its minimum run and rest times),
 and replaced by the one-step greedy rule when an input lies outside the range the
 network was trained on (the out-of-distribution fallback). Each of those is
 reported on the decision, never applied silently.
@@ -324,7 +325,8 @@ class RuntimeDecision:
     max_power_kw : float
         Pmax at this outdoor temperature [kW].
     safety_acted : bool
-        The comfort rule moved the power by more than ``ACT_TOLERANCE_KW``.
+        The comfort rule moved the power by more than ``ACT_TOLERANCE_KW`` (for an on/off
+        unit: moved the command its own rule would have made of the power).
     ood_fallback : bool
         An input was outside the trained range and the fallback rule decided.
     out_of_range : tuple of OutOfRange
@@ -355,8 +357,11 @@ class Runtime:
     params : Parameters, optional
         The building it controls; by default the parameters stored with the policy.
     safety : bool
-        Apply the comfort rule (ideal heater only; ignored for heat pumps, whose power
-        is held within the unit's limits).
+        Apply the comfort rule: for the ideal heater the comfort projection, for an
+        on/off unit the comfort guard (:func:`on_off_comfort_guard`, which also applies
+        the unit's minimum run and rest times and its modulation range, so each decision
+        then needs ``on`` and ``steps_in_state``). Ignored for a modulating heat pump,
+        whose power is held within its limits.
     fallback : {"greedy", "none"}
         What decides when an input is outside the trained range: the one-step greedy
         rule, or the network anyway ("none"; still reported).
@@ -374,7 +379,7 @@ class Runtime:
         self.params = params
         self.feature_names: tuple[str, ...] = tuple(file.metadata["feature_names"])
         self.feature_set = feature_set_of(self.feature_names)
-        self.safety = bool(safety) and isinstance(params.equipment, IdealHeater)
+        self.safety = bool(safety) and (isinstance(params.equipment, IdealHeater) or bool(params.equipment.on_off))
         self.fallback = fallback
         self._weights, self._biases = fold_scaling(file)
         ranges = file.metadata.get("input_range")
@@ -474,7 +479,16 @@ class Runtime:
         power = greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)
         acted = False
         counted = params.horizon.penalises_terminal or step != self.steps_per_day - 1
-        if self.safety and counted:
+        if self.safety and counted and params.equipment.on_off:
+            if on is None or steps_in_state is None:
+                raise DataError("the comfort guard of an on/off unit needs its state: give on and steps_in_state "
+                                "(or load the runtime with safety=False)")
+            status = OnOffStatus(bool(on), int(steps_in_state))
+            _, pmin, _ = params.equipment.limits_one(model, outdoor)
+            plant, _ = enforce_on_off(power, status, pmin, pmax, *params.equipment.min_steps(params.horizon.step_h))
+            power = on_off_comfort_guard(params, x, outdoor, power, status)
+            acted = abs(power - plant) > ACT_TOLERANCE_KW
+        elif self.safety and counted:
             safe = comfort_projection(params, x, outdoor, power)
             acted = abs(safe - power) > ACT_TOLERANCE_KW
             power = safe

@@ -8,7 +8,7 @@ from ..control.base import Controller, load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import SafetyLayer
+from ..control.safety import FeasibilityLayer, SafetyLayer
 from ..errors import ConfigError
 from ..forecasts import FORECAST_NAMES, ForecastModel, forecast_model
 from ..learning.network import MLPPolicy
@@ -24,7 +24,8 @@ CONTROLLER_SPECS = {
     "imitation": "the trained network (--model); the greedy rule decides where an input is outside its "
                  "trained range",
     "imitation-unguarded": "the network alone, also outside its trained range (counted, not replaced)",
-    "imitation+safety": "imitation with the comfort safety layer (ideal heater)",
+    "imitation+safety": "imitation with the comfort safety layer (ideal heater) or the comfort guard (on/off "
+                        "heat pump)",
     "greedy": "the one-step greedy rule: the least power that reaches Tmin next step",
     "thermostat": "a hysteresis thermostat 0.5 K above Tmin",
     "mpc[:FORECAST]": f"re-plans the rest of the day every step on a forecast (default {DEFAULT_MPC_FORECAST})",
@@ -90,7 +91,10 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
                     "imitation+safety": f"{base} + safety"}[spec]
             inner = ImitationController(policy, name=name if spec != "imitation+safety" else base,
                                         forecast=policy_forecast, fallback=guard, params=params)
-            controller = SafetyLayer(inner, params, name=name) if spec == "imitation+safety" else inner
+            controller = inner
+            if spec == "imitation+safety":
+                controller = (FeasibilityLayer(inner, params, name=name, comfort_guard=True)
+                              if params.equipment.on_off else SafetyLayer(inner, params, name=name))
         elif spec == "greedy":
             controller = GreedyController(params)
         elif spec == "thermostat":

@@ -23,12 +23,14 @@ from .scenario import Scenario
 #: The forecast every forecast-based controller of these scenarios gets (BOPTEST-like AR(1), medium).
 EQUIPMENT_FORECAST = AR1_LEVELS["medium"]
 IMITATION_ON_OFF = "imitation (+prices, on/off state) + feasibility"
+IMITATION_ON_OFF_GUARD = "imitation (+prices, on/off state) + comfort guard"
 IMITATION_PRICES = "imitation (+prices, DAgger) + feasibility"
 IMITATION_PAPER_FEASIBLE = "imitation (paper inputs) + feasibility"
 
 
 def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
-    """MPC (MILP, and for an on/off unit its LP relaxation with repair) and the rules, each with a feasibility layer."""
+    """MPC (MILP, and for an on/off unit its LP relaxation with repair) and the rules, each with a feasibility layer;
+    for an on/off unit also the rules behind the comfort guard."""
     params = scenario.params
     forecast = EQUIPMENT_FORECAST
     out: dict[str, Controller] = {}
@@ -45,6 +47,10 @@ def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
     out["thermostat (hysteresis)"] = FeasibilityLayer(HysteresisThermostat(params), params,
                                                       name="thermostat (hysteresis)")
     out["greedy one-step"] = FeasibilityLayer(GreedyController(params), params, name="greedy one-step")
+    if params.equipment.on_off:
+        for name, rule in (("thermostat (hysteresis)", HysteresisThermostat), ("greedy one-step", GreedyController)):
+            out[f"{name} + comfort guard"] = FeasibilityLayer(rule(params), params, name=f"{name} + comfort guard",
+                                                              comfort_guard=True)
     return out
 
 
@@ -59,7 +65,8 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
     MILP: the network gets the ``on-off`` inputs (the prices, the zone's mass node, the
     unit's state and time since it switched), is trained on the MILP optimum's
     trajectories (DAgger would need one MILP per visited step: not run), and acts through
-    the feasibility layer. The reference is the perfect-information optimum of each day.
+    the feasibility layer, alone and with the comfort guard. The reference is the
+    perfect-information optimum of each day.
     """
     from .compare import ScenarioOutcome  # the comparison's result type (compare imports this module)
 
@@ -78,7 +85,9 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
         policy = train_policy(data, settings)
         learned: dict[str, Controller] = {
             IMITATION_ON_OFF: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF), params,
-                                               name=IMITATION_ON_OFF)}
+                                               name=IMITATION_ON_OFF),
+            IMITATION_ON_OFF_GUARD: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF_GUARD),
+                                                     params, name=IMITATION_ON_OFF_GUARD, comfort_guard=True)}
     else:
         data = label_days(train, params, progress=False, cache_dir=cache_dir)
         label_s = time.perf_counter() - t0
