@@ -319,3 +319,26 @@ def test_the_comfort_guard_layer_reports_its_moves_and_refuses_other_equipment(t
     assert shortfall(plain) > 1.0 and shortfall(guarded) < 0.1 * shortfall(plain)
     with pytest.raises(ConfigError, match=r"comfort guard is for on/off units .*'ideal'"):
         FeasibilityLayer(GreedyController(PAPER), PAPER, comfort_guard=True)
+
+
+def test_the_comfort_guard_leaves_the_uncounted_last_step_to_the_plant():
+    # The paper's convention counts no temperature after the day: guarding its last step would buy heat for nothing.
+    class Off:
+        name, forecast = "off", None
+
+        def reset(self, context):
+            pass
+
+        def decide(self, observation):
+            return 0.0
+
+    def command(params, step):
+        observation = Observation(hour=step, step=step, indoor_temp_c=15.0, outdoor_temp_c=-5.0,
+                                  price_cents_per_kwh=3.0, on=False, steps_in_state=9)
+        return FeasibilityLayer(Off(), params, comfort_guard=True).decide(observation)
+
+    assert ON_OFF.horizon.mode == "paper" and command(ON_OFF, 23)[0] == 0.0
+    assert command(ON_OFF, 22)[0] > 0.0
+    continuous = ON_OFF.replace(horizon=Horizon(mode="continuous"))
+    power, info = command(continuous, 23)
+    assert power > 0.0 and info["guard_acted"] and info["guard_change_kw"] == power
