@@ -448,3 +448,9 @@ def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_poli
                       SafetyLayer)
     with pytest.raises(ConfigError, match="use FeasibilityLayer for heat pumps"):
         build_controllers(("imitation+safety",), PAPER.replace(equipment=HeatPump()), paper_policy)
+    rules = build_controllers(("greedy+safety", "thermostat+safety", "greedy"), on_off)
+    assert list(rules) == ["greedy one-step + safety", "thermostat (hysteresis) + safety", "greedy one-step"]
+    assert all(isinstance(rules[n], FeasibilityLayer) and rules[n].comfort_guard for n in list(rules)[:2])
+    assert isinstance(build_controllers(("thermostat+safety",), PAPER)["thermostat (hysteresis) + safety"],
+                      SafetyLayer)
+    assert parse_controller_list("greedy+safety,thermostat+safety") == ("greedy+safety", "thermostat+safety")

@@ -27,7 +27,9 @@ CONTROLLER_SPECS = {
     "imitation+safety": "imitation with the comfort safety layer (ideal heater) or the comfort guard (on/off "
                         "heat pump)",
     "greedy": "the one-step greedy rule: the least power that reaches Tmin next step",
+    "greedy+safety": "the greedy rule behind the same layer as imitation+safety",
     "thermostat": "a hysteresis thermostat 0.5 K above Tmin",
+    "thermostat+safety": "the thermostat behind the same layer as imitation+safety",
     "mpc[:FORECAST]": f"re-plans the rest of the day every step on a forecast (default {DEFAULT_MPC_FORECAST})",
     "forecast-milp[:FORECAST]": "the paper's forecast-based MILP: plans the day once, open loop (default the "
                                 "paper's gaussian forecast)",
@@ -91,14 +93,15 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
                     "imitation+safety": f"{base} + safety"}[spec]
             inner = ImitationController(policy, name=name if spec != "imitation+safety" else base,
                                         forecast=policy_forecast, fallback=guard, params=params)
-            controller = inner
-            if spec == "imitation+safety":
-                controller = (FeasibilityLayer(inner, params, name=name, comfort_guard=True)
-                              if params.equipment.on_off else SafetyLayer(inner, params, name=name))
-        elif spec == "greedy":
+            controller = _with_safety(inner, params, name) if spec == "imitation+safety" else inner
+        elif spec in ("greedy", "greedy+safety"):
             controller = GreedyController(params)
-        elif spec == "thermostat":
+            if spec == "greedy+safety":
+                controller = _with_safety(controller, params, f"{controller.name} + safety")
+        elif spec in ("thermostat", "thermostat+safety"):
             controller = HysteresisThermostat(params)
+            if spec == "thermostat+safety":
+                controller = _with_safety(controller, params, f"{controller.name} + safety")
         elif kind == "mpc":
             model = forecast_model(forecast or DEFAULT_MPC_FORECAST)
             controller = MPCController(params, model, name=f"MPC ({model.name})")
@@ -113,3 +116,10 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
                               "already taken")
         out[controller.name] = controller
     return out
+
+
+def _with_safety(controller: Controller, params: Parameters, name: str) -> Controller:
+    """The ``+safety`` layer: the comfort projection for the ideal heater, the comfort guard for an on/off unit."""
+    if params.equipment.on_off:
+        return FeasibilityLayer(controller, params, name=name, comfort_guard=True)
+    return SafetyLayer(controller, params, name=name)
