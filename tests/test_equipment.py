@@ -243,26 +243,36 @@ def _guard(state_c, outdoor_c, power_kw, status, params=ON_OFF):
 
 
 def test_the_comfort_guard_keeps_a_unit_on_that_could_not_coast_its_rest_time():
-    # ON_OFF: one node, hourly, inertia 0.7; min on 2 h, min off 2 h; Tmin 19 °C.
-    _, pmin, pmax = ON_OFF.equipment.limits_one(ON_OFF.model, -5.0)
+    # ON_OFF: one node, hourly, inertia 0.7; min on 2 h, min off 2 h; Tmin 19 °C. A wide band first (Tmax 50 °C).
+    from hvacil.params import ComfortBand
+    wide = ON_OFF.replace(comfort=ComfortBand(lower_c=19.0, upper_c=50.0))
+    cop, pmin, pmax = ON_OFF.equipment.limits_one(ON_OFF.model, -5.0)
     min_on, min_off = ON_OFF.equipment.min_steps(1.0)
     assert (min_on, min_off) == (2, 2)
-    eps, outdoor = 0.7, -5.0
+    eps, outdoor, conductance = 0.7, -5.0, 0.252   # DESIGN: T+ = eps T + (1 - eps)(T_out + heat / A)
 
     def coast(temp, steps):  # the zone with the unit off: T -> Tout + eps^k (T - Tout)
         return outdoor + eps ** steps * (temp - outdoor)
 
+    def at_least_power(temp):  # one hour at the unit's least power
+        return eps * temp + (1 - eps) * (outdoor + pmin * cop / conductance)
+
     # 30 °C coasts one hour above 19 °C (19.5) but not two (12.2): a unit asked to stop keeps running.
     assert coast(30.0, 1) > 19.0 > coast(30.0, 2)
-    kept = _guard(30.0, outdoor, 0.0, OnOffStatus(True, 5))
-    assert pmin <= kept <= pmax and kept > 0
+    kept = _guard(30.0, outdoor, 0.0, OnOffStatus(True, 5), wide)
+    assert kept == pytest.approx(pmin)
+    # With Tmax 24 °C its least power would take the zone above it (to 26.0 °C): the guard lets it stop,
+    # rather than heat a zone that can never store enough to rest for two hours.
+    assert at_least_power(30.0) > 24.0
+    assert _guard(30.0, outdoor, 0.0, OnOffStatus(True, 5)) == 0.0
     # 45 °C coasts both hours above 19 °C (30.0, 19.5): it may stop.
     assert coast(45.0, 2) > 19.0
-    assert _guard(45.0, outdoor, 0.0, OnOffStatus(True, 5)) == 0.0
+    assert _guard(45.0, outdoor, 0.0, OnOffStatus(True, 5), wide) == 0.0
     # Already off and rested: only the next step counts (it can start again then).
-    assert _guard(30.0, outdoor, 0.0, OnOffStatus(False, 5)) == 0.0
-    started = _guard(25.0, outdoor, 0.0, OnOffStatus(False, 5))   # 25 °C -> 16.0 °C next hour: start
-    assert coast(25.0, 1) < 19.0 and pmin <= started <= pmax
+    assert _guard(30.0, outdoor, 0.0, OnOffStatus(False, 5), wide) == 0.0
+    # 25 °C -> 16.0 °C next hour: start, at the least power, which stays below 24 °C.
+    assert coast(25.0, 1) < 19.0 and at_least_power(25.0) < 24.0
+    assert _guard(25.0, outdoor, 0.0, OnOffStatus(False, 5)) == pytest.approx(pmin)
     # Within its rest time it stays off, however cold: the plant would refuse a start.
     assert _guard(10.0, outdoor, 0.0, OnOffStatus(False, 1)) == 0.0
 
@@ -291,19 +301,31 @@ def test_the_comfort_guard_only_sends_commands_the_plant_accepts():
         status = OnOffStatus(bool(rng.integers(2)), int(rng.integers(1, 8)))
         state = np.array([float(rng.uniform(5.0, 30.0))])
         from hvacil.runtime import on_off_comfort_guard
-        command = on_off_comfort_guard(params, state, outdoor, float(rng.uniform(-3.0, 12.0)), status)
+        request = float(rng.uniform(-3.0, 12.0))
+        command = on_off_comfort_guard(params, state, outdoor, request, status)
         _, pmin, pmax = params.equipment.limits_one(params.model, outdoor)
         applied, changed = enforce_on_off(command, status, pmin, pmax, min_on, min_off)
         assert not changed and applied == command
-        # Whenever the unit may run and the zone would be below Tmin next step without heat, it runs.
+        model = params.model
+        cop = params.equipment.limits_one(model, outdoor)[0]
+
+        def next_temp(power, model=model, state=state, outdoor=outdoor, cop=cop):
+            return model.indoor_one(model.step_one(state, outdoor, power * cop / model.efficiency))
+
+        # Whenever the unit may run and the zone would be below Tmin next step without heat, it runs, unless
+        # its least power would take the zone above Tmax; and what the guard changes never does.
         may_run = status.on or status.steps_in_state >= min_off
-        if may_run and params.model.indoor_one(params.model.step_one(state, outdoor, 0.0)) < 19.0:
+        if may_run and next_temp(0.0) < 19.0 and next_temp(pmin) <= 24.0:
             assert command > 0
+        plant, _ = enforce_on_off(request, status, pmin, pmax, min_on, min_off)
+        if abs(command - plant) > 1e-12:
+            assert next_temp(command) <= 24.0 + 1e-9
 
 
 def test_the_comfort_guard_layer_reports_its_moves_and_refuses_other_equipment(test_days):
     from hvacil.control.rules import GreedyController
-    params = ON_OFF.replace(horizon=Horizon(mode="continuous"))
+    from hvacil.experiments.scenario import packaged_scenarios
+    params = packaged_scenarios()["heat-pump-on-off"].params   # two nodes, 15-minute steps, continuous
     days = test_days[:3]
     plain = simulate_controller(FeasibilityLayer(GreedyController(params), params), days, params)
     layer = FeasibilityLayer(GreedyController(params), params, comfort_guard=True)

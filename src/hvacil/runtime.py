@@ -239,12 +239,13 @@ def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: 
     The plant's rule (:func:`hvacil.equipment.enforce_on_off`) decides first. Then, with
     the outdoor temperature held at its measurement and the zone model: a running unit
     gets at least the power that reaches Tmin next step (within Pmax); a unit left off
-    although it may run is started, at that power but at least its least power, when
-    the zone would fall below Tmin without heat before it could next start: within its
-    minimum off time if it is switching off now, next step if it is already off. A unit
-    that must stay off (within its minimum off time) stays off. Only the lower comfort
-    bound is guarded: an on/off unit's least power can overshoot the upper one, which
-    costs energy and no discomfort.
+    although it may run is started (or kept running), at that power but at least its
+    least power, when the zone would fall below Tmin without heat before it could next
+    start: within its minimum off time if it is switching off now, next step if it is
+    already off. The guard never pushes the zone above Tmax: where running even at that
+    power would take the next step above Tmax, the unit is left off (a zone that cannot
+    store enough heat to rest through its minimum off time would otherwise be heated
+    without end). A unit that must stay off (within its minimum off time) stays off.
     """
     equipment, model = params.equipment, params.model
     heat_per_kw, pmin, pmax = equipment.limits_one(model, outdoor_temp_c)
@@ -260,7 +261,10 @@ def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: 
     for _ in range(min_off if status.on else 1):
         x = model.step_one(x, outdoor_temp_c, 0.0)
         if model.indoor_one(x) < lower:
-            return min(max(pmin, need), pmax)
+            run = min(max(pmin, need), pmax)
+            warm = model.indoor_one(model.step_one(np.asarray(state, dtype=float), outdoor_temp_c,
+                                                   run * heat_per_kw / model.efficiency))
+            return run if warm <= params.comfort.upper_c else 0.0
     return 0.0
 
 
