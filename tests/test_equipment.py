@@ -364,3 +364,43 @@ def test_the_comfort_guard_leaves_the_uncounted_last_step_to_the_plant():
     continuous = ON_OFF.replace(horizon=Horizon(mode="continuous"))
     power, info = command(continuous, 23)
     assert power > 0.0 and info["guard_acted"] and info["guard_change_kw"] == power
+
+
+def test_the_comfort_guard_equals_a_step_by_step_reference_on_a_two_node_house():
+    # The guard's closed-form coast (C A^k x + C sum A^j e T_out) against stepping the zone model one step at a time.
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.runtime import OnOffComfortGuard
+    params = packaged_scenarios()["heat-pump-on-off"].params   # two nodes, 15 minutes, 1 h on and off
+    model, equipment = params.model, params.equipment
+    min_on, min_off = equipment.min_steps(0.25)
+    assert (min_on, min_off) == (4, 4)
+    guard = OnOffComfortGuard(params)
+
+    def reference(state, outdoor, request, status):
+        cop, pmin, pmax = equipment.limits_one(model, outdoor)
+        command, _ = enforce_on_off(request, status, pmin, pmax, min_on, min_off)
+        need = model.power_to_reach_one(19.0, state, outdoor) * model.efficiency / cop
+        if command > 0:
+            return min(max(command, need), pmax)
+        if not status.on and status.steps_in_state < min_off:
+            return 0.0
+        x = state
+        for _ in range(min_off if status.on else 1):
+            x = model.step_one(x, outdoor, 0.0)
+            if model.indoor_one(x) < 19.0:
+                run = min(max(pmin, need), pmax)
+                warm = model.indoor_one(model.step_one(state, outdoor, run * cop / model.efficiency))
+                return run if warm <= 24.0 else 0.0
+        return 0.0
+
+    rng = np.random.default_rng(5)
+    acted = 0
+    for _ in range(3000):
+        state = np.array([rng.uniform(15.0, 26.0), rng.uniform(15.0, 26.0)])
+        outdoor = float(rng.uniform(-25.0, 12.0))
+        status = OnOffStatus(bool(rng.integers(2)), int(rng.integers(1, 9)))
+        request = float(rng.choice([0.0, rng.uniform(0.0, 10.0)]))
+        got = guard(state, outdoor, request, status)
+        assert got == pytest.approx(reference(state, outdoor, request, status), abs=1e-9)
+        acted += got > 0.0 and request == 0.0
+    assert acted > 100

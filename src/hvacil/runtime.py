@@ -231,10 +231,9 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     return min(max(power_kw, lo), max(lo, hi))
 
 
-def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
-                         status: OnOffStatus) -> float:
+class OnOffComfortGuard:
     """An on/off unit's command by the plant's rule, then moved so that the zone does not cool below Tmin
-    where it could have been prevented [kW].
+    where it could have been prevented.
 
     The plant's rule (:func:`hvacil.equipment.enforce_on_off`) decides first. Then, with
     the outdoor temperature held at its measurement and the zone model: a running unit
@@ -246,26 +245,53 @@ def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: 
     power would take the next step above Tmax, the unit is left off (a zone that cannot
     store enough heat to rest through its minimum off time would otherwise be heated
     without end). A unit that must stay off (within its minimum off time) stays off.
+
+    Built once per building: the indoor temperature 1..min-off steps ahead with the
+    unit off is a fixed linear function of the state and the outdoor temperature, kept
+    as Python floats, so a decision costs a few microseconds.
     """
-    equipment, model = params.equipment, params.model
-    heat_per_kw, pmin, pmax = equipment.limits_one(model, outdoor_temp_c)
-    min_on, min_off = equipment.min_steps(params.horizon.step_h)
-    command, _ = enforce_on_off(power_kw, status, pmin, pmax, min_on, min_off)
-    lower = params.comfort.lower_c
-    need = model.power_to_reach_one(lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
-    if command > 0.0:
-        return min(max(command, need), pmax)
-    if not status.on and status.steps_in_state < min_off:
+
+    def __init__(self, params: Parameters) -> None:
+        self.params = params
+        equipment, model = params.equipment, params.model
+        self.min_on, self.min_off = equipment.min_steps(params.horizon.step_h)
+        self._lower, self._upper = params.comfort.lower_c, params.comfort.upper_c
+        # Indoor temperature k steps ahead, unit off: (C A^k) x + (C sum_{j<k} A^j e) T_out, for k = 1..min_off.
+        rows, gains = [], []
+        power, gain = np.eye(model.n_states), np.zeros(model.n_states)
+        for _ in range(max(self.min_off, 1)):
+            gain = model.a @ gain + model.e[:, 0]
+            power = model.a @ power
+            rows.append((model.c @ power).tolist())
+            gains.append(float(model.c @ gain))
+        self._coast = list(zip(rows, gains))
+        self._heat_gain = float(model.c @ model.b_power) / model.efficiency  # next-step indoor rise per kW of heat
+
+    def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> float:
+        """The command [kW] for one state (n,), the measured outdoor temperature [°C], the requested power [kW]."""
+        params = self.params
+        model = params.model
+        heat_per_kw, pmin, pmax = params.equipment.limits_one(model, outdoor_temp_c)
+        command, _ = enforce_on_off(power_kw, status, pmin, pmax, self.min_on, self.min_off)
+        need = model.power_to_reach_one(self._lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
+        if command > 0.0:
+            return min(max(command, need), pmax)
+        if not status.on and status.steps_in_state < self.min_off:
+            return 0.0
+        x = np.asarray(state, dtype=float).tolist()
+        for row, gain in self._coast[:self.min_off if status.on else 1]:
+            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < self._lower:
+                run = min(max(pmin, need), pmax)
+                # The next step at that power: Tmin plus what it adds above the need (heat per kW at the COP).
+                warm = self._lower + (run - need) * heat_per_kw * self._heat_gain
+                return run if warm <= self._upper else 0.0
         return 0.0
-    x = np.asarray(state, dtype=float)
-    for _ in range(min_off if status.on else 1):
-        x = model.step_one(x, outdoor_temp_c, 0.0)
-        if model.indoor_one(x) < lower:
-            run = min(max(pmin, need), pmax)
-            warm = model.indoor_one(model.step_one(np.asarray(state, dtype=float), outdoor_temp_c,
-                                                   run * heat_per_kw / model.efficiency))
-            return run if warm <= params.comfort.upper_c else 0.0
-    return 0.0
+
+
+def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
+                         status: OnOffStatus) -> float:
+    """:class:`OnOffComfortGuard` for one decision [kW] (build the class once to decide many)."""
+    return OnOffComfortGuard(params)(state, outdoor_temp_c, power_kw, status)
 
 
 def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
@@ -362,7 +388,7 @@ class Runtime:
         The building it controls; by default the parameters stored with the policy.
     safety : bool
         Apply the comfort rule: for the ideal heater the comfort projection, for an
-        on/off unit the comfort guard (:func:`on_off_comfort_guard`, which also applies
+        on/off unit the comfort guard (:class:`OnOffComfortGuard`, which also applies
         the unit's minimum run and rest times and its modulation range, so each decision
         then needs ``on`` and ``steps_in_state``). Ignored for a modulating heat pump,
         whose power is held within its limits.
@@ -386,6 +412,7 @@ class Runtime:
         self.safety = bool(safety) and (isinstance(params.equipment, IdealHeater) or bool(params.equipment.on_off))
         self.fallback = fallback
         self._weights, self._biases = fold_scaling(file)
+        self._guard = OnOffComfortGuard(params) if self.safety and params.equipment.on_off else None
         ranges = file.metadata.get("input_range")
         if ranges:
             #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
@@ -489,8 +516,8 @@ class Runtime:
                                 "(or load the runtime with safety=False)")
             status = OnOffStatus(bool(on), int(steps_in_state))
             _, pmin, _ = params.equipment.limits_one(model, outdoor)
-            plant, _ = enforce_on_off(power, status, pmin, pmax, *params.equipment.min_steps(params.horizon.step_h))
-            power = on_off_comfort_guard(params, x, outdoor, power, status)
+            plant, _ = enforce_on_off(power, status, pmin, pmax, self._guard.min_on, self._guard.min_off)
+            power = self._guard(x, outdoor, power, status)
             acted = abs(power - plant) > ACT_TOLERANCE_KW
         elif self.safety and counted:
             safe = comfort_projection(params, x, outdoor, power)

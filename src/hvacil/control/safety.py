@@ -7,7 +7,7 @@ from typing import Any, Mapping
 from ..equipment import IdealHeater, OnOffStatus, enforce_on_off
 from ..errors import ConfigError
 from ..params import Parameters
-from ..runtime import ACT_TOLERANCE_KW, comfort_projection, on_off_comfort_guard
+from ..runtime import ACT_TOLERANCE_KW, OnOffComfortGuard, comfort_projection
 from .base import Controller, ControllerWrapper, Observation
 from .rules import observed_state, step_limits
 
@@ -56,7 +56,7 @@ class FeasibilityLayer(ControllerWrapper):
     Each decision's info holds ``feasibility_change_kw``.
 
     ``comfort_guard=True`` (on/off units only) adds the comfort rule of
-    :func:`hvacil.runtime.on_off_comfort_guard`: the unit is not switched off, or left
+    :class:`hvacil.runtime.OnOffComfortGuard`: the unit is not switched off, or left
     off, into a zone that would cool below Tmin before it could start again, and runs
     at least at the power that reaches Tmin next step. Steps the objective does not
     count (the paper convention's last step) are left to the plant's rule alone. The
@@ -76,6 +76,7 @@ class FeasibilityLayer(ControllerWrapper):
         self.params = params
         self.comfort_guard = bool(comfort_guard)
         self._min_steps = equipment.min_steps(params.horizon.step_h) if self._on_off else (0, 0)
+        self._guard = OnOffComfortGuard(params) if comfort_guard else None
 
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
@@ -91,7 +92,7 @@ class FeasibilityLayer(ControllerWrapper):
         guarded = command
         if horizon.penalises_terminal or observation.step != horizon.steps - 1:
             state = observed_state(self.params.model, observation)
-            guarded = on_off_comfort_guard(self.params, state, observation.outdoor_temp_c, power_kw, status)
+            guarded = self._guard(state, observation.outdoor_temp_c, power_kw, status)
         change = abs(guarded - command)
         return guarded, {**info, "feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
                          "guard_acted": change > ACT_TOLERANCE_KW}
