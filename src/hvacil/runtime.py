@@ -258,11 +258,11 @@ class OnOffComfortGuard:
         self._lower, self._upper = params.comfort.lower_c, params.comfort.upper_c
         # Indoor temperature k steps ahead, unit off: (C A^k) x + (C sum_{j<k} A^j e) T_out, for k = 1..min_off.
         rows, gains = [], []
-        power, gain = np.eye(model.n_states), np.zeros(model.n_states)
+        a_k, gain = np.eye(model.n_states), np.zeros(model.n_states)
         for _ in range(max(self.min_off, 1)):
             gain = model.a @ gain + model.e[:, 0]
-            power = model.a @ power
-            rows.append((model.c @ power).tolist())
+            a_k = model.a @ a_k
+            rows.append((model.c @ a_k).tolist())
             gains.append(float(model.c @ gain))
         self._coast = list(zip(rows, gains))
         self._heat_gain = float(model.c @ model.b_power) / model.efficiency  # next-step indoor rise per kW of heat
