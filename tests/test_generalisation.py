@@ -3,6 +3,7 @@ prices, controllers by name on a user's files, and the stress suite."""
 
 import dataclasses
 import hashlib
+import re
 import json
 
 import numpy as np
@@ -446,8 +447,12 @@ def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_poli
     assert isinstance(built, FeasibilityLayer) and built.comfort_guard
     assert isinstance(build_controllers(("imitation+safety",), PAPER, paper_policy)["imitation learning + safety"],
                       SafetyLayer)
-    with pytest.raises(ConfigError, match="use FeasibilityLayer for heat pumps"):
-        build_controllers(("imitation+safety",), PAPER.replace(equipment=HeatPump()), paper_policy)
+    for spec in ("imitation+safety", "greedy+safety"):
+        with pytest.raises(ConfigError, match=rf"^--controllers {re.escape(spec)}: \+safety is the comfort "
+                           r"projection of the ideal heater or the comfort guard of an on/off heat pump; "
+                           rf"equipment 'heat-pump' has neither: use {spec[:-7]} alone \(its power is held "
+                           r"within the unit's limits\)$"):
+            build_controllers((spec,), PAPER.replace(equipment=HeatPump()), paper_policy)
     rules = build_controllers(("greedy+safety", "thermostat+safety", "greedy"), on_off)
     assert list(rules) == ["greedy one-step + safety", "thermostat (hysteresis) + safety", "greedy one-step"]
     assert all(isinstance(rules[n], FeasibilityLayer) and rules[n].comfort_guard for n in list(rules)[:2])

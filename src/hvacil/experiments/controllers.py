@@ -9,6 +9,7 @@ from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
 from ..control.safety import FeasibilityLayer, SafetyLayer
+from ..equipment import IdealHeater
 from ..errors import ConfigError
 from ..forecasts import FORECAST_NAMES, ForecastModel, forecast_model
 from ..learning.network import MLPPolicy
@@ -93,15 +94,15 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
                     "imitation+safety": f"{base} + safety"}[spec]
             inner = ImitationController(policy, name=name if spec != "imitation+safety" else base,
                                         forecast=policy_forecast, fallback=guard, params=params)
-            controller = _with_safety(inner, params, name) if spec == "imitation+safety" else inner
+            controller = _with_safety(inner, params, name, spec) if spec == "imitation+safety" else inner
         elif spec in ("greedy", "greedy+safety"):
             controller = GreedyController(params)
             if spec == "greedy+safety":
-                controller = _with_safety(controller, params, f"{controller.name} + safety")
+                controller = _with_safety(controller, params, f"{controller.name} + safety", spec)
         elif spec in ("thermostat", "thermostat+safety"):
             controller = HysteresisThermostat(params)
             if spec == "thermostat+safety":
-                controller = _with_safety(controller, params, f"{controller.name} + safety")
+                controller = _with_safety(controller, params, f"{controller.name} + safety", spec)
         elif kind == "mpc":
             model = forecast_model(forecast or DEFAULT_MPC_FORECAST)
             controller = MPCController(params, model, name=f"MPC ({model.name})")
@@ -118,8 +119,13 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
     return out
 
 
-def _with_safety(controller: Controller, params: Parameters, name: str) -> Controller:
+def _with_safety(controller: Controller, params: Parameters, name: str, spec: str) -> Controller:
     """The ``+safety`` layer: the comfort projection for the ideal heater, the comfort guard for an on/off unit."""
-    if params.equipment.on_off:
+    equipment = params.equipment
+    if equipment.on_off:
         return FeasibilityLayer(controller, params, name=name, comfort_guard=True)
+    if not isinstance(equipment, IdealHeater):
+        raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of the ideal heater or the "
+                          f"comfort guard of an on/off heat pump; equipment {equipment.kind!r} has neither: use "
+                          f"{spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
     return SafetyLayer(controller, params, name=name)
