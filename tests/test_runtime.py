@@ -629,3 +629,41 @@ def test_the_runtime_guards_an_on_off_unit_as_the_closed_loop_does(train_days, t
         blind.decide(**asked)
     unguarded = Runtime(read_policy_file(tmp_path / "paper.npz"), fallback="none", safety=False).decide(**asked)
     assert not unguarded.safety_acted
+
+
+def test_the_runtime_guard_reads_the_units_state(train_days, tmp_path):
+    """At 15-minute steps (1 h on and off: four steps) the unit's state decides; the runtime passes it on exactly."""
+    from hvacil.equipment import OnOffStatus, enforce_on_off
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import Horizon
+    from hvacil.runtime import OnOffComfortGuard
+
+    quarter = packaged_scenarios()["heat-pump-on-off"].params
+    hourly = quarter.replace(horizon=Horizon(mode="continuous"))
+    policy = train_policy(label_days(list(train_days)[:2], hourly, progress=False), TrainingSettings(max_epochs=2))
+    runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")), quarter, fallback="none",
+                      allow_mismatch=True)
+    guard = OnOffComfortGuard(quarter)
+    rng = np.random.default_rng(2)
+    moved = 0
+    for _ in range(400):
+        state = rng.uniform(16.0, 24.0, 2)
+        outdoor = float(rng.uniform(-20.0, 10.0))
+        status = OnOffStatus(bool(rng.integers(2)), int(rng.integers(1, 7)))
+        decision = runtime.decide(step=int(rng.integers(0, 96)), outdoor_temp_c=outdoor,
+                                  indoor_temp_c=float(state[0]), prices_cents_per_kwh=np.full(96, 3.0), state=state,
+                                  on=status.on, steps_in_state=status.steps_in_state)
+        _, pmin, pmax = quarter.equipment.limits_one(quarter.model, outdoor)
+        request = min(max(decision.network_power_kw, 0.0), pmax)
+        assert decision.power_kw == guard(state, outdoor, request, status)
+        plant, _ = enforce_on_off(request, status, pmin, pmax, 4, 4)
+        assert decision.safety_acted == (abs(decision.power_kw - plant) > 1e-3)
+        moved += decision.safety_acted
+    assert moved > 20
+    for on, since in ((True, None), (None, 3)):
+        with pytest.raises(DataError, match=r"^the comfort guard of an on/off unit needs its state"):
+            runtime.decide(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, prices_cents_per_kwh=np.full(96, 3.0),
+                           on=on, steps_in_state=since)

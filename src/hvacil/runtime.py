@@ -269,23 +269,27 @@ class OnOffComfortGuard:
 
     def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> float:
         """The command [kW] for one state (n,), the measured outdoor temperature [°C], the requested power [kW]."""
+        return self.apply(state, outdoor_temp_c, power_kw, status)[1]
+
+    def apply(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> tuple[float, float]:
+        """The plant's own command and the guarded one [kW] (the first tells whether the guard acted)."""
         params = self.params
         model = params.model
         heat_per_kw, pmin, pmax = params.equipment.limits_one(model, outdoor_temp_c)
         command, _ = enforce_on_off(power_kw, status, pmin, pmax, self.min_on, self.min_off)
         need = model.power_to_reach_one(self._lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
         if command > 0.0:
-            return min(max(command, need), pmax)
+            return command, min(max(command, need), pmax)
         if not status.on and status.steps_in_state < self.min_off:
-            return 0.0
+            return command, 0.0
         x = np.asarray(state, dtype=float).tolist()
         for row, gain in self._coast[:self.min_off if status.on else 1]:
             if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < self._lower:
                 run = min(max(pmin, need), pmax)
                 # The next step at that power: Tmin plus what it adds above the need (heat per kW at the COP).
                 warm = self._lower + (run - need) * heat_per_kw * self._heat_gain
-                return run if warm <= self._upper else 0.0
-        return 0.0
+                return command, (run if warm <= self._upper else 0.0)
+        return command, 0.0
 
 
 def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
@@ -514,10 +518,7 @@ class Runtime:
             if on is None or steps_in_state is None:
                 raise DataError("the comfort guard of an on/off unit needs its state: give on and steps_in_state "
                                 "(or load the runtime with safety=False)")
-            status = OnOffStatus(bool(on), int(steps_in_state))
-            _, pmin, _ = params.equipment.limits_one(model, outdoor)
-            plant, _ = enforce_on_off(power, status, pmin, pmax, self._guard.min_on, self._guard.min_off)
-            power = self._guard(x, outdoor, power, status)
+            plant, power = self._guard.apply(x, outdoor, power, OnOffStatus(bool(on), int(steps_in_state)))
             acted = abs(power - plant) > ACT_TOLERANCE_KW
         elif self.safety and counted:
             safe = comfort_projection(params, x, outdoor, power)

@@ -85,14 +85,16 @@ class FeasibilityLayer(ControllerWrapper):
             command = min(max(power_kw, 0.0), pmax)
             return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state))
-        command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
         if not self.comfort_guard:
+            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
             return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
         horizon = self.params.horizon
-        guarded = command
         if horizon.penalises_terminal or observation.step != horizon.steps - 1:
             state = observed_state(self.params.model, observation)
-            guarded = self._guard(state, observation.outdoor_temp_c, power_kw, status)
+            command, guarded = self._guard.apply(state, observation.outdoor_temp_c, power_kw, status)
+        else:  # the paper convention's uncounted last step: the plant's rule alone
+            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
+            guarded = command
         change = abs(guarded - command)
         return guarded, {**info, "feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
                          "guard_acted": change > ACT_TOLERANCE_KW}
