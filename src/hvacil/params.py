@@ -85,6 +85,11 @@ class Horizon:
         """Whether the temperature after the last slot counts in the objective."""
         return self.mode == "continuous"
 
+    def counts_end_of(self, step: int) -> bool:
+        """Whether the objective counts the temperature at the end of ``step`` (0-based): every step's in
+        continuous operation, all but the last one's in the paper convention."""
+        return self.penalises_terminal or step != self.steps - 1
+
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Parameters:

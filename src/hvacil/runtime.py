@@ -277,11 +277,11 @@ class OnOffComfortGuard:
         model = params.model
         heat_per_kw, pmin, pmax = params.equipment.limits_one(model, outdoor_temp_c)
         command, _ = enforce_on_off(power_kw, status, pmin, pmax, self.min_on, self.min_off)
+        if not status.on and status.steps_in_state < self.min_off:
+            return command, 0.0  # resting: the plant has refused a start
         need = model.power_to_reach_one(self._lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
         if command > 0.0:
             return command, min(max(command, need), pmax)
-        if not status.on and status.steps_in_state < self.min_off:
-            return command, 0.0
         x = np.asarray(state, dtype=float).tolist()
         for row, gain in self._coast[:self.min_off if status.on else 1]:
             if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < self._lower:
@@ -513,7 +513,7 @@ class Runtime:
         fallback = bool(far) and self.fallback == "greedy"
         power = greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)
         acted = False
-        counted = params.horizon.penalises_terminal or step != self.steps_per_day - 1
+        counted = params.horizon.counts_end_of(step)
         if self.safety and counted and params.equipment.on_off:
             if on is None or steps_in_state is None:
                 raise DataError("the comfort guard of an on/off unit needs its state: give on and steps_in_state "

@@ -36,8 +36,7 @@ class SafetyLayer(ControllerWrapper):
 
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
-        horizon = self.params.horizon
-        if not horizon.penalises_terminal and observation.step == horizon.steps - 1:
+        if not self.params.horizon.counts_end_of(observation.step):
             return power_kw, {**info, "safety_change_kw": 0.0, "safety_acted": False}
         state = observed_state(self.model, observation)
         safe = comfort_projection(self.params, state, observation.outdoor_temp_c, power_kw)
@@ -80,21 +79,19 @@ class FeasibilityLayer(ControllerWrapper):
 
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
-        _, pmin, pmax = step_limits(self.params, observation.outdoor_temp_c)
-        if not self._on_off:
-            command = min(max(power_kw, 0.0), pmax)
-            return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
-        status = OnOffStatus(bool(observation.on), int(observation.steps_in_state))
-        if not self.comfort_guard:
-            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
-            return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
-        horizon = self.params.horizon
-        if horizon.penalises_terminal or observation.step != horizon.steps - 1:
+        status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
+        if self.comfort_guard and self.params.horizon.counts_end_of(observation.step):
             state = observed_state(self.params.model, observation)
             command, guarded = self._guard.apply(state, observation.outdoor_temp_c, power_kw, status)
-        else:  # the paper convention's uncounted last step: the plant's rule alone
-            command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
-            guarded = command
+        else:
+            _, pmin, pmax = step_limits(self.params, observation.outdoor_temp_c)
+            if not self._on_off:
+                command = min(max(power_kw, 0.0), pmax)
+            else:
+                command, _ = enforce_on_off(power_kw, status, pmin, pmax, *self._min_steps)
+            if not self.comfort_guard:
+                return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
+            guarded = command  # the paper convention's uncounted last step: the plant's rule alone
         change = abs(guarded - command)
         return guarded, {**info, "feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
                          "guard_acted": change > ACT_TOLERANCE_KW}
