@@ -238,8 +238,8 @@ def test_what_models_the_ideal_heater_only_refuses_a_heat_pump(test_days):
 
 
 def _guard(state_c, outdoor_c, power_kw, status, params=ON_OFF):
-    from hvacil.runtime import on_off_comfort_guard
-    return on_off_comfort_guard(params, np.array([state_c]), outdoor_c, power_kw, status)
+    from hvacil.runtime import OnOffComfortGuard
+    return OnOffComfortGuard(params)(np.array([state_c]), outdoor_c, power_kw, status)
 
 
 def test_the_comfort_guard_keeps_a_unit_on_that_could_not_coast_its_rest_time():
@@ -296,13 +296,14 @@ def test_the_comfort_guard_only_sends_commands_the_plant_accepts():
     rng = np.random.default_rng(3)
     params = ON_OFF.replace(horizon=Horizon(step_h=0.25), equipment=OnOffHeatPump(min_on_h=1.0, min_off_h=0.5))
     min_on, min_off = params.equipment.min_steps(0.25)
+    from hvacil.runtime import OnOffComfortGuard
+    guard = OnOffComfortGuard(params)
     for _ in range(2000):
         outdoor = float(rng.uniform(-25.0, 15.0))
         status = OnOffStatus(bool(rng.integers(2)), int(rng.integers(1, 8)))
         state = np.array([float(rng.uniform(5.0, 30.0))])
-        from hvacil.runtime import on_off_comfort_guard
         request = float(rng.uniform(-3.0, 12.0))
-        command = on_off_comfort_guard(params, state, outdoor, request, status)
+        command = guard(state, outdoor, request, status)
         _, pmin, pmax = params.equipment.limits_one(params.model, outdoor)
         applied, changed = enforce_on_off(command, status, pmin, pmax, min_on, min_off)
         assert not changed and applied == command

@@ -292,12 +292,6 @@ class OnOffComfortGuard:
         return command, 0.0
 
 
-def on_off_comfort_guard(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
-                         status: OnOffStatus) -> float:
-    """:class:`OnOffComfortGuard` for one decision [kW] (build the class once to decide many)."""
-    return OnOffComfortGuard(params)(state, outdoor_temp_c, power_kw, status)
-
-
 def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
     """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]."""
     return greedy_power_and_max(params, state, outdoor_temp_c)[0]
