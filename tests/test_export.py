@@ -63,3 +63,16 @@ def test_export_command(paper_policy_file, tmp_path, capsys):
     assert not (tmp_path / "j.onnx").exists()
     with pytest.raises(DataError, match="file not found"):
         export_policy(tmp_path / "none.npz", tmp_path / "none.onnx")
+
+
+def test_an_ensemble_exports_as_one_network(tmp_path):
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+    from hvacil.params import PAPER
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(240, 4)) * [5, 2, 1, 7] + [0, 19, 2.5, 11.5]
+    y = np.maximum(0.0, 0.3 * (19 - x[:, 1]) - 0.1 * x[:, 0])
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=5, members=3, hidden_sizes=(10, 10))).fit(
+        x, y, groups=np.repeat(np.arange(10), 24), params=PAPER)
+    path = export_policy(policy.save(tmp_path / "ensemble.npz"), tmp_path / "ensemble.onnx")
+    np.testing.assert_allclose(_run(path, x), policy.predict(x), rtol=1e-9, atol=1e-9)

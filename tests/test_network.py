@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -101,3 +103,61 @@ def test_a_saved_policy_runs_without_torch(tmp_path, small_policy):
     )
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True).stdout
     np.testing.assert_allclose(eval(out), policy.predict(x[:5]), rtol=1e-12)
+
+
+@pytest.fixture(scope="module")
+def members_data():
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(480, 4)) * [5, 2, 1, 7] + [0, 19, 2.5, 11.5]
+    y = np.maximum(0.0, 0.3 * (19 - x[:, 1]) - 0.1 * x[:, 0] + 1.0) + 0.2 * np.sin(x[:, 3])
+    return x, y, np.repeat(np.arange(20), 24)
+
+
+@pytest.mark.parametrize("hidden", [(16,), (12, 10, 8)])
+def test_an_ensemble_is_one_network_with_its_members_mean(members_data, hidden, tmp_path):
+    from hvacil.learning.network import combine_members
+    from hvacil.runtime import Runtime, read_policy_file
+
+    x, y, groups = members_data
+    settings = TrainingSettings(max_epochs=15, seed=7, hidden_sizes=hidden)
+    alone = [MLPPolicy(settings=TrainingSettings(max_epochs=15, seed=s, hidden_sizes=hidden)).fit(
+        x, y, groups=groups, params=PAPER) for s in (7, 8, 9)]
+    mean = np.mean([m.predict(x) for m in alone], axis=0)
+    assert np.ptp([m.predict(x) for m in alone], axis=0).max() > 1e-3  # the members do differ
+    ensemble = MLPPolicy(settings=TrainingSettings(max_epochs=15, seed=7, hidden_sizes=hidden, members=3)).fit(
+        x, y, groups=groups, params=PAPER)
+    assert [w.shape[1] for w in ensemble.weights_] == [3 * h for h in hidden] + [1]
+    np.testing.assert_allclose(ensemble.predict(x), mean, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(combine_members(alone).predict(x), mean, rtol=0, atol=1e-12)
+    np.testing.assert_allclose([ensemble.decide(row.copy()) for row in x[:40]], mean[:40], rtol=0, atol=1e-12)
+    assert ensemble.history_["members"] == 3 and ensemble.history_["member_seeds"] == [7, 8, 9]
+    assert settings.members == 1
+    loaded = load_policy(ensemble.save(tmp_path / "ensemble.npz"), PAPER)
+    assert loaded.settings.members == 3
+    np.testing.assert_allclose([loaded.decide(row.copy()) for row in x[:40]], mean[:40], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(Runtime(read_policy_file(tmp_path / "ensemble.npz")).predict(x), mean, rtol=0,
+                               atol=1e-12)  # the torch-free runtime
+
+
+def test_ensemble_errors(members_data, tmp_path, small_policy):
+    from hvacil.learning.network import combine_members
+
+    x, y, groups = members_data
+    with pytest.raises(DataError, match=r"members=0; allowed: an integer >= 1"):
+        TrainingSettings(members=0)
+    with pytest.raises(DataError, match=r"warm_start needs a policy of one network; members=2"):
+        MLPPolicy(settings=TrainingSettings(members=2, max_epochs=2)).fit(x, y, groups=groups,
+                                                                           warm_start=small_policy[0])
+    other = MLPPolicy(settings=TrainingSettings(max_epochs=2, hidden_sizes=(8, 8))).fit(x, y, groups=groups)
+    with pytest.raises(DataError, match=r"combine_members: the policies have other inputs or layers"):
+        combine_members([small_policy[0], other])
+    with pytest.raises(DataError, match=r"at least one"):
+        combine_members([])
+    path = combine_members([other, other]).save(tmp_path / "two.npz")
+    bad = dict(np.load(path))
+    meta = json.loads(str(bad["metadata"]))
+    meta["settings"]["members"] = 3
+    bad["metadata"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "bad.npz", **bad)
+    with pytest.raises(DataError, match=r"bad.npz: the settings' hidden_sizes \(8, 8\) \(members 3\) do not match"):
+        load_policy(tmp_path / "bad.npz")

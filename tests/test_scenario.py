@@ -32,6 +32,23 @@ def test_week_stride_keeps_runs_of_seven_consecutive_days(test_days):
     assert all((b.date - a.date).days == 1 for a, b in zip(list(chosen)[:7], list(chosen)[1:7]))
 
 
+def test_training_days_take_their_own_stride(tmp_path, test_days):
+    head = '[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\nweek_stride = 4\n'
+    path = tmp_path / "s.toml"
+    path.write_text(head + to_toml(PAPER))
+    same = read_scenario(path)
+    assert list(same.select_training(test_days)) == list(same.select(test_days))
+    path.write_text(head + "train_week_stride = 2\n" + to_toml(PAPER))
+    scenario = read_scenario(path)
+    index = [list(test_days).index(d) for d in scenario.select_training(test_days)]
+    assert index == [i for i in range(len(test_days)) if (i // 7) % 2 == 0]
+    assert [list(test_days).index(d) for d in scenario.select(test_days)] == [
+        i for i in range(len(test_days)) if (i // 7) % 4 == 0]
+    path.write_text(head + "train_week_stride = 0\n" + to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"s.toml: scenario.train_week_stride=0 is out of range; allowed: an integer"):
+        read_scenario(path)
+
+
 def test_time_of_use_adds_the_peak_to_the_real_price(test_days):
     model = PriceModel(kind="time-of-use", peak_start_hour=17, peak_end_hour=21, peak_adder_cents_per_kwh=10.0)
     changed = model.apply(test_days[:2])

@@ -332,7 +332,7 @@ def _configure_logging(args: argparse.Namespace) -> None:
 def _settings(args: argparse.Namespace) -> TrainingSettings:
     return TrainingSettings(max_epochs=args.epochs, patience=args.patience, batch_size=args.batch_size,
                             learning_rate=args.learning_rate, seed=args.seed, loss=args.loss,
-                            schedule=args.schedule, threads=args.threads)
+                            schedule=args.schedule, threads=args.threads, members=args.members)
 
 
 def _print_evaluation(evaluation, out: Path, written) -> None:
@@ -657,6 +657,9 @@ def _add_training_options(parser: argparse.ArgumentParser, defaults: TrainingSet
                        help="torch threads for training (default %(default)s: one thread is as fast for this "
                             "small network and never thrashes on a busy machine; results depend on the count)")
     group.add_argument("--loss", choices=LOSSES, default=defaults.loss, help="training loss (default %(default)s)")
+    group.add_argument("--members", type=POSITIVE_INT, default=defaults.members,
+                       help="networks (seeds SEED, SEED+1, ...) whose mean power is the policy's, saved as one "
+                            "network (default %(default)s)")
     group.add_argument("--seed", type=SEED, default=defaults.seed,
                        help="seeds training and the forecast errors (default %(default)s)")
 

@@ -107,7 +107,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                       labelling_workers=labelling_workers)
     start = time.perf_counter()
     params = scenario.params
-    train, test, validation = scenario.select(train), scenario.select(test), scenario.select(validation)
+    train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
     paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir), settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
                         validation=validation, seed=seed, progress=progress, log=log,

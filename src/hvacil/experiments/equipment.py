@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Callable
 
@@ -24,6 +25,9 @@ from .scenario import Scenario
 EQUIPMENT_FORECAST = AR1_LEVELS["medium"]
 IMITATION_ON_OFF = "imitation (+prices, on/off state) + feasibility"
 IMITATION_ON_OFF_GUARD = "imitation (+prices, on/off state) + comfort guard"
+#: Networks in the ensemble row of an on/off scenario (seeds seed .. seed + 4).
+ON_OFF_MEMBERS = 5
+IMITATION_ON_OFF_ENSEMBLE = f"imitation, {ON_OFF_MEMBERS} networks (+prices, on/off state) + comfort guard"
 IMITATION_PRICES = "imitation (+prices, DAgger) + feasibility"
 IMITATION_PAPER_FEASIBLE = "imitation (paper inputs) + feasibility"
 
@@ -72,7 +76,7 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
 
     start = time.perf_counter()
     params = scenario.params
-    train, test, validation = scenario.select(train), scenario.select(test), scenario.select(validation)
+    train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
     log(f"[{scenario.name}] {len(train)} training, {len(test)} test days")
     on_off = bool(params.equipment.on_off)
     t0 = time.perf_counter()
@@ -83,11 +87,15 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
                           workers=labelling_workers)
         label_s = time.perf_counter() - t0
         policy = train_policy(data, settings)
+        ensemble = train_policy(data, dataclasses.replace(settings, members=ON_OFF_MEMBERS))
         learned: dict[str, Controller] = {
             IMITATION_ON_OFF: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF), params,
                                                name=IMITATION_ON_OFF),
             IMITATION_ON_OFF_GUARD: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF_GUARD),
-                                                     params, name=IMITATION_ON_OFF_GUARD, comfort_guard=True)}
+                                                     params, name=IMITATION_ON_OFF_GUARD, comfort_guard=True),
+            IMITATION_ON_OFF_ENSEMBLE: FeasibilityLayer(
+                ImitationController(ensemble, name=IMITATION_ON_OFF_ENSEMBLE), params, name=IMITATION_ON_OFF_ENSEMBLE,
+                comfort_guard=True)}
     else:
         data = label_days(train, params, progress=False, cache_dir=cache_dir)
         label_s = time.perf_counter() - t0

@@ -76,6 +76,10 @@ class Scenario:
         Whether ``hvacil compare`` without ``--scenario`` runs it.
     mpc_time_limit_s : float or None
         HiGHS's time limit per MPC decision where MPC solves a MILP [s]; stops are counted.
+    train_week_stride : int or None
+        The training days' own stride (one week in ``train_week_stride``); by default
+        ``week_stride``. A learned controller on an on/off unit needs more days than the
+        test needs (labelling them is the run's cost).
     """
 
     name: str
@@ -85,20 +89,30 @@ class Scenario:
     week_stride: int = 1
     in_default_set: bool = True
     mpc_time_limit_s: float | None = None
+    train_week_stride: int | None = None
 
     def apply(self, days: DaySet) -> DaySet:
         return self.prices.apply(days)
 
     def select(self, days: DaySet) -> DaySet:
         """The scenario's days (see ``week_stride``), with the scenario's prices."""
-        days = self.apply(days)
-        if self.week_stride == 1:
-            return days
-        return DaySet(tuple(d for i, d in enumerate(days) if (i // 7) % self.week_stride == 0), days.report)
+        return _every_week(self.apply(days), self.week_stride)
+
+    def select_training(self, days: DaySet) -> DaySet:
+        """The scenario's training days (see ``train_week_stride``), with the scenario's prices."""
+        return _every_week(self.apply(days), self.week_stride if self.train_week_stride is None
+                           else self.train_week_stride)
+
+
+def _every_week(days: DaySet, stride: int) -> DaySet:
+    """One run of 7 consecutive days in every ``stride``."""
+    if stride == 1:
+        return days
+    return DaySet(tuple(d for i, d in enumerate(days) if (i // 7) % stride == 0), days.report)
 
 
 _SCENARIO_KEYS = ("name", "description", "price", "peak_start_hour", "peak_end_hour", "peak_adder_cents_per_kwh",
-                  "week_stride", "in_default_set", "mpc_time_limit_s")
+                  "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride")
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -118,8 +132,10 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
     stride = head.get("week_stride", 1)
-    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
-        raise ConfigError(f"{where}: scenario.week_stride={stride!r} is out of range; allowed: an integer >= 1")
+    train_stride = head.get("train_week_stride")
+    for key, value in (("week_stride", stride), ("train_week_stride", train_stride)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 1):
+            raise ConfigError(f"{where}: scenario.{key}={value!r} is out of range; allowed: an integer >= 1")
     default = head.get("in_default_set", True)
     if not isinstance(default, bool):
         raise ConfigError(f"{where}: scenario.in_default_set={default!r} must be true or false")
@@ -128,7 +144,7 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
         raise ConfigError(f"{where}: scenario.mpc_time_limit_s={limit!r} is out of range; allowed: a number > 0")
     return Scenario(str(head["name"]), str(head["description"]), parameters_from_dict(data, where), prices,
                     week_stride=stride, in_default_set=default,
-                    mpc_time_limit_s=None if limit is None else float(limit))
+                    mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride)
 
 
 def read_scenario(path: str | Path) -> Scenario:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass, field
@@ -68,6 +69,11 @@ class TrainingSettings:
         (that depends on later prices), L1 learns the conditional median and MSE the
         mean, which is wrong on every day. On the default test this cuts the hourly
         power MAE from 0.022 to 0.006 kW (`hvacil reproduce --loss mse` vs the default).
+    members : int
+        Networks trained (seeds ``seed``, ``seed + 1``, ...; each with its own validation
+        split) whose mean power is the policy's (an ensemble; default 1, the paper's one
+        network). The trained policy is one network: ``hidden_sizes`` times ``members``
+        neurons per layer, each member a block of them (see :func:`combine_members`).
     """
 
     hidden_sizes: tuple[int, ...] = (100, 100)
@@ -80,6 +86,7 @@ class TrainingSettings:
     loss: str = "l1"
     schedule: str = "one-cycle"
     threads: int = 1
+    members: int = 1
 
     def __post_init__(self) -> None:
         if self.loss not in LOSSES:
@@ -88,7 +95,7 @@ class TrainingSettings:
             raise DataError(f"hidden_sizes={self.hidden_sizes!r}: every layer needs at least one neuron")
         if not 0.0 <= self.validation_fraction < 1.0:
             raise DataError(f"validation_fraction={self.validation_fraction!r}; allowed: 0 <= value < 1")
-        for name in ("batch_size", "max_epochs", "patience", "threads"):
+        for name in ("batch_size", "max_epochs", "patience", "threads", "members"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
                 raise DataError(f"{name}={value!r}; allowed: an integer >= 1")
@@ -122,6 +129,7 @@ class MLPPolicy:
     #: The forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn from in training (or None).
     forecast: str | None = None
     _folded: dict | None = None
+    _blocks: tuple | None = None
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray, labels: np.ndarray, *, groups: np.ndarray | None = None,
@@ -146,6 +154,19 @@ class MLPPolicy:
         """
         torch = require("torch", "training a policy")
 
+        if self.settings.members > 1:
+            if warm_start is not None:
+                raise DataError(f"warm_start needs a policy of one network; members={self.settings.members}")
+            members = [MLPPolicy(settings=dataclasses.replace(self.settings, seed=self.settings.seed + k, members=1),
+                                 feature_names=self.feature_names, forecast=self.forecast).fit(
+                inputs, labels, groups=groups, params=params, progress=progress)
+                for k in range(self.settings.members)]
+            combined = combine_members(members, settings=self.settings)
+            for name in ("params", "weights_", "biases_", "input_mean_", "input_scale_", "input_min_", "input_max_",
+                         "output_mean_", "output_scale_", "history_"):
+                setattr(self, name, getattr(combined, name))
+            self._folded = None
+            return self
         if warm_start is not None:
             warm_start._check_fitted()
             if (tuple(warm_start.feature_names) != tuple(self.feature_names)
@@ -254,6 +275,7 @@ class MLPPolicy:
         linear = [m for m in net if isinstance(m, torch.nn.Linear)]
         self.weights_ = [m.weight.detach().numpy().T.astype(np.float64).copy() for m in linear]
         self.biases_ = [m.bias.detach().numpy().astype(np.float64).copy() for m in linear]
+        self._blocks = None
         self.history_ = {"train_loss": train_curve, "val_loss": val_curve, "best_epoch": best_epoch,
                          "epochs_run": len(val_curve), "best_val_loss": best, "train_rows": int(tx.shape[0]),
                          "val_rows": int(is_val.sum()), "val_days": int(n_val),
@@ -273,6 +295,7 @@ class MLPPolicy:
             w, b = fold_arrays(self.weights_, self.biases_, self.input_mean_, self.input_scale_, self.output_mean_,
                                self.output_scale_)
             self._folded = {FLOAT64: (tuple(w), tuple(b))}
+            self._blocks = None
         if dtype not in self._folded:
             w, b = self._folded[FLOAT64]
             self._folded[dtype] = (tuple(x.astype(dtype) for x in w), tuple(x.astype(dtype) for x in b))
@@ -319,6 +342,8 @@ class MLPPolicy:
 
     def decide(self, features: np.ndarray) -> float:
         """Power for one input vector [kW] (unclipped): the real-time path."""
+        if self.settings.members > 1:
+            return self._decide_members(features)
         weights, biases = self._fold()
         h = features
         for w, b in zip(weights[:-1], biases[:-1]):
@@ -326,6 +351,30 @@ class MLPPolicy:
             h += b
             np.maximum(h, 0.0, out=h)
         return float(h @ weights[-1][:, 0] + biases[-1][0])
+
+    def _decide_members(self, features: np.ndarray) -> float:
+        """:meth:`decide` of an ensemble: its block-diagonal layers as one batched product per layer, the
+        work of ``members`` networks instead of the dense matrices' ``members`` squared."""
+        if self._blocks is None:
+            weights, biases = self._fold()
+            k = self.settings.members
+            middle = []
+            for w, b in zip(weights[1:-1], biases[1:-1]):
+                rows, cols = w.shape[0] // k, w.shape[1] // k
+                middle.append((np.stack([w[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols] for i in range(k)]),
+                               b.reshape(k, 1, cols).copy()))
+            self._blocks = (weights[0], biases[0], tuple(middle), weights[-1][:, 0].reshape(k, 1, -1).copy(),
+                            float(biases[-1][0]))
+        first_w, first_b, middle, last_w, last_b = self._blocks
+        h = features @ first_w
+        h += first_b
+        np.maximum(h, 0.0, out=h)
+        h = h.reshape(self.settings.members, 1, -1)
+        for w, b in middle:
+            h = np.matmul(h, w)
+            h += b
+            np.maximum(h, 0.0, out=h)
+        return float(np.vdot(h, last_w) + last_b)
 
     def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
         """The same network evaluated in torch (float64), to check the numpy path."""
@@ -372,6 +421,58 @@ class MLPPolicy:
                 np.savez(handle, **arrays)
 
         return write_atomic(path, write)
+
+
+def combine_members(members: list[MLPPolicy], settings: TrainingSettings | None = None) -> MLPPolicy:
+    """One network whose power is the mean of ``members``' (same inputs and layers): exact to round-off.
+
+    Layer by layer the members sit side by side: the first layer's matrices are joined,
+    every later hidden layer is block-diagonal (no member sees another's neurons), and
+    the output layer averages. Each member's input and output scaling is folded into
+    its block and expressed in the first member's, so the result is an ordinary
+    :class:`MLPPolicy` for every consumer (files, the torch-free runtime, ONNX).
+    """
+    if not members:
+        raise DataError("combine_members needs at least one trained policy")
+    for m in members:
+        m._check_fitted()
+    base = members[0]
+    shapes = [w.shape for w in base.weights_]
+    if any(tuple(m.feature_names) != tuple(base.feature_names) or [w.shape for w in m.weights_] != shapes
+           for m in members):
+        raise DataError("combine_members: the policies have other inputs or layers")
+    k = len(members)
+    folded = [fold_arrays(m.weights_, m.biases_, m.input_mean_, m.input_scale_, m.output_mean_, m.output_scale_)
+              for m in members]
+    mean, scale, out_mean, out_scale = base.input_mean_, base.input_scale_, base.output_mean_, base.output_scale_
+    weights = [np.hstack([w[0] * scale[:, None] for w, _ in folded])]
+    biases = [np.concatenate([b[0] + mean @ w[0] for w, b in folded])]
+    for layer in range(1, len(shapes) - 1):
+        rows, cols = shapes[layer]
+        block = np.zeros((rows * k, cols * k))
+        for i, (w, _) in enumerate(folded):
+            block[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols] = w[layer]
+        weights.append(block)
+        biases.append(np.concatenate([b[layer] for _, b in folded]))
+    weights.append(np.vstack([w[-1] for w, _ in folded]) / (k * out_scale))
+    biases.append((np.mean([b[-1] for _, b in folded], axis=0) - out_mean) / out_scale)
+    histories = [m.history_ for m in members]
+    history = {"members": k, "member_seeds": [m.settings.seed for m in members],
+               "best_val_loss": float(np.mean([h.get("best_val_loss", np.nan) for h in histories])),
+               "best_epoch": int(min(h.get("best_epoch", 0) for h in histories)),
+               "epochs_run": int(max(h.get("epochs_run", 0) for h in histories)),
+               "train_rows": int(histories[0].get("train_rows", 0)), "val_rows": int(histories[0].get("val_rows", 0)),
+               "val_days": int(histories[0].get("val_days", 0)),
+               "fit_time_s": float(sum(h.get("fit_time_s", 0.0) for h in histories))}
+    settings = settings if settings is not None else dataclasses.replace(base.settings, members=k)
+    if settings.members != k or tuple(settings.hidden_sizes) != tuple(s[1] for s in shapes[:-1]):
+        raise DataError(f"combine_members: settings say members={settings.members}, hidden_sizes="
+                        f"{settings.hidden_sizes}; the policies are {k} of {tuple(s[1] for s in shapes[:-1])}")
+    return MLPPolicy(settings=settings, feature_names=base.feature_names, params=base.params, weights_=weights,
+                     biases_=biases, input_mean_=mean.copy(), input_scale_=scale.copy(),
+                     input_min_=None if base.input_min_ is None else base.input_min_.copy(),
+                     input_max_=None if base.input_max_ is None else base.input_max_.copy(),
+                     output_mean_=out_mean, output_scale_=out_scale, history_=history, forecast=base.forecast)
 
 
 class BatchForward:
@@ -423,8 +524,10 @@ def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mis
         training = TrainingSettings(**settings)
     except (KeyError, TypeError, DataError) as exc:
         raise DataError(f"{file.path}: the policy's training settings are not valid ({exc})") from None
-    if training.hidden_sizes != tuple(w.shape[1] for w in file.weights[:-1]):
-        raise DataError(f"{file.path}: the settings' hidden_sizes {training.hidden_sizes} do not match the weights")
+    if (tuple(h * training.members for h in training.hidden_sizes)
+            != tuple(w.shape[1] for w in file.weights[:-1])):
+        raise DataError(f"{file.path}: the settings' hidden_sizes {training.hidden_sizes} (members "
+                        f"{training.members}) do not match the weights")
     ranges = meta.get("input_range")
     return MLPPolicy(
         settings=training, feature_names=tuple(meta["feature_names"]), params=used,
