@@ -17,7 +17,7 @@ import numpy as np
 
 from hvacil import PAPER, DayOptimizer, load_default_test_days, load_default_train_days
 from hvacil.learning.labelling import label_days
-from hvacil.learning.network import MLPPolicy, TrainingSettings, load_policy
+from hvacil.learning.network import MLPPolicy, TrainingSettings, combine_members, load_policy
 
 
 def per_call_us(function, calls: int) -> float:
@@ -42,6 +42,10 @@ def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -
         fit_s = time.perf_counter() - start
     x = np.array([-5.0, 19.0, 2.5, 7.0])
     numpy_us = per_call_us(lambda: policy.decide(x), 200 if smoke else 20000)
+    ensemble = combine_members([policy] * 5)  # five members' work whatever their weights
+    ensemble_us = per_call_us(lambda: ensemble.decide(x), 200 if smoke else 20000)
+    row = x[None, :].copy()
+    dense_us = per_call_us(lambda: ensemble.forward(row), 200 if smoke else 20000)
 
     import torch
 
@@ -69,6 +73,8 @@ def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -
     rows = [{"step": name, "us_per_call": us, "vs_numpy_decision": us / numpy_us}
             for name, us in (("policy decision, numpy", numpy_us),
                              ("policy decision, torch (1 thread, no grad)", torch_us),
+                             ("5-network ensemble decision, numpy (members' blocks)", ensemble_us),
+                             ("5-network ensemble, its dense matrices (runtime, ONNX)", dense_us),
                              ("solve the day's LP (reused HiGHS model)", lp_us),
                              ("solve the day's MILP (reused HiGHS model)", milp_us))]
     result = {"title": "one decision against solving the day", "baseline": "policy decision, numpy", "rows": rows}

@@ -318,9 +318,11 @@ def test_solve_an_on_off_heat_pump_day(tmp_path, capsys):
 def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     scenario = (Path(__file__).resolve().parent.parent / "src" / "hvacil" / "experiments" / "scenarios"
                 / "10_heat_pump_on_off.toml").read_text()
-    # The packaged scenario made small enough for CI: hourly, one week in thirty, a short MPC time limit.
+    # The packaged scenario made small enough for CI: hourly, one week in thirty (training: one in twenty), a
+    # short MPC time limit.
     small = (scenario.replace('name = "heat-pump-on-off"', 'name = "tiny on-off"')
-             .replace("week_stride = 6", "week_stride = 30").replace("train_week_stride = 3", "train_week_stride = 30")
+             .replace("week_stride = 6", "week_stride = 30")
+             .replace("train_week_stride = 3", "train_week_stride = 20")
              .replace("step_h = 0.25", "step_h = 1.0")
              .replace("min_on_h = 1.0", "min_on_h = 2.0").replace("mpc_time_limit_s = 0.5", "mpc_time_limit_s = 0.2"))
     path = tmp_path / "tiny.toml"
@@ -332,7 +334,7 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     assert "### tiny on-off" in printed and "decisions stopped at the time limit" in printed
     results = json.loads((out / "results.json").read_text())
     tiny = results["scenarios"]["tiny on-off"]
-    assert tiny["run"]["test_days"] == 7 and tiny["run"]["train_days"] == 14
+    assert tiny["run"]["test_days"] == 7 and tiny["run"]["train_days"] == 21
     assert tiny["params"]["equipment"]["kind"] == "on-off-heat-pump"
     methods = tiny["methods"]
     assert {"imitation (+prices, on/off state) + feasibility", "imitation (+prices, on/off state) + comfort guard",
