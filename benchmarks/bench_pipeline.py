@@ -74,7 +74,7 @@ def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -
             for name, us in (("policy decision, numpy", numpy_us),
                              ("policy decision, torch (1 thread, no grad)", torch_us),
                              ("5-network ensemble decision, numpy (members' blocks)", ensemble_us),
-                             ("5-network ensemble, its dense matrices (runtime, ONNX)", dense_us),
+                             ("5-network ensemble, its dense matrices (batch predict, fleet, ONNX)", dense_us),
                              ("solve the day's LP (reused HiGHS model)", lp_us),
                              ("solve the day's MILP (reused HiGHS model)", milp_us))]
     result = {"title": "one decision against solving the day", "baseline": "policy decision, numpy", "rows": rows}

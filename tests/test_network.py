@@ -135,8 +135,13 @@ def test_an_ensemble_is_one_network_with_its_members_mean(members_data, hidden, 
     loaded = load_policy(ensemble.save(tmp_path / "ensemble.npz"), PAPER)
     assert loaded.settings.members == 3
     np.testing.assert_allclose([loaded.decide(row.copy()) for row in x[:40]], mean[:40], rtol=0, atol=1e-12)
-    np.testing.assert_allclose(Runtime(read_policy_file(tmp_path / "ensemble.npz")).predict(x), mean, rtol=0,
-                               atol=1e-12)  # the torch-free runtime
+    runtime = Runtime(read_policy_file(tmp_path / "ensemble.npz"))  # the torch-free runtime
+    np.testing.assert_allclose(runtime.predict(x), mean, rtol=0, atol=1e-12)
+    rows = x[:24].copy()
+    rows[:, 3] = np.arange(24)  # the paper's hour input is the step
+    got = [runtime.decide(step=h, outdoor_temp_c=r[0], indoor_temp_c=r[1], prices_cents_per_kwh=[r[2]] * 24
+                          ).network_power_kw for h, r in enumerate(rows)]
+    np.testing.assert_allclose(got, ensemble.predict(rows), rtol=0, atol=1e-12)
 
 
 def test_ensemble_errors(members_data, tmp_path, small_policy):
@@ -159,5 +164,17 @@ def test_ensemble_errors(members_data, tmp_path, small_policy):
     meta["settings"]["members"] = 3
     bad["metadata"] = np.array(json.dumps(meta))
     np.savez(tmp_path / "bad.npz", **bad)
-    with pytest.raises(DataError, match=r"bad.npz: the settings' hidden_sizes \(8, 8\) \(members 3\) do not match"):
+    with pytest.raises(DataError, match=r"bad.npz: layer 1 \(\(16, 16\)\) is not 3 members' blocks"):
+        load_policy(tmp_path / "bad.npz")
+    bad["weight_1"] = bad["weight_1"].copy()
+    bad["weight_1"][0, 15] = 0.5  # a neuron of one member fed by the other's
+    meta["settings"]["members"] = 2
+    bad["metadata"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "bad.npz", **bad)
+    with pytest.raises(DataError, match=r"bad.npz: layer 1 \(\(16, 16\)\) is not 2 members' blocks"):
+        load_policy(tmp_path / "bad.npz")
+    meta["settings"]["members"] = 0
+    bad["metadata"] = np.array(json.dumps(meta))
+    np.savez(tmp_path / "bad.npz", **bad)
+    with pytest.raises(DataError, match=r"bad.npz: settings.members=0; allowed: an integer >= 1"):
         load_policy(tmp_path / "bad.npz")

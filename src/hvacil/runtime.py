@@ -120,6 +120,16 @@ def read_policy_file(path: str | Path) -> PolicyFile:
         width = w.shape[1]
     if width != 1:
         raise DataError(f"{path}: the last layer has {width} outputs; a policy has one (power)")
+    members = meta["settings"].get("members", 1) if isinstance(meta["settings"], dict) else None
+    if isinstance(members, bool) or not isinstance(members, int) or members < 1:
+        raise DataError(f"{path}: settings.members={members!r}; allowed: an integer >= 1")
+    for i, w in enumerate(weights[1:-1], start=1):
+        rows, cols = w.shape[0] // members, w.shape[1] // members
+        outside = np.kron(1.0 - np.eye(members), np.ones((rows, cols))) if rows * members == w.shape[0] else None
+        if cols * members != w.shape[1] or outside is None or np.any(w * outside != 0.0):
+            raise DataError(f"{path}: layer {i} ({w.shape}) is not {members} members' blocks (settings.members)")
+    if members > 1 and weights[0].shape[1] % members:
+        raise DataError(f"{path}: layer 0 ({weights[0].shape}) is not {members} members' blocks (settings.members)")
     scaling = {key: _finite_numbers(meta[key], len(names)) for key in ("input_mean", "input_scale")}
     for key, value in scaling.items():
         if value is None:
@@ -207,6 +217,34 @@ def forward_folded(weights: Sequence[np.ndarray], biases: Sequence[np.ndarray], 
     for w, b in zip(weights[:-1], biases[:-1]):
         h = np.maximum(h @ w + b, 0.0)
     return (h @ weights[-1] + biases[-1])[:, 0]
+
+
+def member_blocks(weights: Sequence[np.ndarray], biases: Sequence[np.ndarray], members: int) -> tuple:
+    """An ensemble's folded weights (see :func:`hvacil.learning.network.combine_members`) as its members' blocks:
+    the joined first layer, each later hidden layer's diagonal blocks stacked (members, rows, columns), the
+    output layer per member."""
+    middle = []
+    for w, b in zip(weights[1:-1], biases[1:-1]):
+        rows, cols = w.shape[0] // members, w.shape[1] // members
+        middle.append((np.stack([w[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols] for i in range(members)]),
+                       b.reshape(members, 1, cols).copy()))
+    return (weights[0], biases[0], tuple(middle), weights[-1][:, 0].reshape(members, 1, -1).copy(),
+            float(biases[-1][0]))
+
+
+def decide_members(blocks: tuple, features: np.ndarray) -> float:
+    """An ensemble's power for one input vector [kW]: one batched product per layer, the work of its members
+    instead of the dense matrices' members squared."""
+    first_w, first_b, middle, last_w, last_b = blocks
+    h = features @ first_w
+    h += first_b
+    np.maximum(h, 0.0, out=h)
+    h = h.reshape(last_w.shape[0], 1, -1)
+    for w, b in middle:
+        h = np.matmul(h, w)
+        h += b
+        np.maximum(h, 0.0, out=h)
+    return float(np.vdot(h, last_w) + last_b)
 
 
 def widened_range(low, high, margin: float = OOD_MARGIN) -> tuple[np.ndarray, np.ndarray]:
@@ -410,6 +448,8 @@ class Runtime:
         self.safety = bool(safety) and (isinstance(params.equipment, IdealHeater) or bool(params.equipment.on_off))
         self.fallback = fallback
         self._weights, self._biases = fold_scaling(file)
+        members = file.metadata["settings"].get("members", 1)  # checked by read_policy_file
+        self._blocks = member_blocks(self._weights, self._biases, members) if members > 1 else None
         self._guard = OnOffComfortGuard(params) if self.safety and params.equipment.on_off else None
         ranges = file.metadata.get("input_range")
         if ranges:
@@ -502,7 +542,8 @@ class Runtime:
         x = self._state(state, indoor_temp_c)
         outdoor = float(outdoor_temp_c)
         heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor)
-        network = float(self.predict(row[None, :])[0])
+        network = (decide_members(self._blocks, row) if self._blocks is not None
+                   else float(self.predict(row[None, :])[0]))
         far = self.out_of_range(row)
         fallback = bool(far) and self.fallback == "greedy"
         power = greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)

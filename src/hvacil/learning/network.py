@@ -17,7 +17,7 @@ from ..errors import DataError
 from ..files import write_atomic
 from ..params import Parameters
 from ..progress import progress_bar
-from ..runtime import POLICY_FORMAT, check_parameters, fold_arrays, read_policy_file
+from ..runtime import POLICY_FORMAT, check_parameters, decide_members, fold_arrays, member_blocks, read_policy_file
 from .features import FEATURE_UNITS, PAPER_FEATURES
 
 LOSSES = ("mse", "l1", "huber")
@@ -353,28 +353,11 @@ class MLPPolicy:
         return float(h @ weights[-1][:, 0] + biases[-1][0])
 
     def _decide_members(self, features: np.ndarray) -> float:
-        """:meth:`decide` of an ensemble: its block-diagonal layers as one batched product per layer, the
-        work of ``members`` networks instead of the dense matrices' ``members`` squared."""
+        """:meth:`decide` of an ensemble, member by member (:func:`hvacil.runtime.decide_members`)."""
         if self._blocks is None:
             weights, biases = self._fold()
-            k = self.settings.members
-            middle = []
-            for w, b in zip(weights[1:-1], biases[1:-1]):
-                rows, cols = w.shape[0] // k, w.shape[1] // k
-                middle.append((np.stack([w[i * rows:(i + 1) * rows, i * cols:(i + 1) * cols] for i in range(k)]),
-                               b.reshape(k, 1, cols).copy()))
-            self._blocks = (weights[0], biases[0], tuple(middle), weights[-1][:, 0].reshape(k, 1, -1).copy(),
-                            float(biases[-1][0]))
-        first_w, first_b, middle, last_w, last_b = self._blocks
-        h = features @ first_w
-        h += first_b
-        np.maximum(h, 0.0, out=h)
-        h = h.reshape(self.settings.members, 1, -1)
-        for w, b in middle:
-            h = np.matmul(h, w)
-            h += b
-            np.maximum(h, 0.0, out=h)
-        return float(np.vdot(h, last_w) + last_b)
+            self._blocks = member_blocks(weights, biases, self.settings.members)
+        return decide_members(self._blocks, features)
 
     def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
         """The same network evaluated in torch (float64), to check the numpy path."""
