@@ -342,6 +342,9 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
             "LP-relaxation MPC + repair (ar1-daily-medium)", "greedy one-step",
             "greedy one-step + comfort guard", "thermostat (hysteresis) + comfort guard", "optimum"} == set(methods) - {
         "thermostat (hysteresis)"}
+    # The ensemble row is five networks, not the single one again.
+    assert (methods["imitation, 5 networks (+prices, on/off state) + comfort guard"]["objective_cents"]
+            != methods["imitation (+prices, on/off state) + comfort guard"]["objective_cents"])
     # The guard keeps the rules' zones warmer than the plant's rule alone does.
     for rule in ("greedy one-step", "thermostat (hysteresis)"):
         assert methods[f"{rule} + comfort guard"]["discomfort_kh"] < methods[rule]["discomfort_kh"]
