@@ -131,6 +131,11 @@ def test_an_ensemble_is_one_network_with_its_members_mean(members_data, hidden, 
     np.testing.assert_allclose(combine_members(alone).predict(x), mean, rtol=0, atol=1e-12)
     np.testing.assert_allclose([ensemble.decide(row.copy()) for row in x[:40]], mean[:40], rtol=0, atol=1e-12)
     assert ensemble.history_["members"] == 3 and ensemble.history_["member_seeds"] == [7, 8, 9]
+    refit = MLPPolicy(settings=ensemble.settings).fit(x, y, groups=groups, params=PAPER)
+    refit.decide(x[0].copy())
+    refit.fit(x, 2.0 * y, groups=groups, params=PAPER)  # a decision after refitting uses the new weights
+    np.testing.assert_allclose([refit.decide(row.copy()) for row in x[:10]], refit.predict(x[:10]), rtol=0,
+                               atol=1e-12)
     assert settings.members == 1
     loaded = load_policy(ensemble.save(tmp_path / "ensemble.npz"), PAPER)
     assert loaded.settings.members == 3

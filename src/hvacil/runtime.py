@@ -123,13 +123,14 @@ def read_policy_file(path: str | Path) -> PolicyFile:
     members = meta["settings"].get("members", 1) if isinstance(meta["settings"], dict) else None
     if isinstance(members, bool) or not isinstance(members, int) or members < 1:
         raise DataError(f"{path}: settings.members={members!r}; allowed: an integer >= 1")
-    for i, w in enumerate(weights[1:-1], start=1):
-        rows, cols = w.shape[0] // members, w.shape[1] // members
-        outside = np.kron(1.0 - np.eye(members), np.ones((rows, cols))) if rows * members == w.shape[0] else None
-        if cols * members != w.shape[1] or outside is None or np.any(w * outside != 0.0):
-            raise DataError(f"{path}: layer {i} ({w.shape}) is not {members} members' blocks (settings.members)")
-    if members > 1 and weights[0].shape[1] % members:
-        raise DataError(f"{path}: layer 0 ({weights[0].shape}) is not {members} members' blocks (settings.members)")
+    if members > 1:  # an ensemble (combine_members): every hidden layer after the first block-diagonal
+        for i, w in [*enumerate(weights[1:-1], start=1), (0, weights[0])]:
+            blocks = w.shape[1] % members == 0 and (i == 0 or w.shape[0] % members == 0)
+            if blocks and i > 0:
+                outside = np.kron(1.0 - np.eye(members), np.ones((w.shape[0] // members, w.shape[1] // members)))
+                blocks = not np.any(w[outside > 0.0])
+            if not blocks:
+                raise DataError(f"{path}: layer {i} ({w.shape}) is not {members} members' blocks (settings.members)")
     scaling = {key: _finite_numbers(meta[key], len(names)) for key in ("input_mean", "input_scale")}
     for key, value in scaling.items():
         if value is None:

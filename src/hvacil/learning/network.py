@@ -25,6 +25,8 @@ SCHEDULES = ("one-cycle", "plateau")
 #: Rows per block in batched inference: 100 hidden float64 values x 2048 rows stay within a core's cache.
 PREDICT_CHUNK_ROWS = 2048
 FLOAT64 = np.dtype(np.float64)
+#: Key of an ensemble's member blocks in the folded-weights cache (beside the dtypes).
+MEMBER_BLOCKS = "member blocks"
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,7 +131,6 @@ class MLPPolicy:
     #: The forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn from in training (or None).
     forecast: str | None = None
     _folded: dict | None = None
-    _blocks: tuple | None = None
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray, labels: np.ndarray, *, groups: np.ndarray | None = None,
@@ -275,7 +276,6 @@ class MLPPolicy:
         linear = [m for m in net if isinstance(m, torch.nn.Linear)]
         self.weights_ = [m.weight.detach().numpy().T.astype(np.float64).copy() for m in linear]
         self.biases_ = [m.bias.detach().numpy().astype(np.float64).copy() for m in linear]
-        self._blocks = None
         self.history_ = {"train_loss": train_curve, "val_loss": val_curve, "best_epoch": best_epoch,
                          "epochs_run": len(val_curve), "best_val_loss": best, "train_rows": int(tx.shape[0]),
                          "val_rows": int(is_val.sum()), "val_days": int(n_val),
@@ -295,7 +295,6 @@ class MLPPolicy:
             w, b = fold_arrays(self.weights_, self.biases_, self.input_mean_, self.input_scale_, self.output_mean_,
                                self.output_scale_)
             self._folded = {FLOAT64: (tuple(w), tuple(b))}
-            self._blocks = None
         if dtype not in self._folded:
             w, b = self._folded[FLOAT64]
             self._folded[dtype] = (tuple(x.astype(dtype) for x in w), tuple(x.astype(dtype) for x in b))
@@ -354,10 +353,11 @@ class MLPPolicy:
 
     def _decide_members(self, features: np.ndarray) -> float:
         """:meth:`decide` of an ensemble, member by member (:func:`hvacil.runtime.decide_members`)."""
-        if self._blocks is None:
-            weights, biases = self._fold()
-            self._blocks = member_blocks(weights, biases, self.settings.members)
-        return decide_members(self._blocks, features)
+        weights, biases = self._fold()
+        blocks = self._folded.get(MEMBER_BLOCKS)  # kept with the folded weights: refitting drops both
+        if blocks is None:
+            blocks = self._folded[MEMBER_BLOCKS] = member_blocks(weights, biases, self.settings.members)
+        return decide_members(blocks, features)
 
     def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
         """The same network evaluated in torch (float64), to check the numpy path."""
