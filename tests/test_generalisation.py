@@ -204,6 +204,23 @@ def test_stress_cases_change_what_they_say_and_nothing_else(test_days):
     assert negative.min() >= -20 and negative[negative < 0].max() <= -2
     assert not (negative[:, 8:] < 0).any()  # night hours only
     np.testing.assert_array_equal(cases["prices x3"].price_cents_per_kwh, 3 * base_p)
+    mean = base_p.mean(axis=1, keepdims=True)
+    amplified = cases["real-time-like B"].price_cents_per_kwh
+    negative_b = amplified < 0
+    assert not negative_b[:, :10].any() and not negative_b[:, 17:].any()  # negative only 10:00-16:00
+    assert 0.15 < negative_b.any(axis=1).mean() < 0.35 and amplified.min() >= -15
+    spiked_b = amplified > 10 * mean - 1e-9
+    assert (spiked_b.sum(axis=1) <= 1).all() and 0.15 < spiked_b.any(axis=1).mean() < 0.35
+    assert not (spiked_b.any(axis=1) & negative_b.any(axis=1)).any()  # one event a day at most
+    quiet = ~(spiked_b | negative_b)
+    assert (amplified[quiet] >= 0.2 * np.broadcast_to(mean, base_p.shape)[quiet] - 1e-9).all()
+    # the day's shape, amplified: deviations from the mean correlate with the day-ahead ones
+    assert np.corrcoef((amplified - mean)[quiet], (base_p - mean)[quiet])[0, 1] > 0.5
+    shuffled = cases["shuffled prices"].price_cents_per_kwh
+    assert (shuffled > 0).all() and (shuffled != base_p).all(axis=1).all()
+    for row in shuffled:  # another test day's prices times a slow random walk (a surge aside)
+        steps = np.abs(np.diff(np.log(row / base_p), axis=1))
+        assert (np.sort(steps, axis=1)[:, :-2] < 0.6).all(axis=1).any()
     again, other = make_stress_cases(["real-time-like"]), make_stress_cases(["real-time-like"], seed=1)
     np.testing.assert_array_equal(again["real-time-like"].price_cents_per_kwh,
                                   cases["real-time-like"].price_cents_per_kwh)
@@ -260,6 +277,32 @@ def test_augmented_days_are_the_days_plus_changed_copies(train_days):
         augment_days(days, ["hot"])
 
 
+def test_noise_copies_are_real_time_like_prices_of_the_same_days(train_days):
+    from hvacil.data.augment import NEGATIVE_PRICE_NOISE, augment_days
+
+    days = train_days[:120]
+    noisy = augment_days(days, ["noise"], seed=2)
+    assert len(noisy) == 240 and noisy.dates[120:] == days.dates
+    np.testing.assert_array_equal(noisy.outdoor_temp_c[120:], days.outdoor_temp_c)
+    np.testing.assert_array_equal(noisy.price_cents_per_kwh[:120], days.price_cents_per_kwh)
+    copy, base = noisy.price_cents_per_kwh[120:], days.price_cents_per_kwh
+    assert (copy != base).all(axis=1).mean() > 0.9  # every hour moves, bar injected hours equal by chance
+    negative = copy < 0
+    assert 0.25 < negative.any(axis=1).mean() < 0.55 and (negative.sum(axis=1) <= 4).all()
+    assert copy[negative].min() >= NEGATIVE_PRICE_NOISE[0] and copy[negative].max() <= NEGATIVE_PRICE_NOISE[1]
+    assert negative[:, 12:].any()  # at any time of day, not only at night
+    spiked = copy >= 3 * base.mean(axis=1, keepdims=True) - 1e-9
+    assert 0.3 < spiked.any(axis=1).mean() < 0.8
+    ratio = np.log(copy[~negative & ~spiked] / base[~negative & ~spiked])
+    assert 0.1 < ratio.std() < 0.6  # the hourly noise: a spread of 0.1-0.6 in log
+    np.testing.assert_array_equal(augment_days(days, ["noise"], seed=2).price_cents_per_kwh, noisy.price_cents_per_kwh)
+    assert not np.array_equal(augment_days(days, ["noise"], seed=3).price_cents_per_kwh, noisy.price_cents_per_kwh)
+    both = augment_days(days, ["prices", "noise"], seed=2)  # noise draws its own stream: prices' copies unchanged
+    np.testing.assert_array_equal(both.price_cents_per_kwh[:200], augment_days(days, ["prices"], seed=2)
+                                  .price_cents_per_kwh)
+    np.testing.assert_array_equal(both.price_cents_per_kwh[200:], copy)
+
+
 def test_physics_inputs_of_the_labelled_rows_follow_the_zone_model(train_days):
     from hvacil.learning.labelling import label_days
     from hvacil.optimize import DayOptimizer
@@ -277,6 +320,12 @@ def test_physics_inputs_of_the_labelled_rows_follow_the_zone_model(train_days):
     np.testing.assert_allclose(rows["price_rise_next_3h_cents_per_kwh"], later[:, :3].max(axis=1) - price)
     np.testing.assert_allclose(rows["price_above_later_mean_cents_per_kwh"], price - later.mean(axis=1))
     np.testing.assert_allclose(rows["power_kw"], schedule.power_kw)
+    more = label_days(days, PAPER, feature_set="physics+prices").table
+    np.testing.assert_array_equal(more[list(table.columns[:-1])], table[table.columns[:-1]])
+    rows = more[more["date"] == days[1].date]
+    for j in range(1, 7):  # each of the next six hours' price against now; past 23:00 the day's last price
+        np.testing.assert_allclose(rows[f"price_in_{j}h_minus_now_cents_per_kwh"], later[:, j - 1] - price)
+    assert rows["price_in_6h_minus_now_cents_per_kwh"].iloc[-1] == 0.0
 
 
 def test_a_physics_policy_needs_more_heat_when_colder(train_days):
@@ -329,6 +378,15 @@ def test_label_augments_and_trains_a_physics_policy_through_the_cli(tmp_path, ca
     results = json.loads((tmp_path / "e" / "results.json").read_text())
     report = results["out_of_range"]["imitation learning"]  # rebuilt for physics inputs from the trajectory
     assert report["steps"] == 72 and report["ood_steps"] == report["fallback_steps"]
+    capsys.readouterr()
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-07", "--features", "physics+prices", "--augment",
+                 "noise", "--out", str(data), "--quiet"]) == 0
+    assert "labelled 12 days (288 rows)" in capsys.readouterr().out  # 6 + 6 with noisy prices
+    assert main(["train", "--data", str(data), "--out", str(model), "--epochs", "2", "--quiet"]) == 0
+    assert main(["evaluate", "--model", str(model), "--start", "2017-01-01", "--end", "2017-01-03",
+                 "--controllers", "imitation", "--out", str(tmp_path / "e2"), "--quiet"]) == 0
+    report = json.loads((tmp_path / "e2" / "results.json").read_text())["out_of_range"]["imitation learning"]
+    assert report["steps"] == 72 and report["ood_steps"] == report["fallback_steps"]  # rebuilt for these inputs too
     capsys.readouterr()
     assert main(["label", "--augment", "cold,hot", "--out", str(data)]) == 2
     assert "unknown augmentation(s) 'hot'" in capsys.readouterr().err

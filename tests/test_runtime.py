@@ -245,7 +245,7 @@ def test_the_command_line_without_its_dependencies_says_so_in_one_line(tmp_path)
     assert len(out.stderr.strip().splitlines()) == 1
 
 
-@pytest.mark.parametrize("feature_set", ["prices", "prices+forecast", "on-off", "physics"])
+@pytest.mark.parametrize("feature_set", ["prices", "prices+forecast", "on-off", "physics", "physics+prices"])
 def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train_days, test_days, tmp_path):
     """Every feature set: Runtime.inputs equals the simulator's controller inputs, step by step."""
     from hvacil.control.base import Observation, day_context
@@ -282,13 +282,15 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
                               price_cents_per_kwh=float(context.price_cents_per_kwh[k]), state=state, on=on,
                               steps_in_state=since)
             expected = controller._on_off_row(obs)
-        elif feature_set == "physics":  # by hand: the zone model's power to Tmin, the price against later hours
+        elif feature_set in ("physics", "physics+prices"):  # by hand: power to Tmin, the price against later hours
             p = context.price_cents_per_kwh
             later = p[np.minimum(np.arange(k + 1, k + 24), 23)]
             # DESIGN: T+ = eps T + (1 - eps)(T_out + eta p / A), eps 0.7, eta 2.5, A 0.252 kW/K
             need = (19.0 - (0.7 * indoor + 0.3 * day.outdoor_temp_c[k])) / (0.3 * 2.5 / 0.252)
             expected = [day.outdoor_temp_c[k], indoor, p[k], k, need, later[:3].max() - p[k], p[k] - later.min(),
                         p[k] - later.mean()]
+            if feature_set == "physics+prices":  # each of the next six hours' price against now, 23:00's past the day
+                expected += [p[min(k + j, 23)] - p[k] for j in range(1, 7)]
         else:
             expected = build_features(feature_set, [k], [float(day.outdoor_temp_c[k])], [indoor],
                                       context.price_cents_per_kwh[None, :],
@@ -302,7 +304,8 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
                        if feature_set == "prices+forecast" else r"^prices_cents_per_kwh must hold the day's 24 values "
                        r"\(one per step\), got shape \(23,\)$"):
         runtime.inputs(step=0, outdoor_temp_c=0.0, indoor_temp_c=20.0,
-                       prices_cents_per_kwh=context.price_cents_per_kwh[:-1] if feature_set in ("prices", "physics")
+                       prices_cents_per_kwh=context.price_cents_per_kwh[:-1]
+                       if feature_set in ("prices", "physics", "physics+prices")
                        else context.price_cents_per_kwh)
     if feature_set == "prices+forecast":
         with pytest.raises(DataError, match=r"^outdoor_forecast_c must hold the day's 24 values \(one per step\), "

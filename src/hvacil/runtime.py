@@ -36,7 +36,7 @@ from ._version import __version__
 from .equipment import IdealHeater, OnOffStatus, enforce_on_off
 from .errors import DataError, ModelMismatchError
 from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast,
-                                price_position)
+                                needs_need_power, price_position)
 from .params import Parameters, parameters_from_dict
 
 POLICY_FORMAT = "hvacil-policy-1"
@@ -494,11 +494,11 @@ class Runtime:
             raise DataError(f"step={step!r}; allowed: an integer 0..{steps - 1}")
         per_hour = int(round(1.0 / step_h))
         row = [float(outdoor_temp_c), float(indoor_temp_c), float(prices[step]), step * step_h]
-        if self.feature_set == "physics":
+        if needs_need_power(self.feature_set):
             ahead = prices[np.minimum(step + per_hour * np.arange(1, AHEAD_HOURS + 1), steps - 1)]
             need, _ = need_power_and_max(params, self._state(state, indoor_temp_c), float(outdoor_temp_c))
             row.append(need)
-            row.extend(price_position(ahead[None, :], np.array([row[2]]))[0].tolist())
+            row.extend(price_position(ahead[None, :], np.array([row[2]]), self.feature_set)[0].tolist())
         elif self.feature_set != "paper":
             ahead = np.minimum(step + per_hour * np.arange(1, AHEAD_HOURS + 1), steps - 1)
             row.extend(prices[ahead].tolist())

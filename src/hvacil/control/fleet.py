@@ -76,7 +76,7 @@ class ImitationFleet:
     (``fallback="none"``: there is no out-of-range guard here, the network decides
     everywhere), to round-off, with ``dtype=numpy.float64``; ``numpy.float32`` is about
     twice as fast on large fleets and differs by about 1e-6 kW. Forecast feature sets and the
-    ``physics`` set (each building's own zone model behind ``need_power_kw``) are not
+    ``physics`` sets (each building's own zone model behind ``need_power_kw``) are not
     supported here.
     """
 
@@ -88,7 +88,8 @@ class ImitationFleet:
         if needs_forecast(self.feature_set):
             raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
         if needs_need_power(self.feature_set):
-            raise NotImplementedError("ImitationFleet: the 'physics' feature set needs each building's zone model")
+            raise NotImplementedError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
+                                      "zone model")
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
         self._net: BatchForward | None = None

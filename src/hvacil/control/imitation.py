@@ -7,7 +7,7 @@ import numpy as np
 from ..errors import DataError
 from ..forecasts import ForecastModel
 from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES, ahead_prices, build_features,
-                                 feature_set_of, needs_forecast)
+                                 feature_set_of, needs_forecast, needs_need_power)
 from ..learning.network import MLPPolicy
 from ..params import Parameters
 from ..runtime import FALLBACKS, greedy_power, need_power_and_max, widened_range
@@ -73,9 +73,10 @@ class ImitationController:
         else:
             context = self._context
             need = None
-            if self.feature_set == "physics":
+            if needs_need_power(self.feature_set):
                 if self.params is None:
-                    raise DataError(f"{self.name}: a 'physics' policy needs the parameters of its zone model")
+                    raise DataError(f"{self.name}: a {self.feature_set!r} policy needs the parameters of its zone "
+                                    "model")
                 need = [need_power_and_max(self.params, observed_state(self.params.model, observation),
                                            observation.outdoor_temp_c)[0]]
             x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],

@@ -24,10 +24,20 @@ NEGATIVE_PRICE = (-20.0, -2.0)
 NEGATIVE_HOURS = 3
 #: Negative hours start between 00:00 and this hour (they come at night, with wind and low load).
 NEGATIVE_LAST_START = 5
+#: The ``noise`` copies: per day, an hourly AR(1) noise on the log of the prices with a correlation and a spread
+#: drawn in these ranges; on a share of the days a spike (1-3 hours at 3-12 times the day's mean price), on another
+#: share 1-4 negative hours at any time of day.
+NOISE_CORRELATION = (0.0, 0.8)
+NOISE_SIGMA = (0.1, 0.6)
+NOISE_SPIKE_SHARE, NOISE_SPIKE_HOURS, NOISE_SPIKE_FACTOR = 0.5, (1, 3), (3.0, 12.0)
+NOISE_NEGATIVE_SHARE, NOISE_NEGATIVE_HOURS = 0.4, (1, 4)
+NEGATIVE_PRICE_NOISE = (-20.0, -1.0)
 #: What ``hvacil label --augment`` adds (each a set of changed copies of the days).
 AUGMENTATIONS = {
     "cold": "every other day 12 K colder, the others 24 K colder",
     "prices": "a third of the days with a price spike, another third with negative night hours",
+    "noise": "every day once more with real-time-like prices: hourly noise, on some days a spike or negative hours "
+             "at any time",
 }
 
 
@@ -58,11 +68,39 @@ def with_negative_hours(prices: np.ndarray, rng: np.random.Generator) -> np.ndar
     return out
 
 
+def with_noise(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Real-time-like prices from a day's day-ahead ones (the ``noise`` augmentation).
+
+    The prices times ``exp(e)``, ``e`` an hourly AR(1) series with a correlation and a
+    stationary spread drawn per day from :data:`NOISE_CORRELATION` and :data:`NOISE_SIGMA`;
+    then, on :data:`NOISE_SPIKE_SHARE` of the days, 1-3 consecutive hours at 3-12 times the
+    day's mean price, and on :data:`NOISE_NEGATIVE_SHARE`, 1-4 consecutive hours at -20 to -1
+    cents/kWh, both starting at any hour. A broader family than the stress suite's cases.
+    """
+    base = np.asarray(prices, dtype=float)
+    n = base.size
+    rho, sigma = rng.uniform(*NOISE_CORRELATION), rng.uniform(*NOISE_SIGMA)
+    e = np.empty(n)
+    e[0] = rng.normal(0.0, sigma)
+    for k in range(1, n):
+        e[k] = rho * e[k - 1] + np.sqrt(1.0 - rho ** 2) * rng.normal(0.0, sigma)
+    out = base * np.exp(e)
+    if rng.random() < NOISE_SPIKE_SHARE:
+        hours = int(rng.integers(NOISE_SPIKE_HOURS[0], NOISE_SPIKE_HOURS[1] + 1))
+        start = int(rng.integers(0, n - hours + 1))
+        out[start:start + hours] = base.mean() * rng.uniform(*NOISE_SPIKE_FACTOR)
+    if rng.random() < NOISE_NEGATIVE_SHARE:
+        hours = int(rng.integers(NOISE_NEGATIVE_HOURS[0], NOISE_NEGATIVE_HOURS[1] + 1))
+        start = int(rng.integers(0, n - hours + 1))
+        out[start:start + hours] = rng.uniform(*NEGATIVE_PRICE_NOISE, size=hours)
+    return out
+
+
 def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
     """``days`` followed by the changed copies ``kinds`` name (see :data:`AUGMENTATIONS`).
 
-    Drawn from ``numpy.random.default_rng([seed, 7001])``: the same copies every run
-    with the same seed, and other draws than the stress suite's.
+    Drawn from ``numpy.random.default_rng([seed, 7001])`` (``noise``: ``[seed, 7002]``):
+    the same copies every run with the same seed, and other draws than the stress suite's.
     """
     unknown = [k for k in kinds if k not in AUGMENTATIONS]
     if unknown:
@@ -75,4 +113,7 @@ def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
     if "prices" in kinds:
         out = out.concat(map_prices(days[::3], lambda i, p: with_spike(p, rng)))
         out = out.concat(map_prices(days[1::3], lambda i, p: with_negative_hours(p, rng)))
+    if "noise" in kinds:
+        noise_rng = np.random.default_rng([seed, 7002])
+        out = out.concat(map_prices(days, lambda i, p: with_noise(p, noise_rng)))
     return out

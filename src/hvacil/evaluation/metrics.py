@@ -194,18 +194,18 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     fallback). Returns None when the policy records no ranges or its inputs cannot be
     rebuilt (forecasts, an on/off unit's state).
     """
-    from ..learning.features import build_features, feature_set_of
+    from ..learning.features import build_features, feature_set_of, needs_need_power
     from ..runtime import OOD_MARGIN, need_power_kw, widened_range
 
     margin = OOD_MARGIN if margin is None else margin
 
     feature_set = feature_set_of(policy.feature_names)
-    if policy.input_min_ is None or feature_set not in ("paper", "prices", "physics"):
+    if policy.input_min_ is None or feature_set not in ("paper", "prices", "physics", "physics+prices"):
         return None
     days, steps = result.power_kw.shape
     step = np.tile(np.arange(steps), days)
     need = None
-    if feature_set == "physics":
+    if needs_need_power(feature_set):
         if policy.params is None or result.state is None:
             return None
         states = result.state[:, :-1]

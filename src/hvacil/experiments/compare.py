@@ -36,8 +36,11 @@ IMITATION_PAPER = "imitation (paper inputs)"
 IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 IMITATION_PHYSICS = "imitation (physics, augmented)"
+IMITATION_PHYSICS_PRICES = "imitation (physics+prices, augmented +noise)"
 #: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
 PHYSICS_AUGMENT = ("cold", "prices")
+#: The variant that holds up on real-time-like prices: the next six hours' prices as inputs, noisy price days too.
+PHYSICS_PRICES_AUGMENT = ("cold", "prices", "noise")
 #: Training settings of the comparison: the reproduction's (one-cycle, 200 epochs, one thread).
 COMPARE_SETTINGS = TrainingSettings()
 
@@ -114,6 +117,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                         warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
     physics_policy = train_policy(label_days(augment_days(train, PHYSICS_AUGMENT), params, progress=False,
                                              feature_set="physics", cache_dir=cache_dir), settings)
+    physics_prices_policy = train_policy(label_days(augment_days(train, PHYSICS_PRICES_AUGMENT), params, progress=False,
+                                                    feature_set="physics+prices", cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration
     safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
@@ -122,6 +127,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
         IMITATION_DAGGER: ImitationController(dagger.policies[best], name=IMITATION_DAGGER),
         IMITATION_SAFE: safe,
         IMITATION_PHYSICS: ImitationController(physics_policy, name=IMITATION_PHYSICS, params=params),
+        IMITATION_PHYSICS_PRICES: ImitationController(physics_prices_policy, name=IMITATION_PHYSICS_PRICES,
+                                                      params=params),
         **build_baselines(params),
     }
     for spec in user_controllers:

@@ -19,7 +19,18 @@ case                      what changes
 ``real-time-like``        prices times log-normal noise (sigma 0.35) per hour, with the spikes
                           and the negative hours above on alternate days
 ``prices x3``             every price three times higher (cost weighs more against comfort)
+``real-time-like B``      the day's deviations from its mean price 2.5 times larger, plus noise
+                          (sigma 0.3 x the mean, at least 0.2 x the mean); on a quarter of the days
+                          one hour at 10-20 x the mean, on another quarter 2-4 negative hours
+                          (-15 to -0.5 cents/kWh) from 10:00-13:00 (solar-like)
+``shuffled prices``       each day gets another test day's prices times a slow random walk
+                          (log steps sigma 0.12 per hour), a 4-hour evening surge at 2-4 x on a
+                          third of the days
 ========================  ==================================================================
+
+The last two are of no family the augmentation of training days draws from
+(:mod:`hvacil.data.augment`); the others share the generators of ``--augment prices``
+and are easier for a network trained on it.
 
 The injected values are drawn from ``numpy.random.default_rng(seed)``; a case is
 the same every run with the same seed.
@@ -61,12 +72,15 @@ STRESS_CASES = {
     "negative prices": "three night hours a day at -2 to -20 cents/kWh",
     "real-time-like": "hourly log-normal price noise; spikes and negative hours on alternate days",
     "prices x3": "every price x3",
+    "real-time-like B": "day-ahead deviations x2.5 plus noise; one-hour 10-20 x spikes or negative afternoon hours",
+    "shuffled prices": "another test day's prices, a slow random walk, an evening surge on a third of the days",
 }
 #: The controllers of the stress table (specs of :mod:`hvacil.experiments.controllers`).
 STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat", "mpc:ar1-daily-high",
                       "forecast-milp")
 #: The policies ``hvacil stress`` trains when given none: the paper's network, and the variant that holds up.
-DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("cold", "prices"))}
+DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("cold", "prices")),
+                    "physics+prices, augmented +noise": ("physics+prices", ("cold", "prices", "noise"))}
 
 
 def train_variants(params: Parameters, settings: TrainingSettings, variants: Mapping[str, tuple] = DEFAULT_VARIANTS,
@@ -103,6 +117,28 @@ def _case(name: str, base: DaySet, rng: np.random.Generator) -> DaySet:
             noisy = p * rng.lognormal(0.0, 0.35, size=p.size)
             return with_spike(noisy, rng) if i % 2 == 0 else with_negative_hours(noisy, rng)
         return map_prices(base, real_time)
+    if name == "real-time-like B":
+        def amplified(i, p):
+            mean = p.mean()
+            out = np.maximum(mean + 2.5 * (p - mean) + rng.normal(0.0, 0.3 * mean, p.size), 0.2 * mean)
+            u = rng.random()
+            if u < 0.25:
+                out[int(rng.integers(6, 22))] = mean * rng.uniform(10.0, 20.0)
+            elif u < 0.5:
+                start, hours = int(rng.integers(10, 14)), int(rng.integers(2, 5))
+                out[start:start + hours] = rng.uniform(-15.0, -0.5, hours)
+            return out
+        return map_prices(base, amplified)
+    if name == "shuffled prices":
+        every = np.stack([d.price_cents_per_kwh for d in base])
+
+        def shuffled(i, p):
+            out = every[int(rng.integers(0, len(every)))] * np.exp(np.cumsum(rng.normal(0.0, 0.12, p.size)))
+            if rng.random() < 1.0 / 3.0:
+                start = int(rng.integers(15, 19))
+                out[start:start + 4] *= rng.uniform(2.0, 4.0)
+            return out
+        return map_prices(base, shuffled)
     return map_prices(base, lambda i, p: 3.0 * p)  # prices x3
 
 

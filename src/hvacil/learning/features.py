@@ -28,12 +28,17 @@ HOURS_IN_STATE_CAP = 24.0
 PHYSICS_EXTRA = ("need_power_kw", "price_rise_next_3h_cents_per_kwh", "price_above_later_min_cents_per_kwh",
                  "price_above_later_mean_cents_per_kwh")
 PRICE_RISE_HOURS = 3
+#: The ``physics+prices`` set adds the price of each of the next hours against the price now: where a real-time
+#: price jumps or turns negative, when it does matters, not only how far.
+PRICE_NEXT_HOURS = 6
+PRICE_NEXT = tuple(f"price_in_{k}h_minus_now_cents_per_kwh" for k in range(1, PRICE_NEXT_HOURS + 1))
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": PAPER_FEATURES,
     "prices": PAPER_FEATURES + PRICE_AHEAD,
     "prices+forecast": PAPER_FEATURES + PRICE_AHEAD + FORECAST_AHEAD,
     "on-off": PAPER_FEATURES + PRICE_AHEAD + ON_OFF_EXTRA,
     "physics": PAPER_FEATURES + PHYSICS_EXTRA,
+    "physics+prices": PAPER_FEATURES + PHYSICS_EXTRA + PRICE_NEXT,
 }
 FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
                  "hour": "h since 00:00 EST (start of the step)",
@@ -45,7 +50,9 @@ FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_p
                  "need_power_kw": "kW (electric power that reaches Tmin next step by the zone model, unclipped)",
                  "price_rise_next_3h_cents_per_kwh": "cents/kWh (highest price of the next 3 h minus the price now)",
                  "price_above_later_min_cents_per_kwh": "cents/kWh (price now minus the lowest later price of the day)",
-                 "price_above_later_mean_cents_per_kwh": "cents/kWh (price now minus the mean later price of the day)"}
+                 "price_above_later_mean_cents_per_kwh": "cents/kWh (price now minus the mean later price of the day)",
+                 **{n: f"cents/kWh (the price {k} h later minus the price now; the day's last price past its end)"
+                    for k, n in enumerate(PRICE_NEXT, start=1)}}
 
 
 def feature_names(feature_set: str) -> tuple[str, ...]:
@@ -65,13 +72,16 @@ def feature_set_of(names) -> str:
 
 def needs_need_power(feature_set: str) -> bool:
     """Whether the feature set includes ``need_power_kw`` (its caller computes it from the zone model)."""
-    return feature_set == "physics"
+    return feature_set in ("physics", "physics+prices")
 
 
-def price_position(ahead: np.ndarray, price: np.ndarray) -> np.ndarray:
-    """The ``physics`` set's price inputs from the later prices (rows x AHEAD_HOURS) and the price now [cents/kWh]."""
-    return np.column_stack([ahead[:, :PRICE_RISE_HOURS].max(axis=1) - price, price - ahead.min(axis=1),
-                            price - ahead.mean(axis=1)])
+def price_position(ahead: np.ndarray, price: np.ndarray, feature_set: str = "physics") -> np.ndarray:
+    """The price inputs of ``physics`` (or ``physics+prices``) from the later prices (rows x AHEAD_HOURS) and the
+    price now [cents/kWh]."""
+    columns = [ahead[:, :PRICE_RISE_HOURS].max(axis=1) - price, price - ahead.min(axis=1), price - ahead.mean(axis=1)]
+    if feature_set == "physics+prices":
+        columns.extend((ahead[:, :PRICE_NEXT_HOURS] - np.asarray(price)[..., None]).T)
+    return np.column_stack(columns)
 
 
 def needs_forecast(feature_set: str) -> bool:
@@ -140,10 +150,12 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
     if feature_set == "paper":
         return out
     ahead = _ahead(prices, step, per_hour)
-    if feature_set == "physics":
+    if needs_need_power(feature_set):
         if need_power_kw is None:
-            raise ConfigError("feature set 'physics' needs the power that reaches Tmin next step (need_power_kw)")
-        return np.column_stack([out, np.asarray(need_power_kw, dtype=float), price_position(ahead, columns[2])])
+            raise ConfigError(f"feature set {feature_set!r} needs the power that reaches Tmin next step "
+                              "(need_power_kw)")
+        return np.column_stack([out, np.asarray(need_power_kw, dtype=float),
+                                price_position(ahead, columns[2], feature_set)])
     parts = [out, ahead]
     if needs_forecast(feature_set):
         if day_forecast_c is None:
