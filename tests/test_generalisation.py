@@ -401,6 +401,47 @@ def physics_policy(train_days):
     return train_policy(label_days(train_days[::10], PAPER, feature_set="physics"), TrainingSettings(max_epochs=5))
 
 
+def test_where_tmin_is_out_of_reach_a_guarded_physics_policy_runs_full_power(physics_policy, tmp_path):
+    """A deeply cold zone (Tmin beyond reach at Pmax): the controller and the runtime run Pmax whatever the network
+    says, and say so; a warmer zone the network decides again; unguarded, the network decides everywhere."""
+    import copy
+
+    from hvacil.learning.features import build_features
+    from hvacil.runtime import need_power_and_max, read_policy_file
+
+    wide = copy.copy(physics_policy)  # trained ranges wide open: the out-of-range guard stays out of this
+    wide.input_min_, wide.input_max_ = np.full(8, -1e3), np.full(8, 1e3)
+    path = wide.save(tmp_path / "physics.npz")
+    prices = np.full(24, 2.5)
+    # DESIGN: T+ = 0.7 T + 0.3 (T_out + eta p / A): from -28 °C at -30 °C outside, 15 kW gives 16.0 °C < 19 °C
+    cold, warm = _observation(-30.0, indoor=-28.0), _observation(-30.0, indoor=-20.0)
+    need, pmax = need_power_and_max(PAPER, cold.state, -30.0)
+    assert need == pytest.approx((19.0 + 0.7 * 28.0 + 0.3 * 30.0) / (0.3 * 2.5 / 0.252)) and need > pmax == 15.0
+    assert 0.0 < need_power_and_max(PAPER, warm.state, -30.0)[0] < 15.0
+    network_says = {k: wide.decide(build_features(
+        "physics", [o.step], [o.outdoor_temp_c], [o.indoor_temp_c], prices[None, :],
+        need_power_kw=[need_power_and_max(PAPER, o.state, o.outdoor_temp_c)[0]])[0])
+        for k, o in (("cold", cold), ("warm", warm))}
+    assert abs(network_says["cold"] - 15.0) > 1e-3  # a briefly trained network: the rule has something to change
+    for fallback in ("greedy", "none"):
+        controller = ImitationController(wide, params=PAPER, fallback=fallback)
+        controller.reset(type("C", (), {"price_cents_per_kwh": prices, "step_h": 1.0, "outdoor_forecast_c": None}))
+        runtime = Runtime(read_policy_file(path), safety=False, fallback=fallback)
+        for name, obs in (("cold", cold), ("warm", warm)):
+            decision = controller.decide(obs)
+            live = runtime.decide(step=obs.step, outdoor_temp_c=obs.outdoor_temp_c, indoor_temp_c=obs.indoor_temp_c,
+                                  prices_cents_per_kwh=prices)
+            ruled = fallback == "greedy" and name == "cold"
+            if ruled:
+                assert decision == (15.0, {"full_power_rule": 1.0})
+                assert live.power_kw == 15.0 and live.full_power_rule and not live.ood_fallback
+            else:
+                assert _power(decision) == pytest.approx(network_says[name], abs=1e-9)
+                assert not live.full_power_rule
+                assert live.network_power_kw == pytest.approx(network_says[name], abs=1e-9)
+        assert controller.full_power_steps == (1 if fallback == "greedy" else 0)
+
+
 @pytest.mark.parametrize("which", ["paper", "physics"])
 def test_the_out_of_range_report_counts_what_the_guard_counted(which, paper_policy, physics_policy):
     """Rebuilt from the trajectory, the report finds exactly the steps the live guard handed to the greedy rule,

@@ -429,7 +429,7 @@ def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runti
     assert decision.power_kw == 0.5 and decision.network_power_kw == 0.5 and decision.max_power_kw == 15.0
     assert decision.to_dict() == {"power_kw": 0.5, "network_power_kw": 0.5, "setpoint_c": decision.setpoint_c,
                                   "max_power_kw": 15.0, "safety_acted": False, "ood_fallback": False,
-                                  "out_of_range": []}
+                                  "out_of_range": [], "full_power_rule": False}
     # DESIGN: T+ = 0.7 T + 0.3 (T_out + eta p / A)
     assert decision.setpoint_c == pytest.approx(0.7 * 19.5 + 0.3 * (-2.0 + 2.5 * 0.5 / 0.252), abs=1e-12)
     far = runtime.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).to_dict()

@@ -9,6 +9,7 @@ import json
 import logging
 import math
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -570,7 +571,7 @@ def _cmd_stress(args: argparse.Namespace) -> int:
     with replaced_folder(out) as stage:
         written = write_stress(stage, result, _run_inputs(args, None, params))
         if trained:
-            written += [policy.save(stage / f"policy-{label.replace(', ', '-')}.npz")
+            written += [policy.save(stage / f"policy-{re.sub(r'[^A-Za-z0-9+.]+', '-', label)}.npz")
                         for label, policy in policies.items()]
     print("Objective regret [%] against each case's perfect-information optimum\n")
     print(format_stress_table(result))

@@ -35,8 +35,8 @@ import numpy as np
 from ._version import __version__
 from .equipment import IdealHeater, OnOffStatus, enforce_on_off
 from .errors import DataError, ModelMismatchError
-from .learning.features import (AHEAD_HOURS, FEATURE_SETS, feature_set_of, hours_in_state, needs_forecast,
-                                needs_need_power, price_position)
+from .learning.features import (AHEAD_HOURS, FEATURE_SETS, PAPER_FEATURES, feature_set_of, hours_in_state,
+                                needs_forecast, needs_need_power, price_position)
 from .params import Parameters, parameters_from_dict
 
 POLICY_FORMAT = "hvacil-policy-1"
@@ -350,6 +350,19 @@ def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     return ideal * model.efficiency / heat_per_kw, pmax
 
 
+def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
+    """Whether even Pmax leaves the zone below Tmin at the end of the step (``need_power_and_max``'s two values).
+
+    There a guarded ``physics`` policy runs Pmax whatever its network says. Such states are
+    rare in training in continuous operation (the first hours of a cold start: 3 rows of
+    19,584 in heavy-0.95's augmented days) and the optimum ran Pmax in every one of them in
+    every labelled set measured (51 of 51 rows of the paper's augmented days), spikes and
+    negative prices included; a network left alone there let a cold-started heavy house
+    fall to 3 °C.
+    """
+    return need_kw >= pmax_kw
+
+
 def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
     """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
 
@@ -399,6 +412,9 @@ class RuntimeDecision:
     out_of_range : tuple of OutOfRange
         The inputs outside the trained range (empty when all are inside or the policy
         records no ranges).
+    full_power_rule : bool
+        A ``physics`` policy's zone could not reach Tmin this step even at full power,
+        so Pmax ran whatever the network said (:func:`tmin_out_of_reach`).
     """
 
     power_kw: float
@@ -408,11 +424,13 @@ class RuntimeDecision:
     safety_acted: bool
     ood_fallback: bool
     out_of_range: tuple[OutOfRange, ...]
+    full_power_rule: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return {"power_kw": self.power_kw, "network_power_kw": self.network_power_kw, "setpoint_c": self.setpoint_c,
                 "max_power_kw": self.max_power_kw, "safety_acted": self.safety_acted,
-                "ood_fallback": self.ood_fallback, "out_of_range": [r.describe() for r in self.out_of_range]}
+                "ood_fallback": self.ood_fallback, "out_of_range": [r.describe() for r in self.out_of_range],
+                "full_power_rule": self.full_power_rule}
 
 
 class Runtime:
@@ -547,7 +565,10 @@ class Runtime:
                    else float(self.predict(row[None, :])[0]))
         far = self.out_of_range(row)
         fallback = bool(far) and self.fallback == "greedy"
-        power = greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)
+        # (where an input is out of range too, the greedy fallback runs Pmax there anyway)
+        full = (self.fallback == "greedy" and not fallback and needs_need_power(self.feature_set)
+                and tmin_out_of_reach(float(row[len(PAPER_FEATURES)]), pmax))
+        power = pmax if full else greedy_power(params, x, outdoor) if fallback else min(max(network, 0.0), pmax)
         acted = False
         counted = params.horizon.counts_end_of(step)
         if self.safety and counted and params.equipment.on_off:
@@ -564,7 +585,7 @@ class Runtime:
         setpoint = model.indoor_one(model.step_one(x, outdoor, ideal_power))
         return RuntimeDecision(power_kw=float(power), network_power_kw=network, setpoint_c=float(setpoint),
                                max_power_kw=float(pmax), safety_acted=acted, ood_fallback=fallback,
-                               out_of_range=far)
+                               out_of_range=far, full_power_rule=full)
 
     def _state(self, state, indoor_temp_c) -> np.ndarray:
         model = self.params.model

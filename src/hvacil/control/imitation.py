@@ -10,7 +10,7 @@ from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES
                                  feature_set_of, needs_forecast, needs_need_power)
 from ..learning.network import MLPPolicy
 from ..params import Parameters
-from ..runtime import FALLBACKS, greedy_power, need_power_and_max, widened_range
+from ..runtime import FALLBACKS, greedy_power, need_power_and_max, tmin_out_of_reach, widened_range
 from .base import DayContext, Observation
 from .rules import heat_pump_greedy_power, observed_state
 
@@ -28,6 +28,12 @@ class ImitationController:
     default) or the network anyway (``"none"``). Such a step's info holds
     ``ood_steps`` = 1 and ``ood_fallback`` = 1 or 0 (NaN on other steps), and
     :attr:`ood_steps` counts them over everything simulated.
+
+    A guarded ``physics`` or ``physics+prices`` policy also runs Pmax where even Pmax
+    leaves the zone below Tmin at the end of the step
+    (:func:`hvacil.runtime.tmin_out_of_reach`; info ``full_power_rule`` = 1,
+    :attr:`full_power_steps` counts them): the optimum ran Pmax in every such training
+    row, and there are few of them outside a cold start.
     """
 
     def __init__(self, policy: MLPPolicy, name: str = "imitation", forecast: ForecastModel | None = None, *,
@@ -44,6 +50,7 @@ class ImitationController:
         #: The building the greedy fallback plans for: the given parameters, else the policy's.
         self.params = params if params is not None else policy.params
         self.ood_steps = 0
+        self.full_power_steps = 0
         if policy.input_min_ is not None:
             self._low, self._high = widened_range(policy.input_min_, policy.input_max_)
         else:
@@ -61,6 +68,7 @@ class ImitationController:
             self._day_rows[:, 4:4 + AHEAD_HOURS] = ahead
 
     def decide(self, observation: Observation) -> float:
+        need = None  # the physics sets' power to Tmin, [kW] in a list
         if self.feature_set == "paper":
             # The paper's four inputs, filled by hand: a decision stays at a few µs.
             x = self._x
@@ -72,19 +80,22 @@ class ImitationController:
             x = self._on_off_row(observation)
         else:
             context = self._context
-            need = None
             if needs_need_power(self.feature_set):
                 if self.params is None:
                     raise DataError(f"{self.name}: a {self.feature_set!r} policy needs the parameters of its zone "
                                     "model")
-                need = [need_power_and_max(self.params, observed_state(self.params.model, observation),
-                                           observation.outdoor_temp_c)[0]]
+                power, pmax = need_power_and_max(self.params, observed_state(self.params.model, observation),
+                                                 observation.outdoor_temp_c)
+                need = [power]
             x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
                                [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
                                None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
                                step_h=context.step_h, need_power_kw=need)[0]
         if self._low is not None and ((x < self._low).any() or (x > self._high).any()):
             return self._out_of_range(x, observation)
+        if need is not None and self.fallback != "none" and tmin_out_of_reach(need[0], pmax):
+            self.full_power_steps += 1
+            return pmax, {"full_power_rule": 1.0}
         return self.policy.decide(x)
 
     def _out_of_range(self, x: np.ndarray, observation: Observation):

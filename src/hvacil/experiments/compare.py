@@ -36,7 +36,7 @@ IMITATION_PAPER = "imitation (paper inputs)"
 IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 IMITATION_PHYSICS = "imitation (physics, augmented)"
-IMITATION_PHYSICS_PRICES = "imitation (physics+prices, augmented +noise)"
+IMITATION_PHYSICS_PRICES = "imitation (physics+prices, augmented+noise)"
 #: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
 PHYSICS_AUGMENT = ("cold", "prices")
 #: The variant that holds up on real-time-like prices: the next six hours' prices as inputs, noisy price days too.

@@ -80,7 +80,7 @@ STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat"
                       "forecast-milp")
 #: The policies ``hvacil stress`` trains when given none: the paper's network, and the variant that holds up.
 DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("cold", "prices")),
-                    "physics+prices, augmented +noise": ("physics+prices", ("cold", "prices", "noise"))}
+                    "physics+prices, augmented+noise": ("physics+prices", ("cold", "prices", "noise"))}
 
 
 def train_variants(params: Parameters, settings: TrainingSettings, variants: Mapping[str, tuple] = DEFAULT_VARIANTS,
