@@ -564,7 +564,7 @@ def _cmd_stress(args: argparse.Namespace) -> int:
                         for label, m in zip(labels, args.model)}
         else:
             require("torch", "training the default policies (or give --model FILE)")
-            log("no --model: training the paper's network and the physics-input network on augmented days")
+            log("no --model: training the paper's network and the two physics-input networks on augmented days")
             policies, trained = train_variants(params, _settings(args), seed=args.seed, log=log), True
     result = run_stress(policies or None, params, cases, controllers=args.controllers, seed=args.seed, log=log)
     out = Path(args.out)
@@ -865,8 +865,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "out-of-range steps. Cases: " + "; ".join(f"{k} ({v})" for k, v in STRESS_CASES.items()))
     stress.add_argument("--model", type=_path, metavar="FILE", action="append",
                         help="policy to test (repeatable; tables name each by its file name). Default: train the "
-                             "paper's network (as 'hvacil reproduce') and the 'physics' network on days augmented "
-                             "with cold and real-time-like prices")
+                             "paper's network (as 'hvacil reproduce'), the 'physics' network on days augmented "
+                             "with cold and spiked or negative prices, and the 'physics+prices' network on those "
+                             "and noisy-price days")
     stress.add_argument("--controllers", type=_controllers, default=STRESS_CONTROLLERS, metavar="LIST",
                         help="comma-separated controllers (default: %s; see 'hvacil evaluate --help')"
                              % ",".join(STRESS_CONTROLLERS))
