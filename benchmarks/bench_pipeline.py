@@ -16,6 +16,8 @@ import time
 import numpy as np
 
 from hvacil import PAPER, DayOptimizer, load_default_test_days, load_default_train_days
+from hvacil.control.base import Observation, day_context
+from hvacil.control.imitation import ImitationController
 from hvacil.learning.labelling import label_days
 from hvacil.learning.network import MLPPolicy, TrainingSettings, combine_members, load_policy
 
@@ -47,6 +49,20 @@ def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -
     row = x[None, :].copy()
     dense_us = per_call_us(lambda: ensemble.forward(row), 200 if smoke else 20000)
 
+    # The in-process controller: its inputs from an observation, then the network. The physics+prices inputs
+    # need the zone model's power to Tmin and the day's price rows (computed at reset).
+    pp_data = label_days(load_default_train_days()[:5], PAPER, progress=False, feature_set="physics+prices")
+    physics = MLPPolicy(settings=TrainingSettings(max_epochs=2), feature_names=pp_data.feature_names).fit(
+        pp_data.features(), pp_data.labels, params=PAPER)
+    context = day_context(test[0], PAPER.model.uniform_state(19.0), None, np.random.default_rng(0), PAPER)
+    observation = Observation(hour=7, step=7, indoor_temp_c=19.0, outdoor_temp_c=-5.0, price_cents_per_kwh=2.5,
+                              state=np.array([19.0]))
+    closed_us = {}
+    for label, p in (("paper", policy), ("physics+prices", physics)):
+        controller = ImitationController(p, params=PAPER, fallback="none")
+        controller.reset(context)
+        closed_us[label] = per_call_us(lambda c=controller: c.decide(observation), 200 if smoke else 20000)
+
     import torch
 
     torch.set_num_threads(1)
@@ -73,6 +89,8 @@ def run(smoke: bool = False, model: str | None = None, reproduce: bool = True) -
     rows = [{"step": name, "us_per_call": us, "vs_numpy_decision": us / numpy_us}
             for name, us in (("policy decision, numpy", numpy_us),
                              ("policy decision, torch (1 thread, no grad)", torch_us),
+                             ("closed-loop decision, paper inputs (ImitationController)", closed_us["paper"]),
+                             ("closed-loop decision, physics+prices inputs", closed_us["physics+prices"]),
                              ("5-network ensemble decision, numpy (members' blocks)", ensemble_us),
                              ("5-network ensemble, its dense matrices (batch predict, fleet, ONNX)", dense_us),
                              ("solve the day's LP (reused HiGHS model)", lp_us),

@@ -442,6 +442,36 @@ def test_where_tmin_is_out_of_reach_a_guarded_physics_policy_runs_full_power(phy
         assert controller.full_power_steps == (1 if fallback == "greedy" else 0)
 
 
+def test_the_closed_loop_fills_the_physics_prices_inputs_the_builder_builds(train_days, test_days):
+    """The controller's per-day rows with the measurements filled in: the same inputs as build_features step by step,
+    over a simulated day with noisy prices, so the same decisions."""
+    from hvacil.data.augment import augment_days
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.learning.features import build_features
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.runtime import need_power_and_max
+
+    policy = train_policy(label_days(train_days[:4], PAPER, feature_set="physics+prices"),
+                          TrainingSettings(max_epochs=2))
+    days = augment_days(test_days[:2], ["noise"], seed=4)[2:]  # the days again, with real-time-like prices
+    seen = []
+
+    class Spy(ImitationController):
+        def decide(self, observation):
+            decision = super().decide(observation)
+            seen.append((observation, self._context.price_cents_per_kwh.copy(), decision))
+            return decision
+
+    simulate_controller(Spy(policy, params=PAPER, fallback="none"), days, PAPER)
+    assert len(seen) == 48
+    for obs, prices, decision in seen:
+        need = need_power_and_max(PAPER, obs.state, obs.outdoor_temp_c)[0]
+        x = build_features("physics+prices", [obs.step], [obs.outdoor_temp_c], [obs.indoor_temp_c], prices[None, :],
+                           need_power_kw=[need])
+        assert _power(decision) == pytest.approx(float(policy.predict(x)[0]), abs=1e-9)
+
+
 @pytest.mark.parametrize("which", ["paper", "physics"])
 def test_the_out_of_range_report_counts_what_the_guard_counted(which, paper_policy, physics_policy):
     """Rebuilt from the trajectory, the report finds exactly the steps the live guard handed to the greedy rule,

@@ -60,6 +60,13 @@ class ImitationController:
 
     def reset(self, context: DayContext) -> None:
         self._context = context
+        if needs_need_power(self.feature_set):
+            # The price inputs are the day's, per step: computed once, a decision fills in the measurements.
+            steps = context.price_cents_per_kwh.shape[0]
+            zeros = np.zeros(steps)
+            self._day_rows = build_features(self.feature_set, np.arange(steps), zeros, zeros,
+                                            np.repeat(context.price_cents_per_kwh[None, :], steps, axis=0),
+                                            step_h=context.step_h, need_power_kw=zeros)
         if self.feature_set == "on-off":
             # Everything the day's prices say, per step, once: a decision then fills one vector.
             ahead = ahead_prices(context.price_cents_per_kwh, context.step_h)
@@ -68,7 +75,7 @@ class ImitationController:
             self._day_rows[:, 4:4 + AHEAD_HOURS] = ahead
 
     def decide(self, observation: Observation) -> float:
-        need = None  # the physics sets' power to Tmin, [kW] in a list
+        need = None  # the physics sets' power to Tmin [kW]
         if self.feature_set == "paper":
             # The paper's four inputs, filled by hand: a decision stays at a few µs.
             x = self._x
@@ -78,22 +85,23 @@ class ImitationController:
             x[3] = observation.hour
         elif self.feature_set == "on-off":
             x = self._on_off_row(observation)
+        elif needs_need_power(self.feature_set):
+            if self.params is None:
+                raise DataError(f"{self.name}: a {self.feature_set!r} policy needs the parameters of its zone model")
+            power, pmax = need_power_and_max(self.params, observed_state(self.params.model, observation),
+                                             observation.outdoor_temp_c)
+            need = power
+            x = self._day_rows[observation.step]
+            x[0], x[1], x[4] = observation.outdoor_temp_c, observation.indoor_temp_c, power
         else:
             context = self._context
-            if needs_need_power(self.feature_set):
-                if self.params is None:
-                    raise DataError(f"{self.name}: a {self.feature_set!r} policy needs the parameters of its zone "
-                                    "model")
-                power, pmax = need_power_and_max(self.params, observed_state(self.params.model, observation),
-                                                 observation.outdoor_temp_c)
-                need = [power]
             x = build_features(self.feature_set, [observation.step], [observation.outdoor_temp_c],
                                [observation.indoor_temp_c], context.price_cents_per_kwh[None, :],
                                None if context.outdoor_forecast_c is None else context.outdoor_forecast_c[None, :],
-                               step_h=context.step_h, need_power_kw=need)[0]
+                               step_h=context.step_h)[0]
         if self._low is not None and ((x < self._low).any() or (x > self._high).any()):
             return self._out_of_range(x, observation)
-        if need is not None and self.fallback != "none" and tmin_out_of_reach(need[0], pmax):
+        if need is not None and self.fallback != "none" and tmin_out_of_reach(need, pmax):
             self.full_power_steps += 1
             return pmax, {"full_power_rule": 1.0}
         return self.policy.decide(x)
