@@ -355,7 +355,7 @@ def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
 
     There a guarded ``physics`` policy runs Pmax whatever its network says. Such states are
     rare in training in continuous operation (the first hours of a cold start: 3 rows of
-    19,584 in heavy-0.95's augmented days) and the optimum ran Pmax in every one of them in
+    19,584 in heavy-0.95 + time-of-use's augmented days) and the optimum ran Pmax in every one of them in
     every labelled set measured (51 of 51 rows of the paper's augmented days), spikes and
     negative prices included; a network left alone there let a cold-started heavy house
     fall to 3 °C.

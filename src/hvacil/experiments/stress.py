@@ -22,7 +22,7 @@ case                      what changes
 ``real-time-like B``      the day's deviations from its mean price 2.5 times larger, plus noise
                           (sigma 0.3 x the mean, at least 0.2 x the mean); on a quarter of the days
                           one hour at 10-20 x the mean, on another quarter 2-4 negative hours
-                          (-15 to -0.5 cents/kWh) from 10:00-13:00 (solar-like)
+                          (-15 to -0.5 cents/kWh) starting 10:00-13:00 (solar-like)
 ``shuffled prices``       each day gets another test day's prices times a slow random walk
                           (log steps sigma 0.12 per hour), a 4-hour evening surge at 2-4 x on a
                           third of the days
