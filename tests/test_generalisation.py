@@ -387,6 +387,7 @@ def test_label_augments_and_trains_a_physics_policy_through_the_cli(tmp_path, ca
                  "--controllers", "imitation", "--out", str(tmp_path / "e2"), "--quiet"]) == 0
     report = json.loads((tmp_path / "e2" / "results.json").read_text())["out_of_range"]["imitation learning"]
     assert report["steps"] == 72 and report["ood_steps"] == report["fallback_steps"]  # rebuilt for these inputs too
+    assert report["full_power_steps"] == 0  # Tmin within reach of 15 kW on every step of these days
     capsys.readouterr()
     assert main(["label", "--augment", "cold,hot", "--out", str(data)]) == 2
     assert "unknown augmentation(s) 'hot'" in capsys.readouterr().err

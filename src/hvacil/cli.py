@@ -489,6 +489,9 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
             reports[name]["fallback"] = inner.fallback
             reports[name]["fallback_steps"] = int(np.nansum(evaluation.results[name].info.get(
                 "ood_fallback", np.zeros(1))))
+            # steps where Tmin was out of reach at Pmax and Pmax ran (physics sets, guarded)
+            reports[name]["full_power_steps"] = int(np.nansum(evaluation.results[name].info.get(
+                "full_power_rule", np.zeros(1))))
     for name, ood in reports.items():
         for input_name, seen in (ood or {}).get("inputs", {}).items():
             logging.getLogger("hvacil.cli").warning(
