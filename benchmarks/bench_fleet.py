@@ -73,12 +73,23 @@ def _run(smoke: bool) -> dict:
     loop_s = median_time(lambda: simulate_controller(single, days, PAPER), 1 if smoke else 3)
     batched_s = median_time(lambda: simulate_fleet(fleets["float64"], days, [PAPER]), 1 if smoke else 5)
     batched32_s = median_time(lambda: simulate_fleet(fleets["float32"], days, [PAPER]), 1 if smoke else 5)
+    # The physics+prices inputs: each row's power to Tmin from its zone model, the day's price rows built at reset.
+    pp_data = label_days(load_default_train_days()[: 5 if smoke else 60], PAPER, progress=False,
+                         feature_set="physics+prices")
+    pp = MLPPolicy(settings=TrainingSettings(max_epochs=2), feature_names=pp_data.feature_names).fit(
+        pp_data.features(), pp_data.labels, groups=pp_data.groups, params=PAPER)
+    pp_single = ImitationController(pp, fallback="none", params=PAPER)
+    pp_fleet = ImitationFleet(pp, buildings=[PAPER])
+    pp_loop_s = median_time(lambda: simulate_controller(pp_single, days, PAPER), 1 if smoke else 3)
+    pp_batched_s = median_time(lambda: simulate_fleet(pp_fleet, days, [PAPER]), 1 if smoke else 5)
     return {"title": f"imitation decisions (numpy, {len(days)} test days in the closed loop)",
             "baseline": "one ImitationController.decide per building; simulate_controller day by day",
             "rows": rows,
             "closed_loop": {"days": len(days), "one_at_a_time_s": loop_s, "batched_s": batched_s,
                             "speedup": loop_s / batched_s, "batched_float32_s": batched32_s,
-                            "speedup_float32": loop_s / batched32_s}}
+                            "speedup_float32": loop_s / batched32_s},
+            "closed_loop_physics_prices": {"one_at_a_time_s": pp_loop_s, "batched_s": pp_batched_s,
+                                           "speedup": pp_loop_s / pp_batched_s}}
 
 
 def main() -> None:
@@ -91,6 +102,9 @@ def main() -> None:
     print(f"\nclosed loop over {c['days']} days: one at a time {c['one_at_a_time_s'] * 1e3:.1f} ms, batched "
           f"{c['batched_s'] * 1e3:.1f} ms ({c['speedup']:.0f}x), batched float32 {c['batched_float32_s'] * 1e3:.1f} ms "
           f"({c['speedup_float32']:.0f}x)")
+    c = result["closed_loop_physics_prices"]
+    print(f"physics+prices inputs: one at a time {c['one_at_a_time_s'] * 1e3:.1f} ms, batched "
+          f"{c['batched_s'] * 1e3:.1f} ms ({c['speedup']:.0f}x)")
 
 
 if __name__ == "__main__":

@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -32,6 +34,28 @@ def test_batched_imitation_equals_the_one_at_a_time_loop(policies, test_days, fe
     np.testing.assert_allclose(batched.requested_power_kw, alone.requested_power_kw, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(batched.indoor_temp_c, alone.indoor_temp_c, rtol=1e-9, atol=1e-9)
     assert batched.clipped_steps == alone.clipped_steps
+
+
+@pytest.mark.parametrize("mode", ["paper", "continuous"])
+def test_batched_physics_prices_imitation_models_each_building(train_days, test_days, mode):
+    """Two different houses in one batch: each row's power to Tmin from its own zone model, the day's price inputs
+    from its own prices; the same decisions as the closed loop run on each house alone."""
+    from hvacil.data.augment import augment_days
+
+    data = label_days(train_days[:6], PAPER, progress=False, feature_set="physics+prices")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=PAPER)
+    heavy = dataclasses.replace(PAPER.zone, inertia=0.9)
+    houses = [PAPER.replace(horizon=Horizon(mode=mode)), PAPER.replace(zone=heavy, horizon=Horizon(mode=mode))]
+    days = augment_days(test_days[:4], ["noise"], seed=1)[4:]  # noisy prices: the price inputs move every hour
+    batched = simulate_fleet(ImitationFleet(policy, buildings=houses), days, houses)
+    for house, result in zip(houses, batched):
+        alone = simulate_controller(ImitationController(policy, fallback="none", params=house), days, house)
+        np.testing.assert_allclose(result.requested_power_kw, alone.requested_power_kw, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(result.indoor_temp_c, alone.indoor_temp_c, rtol=1e-9, atol=1e-9)
+    assert not np.allclose(batched[0].requested_power_kw, batched[1].requested_power_kw)
+    with pytest.raises(ConfigError, match="needs each building's zone model: give buildings="):
+        ImitationFleet(policy)
 
 
 @pytest.mark.parametrize("rows", [1, 7, 3000])

@@ -7,9 +7,12 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
+from ..equipment import IdealHeater
+from ..errors import ConfigError
 from ..learning.features import build_features, feature_set_of, needs_forecast, needs_need_power
 from ..learning.network import BatchForward, MLPPolicy
 from ..model import ZoneModel
+from ..params import Parameters
 
 
 @dataclass(slots=True)
@@ -49,12 +52,17 @@ class FleetContext:
     initial_state : numpy.ndarray, shape (N, n)
         Model states at 00:00 [°C].
     step_h : float
+    building : numpy.ndarray or None, shape (N,)
+        Which of the simulated buildings each episode is (an index into their list), as
+        :func:`~hvacil.evaluation.fleet.simulate_fleet` fills it; needed by controllers
+        that model each building.
     """
 
     dates: list
     price_cents_per_kwh: np.ndarray
     initial_state: np.ndarray
     step_h: float = 1.0
+    building: np.ndarray | None = None
 
 
 @runtime_checkable
@@ -75,21 +83,34 @@ class ImitationFleet:
     The same decisions as N unguarded :class:`~hvacil.control.imitation.ImitationController`
     (``fallback="none"``: there is no out-of-range guard here, the network decides
     everywhere), to round-off, with ``dtype=numpy.float64``; ``numpy.float32`` is about
-    twice as fast on large fleets and differs by about 1e-6 kW. Forecast feature sets and the
-    ``physics`` sets (each building's own zone model behind ``need_power_kw``) are not
-    supported here.
+    twice as fast on large fleets and differs by about 1e-6 kW. Forecast feature sets are
+    not supported here. The ``physics`` sets need each building's zone model behind
+    ``need_power_kw``: give ``buildings`` (the parameters :func:`simulate_fleet` simulates,
+    in its order; ideal heaters), and each episode's price inputs are built once per day.
     """
 
-    def __init__(self, policy: MLPPolicy, name: str = "imitation", dtype=np.float64) -> None:
+    def __init__(self, policy: MLPPolicy, name: str = "imitation", dtype=np.float64,
+                 buildings: Sequence[Parameters] | None = None) -> None:
         self.policy = policy
         self.name = name
         self.dtype = dtype
         self.feature_set = feature_set_of(policy.feature_names)
         if needs_forecast(self.feature_set):
             raise NotImplementedError("ImitationFleet: forecast feature sets need per-building forecasts")
+        self._models = None
         if needs_need_power(self.feature_set):
-            raise NotImplementedError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
-                                      "zone model")
+            if not buildings:
+                raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
+                                  "zone model: give buildings=[Parameters, ...] in simulate_fleet's order")
+            others = [i for i, b in enumerate(buildings) if not isinstance(b.equipment, IdealHeater)]
+            if others:
+                raise ConfigError(f"ImitationFleet: building {others[0]} has equipment "
+                                  f"{buildings[others[0]].equipment.kind!r}; the fleet models the ideal heater only")
+            models = [b.model for b in buildings]
+            # need = (Tmin - C A x - C E T_out) / (C B_p): the greedy rule's power, unclipped
+            self._models = (np.stack([m.c @ m.a for m in models]), np.array([float(m.c @ m.e[:, 0]) for m in models]),
+                            np.array([float(m.c @ m.b_power) for m in models]),
+                            np.array([b.comfort.lower_c for b in buildings]))
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
         self._net: BatchForward | None = None
@@ -97,6 +118,20 @@ class ImitationFleet:
     def reset(self, context: FleetContext) -> None:
         self._prices = context.price_cents_per_kwh
         self._step_h = context.step_h
+        if self._models is not None:
+            if context.building is None:
+                raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs FleetContext.building "
+                                  "(simulate_fleet fills it)")
+            b = np.asarray(context.building, dtype=int)
+            if b.min() < 0 or b.max() >= self._models[1].size:
+                raise ConfigError(f"ImitationFleet: FleetContext.building holds {int(b.max())}; the fleet was given "
+                                  f"{self._models[1].size} buildings")
+            self._rows = tuple(part[b] for part in self._models)
+            n, steps = self._prices.shape
+            zeros = np.zeros(n * steps)
+            self._day_rows = build_features(
+                self.feature_set, np.tile(np.arange(steps), n), zeros, zeros, np.repeat(self._prices, steps, axis=0),
+                step_h=self._step_h, need_power_kw=zeros).reshape(n, steps, -1)
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
         n = observation.indoor_temp_c.size
@@ -110,6 +145,11 @@ class ImitationFleet:
             x[:, 2] = observation.price_cents_per_kwh
             x[:, 3] = observation.hour
             return net().astype(np.float64)
+        elif self._models is not None:
+            ca, ce, cb, lower = self._rows
+            free = np.einsum("bn,bn->b", ca, observation.state) + ce * observation.outdoor_temp_c
+            x = self._day_rows[:, observation.step].copy()
+            x[:, 0], x[:, 1], x[:, 4] = observation.outdoor_temp_c, observation.indoor_temp_c, (lower - free) / cb
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)

@@ -78,7 +78,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         else:
             x = np.repeat(outdoor[d_idx, 0][:, None], n_s, axis=1)
         context = FleetContext(dates=[dates[d] for d in d_idx], price_cents_per_kwh=price[d_idx], initial_state=x,
-                               step_h=dt)
+                               step_h=dt, building=b_idx)
         t0 = time.perf_counter()
         fleet.reset(context)
         reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(b_idx)
