@@ -128,7 +128,8 @@ def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
     results = json.loads((out / "results.json").read_text())
     methods = results["scenarios"]["paper"]["methods"]
     assert {"imitation (paper inputs)", "imitation (+prices, DAgger)", "imitation (+prices, DAgger) + safety",
-            "imitation (physics, augmented)", "MPC (ar1-daily-high)", "MPC (boptest-high)", "thermostat (hysteresis)",
+            "imitation (physics, augmented)", "imitation (physics+prices, augmented+noise)", "MPC (ar1-daily-high)",
+            "MPC (boptest-high)", "thermostat (hysteresis)",
             "greedy one-step", "optimum",
             "setpoint 19.5 °C (example)"} <= set(methods)
     assert all(m["objective_regret_pct"] >= -1e-9 for m in methods.values())
