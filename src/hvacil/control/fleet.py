@@ -9,7 +9,7 @@ import numpy as np
 
 from ..equipment import IdealHeater
 from ..errors import ConfigError
-from ..learning.features import build_features, feature_set_of, needs_forecast, needs_need_power
+from ..learning.features import build_features, day_rows, feature_set_of, needs_forecast, needs_need_power
 from ..learning.network import BatchForward, MLPPolicy
 from ..model import ZoneModel
 from ..params import Parameters
@@ -77,6 +77,27 @@ class FleetController(Protocol):
         """Electric power of each building for the coming step, shape (N,) [kW] (clipped by the simulator)."""
 
 
+class PowerToTmin:
+    """The electric power that brings each of N zones (ideal heaters) to Tmin at the end of the step, unclipped:
+    ``(Tmin - C A x - C E T_out) / (C B_p)`` per zone, the greedy rule's power before [0, Pmax]."""
+
+    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float]) -> None:
+        self.ca = np.stack([m.c @ m.a for m in models])
+        self.ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
+        self.cb = np.array([float(m.c @ m.b_power) for m in models])
+        self.lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self.cb.shape)
+
+    def take(self, index: np.ndarray) -> "PowerToTmin":
+        """The same for the zones ``index`` names (one per batch row)."""
+        out = object.__new__(PowerToTmin)
+        out.ca, out.ce, out.cb, out.lower = self.ca[index], self.ce[index], self.cb[index], self.lower[index]
+        return out
+
+    def __call__(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+        free = np.einsum("bn,bn->b", self.ca, state) + self.ce * outdoor_temp_c
+        return (self.lower - free) / self.cb
+
+
 class ImitationFleet:
     """The trained network for N buildings: one batched numpy evaluation per step.
 
@@ -106,11 +127,7 @@ class ImitationFleet:
             if others:
                 raise ConfigError(f"ImitationFleet: building {others[0]} has equipment "
                                   f"{buildings[others[0]].equipment.kind!r}; the fleet models the ideal heater only")
-            models = [b.model for b in buildings]
-            # need = (Tmin - C A x - C E T_out) / (C B_p): the greedy rule's power, unclipped
-            self._models = (np.stack([m.c @ m.a for m in models]), np.array([float(m.c @ m.e[:, 0]) for m in models]),
-                            np.array([float(m.c @ m.b_power) for m in models]),
-                            np.array([b.comfort.lower_c for b in buildings]))
+            self._models = PowerToTmin([b.model for b in buildings], [b.comfort.lower_c for b in buildings])
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
         self._net: BatchForward | None = None
@@ -123,15 +140,11 @@ class ImitationFleet:
                 raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs FleetContext.building "
                                   "(simulate_fleet fills it)")
             b = np.asarray(context.building, dtype=int)
-            if b.min() < 0 or b.max() >= self._models[1].size:
+            if b.min() < 0 or b.max() >= self._models.cb.size:
                 raise ConfigError(f"ImitationFleet: FleetContext.building holds {int(b.max())}; the fleet was given "
-                                  f"{self._models[1].size} buildings")
-            self._rows = tuple(part[b] for part in self._models)
-            n, steps = self._prices.shape
-            zeros = np.zeros(n * steps)
-            self._day_rows = build_features(
-                self.feature_set, np.tile(np.arange(steps), n), zeros, zeros, np.repeat(self._prices, steps, axis=0),
-                step_h=self._step_h, need_power_kw=zeros).reshape(n, steps, -1)
+                                  f"{self._models.cb.size} buildings")
+            self._rows = self._models.take(b)
+            self._day_rows = day_rows(self.feature_set, self._prices, self._step_h)
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
         n = observation.indoor_temp_c.size
@@ -146,10 +159,9 @@ class ImitationFleet:
             x[:, 3] = observation.hour
             return net().astype(np.float64)
         elif self._models is not None:
-            ca, ce, cb, lower = self._rows
-            free = np.einsum("bn,bn->b", ca, observation.state) + ce * observation.outdoor_temp_c
             x = self._day_rows[:, observation.step].copy()
-            x[:, 0], x[:, 1], x[:, 4] = observation.outdoor_temp_c, observation.indoor_temp_c, (lower - free) / cb
+            x[:, 0], x[:, 1] = observation.outdoor_temp_c, observation.indoor_temp_c
+            x[:, 4] = self._rows(observation.state, observation.outdoor_temp_c)
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)
@@ -162,15 +174,11 @@ class GreedyFleet:
     def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float],
                  name: str = "greedy one-step") -> None:
         self.name = name
-        self._ca = np.stack([m.c @ m.a for m in models])
-        self._ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
-        self._cb = np.array([float(m.c @ m.b_power) for m in models])
+        self._need = PowerToTmin(models, lower_c)
         self._pmax = np.array([m.max_power_kw for m in models])
-        self._lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self._cb.shape)
 
     def reset(self, context: FleetContext) -> None:
         pass
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
-        free = np.einsum("bn,bn->b", self._ca, observation.state) + self._ce * observation.outdoor_temp_c
-        return np.clip((self._lower - free) / self._cb, 0.0, self._pmax)
+        return np.clip(self._need(observation.state, observation.outdoor_temp_c), 0.0, self._pmax)

@@ -7,7 +7,7 @@ import numpy as np
 from ..errors import DataError
 from ..forecasts import ForecastModel
 from ..learning.features import (AHEAD_HOURS, HOURS_IN_STATE_CAP, PAPER_FEATURES, ahead_prices, build_features,
-                                 feature_set_of, needs_forecast, needs_need_power)
+                                 day_rows, feature_set_of, needs_forecast, needs_need_power)
 from ..learning.network import MLPPolicy
 from ..params import Parameters
 from ..runtime import FALLBACKS, greedy_power, need_power_and_max, tmin_out_of_reach, widened_range
@@ -62,11 +62,7 @@ class ImitationController:
         self._context = context
         if needs_need_power(self.feature_set):
             # The price inputs are the day's, per step: computed once, a decision fills in the measurements.
-            steps = context.price_cents_per_kwh.shape[0]
-            zeros = np.zeros(steps)
-            self._day_rows = build_features(self.feature_set, np.arange(steps), zeros, zeros,
-                                            np.repeat(context.price_cents_per_kwh[None, :], steps, axis=0),
-                                            step_h=context.step_h, need_power_kw=zeros)
+            self._day_rows = day_rows(self.feature_set, context.price_cents_per_kwh, context.step_h)[0]
         if self.feature_set == "on-off":
             # Everything the day's prices say, per step, once: a decision then fills one vector.
             ahead = ahead_prices(context.price_cents_per_kwh, context.step_h)

@@ -172,3 +172,20 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
     if result.shape[1] != len(names):  # pragma: no cover - guards the tables above
         raise AssertionError("feature table and builder disagree")
     return result
+
+
+def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: float = 1.0) -> np.ndarray:
+    """The inputs of every step of each day, shape (days, steps, features), with the measurements at zero.
+
+    What the days' prices say, computed once: a decision fills in ``outdoor_temp_c``,
+    ``indoor_temp_c`` (and ``need_power_kw``) of its step's row. For sets without
+    forecasts or an on/off unit's state.
+    """
+    if needs_forecast(feature_set) or feature_set == "on-off":
+        raise ConfigError(f"day_rows: feature set {feature_set!r} needs more than the day's prices")
+    prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
+    days, steps = prices.shape
+    zeros = np.zeros(days * steps)
+    return build_features(feature_set, np.tile(np.arange(steps), days), zeros, zeros,
+                          np.repeat(prices, steps, axis=0), step_h=step_h,
+                          need_power_kw=zeros if needs_need_power(feature_set) else None).reshape(days, steps, -1)
