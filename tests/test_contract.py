@@ -19,7 +19,7 @@ from hvacil.cli import build_parser, main
 from hvacil.data import read_price_csv, read_temperature_csv
 from hvacil.errors import HvacilError
 from hvacil.params import read_parameters
-from hvacil.runtime import read_policy_file
+from hvacil.policy.file import read_policy_file
 
 COMMANDS = ("solve", "alpha-sweep", "reproduce", "label", "train", "evaluate", "fit-zone", "export", "serve",
             "compare", "stress")

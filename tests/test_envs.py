@@ -114,7 +114,7 @@ def test_bad_options_are_refused():
     env = HvacilEnv("paper")
     with pytest.raises(ConfigError, match=r"options\['day'\]=999; allowed: an integer 0..89"):
         env.reset(options={"day": 999})
-    with pytest.raises(ConfigError, match=r"features='on-off' needs a heat pump"):
+    with pytest.raises(ConfigError, match=r"features='on-off' needs an on/off heat pump"):
         HvacilEnv("paper", features="on-off")
     with pytest.raises(ConfigError, match=r"episode_days=0; allowed: an integer >= 1"):
         HvacilEnv("paper", episode_days=0)

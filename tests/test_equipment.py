@@ -6,7 +6,7 @@ import pytest
 
 from hvacil.control.base import Observation
 from hvacil.control.planning import DayOptimumController
-from hvacil.control.safety import FeasibilityLayer
+from hvacil.control.safety import FeasibilityLayer, SafetyLayer
 from hvacil.equipment import (HeatPump, OnOffHeatPump, OnOffStatus, advance_on_off, enforce_on_off,
                               fit_performance_curves, read_performance_csv)
 from hvacil.errors import ConfigError, DataError, SolverError
@@ -215,7 +215,7 @@ def test_the_on_off_controller_sees_exactly_the_inputs_it_was_trained_on(test_da
             optimum.reset(context)
 
         def decide(self, observation):
-            rows.append(imitation._on_off_row(observation).copy())
+            rows.append(imitation.runtime.rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c, observation.state, observation.on, observation.steps_in_state).copy())
             return optimum.decide(observation)
 
     simulate_controller(Probe(), days, ON_OFF)
@@ -227,18 +227,20 @@ def test_what_models_the_ideal_heater_only_refuses_a_heat_pump(test_days):
     from hvacil.control.safety import SafetyLayer
     from hvacil.control.rules import GreedyController
     from hvacil.evaluation.fleet import simulate_fleet
+    from hvacil.experiments.scenario import packaged_scenarios
     from hvacil.learning.dagger import run_dagger
 
     with pytest.raises(ConfigError, match="simulate_fleet: building 0 has equipment 'on-off-heat-pump'"):
         simulate_fleet(GreedyFleet([ON_OFF.model], 19.0), test_days[:1], [ON_OFF])
-    with pytest.raises(ConfigError, match="the safety layer supports the ideal heater only"):
-        SafetyLayer(GreedyController(ON_OFF), ON_OFF)
+    modulating = packaged_scenarios()["heat-pump"].params
+    with pytest.raises(ConfigError, match="equipment 'heat-pump' has no comfort rule"):
+        SafetyLayer(GreedyController(modulating), modulating)
     with pytest.raises(ConfigError, match="DAgger relabels every visited step with a MILP"):
         run_dagger(test_days[:2], ON_OFF)
 
 
 def _guard(state_c, outdoor_c, power_kw, status, params=ON_OFF):
-    from hvacil.runtime import OnOffComfortGuard
+    from hvacil.comfort import OnOffComfortGuard
     return OnOffComfortGuard(params)(np.array([state_c]), outdoor_c, power_kw, status)
 
 
@@ -278,11 +280,11 @@ def test_the_comfort_guard_keeps_a_unit_on_that_could_not_coast_its_rest_time():
 
 
 def test_the_comfort_guard_runs_at_least_the_power_that_reaches_tmin():
-    from hvacil.control.rules import compute_power_to_reach
+    from hvacil.comfort import need_power_and_max
     outdoor = -5.0
     _, pmin, pmax = ON_OFF.equipment.limits_one(ON_OFF.model, outdoor)
     for temp in (17.0, 18.5, 19.5):
-        need = compute_power_to_reach(19.0, temp, outdoor, ON_OFF)
+        need = need_power_and_max(ON_OFF, np.array([temp]), outdoor)[0]
         started = _guard(temp, outdoor, 0.0, OnOffStatus(False, 9))
         assert started == pytest.approx(min(max(need, pmin), pmax))
         # A running unit asked for less than the need gets the need; asked for more, keeps its request.
@@ -296,7 +298,7 @@ def test_the_comfort_guard_only_sends_commands_the_plant_accepts():
     rng = np.random.default_rng(3)
     params = ON_OFF.replace(horizon=Horizon(step_h=0.25), equipment=OnOffHeatPump(min_on_h=1.0, min_off_h=0.5))
     min_on, min_off = params.equipment.min_steps(0.25)
-    from hvacil.runtime import OnOffComfortGuard
+    from hvacil.comfort import OnOffComfortGuard
     guard = OnOffComfortGuard(params)
     for _ in range(2000):
         outdoor = float(rng.uniform(-25.0, 15.0))
@@ -329,7 +331,7 @@ def test_the_comfort_guard_layer_reports_its_moves_and_refuses_other_equipment(t
     params = packaged_scenarios()["heat-pump-on-off"].params   # two nodes, 15-minute steps, continuous
     days = test_days[:3]
     plain = simulate_controller(FeasibilityLayer(GreedyController(params), params), days, params)
-    layer = FeasibilityLayer(GreedyController(params), params, comfort_guard=True)
+    layer = SafetyLayer(GreedyController(params), params)
     assert layer.name == "greedy one-step + comfort guard"
     guarded = simulate_controller(layer, days, params)
     assert guarded.clipped_steps == 0
@@ -340,8 +342,8 @@ def test_the_comfort_guard_layer_reports_its_moves_and_refuses_other_equipment(t
         return np.maximum(19.0 - result.indoor_temp_c[1:], 0.0).sum()
 
     assert shortfall(plain) > 1.0 and shortfall(guarded) < 0.1 * shortfall(plain)
-    with pytest.raises(ConfigError, match=r"comfort guard is for on/off units .*'ideal'"):
-        FeasibilityLayer(GreedyController(PAPER), PAPER, comfort_guard=True)
+    # The same layer on the ideal heater is its comfort projection.
+    assert SafetyLayer(GreedyController(PAPER), PAPER).name == "greedy one-step + safety"
 
 
 def test_the_comfort_guard_leaves_the_uncounted_last_step_to_the_plant():
@@ -358,7 +360,7 @@ def test_the_comfort_guard_leaves_the_uncounted_last_step_to_the_plant():
     def command(params, step):
         observation = Observation(hour=step, step=step, indoor_temp_c=15.0, outdoor_temp_c=-5.0,
                                   price_cents_per_kwh=3.0, on=False, steps_in_state=9)
-        return FeasibilityLayer(Off(), params, comfort_guard=True).decide(observation)
+        return SafetyLayer(Off(), params).decide(observation)
 
     assert ON_OFF.horizon.mode == "paper" and command(ON_OFF, 23)[0] == 0.0
     assert command(ON_OFF, 22)[0] > 0.0
@@ -370,7 +372,7 @@ def test_the_comfort_guard_leaves_the_uncounted_last_step_to_the_plant():
 def test_the_comfort_guard_equals_a_step_by_step_reference_on_a_two_node_house():
     # The guard's closed-form coast (C A^k x + C sum A^j e T_out) against stepping the zone model one step at a time.
     from hvacil.experiments.scenario import packaged_scenarios
-    from hvacil.runtime import OnOffComfortGuard
+    from hvacil.comfort import OnOffComfortGuard
     params = packaged_scenarios()["heat-pump-on-off"].params   # two nodes, 15 minutes, 1 h on and off
     model, equipment = params.model, params.equipment
     min_on, min_off = equipment.min_steps(0.25)

@@ -12,7 +12,7 @@ from hvacil.cli import main  # noqa: E402
 from hvacil.errors import DataError  # noqa: E402
 from hvacil.export import export_policy, sample_inputs  # noqa: E402
 from hvacil.learning.network import load_policy  # noqa: E402
-from hvacil.runtime import read_policy_file  # noqa: E402
+from hvacil.policy.file import read_policy_file  # noqa: E402
 
 
 def _run(path, x):

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from hvacil.errors import ConfigError
-from hvacil.learning.features import build_features, feature_names, feature_set_of
+from hvacil.policy.features import build_features, feature_names, feature_set_of
 
 
 def test_paper_features_are_the_four_inputs():

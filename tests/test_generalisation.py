@@ -11,7 +11,7 @@ import pytest
 
 from hvacil import PAPER
 from hvacil.cli import main
-from hvacil.control.base import Observation
+from hvacil.control.base import DayContext, Observation
 from hvacil.control.imitation import ImitationController
 from hvacil.control.planning import reference_controller
 from hvacil.control.rules import GreedyController
@@ -21,7 +21,8 @@ from hvacil.evaluation.metrics import compute_metrics, regret_pct
 from hvacil.evaluation.simulation import simulate_controller
 from hvacil.experiments.controllers import build_controllers, needs_policy, parse_controller_list
 from hvacil.experiments.stress import STRESS_CASES, make_stress_cases, run_stress
-from hvacil.runtime import Runtime, greedy_power
+from hvacil.comfort import greedy_power
+from hvacil.runtime import Runtime
 
 
 # --------------------------------------------------------------------------- regret with negative optima
@@ -58,6 +59,8 @@ def test_outside_the_trained_range_the_greedy_rule_decides_as_in_the_runtime(pap
     guarded, raw = ImitationController(paper_policy), ImitationController(paper_policy, fallback="none")
     runtime = Runtime.load(paper_policy_file, safety=False)
     prices = np.full(24, 2.5)
+    for controller in (guarded, raw):
+        controller.reset(DayContext(date=None, price_cents_per_kwh=prices, initial_indoor_temp_c=19.0))
     inside = _observation(outdoor=-2.0)
     assert guarded.decide(inside) == raw.decide(inside) == pytest.approx(paper_policy.decide(
         np.array([-2.0, 19.0, 2.5, 3.0])))
@@ -407,8 +410,9 @@ def test_where_tmin_is_out_of_reach_a_guarded_physics_policy_runs_full_power(phy
     says, and say so; a warmer zone the network decides again; unguarded, the network decides everywhere."""
     import copy
 
-    from hvacil.learning.features import build_features
-    from hvacil.runtime import need_power_and_max, read_policy_file
+    from hvacil.policy.features import build_features
+    from hvacil.comfort import need_power_and_max
+    from hvacil.policy.file import read_policy_file
 
     wide = copy.copy(physics_policy)  # trained ranges wide open: the out-of-range guard stays out of this
     wide.input_min_, wide.input_max_ = np.full(8, -1e3), np.full(8, 1e3)
@@ -448,10 +452,10 @@ def test_the_closed_loop_fills_the_physics_prices_inputs_the_builder_builds(trai
     over a simulated day with noisy prices, so the same decisions."""
     from hvacil.data.augment import augment_days
     from hvacil.experiments.reproduce import train_policy
-    from hvacil.learning.features import build_features
+    from hvacil.policy.features import build_features
     from hvacil.learning.labelling import label_days
     from hvacil.learning.network import TrainingSettings
-    from hvacil.runtime import need_power_and_max
+    from hvacil.comfort import need_power_and_max
 
     policy = train_policy(label_days(train_days[:4], PAPER, feature_set="physics+prices"),
                           TrainingSettings(max_epochs=2))
@@ -459,9 +463,13 @@ def test_the_closed_loop_fills_the_physics_prices_inputs_the_builder_builds(trai
     seen = []
 
     class Spy(ImitationController):
+        def reset(self, context):
+            self.prices = context.price_cents_per_kwh.copy()
+            super().reset(context)
+
         def decide(self, observation):
             decision = super().decide(observation)
-            seen.append((observation, self._context.price_cents_per_kwh.copy(), decision))
+            seen.append((observation, self.prices, decision))
             return decision
 
     simulate_controller(Spy(policy, params=PAPER, fallback="none"), days, PAPER)
@@ -478,8 +486,8 @@ def test_the_out_of_range_report_counts_what_the_guard_counted(which, paper_poli
     """Rebuilt from the trajectory, the report finds exactly the steps the live guard handed to the greedy rule,
     names each input's values seen and trained range, and follows its margin."""
     from hvacil.evaluation.metrics import out_of_range_report
-    from hvacil.learning.features import feature_names
-    from hvacil.runtime import OOD_MARGIN
+    from hvacil.policy.features import feature_names
+    from hvacil.policy.inference import OOD_MARGIN
 
     policy = paper_policy if which == "paper" else physics_policy
     days = make_stress_cases(["colder -20 K"])["colder -20 K"][:4]
@@ -508,10 +516,10 @@ def test_the_out_of_range_report_by_hand_for_every_input(physics_policy, train_d
     single zone), so that an input the report leaves out or rebuilds wrongly shows."""
     from hvacil.evaluation.metrics import out_of_range_report
     from hvacil.experiments.reproduce import train_policy
-    from hvacil.learning.features import feature_names
+    from hvacil.policy.features import feature_names
     from hvacil.learning.labelling import label_days
     from hvacil.learning.network import TrainingSettings
-    from hvacil.runtime import OOD_MARGIN
+    from hvacil.policy.inference import OOD_MARGIN
 
     days = make_stress_cases(["colder -20 K"])["colder -20 K"][:3]
     result = simulate_controller(ImitationController(physics_policy, params=PAPER, fallback="none"), days, PAPER)
@@ -569,14 +577,15 @@ def test_an_input_at_the_end_of_its_range_is_inside_it(paper_policy, test_days):
 
 
 def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_policy):
-    from hvacil.control.safety import FeasibilityLayer, SafetyLayer
+    from hvacil.control.safety import SafetyLayer
     from hvacil.equipment import HeatPump, OnOffHeatPump
 
     on_off = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0))
+    from hvacil.comfort import ComfortProjection, OnOffComfortGuard
     built = build_controllers(("imitation+safety",), on_off, paper_policy)["imitation learning + safety"]
-    assert isinstance(built, FeasibilityLayer) and built.comfort_guard
-    assert isinstance(build_controllers(("imitation+safety",), PAPER, paper_policy)["imitation learning + safety"],
-                      SafetyLayer)
+    assert isinstance(built.runtime.rule, OnOffComfortGuard)
+    projected = build_controllers(("imitation+safety",), PAPER, paper_policy)["imitation learning + safety"]
+    assert isinstance(projected.runtime.rule, ComfortProjection)
     for spec in ("imitation+safety", "greedy+safety"):
         with pytest.raises(ConfigError, match=rf"^--controllers {re.escape(spec)}: \+safety is the comfort "
                            r"projection of the ideal heater or the comfort guard of an on/off heat pump; "
@@ -585,7 +594,8 @@ def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_poli
             build_controllers((spec,), PAPER.replace(equipment=HeatPump()), paper_policy)
     rules = build_controllers(("greedy+safety", "thermostat+safety", "greedy"), on_off)
     assert list(rules) == ["greedy one-step + safety", "thermostat (hysteresis) + safety", "greedy one-step"]
-    assert all(isinstance(rules[n], FeasibilityLayer) and rules[n].comfort_guard for n in list(rules)[:2])
+    assert all(isinstance(rules[n], SafetyLayer) and isinstance(rules[n].rule, OnOffComfortGuard)
+               for n in list(rules)[:2])
     assert isinstance(build_controllers(("thermostat+safety",), PAPER)["thermostat (hysteresis) + safety"],
                       SafetyLayer)
     assert parse_controller_list("greedy+safety,thermostat+safety") == ("greedy+safety", "thermostat+safety")

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from hvacil.learning.labelling import label_days, read_labelled_dataset
-from hvacil.learning.features import PAPER_FEATURES
+from hvacil.policy.features import PAPER_FEATURES
 from hvacil.errors import DataError
 from hvacil.optimize import solve_day
 from hvacil.params import PAPER

@@ -116,7 +116,8 @@ def members_data():
 @pytest.mark.parametrize("hidden", [(16,), (12, 10, 8)])
 def test_an_ensemble_is_one_network_with_its_members_mean(members_data, hidden, tmp_path):
     from hvacil.learning.network import combine_members
-    from hvacil.runtime import Runtime, read_policy_file
+    from hvacil.policy.file import read_policy_file
+    from hvacil.runtime import Runtime
 
     x, y, groups = members_data
     settings = TrainingSettings(max_epochs=15, seed=7, hidden_sizes=hidden)

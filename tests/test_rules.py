@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hvacil.control import (DayContext, GreedyController, HysteresisThermostat, Observation, SafetyLayer,
-                            compute_power_to_reach, split_decision)
+                            split_decision)
 from hvacil.model import TwoNode
 from hvacil.params import PAPER, Horizon
 
@@ -12,6 +12,12 @@ from hvacil.params import PAPER, Horizon
 def step_indoor_temp(indoor, outdoor, power, zone):
     """The paper's hourly equation written out by hand, as an independent reference."""
     return zone.inertia * indoor + (1 - zone.inertia) * (outdoor + zone.efficiency / zone.conductance_kw_per_k * power)
+
+
+def power_to_reach(target, indoor, outdoor, zone):
+    """The paper's hourly equation solved by hand for the power that reaches ``target`` in one hour [kW]."""
+    return ((target - zone.inertia * indoor) / (1 - zone.inertia) - outdoor) * zone.conductance_kw_per_k / zone.efficiency
+
 
 CONTEXT = DayContext(date=None, price_cents_per_kwh=np.ones(24), initial_indoor_temp_c=0.0)
 
@@ -68,8 +74,8 @@ def test_safety_layer_never_leaves_a_reachable_band(indoor, outdoor, requested, 
                                           price_cents_per_kwh=1.0))
     assert info["safety_change_kw"] == pytest.approx(abs(power - requested))
     assert 0.0 <= power <= PAPER.zone.max_power_kw
-    need = compute_power_to_reach(19.0, indoor, outdoor, PAPER)
-    most = compute_power_to_reach(24.0, indoor, outdoor, PAPER)
+    need = power_to_reach(19.0, indoor, outdoor, PAPER.zone)
+    most = power_to_reach(24.0, indoor, outdoor, PAPER.zone)
     after = float(step_indoor_temp(indoor, outdoor, power, PAPER.zone))
     if need <= PAPER.zone.max_power_kw and most >= 0.0:  # the band is reachable in one hour
         assert 19.0 - 1e-9 <= after <= 24.0 + 1e-9

@@ -12,13 +12,16 @@ import numpy as np
 import pytest
 
 import hvacil
+from hvacil.control.base import ControllerWrapper
 from hvacil.control.imitation import ImitationController
 from hvacil.control.safety import SafetyLayer
 from hvacil.errors import DataError, ModelMismatchError
 from hvacil.evaluation.simulation import simulate_controller
 from hvacil.learning.network import load_policy
 from hvacil.params import PAPER
-from hvacil.runtime import Runtime, greedy_power, read_policy_file
+from hvacil.comfort import greedy_power
+from hvacil.policy.file import read_policy_file
+from hvacil.runtime import Runtime
 
 
 def test_runtime_decides_as_the_closed_loop(paper_policy, paper_policy_file, test_days):
@@ -174,7 +177,7 @@ def test_truncated_random_and_pickled_files_are_refused(paper_policy_file, tmp_p
         Runtime.load(tmp_path)
 
 
-def test_the_runtime_needs_numpy_only(paper_policy_file, tmp_path):
+def test_the_runtime_and_the_controller_interface_need_numpy_only(paper_policy_file, tmp_path):
     """Import and decide in an interpreter whose only third-party package is numpy (nothing else on its path)."""
     import numpy
 
@@ -196,6 +199,7 @@ for name in ("pandas", "scipy", "highspy", "torch", "tqdm", "matplotlib", "pyarr
         pass
     else:
         raise SystemExit(name + " is importable: the test interpreter is not numpy-only")
+import hvacil.control.base, hvacil.control.rules, hvacil.control.safety, hvacil.control.imitation  # the interface
 from hvacil.runtime import Runtime
 runtime = Runtime.load({str(paper_policy_file)!r})
 decision = runtime.decide(step=7, outdoor_temp_c=-4.0, indoor_temp_c=19.4, prices_cents_per_kwh=[2.5] * 24)
@@ -252,7 +256,7 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
     from hvacil.experiments.reproduce import train_policy
     from hvacil.experiments.scenario import packaged_scenarios
     from hvacil.forecasts import forecast_model
-    from hvacil.learning.features import build_features
+    from hvacil.policy.features import build_features
     from hvacil.learning.labelling import label_days
     from hvacil.learning.network import TrainingSettings
     from hvacil.params import Horizon
@@ -278,10 +282,15 @@ def test_the_runtime_builds_the_inputs_the_closed_loop_builds(feature_set, train
                       outdoor_forecast_c=context.outdoor_forecast_c, state=state, on=on, steps_in_state=since)
         row = runtime.inputs(**kwargs)
         if feature_set == "on-off":
-            obs = Observation(hour=k, step=k, indoor_temp_c=indoor, outdoor_temp_c=float(day.outdoor_temp_c[k]),
-                              price_cents_per_kwh=float(context.price_cents_per_kwh[k]), state=state, on=on,
-                              steps_in_state=since)
-            expected = controller._on_off_row(obs)
+            # by hand: the measurements, the hour, the later prices, the mass node, the unit's state, the greedy
+            # power and Pmax at this outdoor temperature
+            from hvacil.comfort import greedy_power_and_max
+            p = context.price_cents_per_kwh
+            greedy, pmax = greedy_power_and_max(params, state, float(day.outdoor_temp_c[k]))
+            dt, steps = params.horizon.step_h, params.horizon.steps
+            ahead = p[np.minimum(k + round(1 / dt) * np.arange(1, 24), steps - 1)]
+            expected = [day.outdoor_temp_c[k], indoor, p[k], k * dt, *ahead, state[-1], float(on),
+                        min(since * dt, 24), greedy, pmax]
         elif feature_set in ("physics", "physics+prices"):  # by hand: power to Tmin, the price against later hours
             p = context.price_cents_per_kwh
             later = p[np.minimum(np.arange(k + 1, k + 24), 23)]
@@ -360,7 +369,7 @@ def test_the_folded_network_is_the_scaled_network_by_hand(paper_policy_file):
 def test_runtime_options_and_its_widened_ranges(paper_policy_file):
     from hvacil.equipment import HeatPump
     from hvacil.errors import ModelMismatchError
-    from hvacil.runtime import OOD_MARGIN
+    from hvacil.policy.inference import OOD_MARGIN
 
     file = read_policy_file(paper_policy_file)
     runtime = Runtime(file)
@@ -384,7 +393,7 @@ def test_runtime_options_and_its_widened_ranges(paper_policy_file):
 
 def test_quarter_hour_inputs_look_an_hour_ahead_per_hour(train_days, test_days, tmp_path):
     from hvacil.experiments.reproduce import train_policy
-    from hvacil.learning.features import build_features
+    from hvacil.policy.features import build_features
     from hvacil.learning.labelling import label_days
     from hvacil.learning.network import TrainingSettings
     from hvacil.params import Horizon
@@ -409,7 +418,7 @@ def test_quarter_hour_inputs_look_an_hour_ahead_per_hour(train_days, test_days, 
 
 def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runtime(paper_policy_file, test_days):
     """Powers between 0 and 1 kW stay as they are: clipping is at 0 and Pmax, nowhere else."""
-    from hvacil.runtime import comfort_projection
+    from hvacil.comfort import comfort_projection
 
     # DESIGN: power to reach T* next step = (T* - 0.7 T - 0.3 T_out) A / ((1 - 0.7) eta), A 0.252 kW/K, eta 2.5
     per_kelvin = 0.252 / (0.3 * 2.5)
@@ -423,7 +432,7 @@ def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runti
     assert 0 < warm_most < 1 and greedy_power(PAPER, state, 30.7) == 0.0
     assert comfort_projection(PAPER, state, 30.7, 2.0) == pytest.approx(warm_most, abs=1e-12)
     runtime = Runtime.load(paper_policy_file, safety=False, fallback="none")
-    runtime.predict = lambda rows: np.array([0.5])  # a network that asks for half a kilowatt
+    runtime.network.decide = lambda row: 0.5  # a network that asks for half a kilowatt
     prices = list(test_days)[0].price_cents_per_kwh
     decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
     assert decision.power_kw == 0.5 and decision.network_power_kw == 0.5 and decision.max_power_kw == 15.0
@@ -434,7 +443,7 @@ def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runti
     assert decision.setpoint_c == pytest.approx(0.7 * 19.5 + 0.3 * (-2.0 + 2.5 * 0.5 / 0.252), abs=1e-12)
     far = runtime.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).to_dict()
     assert far["out_of_range"][0].startswith("outdoor_temp_c=-45 outside the trained range [")
-    runtime.predict = lambda rows: np.array([-0.5])
+    runtime.network.decide = lambda row: -0.5
     assert runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).power_kw == 0
 
 
@@ -502,7 +511,7 @@ def test_unreadable_and_undecodable_policy_files_and_missing_parameters_by_messa
                                                                                    tmp_path):
     import struct
 
-    from hvacil.runtime import check_parameters
+    from hvacil.policy.file import check_parameters
 
     long_name = tmp_path / ("x" * 300 + ".npz")
     with pytest.raises(DataError, match=r"x\.npz: cannot read: File name too long$"):
@@ -573,14 +582,14 @@ def test_an_on_off_unit_in_a_one_node_house_reads_its_only_node(train_days, test
 
 def test_a_move_of_exactly_the_tolerance_is_not_counted_as_the_safety_layer_acting(paper_policy_file, test_days,
                                                                                    monkeypatch):
-    from hvacil import runtime as runtime_module
-    from hvacil.runtime import ACT_TOLERANCE_KW
+    from hvacil import comfort as comfort_module
+    from hvacil.comfort import ACT_TOLERANCE_KW
 
     runtime = Runtime.load(paper_policy_file, fallback="none")
-    runtime.predict = lambda rows: np.array([0.0])  # from 0 kW the move is exactly the tolerance, no round-off
+    runtime.network.decide = lambda row: 0.0  # from 0 kW the move is exactly the tolerance, no round-off
     prices = list(test_days)[0].price_cents_per_kwh
     for moved, acted in ((ACT_TOLERANCE_KW, False), (2 * ACT_TOLERANCE_KW, True)):
-        monkeypatch.setattr(runtime_module, "comfort_projection", lambda params, x, outdoor, power, d=moved: power + d)
+        monkeypatch.setattr(comfort_module, "comfort_projection", lambda params, x, outdoor, power, d=moved: power + d)
         decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
         assert decision.safety_acted is acted and decision.power_kw == moved
 
@@ -603,7 +612,7 @@ def test_the_runtime_guards_an_on_off_unit_as_the_closed_loop_does(train_days, t
     assert runtime.safety
     seen = []
 
-    class Check(FeasibilityLayer):
+    class Check(ControllerWrapper):
         def reset(self, context):
             self.prices = context.price_cents_per_kwh
             super().reset(context)
@@ -617,7 +626,7 @@ def test_the_runtime_guards_an_on_off_unit_as_the_closed_loop_does(train_days, t
             seen.append((decision.power_kw, power, decision.safety_acted, info["guard_acted"]))
             return power, info
 
-    simulate_controller(Check(ImitationController(policy, fallback="none"), params, comfort_guard=True),
+    simulate_controller(Check(ImitationController(policy, fallback="none", safety=True)),
                         list(test_days)[:3], params)
     got, expected, acted, guard_acted = map(np.array, zip(*seen))
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
@@ -642,7 +651,7 @@ def test_the_runtime_guard_reads_the_units_state(train_days, tmp_path):
     from hvacil.learning.labelling import label_days
     from hvacil.learning.network import TrainingSettings
     from hvacil.params import Horizon
-    from hvacil.runtime import OnOffComfortGuard
+    from hvacil.comfort import OnOffComfortGuard
 
     quarter = packaged_scenarios()["heat-pump-on-off"].params
     hourly = quarter.replace(horizon=Horizon(mode="continuous"))

@@ -38,7 +38,7 @@ from .experiments.scenario import packaged_scenarios, read_scenario
 from .export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS, check_onnx_export, export_policy
 from .files import check_writable, replaced_folder, write_json_atomic, write_text_atomic
 from .forecasts import FORECAST_NAMES, forecast_model
-from .learning.features import FEATURE_SETS
+from .policy.features import FEATURE_SETS
 from .learning.labelling import ENGINES, label_days, read_labelled_dataset
 from .learning.network import LOSSES, SCHEDULES, TrainingSettings, load_policy
 from .optimize import FORMULATIONS, DayOptimizer
@@ -401,7 +401,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _policy_forecast(policy, args: argparse.Namespace):
     """The forecast a policy is evaluated with: the one it was trained on, checked against ``--forecast``."""
-    from .learning.features import feature_set_of, needs_forecast
+    from .policy.features import feature_set_of, needs_forecast
 
     uses = needs_forecast(feature_set_of(policy.feature_names))
     if not uses:

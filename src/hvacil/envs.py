@@ -21,7 +21,7 @@ Observation: the inputs of one of hvacil's feature sets (default ``paper`` for a
 modulating unit, ``on-off`` for an on/off unit; ``prices`` and
 ``prices+forecast`` see the day's later prices and an outdoor forecast drawn with
 the environment's generator), in the units of
-:data:`hvacil.learning.features.FEATURE_UNITS`. Action: the electric power to run
+:data:`hvacil.policy.features.FEATURE_UNITS`. Action: the electric power to run
 for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what the
 equipment can do at this outdoor temperature (and an on/off unit's minimum run and
 rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
@@ -40,12 +40,12 @@ from typing import Any
 import numpy as np
 
 from ._lazy import require
-from .data import DaySet, episode_inputs, load_default_test_days
-from .equipment import IdealHeater, OnOffStatus, advance_on_off, enforce_on_off
+from .data import DaySet, episode_inputs, hold_hourly, load_default_test_days
 from .errors import ConfigError
 from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model
-from .learning.features import FEATURE_SETS, build_features, feature_names, needs_forecast, needs_need_power
+from .plant import Plant
+from .policy.features import FEATURE_SETS, InputRows, feature_names, needs_forecast
 from .objective import compute_discomfort_k
 from .params import Parameters
 
@@ -101,12 +101,14 @@ class HvacilEnv(gym.Env):
             raise ConfigError(f"{len(self.days)} days given; an episode needs {episode_days} consecutive days")
         self.params = params
         self.episode_days = episode_days
-        self._on_off = bool(params.equipment.on_off)
-        self.features = features or ("on-off" if self._on_off else "paper")
+        self._plant = Plant(params)
+        switched = self._plant.status is not None  # a unit with a switching state observes it
+        self.features = features or ("on-off" if switched else "paper")
         if self.features not in FEATURE_SETS:
             raise ConfigError(f"features={self.features!r}; allowed: {', '.join(FEATURE_SETS)}")
-        if self.features == "on-off" and isinstance(params.equipment, IdealHeater):
-            raise ConfigError("features='on-off' needs a heat pump in the parameters")
+        if self.features == "on-off" and not switched:
+            raise ConfigError("features='on-off' needs an on/off heat pump in the parameters")
+        self._rows = InputRows(self.features, params)
         if isinstance(forecast, str) or forecast is None:
             forecast = forecast_model(forecast or "gaussian")
         self.forecast = forecast if needs_forecast(self.features) else None
@@ -137,7 +139,7 @@ class HvacilEnv(gym.Env):
         start = options.get("initial_temp_c")
         start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
         self._state = self.params.model.uniform_state(start)
-        self._status = OnOffStatus()
+        self._plant.new_episode()
         self._begin_day(reset_state=False)
         return self._observation(), self._info(clipped=False, power=0.0)
 
@@ -150,20 +152,8 @@ class HvacilEnv(gym.Env):
             raise ConfigError(f"action {action!r} is not a finite power")
         params, model, k = self.params, self.params.model, self._k
         outdoor, price = float(self._outdoor[k]), float(self._price[k])
-        start = 0.0
-        if isinstance(params.equipment, IdealHeater):
-            power = min(max(requested, 0.0), model.max_power_kw)
-            clipped = power != requested
-            self._state = model.step_one(self._state, outdoor, power)
-        else:
-            if self._on_off:
-                power, clipped = enforce_on_off(requested, self._status, self._pmin[k], self._pmax[k],
-                                                *self._min_steps)
-                start = float(advance_on_off(self._status, power > 0.0))
-            else:
-                power = min(max(requested, 0.0), self._pmax[k])
-                clipped = power != requested
-            self._state = model.step_one(self._state, outdoor, power * self._scale[k])
+        self._state, power, clipped = self._plant.step(self._state, k, outdoor, requested)
+        start = float(self._plant.started) if self._plant.status is not None else 0.0
         indoor = model.indoor_one(self._state)
         counted = params.horizon.penalises_terminal or k < self._steps - 1
         cost = power * price * self._dt
@@ -199,15 +189,13 @@ class HvacilEnv(gym.Env):
         while True:
             if self._k == 0:
                 day = self.days[self._first + self._d]
-                status = OnOffStatus(self._status.on, self._status.steps_in_state) if self._on_off else None
                 controller.reset(day_context(day, self._state, controller.forecast, self.np_random, self.params,
-                                             status))
+                                             self._plant.copy_status()))
             k, model = self._k, self.params.model
             observation = Observation(hour=k if hourly else k * self._dt, step=k,
                                       indoor_temp_c=model.indoor_one(self._state),
                                       outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
-                                      state=self._state, on=self._status.on if self._on_off else None,
-                                      steps_in_state=self._status.steps_in_state if self._on_off else 0)
+                                      state=self._state, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
             power, _ = split_decision(controller.decide(observation))
             _, reward, terminated, _, _ = self.step([power])
             rewards.append(reward)
@@ -220,40 +208,22 @@ class HvacilEnv(gym.Env):
         day = self.days[self._first + self._d]
         if reset_state:
             self._state = model.uniform_state(float(day.outdoor_temp_c[0]))
-            self._status = OnOffStatus()
+            self._plant.new_episode()
         self._outdoor, self._price = episode_inputs(day, params.horizon.hours, self._dt)
-        self._forecast = None
+        forecast = None
         if self.forecast is not None:
-            from .data import hold_hourly
-
             made = self.forecast.make(day.outdoor_temp_c, self.np_random)[:params.horizon.hours]
-            self._forecast = hold_hourly(made, self._dt)
-        if not isinstance(params.equipment, IdealHeater):
-            limits = params.equipment.limits(model, self._outdoor)
-            self._scale = (limits.heat_per_kw / model.efficiency).tolist()
-            self._pmax, self._pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
-            self._min_steps = params.equipment.min_steps(self._dt) if self._on_off else (0, 0)
+            forecast = hold_hourly(made, self._dt)
+        self._rows.begin_day(self._price, self._dt, forecast)
+        self._plant.begin_day(self._outdoor)
         self._k = 0
         self._date = day.date
 
     def _observation(self, indoor: float | None = None) -> np.ndarray:
-        params, model, k = self.params, self.params.model, self._k
+        model, k = self.params.model, self._k
         indoor = model.indoor_one(self._state) if indoor is None else indoor
-        extra = {}
-        if self.features == "on-off":
-            from .runtime import greedy_power
-
-            outdoor = float(self._outdoor[k])
-            extra = dict(mass_temp_c=[float(self._state[-1])], on=[float(self._status.on)],
-                         steps_in_state=[self._status.steps_in_state],
-                         greedy_power_kw=[greedy_power(params, self._state, outdoor)], max_power_kw=[self._pmax[k]])
-        if needs_need_power(self.features):
-            from .runtime import need_power_and_max
-
-            extra = dict(need_power_kw=[need_power_and_max(params, self._state, float(self._outdoor[k]))[0]])
-        row = build_features(self.features, [k], [float(self._outdoor[k])], [indoor], self._price[None, :],
-                             None if self._forecast is None else self._forecast[None, :], step_h=self._dt, **extra)
-        return row[0]
+        return self._rows.fill(k, float(self._outdoor[k]), indoor, self._state, self._plant.on,
+                               self._plant.steps_in_state).copy()
 
     def _info(self, clipped: bool, power: float) -> dict[str, Any]:
         return {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,

@@ -204,6 +204,23 @@ class StepLimits:
     min_power_kw: np.ndarray
 
 
+def _clip_command(power_kw: float, status, min_power_kw: float, max_power_kw: float, min_on_steps: int = 0,
+                  min_off_steps: int = 0) -> tuple[float, bool]:
+    """A modulating unit's command: the power held within [0, Pmax]; and whether that changed it."""
+    applied = min(max(power_kw, 0.0), max_power_kw)
+    return applied, not 0.0 <= power_kw <= max_power_kw
+
+
+def _no_min_steps(step_h: float) -> tuple[int, int]:
+    """A modulating unit has no minimum run or rest time."""
+    return 0, 0
+
+
+def _no_status() -> None:
+    """A modulating unit carries no switching state between steps."""
+    return None
+
+
 def _check_range(owner: str, name: str, value: Any, low: float, high: float | None = None,
                  low_open: bool = False) -> float:
     number = _check_number(owner, name, value)
@@ -222,6 +239,15 @@ class IdealHeater:
     kind = "ideal"
     on_off = False
     start_cost_cents = 0.0
+    #: The comfort rule a ``+safety`` controller runs (:func:`hvacil.comfort.comfort_rule`).
+    comfort_rule = "projection"
+    #: Whether the closed loop reports the heat delivered (the ideal heater's is the zone model's input itself).
+    reports_heat = False
+    #: Whether a thermostat may cycle it inside one control step (no minimum run time).
+    cycles_within_step = True
+    command = staticmethod(_clip_command)
+    min_steps = staticmethod(_no_min_steps)
+    new_status = staticmethod(_no_status)
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
         n = np.asarray(outdoor_temp_c).shape
@@ -282,6 +308,12 @@ class HeatPump(_FittedCurves):
     kind = "heat-pump"
     on_off = False
     start_cost_cents = 0.0
+    comfort_rule = None  # its power is held within its limits; no comfort rule of its own
+    reports_heat = True
+    cycles_within_step = True
+    command = staticmethod(_clip_command)
+    min_steps = staticmethod(_no_min_steps)
+    new_status = staticmethod(_no_status)
 
     def __post_init__(self) -> None:
         self._check_unit()
@@ -329,6 +361,9 @@ class OnOffHeatPump(_FittedCurves):
 
     kind = "on-off-heat-pump"
     on_off = True
+    comfort_rule = "guard"
+    reports_heat = True
+    cycles_within_step = False
 
     def __post_init__(self) -> None:
         self._check_unit()
@@ -348,6 +383,17 @@ class OnOffHeatPump(_FittedCurves):
         cop, capacity = self.curves.at(outdoor_temp_c)
         pmax = capacity * self.capacity_scale / cop
         return cop, pmax * self.min_modulation, pmax
+
+    @staticmethod
+    def new_status() -> "OnOffStatus":
+        """The unit's state at the start of an independent episode: off, free to start."""
+        return OnOffStatus()
+
+    @staticmethod
+    def command(power_kw: float, status: "OnOffStatus", min_power_kw: float, max_power_kw: float,
+                min_on_steps: int, min_off_steps: int) -> tuple[float, bool]:
+        """The plant's command for a requested power (:func:`enforce_on_off`)."""
+        return enforce_on_off(power_kw, status, min_power_kw, max_power_kw, min_on_steps, min_off_steps)
 
     def min_steps(self, step_h: float) -> tuple[int, int]:
         """Minimum on and off times in control steps of ``step_h`` [h]."""

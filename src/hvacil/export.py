@@ -18,8 +18,9 @@ from ._lazy import require
 from ._version import __version__
 from .errors import ConfigError
 from .files import write_atomic
-from .learning.features import FEATURE_UNITS
-from .runtime import PolicyFile, fold_scaling, forward_folded, read_policy_file
+from .policy.features import FEATURE_UNITS
+from .policy.file import PolicyFile, fold_scaling, read_policy_file
+from .policy.inference import forward_folded
 
 FORMATS = ("onnx",)
 DTYPES = ("float64", "float32")

@@ -14,8 +14,8 @@ _LAZY = {
     "ImitationController": "imitation",
     "MPCController": "planning", "PlanController": "planning", "PeriodOptimumController": "planning",
     "forecast_milp_controller": "planning", "optimum_controller": "planning", "reference_controller": "planning",
-    "GreedyController": "rules", "HysteresisThermostat": "rules", "compute_power_to_reach": "rules",
-    "SafetyLayer": "safety",
+    "GreedyController": "rules", "HysteresisThermostat": "rules", "observed_state": "rules",
+    "SafetyLayer": "safety", "FeasibilityLayer": "safety",
 }
 
 __all__ = ["Controller", "ControllerWrapper", "DayContext", "Decision", "Observation", "day_context",

@@ -1,7 +1,8 @@
 """The controller interface: what a controller may know (DayContext, Observation) and how it answers.
 
-Importable without HiGHS or torch: a building system, a gymnasium adapter or a
-user's own controller needs only this module.
+Importable with numpy alone (no pandas, scipy, HiGHS or torch; a test holds it):
+a building system, a gymnasium adapter or a user's own controller needs only this
+module.
 """
 
 from __future__ import annotations
@@ -12,14 +13,16 @@ import sys
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable, Mapping, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..data import Day, episode_inputs, hold_hourly
 from ..errors import ConfigError
 from ..forecasts import ForecastModel
 from ..params import Parameters
+
+if TYPE_CHECKING:
+    from ..data import Day
 
 #: Entry-point group under which packages offer controllers to ``hvacil compare --controller NAME``.
 ENTRY_POINT_GROUP = "hvacil.controllers"
@@ -172,6 +175,8 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     held over the hour's steps, like the real inputs. ``next_day`` adds the next day's
     prices (and, with ``next_rng``, its forecast) for controllers that look past midnight.
     """
+    from ..data.days import episode_inputs, hold_hourly  # the simulator's side: days come with pandas
+
     model = params.model
     hours, step_h = params.horizon.hours, params.horizon.step_h
     _, price = episode_inputs(day, hours, step_h)

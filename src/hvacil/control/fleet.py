@@ -7,12 +7,13 @@ from typing import Protocol, Sequence, runtime_checkable
 
 import numpy as np
 
-from ..equipment import IdealHeater
+from ..comfort import PowerToTmin
 from ..errors import ConfigError
-from ..learning.features import build_features, day_rows, feature_set_of, needs_forecast, needs_need_power
-from ..learning.network import BatchForward, MLPPolicy
 from ..model import ZoneModel
 from ..params import Parameters
+from ..plant import fleet_max_power_kw
+from ..policy.features import build_features, day_rows, feature_set_of, needs_forecast, needs_need_power
+from ..policy.inference import BatchForward
 
 
 @dataclass(slots=True)
@@ -77,27 +78,6 @@ class FleetController(Protocol):
         """Electric power of each building for the coming step, shape (N,) [kW] (clipped by the simulator)."""
 
 
-class PowerToTmin:
-    """The electric power that brings each of N zones (ideal heaters) to Tmin at the end of the step, unclipped:
-    ``(Tmin - C A x - C E T_out) / (C B_p)`` per zone, the greedy rule's power before [0, Pmax]."""
-
-    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float]) -> None:
-        self.ca = np.stack([m.c @ m.a for m in models])
-        self.ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
-        self.cb = np.array([float(m.c @ m.b_power) for m in models])
-        self.lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self.cb.shape)
-
-    def take(self, index: np.ndarray) -> "PowerToTmin":
-        """The same for the zones ``index`` names (one per batch row)."""
-        out = object.__new__(PowerToTmin)
-        out.ca, out.ce, out.cb, out.lower = self.ca[index], self.ce[index], self.cb[index], self.lower[index]
-        return out
-
-    def __call__(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
-        free = np.einsum("bn,bn->b", self.ca, state) + self.ce * outdoor_temp_c
-        return (self.lower - free) / self.cb
-
-
 class ImitationFleet:
     """The trained network for N buildings: one batched numpy evaluation per step.
 
@@ -110,7 +90,7 @@ class ImitationFleet:
     in its order; ideal heaters), and each episode's price inputs are built once per day.
     """
 
-    def __init__(self, policy: MLPPolicy, name: str = "imitation", dtype=np.float64,
+    def __init__(self, policy, name: str = "imitation", dtype=np.float64,
                  buildings: Sequence[Parameters] | None = None) -> None:
         self.policy = policy
         self.name = name
@@ -123,10 +103,7 @@ class ImitationFleet:
             if not buildings:
                 raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
                                   "zone model: give buildings=[Parameters, ...] in simulate_fleet's order")
-            others = [i for i, b in enumerate(buildings) if not isinstance(b.equipment, IdealHeater)]
-            if others:
-                raise ConfigError(f"ImitationFleet: building {others[0]} has equipment "
-                                  f"{buildings[others[0]].equipment.kind!r}; the fleet models the ideal heater only")
+            fleet_max_power_kw(buildings, "ImitationFleet")
             self._models = PowerToTmin([b.model for b in buildings], [b.comfort.lower_c for b in buildings])
         self._prices: np.ndarray | None = None
         self._step_h = 1.0

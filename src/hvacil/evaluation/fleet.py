@@ -9,9 +9,9 @@ import numpy as np
 
 from ..control.fleet import FleetContext, FleetController, FleetObservation
 from ..data import Day, DaySet, episode_inputs, hold_hourly
-from ..equipment import IdealHeater
 from ..errors import ConfigError, DataError
 from ..params import Parameters
+from ..plant import fleet_max_power_kw
 from .simulation import ClosedLoopResult
 
 
@@ -39,11 +39,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     if not days or not buildings:
         raise DataError(f"{fleet.name}: no days or no buildings to simulate")
     horizon = buildings[0].horizon
-    heat_pumps = [i for i, b in enumerate(buildings) if not isinstance(b.equipment, IdealHeater)]
-    if heat_pumps:
-        raise ConfigError(f"simulate_fleet: building {heat_pumps[0]} has equipment "
-                          f"{buildings[heat_pumps[0]].equipment.kind!r}; the batched loop models the ideal heater "
-                          "only (use simulate_controller for heat pumps)")
+    pmax = fleet_max_power_kw(buildings, "simulate_fleet")
     models = [b.model for b in buildings]
     if any(b.horizon != horizon for b in buildings) or len({m.n_states for m in models}) != 1:
         raise ConfigError("simulate_fleet: every building needs the same horizon (mode, hours, step_h) and the "
@@ -54,7 +50,6 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     e0 = np.stack([m.e[:, 0] for m in models])
     bp = np.stack([m.b_power for m in models])
     c = np.stack([m.c for m in models])
-    pmax = np.array([m.max_power_kw for m in models])
     short = [d for d in days if d.hours < horizon.hours]
     if short:
         episode_inputs(short[0], horizon.hours, dt)  # raises, naming the day

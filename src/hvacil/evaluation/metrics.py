@@ -194,8 +194,9 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     fallback). Returns None when the policy records no ranges or its inputs cannot be
     rebuilt (forecasts, an on/off unit's state).
     """
-    from ..learning.features import build_features, feature_set_of, needs_need_power
-    from ..runtime import OOD_MARGIN, need_power_kw, widened_range
+    from ..comfort import need_power_kw
+    from ..policy.features import build_features, feature_set_of, needs_need_power
+    from ..policy.inference import OOD_MARGIN, widened_range
 
     margin = OOD_MARGIN if margin is None else margin
 

@@ -12,10 +12,10 @@ import pandas as pd
 
 from ..control.base import Controller, Observation, day_context, split_decision
 from ..data import Day, DaySet, episode_inputs
-from ..equipment import IdealHeater, OnOffStatus, advance_on_off, enforce_on_off
 from ..errors import DataError
 from ..forecasts import day_rng
 from ..params import Parameters
+from ..plant import Plant
 from ..progress import progress_bar
 
 
@@ -146,14 +146,11 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     previous_end = None
     hourly = dt == 1.0
     first = initial_state if initial_state is not None else initial_temp_c
-    equipment = params.equipment
-    ideal = isinstance(equipment, IdealHeater)
-    on_off = bool(equipment.on_off)
-    min_on, min_off = equipment.min_steps(dt) if on_off else (0, 0)
+    plant = Plant(params)
+    on_off = plant.status is not None
     on_all = np.zeros((n_days, steps)) if on_off else None
     starts = np.zeros(n_days) if on_off else None
-    heat_all = None if ideal else np.zeros((n_days, steps))
-    status = OnOffStatus()
+    heat_all = np.zeros((n_days, steps)) if plant.reports_heat else None
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, horizon.hours, dt)
@@ -165,26 +162,21 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
             if not (carry and d > 0):
-                status = OnOffStatus()  # each independent day starts with the unit off, free to start
+                plant.new_episode()  # each independent day starts with the unit off, free to start
             following = days[d + 1] if d + 1 < n_days else None
             if following is not None and (following.date - day.date).days != 1:
                 following = None  # only the next calendar day's prices are published the day before
-            context = day_context(day, state, controller.forecast, day_rng(seed, d), params,
-                                  OnOffStatus(status.on, status.steps_in_state) if on_off else None,
+            context = day_context(day, state, controller.forecast, day_rng(seed, d), params, plant.copy_status(),
                                   next_day=following, next_rng=np.random.default_rng([seed, d, 1]))
             t0 = time.perf_counter()
             controller.reset(context)
             reset_time[d] = time.perf_counter() - t0
             states[d, 0] = state
-            if not ideal:
-                limits = equipment.limits(model, outdoor)
-                scale = (limits.heat_per_kw / model.efficiency).tolist()  # power -> the zone model's ideal power
-                pmax, pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
+            plant.begin_day(outdoor)
             for k in range(steps):
                 obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(state),
                                   outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
-                                  state=state, on=status.on if on_off else None,
-                                  steps_in_state=status.steps_in_state if on_off else 0)
+                                  state=state, on=plant.on, steps_in_state=plant.steps_in_state)
                 t0 = time.perf_counter()
                 decision = controller.decide(obs)
                 decision_time[d, k] = time.perf_counter() - t0
@@ -196,22 +188,13 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                         info[key] = np.full((n_days, steps), np.nan)
                     info[key][d, k] = float(value)
                 requested[d, k] = power
-                if ideal:
-                    if not 0.0 <= power <= model.max_power_kw:
-                        clipped += 1
-                        power = min(max(power, 0.0), model.max_power_kw)
-                    state = model.step_one(state, outdoor[k], power)
-                else:
-                    if on_off:  # the unit's own protection: minimum run and rest times, modulation range
-                        power, changed = enforce_on_off(power, status, pmin[k], pmax[k], min_on, min_off)
-                        starts[d] += advance_on_off(status, power > 0.0)
-                        on_all[d, k] = power > 0.0
-                    else:
-                        changed = not 0.0 <= power <= pmax[k]
-                        power = min(max(power, 0.0), pmax[k])
-                    clipped += changed
-                    heat_all[d, k] = power * scale[k] * model.efficiency
-                    state = model.step_one(state, outdoor[k], power * scale[k])
+                state, power, changed = plant.step(state, k, outdoor[k], power)
+                clipped += changed
+                if on_off:
+                    starts[d] += plant.started
+                    on_all[d, k] = power > 0.0
+                if heat_all is not None:
+                    heat_all[d, k] = plant.heat_kw
                 applied[d, k] = power
                 states[d, k + 1] = state
             previous_end = state

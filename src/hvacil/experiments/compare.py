@@ -16,10 +16,8 @@ from ..control.base import Controller, load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import SafetyLayer
 from ..data import DaySet
 from ..data.augment import augment_days
-from ..equipment import IdealHeater
 from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
 from ..evaluation.report import pyplot, save_figure
 from ..errors import ConfigError
@@ -28,7 +26,8 @@ from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS, GaussianForecastError, Perfe
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
-from .equipment import run_equipment_scenario
+from .heat_pumps import run_equipment_scenario
+from .reproduce import ScenarioOutcome
 from .reproduce import Evaluation, evaluate_controllers, train_policy
 from .scenario import Scenario
 
@@ -45,19 +44,6 @@ PHYSICS_PRICES_AUGMENT = ("cold", "prices", "noise")
 COMPARE_SETTINGS = TrainingSettings()
 
 _LOG = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, slots=True)
-class ScenarioOutcome:
-    scenario: Scenario
-    evaluation: Evaluation
-    dagger_history: list[dict]
-    dagger_best_iteration: int
-    safety_acted: int
-    safety_steps: int
-    optimum_equals_greedy_share: float
-    wall_time_s: float
-    extra: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,7 +87,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     the controllers their factories make with the scenario's parameters are evaluated
     beside hvacil's own.
     """
-    if not isinstance(scenario.params.equipment, IdealHeater):
+    if scenario.equipment_study:
         if user_controllers:
             raise ConfigError(f"[{scenario.name}]: --controller is supported on ideal-heater scenarios only")
         return run_equipment_scenario(scenario, train, test, validation, settings=settings,
@@ -121,7 +107,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                                     feature_set="physics+prices", cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration
-    safe = SafetyLayer(ImitationController(dagger.policies[best]), params, name=IMITATION_SAFE)
+    safe = ImitationController(dagger.policies[best], name=IMITATION_SAFE, params=params, safety=True)
     controllers: dict[str, Controller] = {
         IMITATION_PAPER: ImitationController(paper_policy, name=IMITATION_PAPER),
         IMITATION_DAGGER: ImitationController(dagger.policies[best], name=IMITATION_DAGGER),
@@ -223,7 +209,7 @@ def format_compare_table(result: CompareResult) -> str:
     """One Markdown table per scenario: the paper's metrics plus discomfort and regret."""
     blocks = []
     for o in result.outcomes:
-        if not isinstance(o.scenario.params.equipment, IdealHeater):
+        if o.scenario.equipment_study:
             blocks.append(format_equipment_table(o))
             continue
         lines = [f"### {o.scenario.name}", "", o.scenario.description, "",

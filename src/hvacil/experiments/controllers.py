@@ -8,8 +8,7 @@ from ..control.base import Controller, load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import FeasibilityLayer, SafetyLayer
-from ..equipment import IdealHeater
+from ..control.safety import SafetyLayer
 from ..errors import ConfigError
 from ..forecasts import FORECAST_NAMES, ForecastModel, forecast_model
 from ..learning.network import MLPPolicy
@@ -92,9 +91,10 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
             guard = "none" if spec == "imitation-unguarded" else "greedy"
             name = {"imitation": base, "imitation-unguarded": f"{base} (unguarded)",
                     "imitation+safety": f"{base} + safety"}[spec]
-            inner = ImitationController(policy, name=name if spec != "imitation+safety" else base,
-                                        forecast=policy_forecast, fallback=guard, params=params)
-            controller = _with_safety(inner, params, name, spec) if spec == "imitation+safety" else inner
+            if spec == "imitation+safety":
+                _check_safety(params, spec)
+            controller = ImitationController(policy, name=name, forecast=policy_forecast, fallback=guard,
+                                             params=params, safety=spec == "imitation+safety")
         elif spec in ("greedy", "greedy+safety"):
             controller = GreedyController(params)
             if spec == "greedy+safety":
@@ -119,13 +119,14 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
     return out
 
 
-def _with_safety(controller: Controller, params: Parameters, name: str, spec: str) -> Controller:
-    """The ``+safety`` layer: the comfort projection for the ideal heater, the comfort guard for an on/off unit."""
-    equipment = params.equipment
-    if equipment.on_off:
-        return FeasibilityLayer(controller, params, name=name, comfort_guard=True)
-    if not isinstance(equipment, IdealHeater):
+def _check_safety(params: Parameters, spec: str) -> None:
+    if params.equipment.comfort_rule is None:
         raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of the ideal heater or the "
-                          f"comfort guard of an on/off heat pump; equipment {equipment.kind!r} has neither: use "
-                          f"{spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
+                          f"comfort guard of an on/off heat pump; equipment {params.equipment.kind!r} has neither: "
+                          f"use {spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
+
+
+def _with_safety(controller: Controller, params: Parameters, name: str, spec: str) -> Controller:
+    """The ``+safety`` layer around a rule: the equipment's comfort rule (:class:`SafetyLayer`)."""
+    _check_safety(params, spec)
     return SafetyLayer(controller, params, name=name)

@@ -28,6 +28,7 @@ from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
 from ..learning.labelling import LabelledDataset, label_days
 from ..learning.network import MLPPolicy, TrainingSettings
 from ..params import Parameters
+from .scenario import Scenario
 from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
 from .controllers import FORECAST_MILP, IMITATION
 
@@ -184,3 +185,18 @@ def write_report(out: Path, evaluation: Evaluation, *, train: DaySet | None = No
         made = make_forecasts(GaussianForecastError(), test.outdoor_temp_c, evaluation.seed)
         written.append(plot_forecast(test, made, figures / "forecast_temperatures.png"))
     return written
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioOutcome:
+    """One scenario of the comparison: its evaluation, the DAgger history, the safety layer's count, timings."""
+
+    scenario: Scenario
+    evaluation: Evaluation
+    dagger_history: list[dict]
+    dagger_best_iteration: int
+    safety_acted: int
+    safety_steps: int
+    optimum_equals_greedy_share: float
+    wall_time_s: float
+    extra: dict = field(default_factory=dict)

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..data import DaySet
+from ..equipment import IdealHeater
 from ..errors import ConfigError
 from ..params import Parameters, parameters_from_dict, read_toml_text
 
@@ -90,6 +91,11 @@ class Scenario:
     in_default_set: bool = True
     mpc_time_limit_s: float | None = None
     train_week_stride: int | None = None
+
+    @property
+    def equipment_study(self) -> bool:
+        """Whether the scenario studies a unit other than the zone's own ideal heater (the equipment comparison)."""
+        return self.params.equipment != IdealHeater()
 
     def apply(self, days: DaySet) -> DaySet:
         return self.prices.apply(days)

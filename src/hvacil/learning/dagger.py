@@ -20,7 +20,7 @@ from ..errors import ConfigError
 from ..optimize import DayOptimizer
 from ..params import Parameters
 from ..progress import progress_bar
-from .features import feature_names, needs_forecast
+from ..policy.features import feature_names, needs_forecast
 from .labelling import LabelledDataset, build_day_table, label_days
 from .network import MLPPolicy, TrainingSettings
 

@@ -27,8 +27,8 @@ from ..forecasts import ForecastModel, make_forecasts
 from ..optimize import DayOptimizer, Formulation
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
-from ..runtime import need_power_kw
-from .features import FEATURE_UNITS, build_features, feature_names, needs_forecast, needs_need_power
+from ..comfort import greedy_power_kw, need_power_kw
+from ..policy.features import FEATURE_UNITS, build_features, feature_names, needs_forecast, needs_need_power
 
 LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
@@ -170,19 +170,12 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
         if schedule.on is not None:
             row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
             status = end
-            row["greedy_power_kw"], row["max_power_kw"] = greedy_inputs(optimizer.params, schedule.state[:-1],
+            row["greedy_power_kw"], row["max_power_kw"] = greedy_power_kw(optimizer.params, schedule.state[:-1],
                                                                         outdoor)
         if chained:
             carried = schedule.state[-1]
         out.append(row)
     return out
-
-
-def greedy_inputs(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """The ``greedy_power_kw`` and ``max_power_kw`` inputs of states (steps, n) under outdoor temperatures [kW]."""
-    pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
-    return np.clip(need_power_kw(params, states, outdoor_temp_c), 0.0, pmax), pmax
 
 
 def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, feature_set: str,
@@ -336,7 +329,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         state (and an on/off unit's status), so the days are one chain, solved by one
         worker whatever ``workers`` says.
     feature_set : {"paper", "prices", "prices+forecast"}
-        Which inputs to store besides the label (see :mod:`hvacil.learning.features`).
+        Which inputs to store besides the label (see :mod:`hvacil.policy.features`).
     forecast : ForecastModel, optional
         Needed by ``prices+forecast``: day ``i`` gets the forecast drawn with
         ``numpy.random.default_rng([seed, i])``, as in closed-loop simulation.

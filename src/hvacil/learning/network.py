@@ -17,16 +17,15 @@ from ..errors import DataError
 from ..files import write_atomic
 from ..params import Parameters
 from ..progress import progress_bar
-from ..runtime import POLICY_FORMAT, check_parameters, decide_members, fold_arrays, member_blocks, read_policy_file
-from .features import FEATURE_UNITS, PAPER_FEATURES
+from ..policy.features import FEATURE_UNITS, PAPER_FEATURES
+from ..policy.file import POLICY_FORMAT, check_parameters, read_policy_file
+from ..policy.inference import BatchForward, Network, fold_arrays, forward_folded
 
 LOSSES = ("mse", "l1", "huber")
 SCHEDULES = ("one-cycle", "plateau")
 #: Rows per block in batched inference: 100 hidden float64 values x 2048 rows stay within a core's cache.
 PREDICT_CHUNK_ROWS = 2048
 FLOAT64 = np.dtype(np.float64)
-#: Key of an ensemble's member blocks in the folded-weights cache (beside the dtypes).
-MEMBER_BLOCKS = "member blocks"
 
 
 @dataclass(frozen=True, slots=True)
@@ -130,7 +129,7 @@ class MLPPolicy:
     history_: dict[str, Any] = field(default_factory=dict)
     #: The forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn from in training (or None).
     forecast: str | None = None
-    _folded: dict | None = None
+    _folded: Network | None = None
 
     # ------------------------------------------------------------------ training
     def fit(self, inputs: np.ndarray, labels: np.ndarray, *, groups: np.ndarray | None = None,
@@ -288,17 +287,19 @@ class MLPPolicy:
         if not self.weights_:
             raise DataError("policy is not trained: call fit() or load_policy() first")
 
-    def _fold(self, dtype=FLOAT64) -> tuple:
-        """Weights with the input and output scaling folded in, for fast inference (kept per dtype)."""
+    def to_network(self) -> Network:
+        """The trained network as numpy arrays, scaling folded in (kept until the next fit)."""
         if self._folded is None:
             self._check_fitted()
             w, b = fold_arrays(self.weights_, self.biases_, self.input_mean_, self.input_scale_, self.output_mean_,
                                self.output_scale_)
-            self._folded = {FLOAT64: (tuple(w), tuple(b))}
-        if dtype not in self._folded:
-            w, b = self._folded[FLOAT64]
-            self._folded[dtype] = (tuple(x.astype(dtype) for x in w), tuple(x.astype(dtype) for x in b))
-        return self._folded[dtype]
+            self._folded = Network(feature_names=tuple(self.feature_names), weights=tuple(w), biases=tuple(b),
+                                   members=self.settings.members, input_min=self.input_min_,
+                                   input_max=self.input_max_, params=self.params, forecast=self.forecast)
+        return self._folded
+
+    def _fold(self, dtype=FLOAT64) -> tuple:
+        return self.to_network().folded(dtype)
 
     def predict(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
         """Power for each row of ``inputs`` [kW] (unclipped), computed in numpy.
@@ -312,11 +313,11 @@ class MLPPolicy:
             raise DataError(f"inputs must have shape (rows, {len(self.feature_names)}): "
                             f"{', '.join(self.feature_names)}")
         if x.shape[0] <= PREDICT_CHUNK_ROWS:
-            return self._forward(x.astype(dtype, copy=False), weights, biases).astype(np.float64, copy=False)
+            return forward_folded(weights, biases, x.astype(dtype, copy=False)).astype(np.float64, copy=False)
         out = np.empty(x.shape[0], dtype=np.float64)
         for i in range(0, x.shape[0], PREDICT_CHUNK_ROWS):  # blocks keep each layer's activations in cache
-            out[i:i + PREDICT_CHUNK_ROWS] = self._forward(x[i:i + PREDICT_CHUNK_ROWS].astype(dtype, copy=False),
-                                                          weights, biases)
+            out[i:i + PREDICT_CHUNK_ROWS] = forward_folded(weights, biases,
+                                                            x[i:i + PREDICT_CHUNK_ROWS].astype(dtype, copy=False))
         return out
 
     def forward(self, inputs: np.ndarray, dtype=np.float64) -> np.ndarray:
@@ -325,39 +326,15 @@ class MLPPolicy:
         ``inputs`` must be a C-contiguous array of ``dtype`` with one column per feature.
         """
         weights, biases = self._fold(np.dtype(dtype))
-        return self._forward(inputs, weights, biases)
+        return forward_folded(weights, biases, inputs)
 
-    def batch_forward(self, rows: int, dtype=np.float64) -> "BatchForward":
-        """A :class:`BatchForward` for batches of ``rows`` inputs (a fleet's step)."""
-        return BatchForward(self, rows, dtype)
-
-    @staticmethod
-    def _forward(h: np.ndarray, weights, biases) -> np.ndarray:
-        for w, b in zip(weights[:-1], biases[:-1]):
-            h = h @ w
-            h += b
-            np.maximum(h, 0.0, out=h)
-        return (h @ weights[-1] + biases[-1])[:, 0]
+    def batch_forward(self, rows: int, dtype=np.float64) -> BatchForward:
+        """A :class:`~hvacil.policy.inference.BatchForward` for batches of ``rows`` inputs (a fleet's step)."""
+        return BatchForward(self.to_network(), rows, dtype)
 
     def decide(self, features: np.ndarray) -> float:
         """Power for one input vector [kW] (unclipped): the real-time path."""
-        if self.settings.members > 1:
-            return self._decide_members(features)
-        weights, biases = self._fold()
-        h = features
-        for w, b in zip(weights[:-1], biases[:-1]):
-            h = h @ w
-            h += b
-            np.maximum(h, 0.0, out=h)
-        return float(h @ weights[-1][:, 0] + biases[-1][0])
-
-    def _decide_members(self, features: np.ndarray) -> float:
-        """:meth:`decide` of an ensemble, member by member (:func:`hvacil.runtime.decide_members`)."""
-        weights, biases = self._fold()
-        blocks = self._folded.get(MEMBER_BLOCKS)  # kept with the folded weights: refitting drops both
-        if blocks is None:
-            blocks = self._folded[MEMBER_BLOCKS] = member_blocks(weights, biases, self.settings.members)
-        return decide_members(blocks, features)
+        return self.to_network().decide(features)
 
     def predict_torch(self, inputs: np.ndarray) -> np.ndarray:
         """The same network evaluated in torch (float64), to check the numpy path."""
@@ -456,35 +433,6 @@ def combine_members(members: list[MLPPolicy], settings: TrainingSettings | None 
                      input_min_=None if base.input_min_ is None else base.input_min_.copy(),
                      input_max_=None if base.input_max_ is None else base.input_max_.copy(),
                      output_mean_=out_mean, output_scale_=out_scale, history_=history, forecast=base.forecast)
-
-
-class BatchForward:
-    """The folded network for batches of a fixed size, with every buffer allocated once.
-
-    Each layer's bias rides in its matrix product: the inputs and every hidden layer
-    carry a last column of ones (ReLU keeps a one a one), which saves a pass over
-    the activations per layer. Write a batch into :attr:`inputs` ``[:, :n_features]``
-    and call the object; the returned powers [kW] are a buffer overwritten by the
-    next call. The numbers are :meth:`MLPPolicy.forward`'s to round-off.
-    """
-
-    def __init__(self, policy: MLPPolicy, rows: int, dtype=np.float64) -> None:
-        dtype = np.dtype(dtype)
-        weights, biases = policy._fold(dtype)
-        self.rows = int(rows)
-        self.inputs = np.ones((self.rows, weights[0].shape[0] + 1), dtype=dtype)
-        self._hidden = [(np.vstack([w, b[None, :]]), np.ones((self.rows, w.shape[1] + 1), dtype=dtype))
-                        for w, b in zip(weights[:-1], biases[:-1])]
-        self._last = np.concatenate([weights[-1][:, 0], biases[-1]])
-        self._out = np.empty(self.rows, dtype=dtype)
-
-    def __call__(self) -> np.ndarray:
-        h = self.inputs
-        for w, out in self._hidden:
-            np.matmul(h, w, out=out[:, :-1])
-            np.maximum(out, 0.0, out=out)
-            h = out
-        return np.matmul(h, self._last, out=self._out)
 
 
 def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mismatch: bool = False) -> MLPPolicy:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..comfort import greedy_power_and_max, need_power_and_max
 from ..errors import ConfigError
 
 #: The paper's four inputs (Algorithm 1, step 2), in order.
@@ -134,7 +135,7 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         and Pmax [kW].
     need_power_kw : array_like, shape (rows,), optional
         Needed by ``physics``: the power that reaches Tmin next step, unclipped [kW]
-        (:func:`hvacil.runtime.need_power_kw`).
+        (:func:`hvacil.comfort.need_power_kw`).
 
     Returns
     -------
@@ -189,3 +190,82 @@ def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: floa
     return build_features(feature_set, np.tile(np.arange(steps), days), zeros, zeros,
                           np.repeat(prices, steps, axis=0), step_h=step_h,
                           need_power_kw=zeros if needs_need_power(feature_set) else None).reshape(days, steps, -1)
+
+
+class InputRows:
+    """One feature set's input row for each step of a day: what the day's prices (and forecast) say, computed once
+    by :meth:`begin_day`; :meth:`fill` then writes one step's measurements into its preallocated row.
+
+    Every consumer of a trained policy (the runtime, and through it the closed loop,
+    ``hvacil serve`` and the fleet's per-building rules; the gym environment's
+    observations) builds its inputs here, so the columns are placed once.
+
+    Parameters
+    ----------
+    feature_set : str
+    params : Parameters, optional
+        The building, needed by the sets whose inputs come from its zone model
+        (``physics``, ``physics+prices``, ``on-off``).
+
+    Attributes
+    ----------
+    need_kw, max_power_kw : float
+        After :meth:`fill` for a set with zone-model inputs: the power that reaches Tmin
+        next step (unclipped) and Pmax [kW] (NaN otherwise).
+    """
+
+    def __init__(self, feature_set: str, params=None) -> None:
+        self.feature_set = feature_set
+        self.names = feature_names(feature_set)
+        self.needs_forecast = needs_forecast(feature_set)
+        self._need = needs_need_power(feature_set)
+        self._on_off = feature_set == "on-off"
+        if (self._need or self._on_off) and params is None:
+            raise ConfigError(f"feature set {feature_set!r} needs the parameters of its zone model")
+        self.params = params
+        self._rows: np.ndarray | None = None
+        #: The row :meth:`fill` last wrote.
+        self.last: np.ndarray | None = None
+        self._step_h = 1.0
+        self.need_kw = self.max_power_kw = float("nan")
+
+    def begin_day(self, price_cents_per_kwh, step_h: float = 1.0, outdoor_forecast_c=None) -> None:
+        """The day's prices (and forecast) per step [cents/kWh], [°C]; the measurements are filled per step."""
+        prices = np.asarray(price_cents_per_kwh, dtype=float)[None, :]
+        steps = prices.shape[1]
+        if self.needs_forecast and outdoor_forecast_c is None:
+            raise ConfigError(f"feature set {self.feature_set!r} needs a forecast")
+        zeros = np.zeros(steps)
+        forecast = None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c, dtype=float)[None, :]
+        extra = {}
+        if self._need:
+            extra = dict(need_power_kw=zeros)
+        elif self._on_off:
+            extra = dict(mass_temp_c=zeros, on=zeros, steps_in_state=zeros, greedy_power_kw=zeros,
+                         max_power_kw=zeros)
+        self._rows = build_features(self.feature_set, np.arange(steps), zeros, zeros, np.repeat(prices, steps, axis=0),
+                                    None if forecast is None else np.repeat(forecast, steps, axis=0),
+                                    step_h=step_h, **extra)
+        self._step_h = step_h
+
+    def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
+             steps_in_state: int = 0) -> np.ndarray:
+        """Step ``step``'s input row with the measurements [°C] and, where the set needs them, the zone state
+        (n,) [°C] and an on/off unit's status. The row is the builder's own: copy it to keep it."""
+        x = self.last = self._rows[step]
+        x[0] = outdoor_temp_c
+        x[1] = indoor_temp_c
+        if self._need:
+            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c)
+            x[4] = self.need_kw
+        elif self._on_off:
+            if on is None:
+                raise ConfigError("feature set 'on-off' needs an on/off unit's state; the observation has none")
+            base = len(PAPER_FEATURES) + AHEAD_HOURS
+            x[base] = float(state[-1])
+            x[base + 1] = float(on)
+            x[base + 2] = min(steps_in_state * self._step_h, HOURS_IN_STATE_CAP)
+            greedy, self.max_power_kw = greedy_power_and_max(self.params, state, outdoor_temp_c)
+            x[base + 3] = greedy
+            x[base + 4] = self.max_power_kw
+        return x

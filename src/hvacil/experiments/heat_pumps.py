@@ -12,13 +12,13 @@ from ..control.base import Controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController
 from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import FeasibilityLayer
+from ..control.safety import FeasibilityLayer, SafetyLayer
 from ..data import DaySet
 from ..forecasts import AR1_LEVELS, PerfectForecast
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
-from .reproduce import evaluate_controllers, train_policy
+from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
 from .scenario import Scenario
 
 #: The forecast every forecast-based controller of these scenarios gets (BOPTEST-like AR(1), medium).
@@ -53,8 +53,7 @@ def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
     out["greedy one-step"] = FeasibilityLayer(GreedyController(params), params, name="greedy one-step")
     if params.equipment.on_off:
         for name, rule in (("thermostat (hysteresis)", HysteresisThermostat), ("greedy one-step", GreedyController)):
-            out[f"{name} + comfort guard"] = FeasibilityLayer(rule(params), params, name=f"{name} + comfort guard",
-                                                              comfort_guard=True)
+            out[f"{name} + comfort guard"] = SafetyLayer(rule(params), params, name=f"{name} + comfort guard")
     return out
 
 
@@ -72,8 +71,6 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
     the feasibility layer, alone and with the comfort guard. The reference is the
     perfect-information optimum of each day.
     """
-    from .compare import ScenarioOutcome  # the comparison's result type (compare imports this module)
-
     start = time.perf_counter()
     params = scenario.params
     train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
@@ -91,11 +88,8 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
         learned: dict[str, Controller] = {
             IMITATION_ON_OFF: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF), params,
                                                name=IMITATION_ON_OFF),
-            IMITATION_ON_OFF_GUARD: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF_GUARD),
-                                                     params, name=IMITATION_ON_OFF_GUARD, comfort_guard=True),
-            IMITATION_ON_OFF_ENSEMBLE: FeasibilityLayer(
-                ImitationController(ensemble, name=IMITATION_ON_OFF_ENSEMBLE), params, name=IMITATION_ON_OFF_ENSEMBLE,
-                comfort_guard=True)}
+            IMITATION_ON_OFF_GUARD: ImitationController(policy, name=IMITATION_ON_OFF_GUARD, safety=True),
+            IMITATION_ON_OFF_ENSEMBLE: ImitationController(ensemble, name=IMITATION_ON_OFF_ENSEMBLE, safety=True)}
     else:
         data = label_days(train, params, progress=False, cache_dir=cache_dir)
         label_s = time.perf_counter() - t0

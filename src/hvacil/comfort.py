@@ -1,0 +1,221 @@
+"""Comfort rules of one building: the power that reaches the comfort band next step, and the rules built on it.
+
+The greedy rule, the Tmin-out-of-reach test, the ideal heater's comfort projection,
+the on/off unit's comfort guard and their vectorised forms for many zones live here,
+once; the runtime, the controllers, the labelling and the fleet call them.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .equipment import OnOffStatus
+from .model import ZoneModel
+from .params import Parameters
+
+#: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
+ACT_TOLERANCE_KW = 1e-3
+
+
+def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> float:
+    """The ideal heater's power moved so that next step's model temperature stays in the comfort band.
+
+    The band after one step is reachable within [0, Pmax] when the power needed for
+    Tmin is at most Pmax and the power that would reach Tmax is at least 0; the power
+    is moved into that interval, or to its closest feasible end.
+    """
+    model, comfort = params.model, params.comfort
+    need = model.power_to_reach_one(comfort.lower_c, state, outdoor_temp_c)
+    most = model.power_to_reach_one(comfort.upper_c, state, outdoor_temp_c)
+    lo = min(max(need, 0.0), model.max_power_kw)
+    hi = min(max(most, 0.0), model.max_power_kw)
+    return min(max(power_kw, lo), max(lo, hi))
+
+
+class ComfortProjection:
+    """The ideal heater's comfort rule (:func:`comfort_projection`) with its telemetry.
+
+    Only temperatures the objective counts are guarded: in the paper's convention the
+    temperature after the day is not, so the last step is left alone (guarding it would
+    buy heating every day that nothing values).
+    """
+
+    needs_status = False
+    label = "safety"
+
+    def __init__(self, params: Parameters) -> None:
+        self.params = params
+
+    def decide(self, state, outdoor_temp_c: float, power_kw: float, status=None, counted: bool = True
+               ) -> tuple[float, dict]:
+        """The projected power [kW] and its telemetry: ``safety_change_kw`` (from the request) and
+        ``safety_acted`` (moved by more than :data:`ACT_TOLERANCE_KW`)."""
+        if not counted:
+            return power_kw, {"safety_change_kw": 0.0, "safety_acted": False}
+        safe = comfort_projection(self.params, state, outdoor_temp_c, power_kw)
+        change = abs(safe - power_kw)
+        return safe, {"safety_change_kw": change, "safety_acted": change > ACT_TOLERANCE_KW}
+
+
+class OnOffComfortGuard:
+    """An on/off unit's command by the plant's rule, then moved so that the zone does not cool below Tmin
+    where it could have been prevented.
+
+    The plant's rule (the equipment's ``command``, :func:`hvacil.equipment.enforce_on_off`) decides first. Then, with
+    the outdoor temperature held at its measurement and the zone model: a running unit
+    gets at least the power that reaches Tmin next step (within Pmax); a unit left off
+    although it may run is started (or kept running), at that power but at least its
+    least power, when the zone would fall below Tmin without heat before it could next
+    start: within its minimum off time if it is switching off now, next step if it is
+    already off. The guard never pushes the zone above Tmax: where running even at that
+    power would take the next step above Tmax, the unit is left off (a zone that cannot
+    store enough heat to rest through its minimum off time would otherwise be heated
+    without end). A unit that must stay off (within its minimum off time) stays off.
+
+    Built once per building: the indoor temperature 1..min-off steps ahead with the
+    unit off is a fixed linear function of the state and the outdoor temperature, kept
+    as Python floats, so a decision costs a few microseconds.
+    """
+
+    needs_status = True
+    label = "comfort guard"
+
+    def __init__(self, params: Parameters) -> None:
+        self.params = params
+        equipment, model = params.equipment, params.model
+        self.min_on, self.min_off = equipment.min_steps(params.horizon.step_h)
+        self._lower, self._upper = params.comfort.lower_c, params.comfort.upper_c
+        # Indoor temperature k steps ahead, unit off: (C A^k) x + (C sum_{j<k} A^j e) T_out, for k = 1..min_off.
+        rows, gains = [], []
+        a_k, gain = np.eye(model.n_states), np.zeros(model.n_states)
+        for _ in range(max(self.min_off, 1)):
+            gain = model.a @ gain + model.e[:, 0]
+            a_k = model.a @ a_k
+            rows.append((model.c @ a_k).tolist())
+            gains.append(float(model.c @ gain))
+        self._coast = list(zip(rows, gains))
+        self._heat_gain = float(model.c @ model.b_power) / model.efficiency  # next-step indoor rise per kW of heat
+
+    def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> float:
+        """The command [kW] for one state (n,), the measured outdoor temperature [°C], the requested power [kW]."""
+        return self.apply(state, outdoor_temp_c, power_kw, status)[1]
+
+    def decide(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, counted: bool = True
+               ) -> tuple[float, dict]:
+        """The guarded command [kW] and its telemetry: ``feasibility_change_kw`` (from the request),
+        ``guard_change_kw`` (from the plant's own command) and ``guard_acted``. A step the objective does not
+        count (the paper convention's last) gets the plant's rule alone."""
+        if counted:
+            command, guarded = self.apply(state, outdoor_temp_c, power_kw, status)
+        else:
+            _, pmin, pmax = self.params.equipment.limits_one(self.params.model, outdoor_temp_c)
+            command, _ = self.params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
+            guarded = command
+        change = abs(guarded - command)
+        return guarded, {"feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
+                         "guard_acted": change > ACT_TOLERANCE_KW}
+
+    def apply(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> tuple[float, float]:
+        """The plant's own command and the guarded one [kW] (the first tells whether the guard acted)."""
+        params = self.params
+        model = params.model
+        heat_per_kw, pmin, pmax = params.equipment.limits_one(model, outdoor_temp_c)
+        command, _ = params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
+        if not status.on and status.steps_in_state < self.min_off:
+            return command, 0.0  # resting: the plant has refused a start
+        need = model.power_to_reach_one(self._lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
+        if command > 0.0:
+            return command, min(max(command, need), pmax)
+        x = np.asarray(state, dtype=float).tolist()
+        for row, gain in self._coast[:self.min_off if status.on else 1]:
+            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < self._lower:
+                run = min(max(pmin, need), pmax)
+                # The next step at that power: Tmin plus what it adds above the need (heat per kW at the COP).
+                warm = self._lower + (run - need) * heat_per_kw * self._heat_gain
+                return command, (run if warm <= self._upper else 0.0)
+        return command, 0.0
+
+
+def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
+    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]."""
+    return greedy_power_and_max(params, state, outdoor_temp_c)[0]
+
+
+def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+    """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
+    need, pmax = need_power_and_max(params, state, outdoor_temp_c)
+    return min(max(need, 0.0), pmax), pmax
+
+
+def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+    """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW]."""
+    model = params.model
+    heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
+    ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
+    return ideal * model.efficiency / heat_per_kw, pmax
+
+
+def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
+    """Whether even Pmax leaves the zone below Tmin at the end of the step (``need_power_and_max``'s two values).
+
+    There a guarded ``physics`` policy runs Pmax whatever its network says. Such states are
+    rare in training in continuous operation (the first hours of a cold start: 3 rows of
+    19,584 in heavy-0.95 + time-of-use's augmented days) and the optimum ran Pmax in every one of them in
+    every labelled set measured (51 of 51 rows of the paper's augmented days), spikes and
+    negative prices included; a network left alone there let a cold-started heavy house
+    fall to 3 °C.
+    """
+    return need_kw >= pmax_kw
+
+
+def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+    """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
+
+    The electric power that brings the indoor temperature to Tmin at the end of the
+    step by the zone model, at the equipment's COP; unclipped (negative when the zone
+    stays warm enough without heat). The greedy rule runs it within [0, Pmax].
+    """
+    model = params.model
+    outdoor = np.asarray(outdoor_temp_c, dtype=float)
+    ideal = model.power_to_reach(params.comfort.lower_c, np.asarray(states, dtype=float), outdoor)
+    return ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
+
+
+
+def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The greedy rule's power (within [0, Pmax]) and Pmax of many states (rows, n) [kW] (:func:`need_power_kw`)."""
+    pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
+    return np.clip(need_power_kw(params, states, outdoor_temp_c), 0.0, pmax), pmax
+
+
+class PowerToTmin:
+    """The electric power that brings each of N zones (ideal heaters) to Tmin at the end of the step, unclipped:
+    ``(Tmin - C A x - C E T_out) / (C B_p)`` per zone, the greedy rule's power before [0, Pmax]."""
+
+    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float]) -> None:
+        self.ca = np.stack([m.c @ m.a for m in models])
+        self.ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
+        self.cb = np.array([float(m.c @ m.b_power) for m in models])
+        self.lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self.cb.shape)
+
+    def take(self, index: np.ndarray) -> "PowerToTmin":
+        """The same for the zones ``index`` names (one per batch row)."""
+        out = object.__new__(PowerToTmin)
+        out.ca, out.ce, out.cb, out.lower = self.ca[index], self.ce[index], self.cb[index], self.lower[index]
+        return out
+
+    def __call__(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+        free = np.einsum("bn,bn->b", self.ca, state) + self.ce * outdoor_temp_c
+        return (self.lower - free) / self.cb
+
+
+COMFORT_RULES = {"projection": ComfortProjection, "guard": OnOffComfortGuard}
+
+
+def comfort_rule(params: Parameters) -> ComfortProjection | OnOffComfortGuard | None:
+    """The comfort rule the building's equipment takes (its ``comfort_rule``), or None if it has none."""
+    kind = params.equipment.comfort_rule
+    return None if kind is None else COMFORT_RULES[kind](params)

@@ -1,0 +1,99 @@
+"""The plant: what one step does to a building, for every equipment kind.
+
+The closed-loop simulator, the gym environment and the batched fleet simulator all
+step a building through this module: the equipment's limits at the step's outdoor
+temperature, its command rule (a modulating unit's power held within [0, Pmax]; an
+on/off unit's minimum run and rest times and modulation range), the heat it
+delivers at its COP and the zone model's next state.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .equipment import advance_on_off
+from .errors import ConfigError
+from .params import Parameters
+
+
+class Plant:
+    """One building's plant over consecutive steps: call :meth:`begin_day`, then :meth:`step` per step.
+
+    Attributes
+    ----------
+    status : OnOffStatus or None
+        The unit's switching state (an on/off unit), moved by every step; None for a
+        modulating unit.
+    started : bool
+        Whether the last step started the unit.
+    heat_kw : float
+        Heat delivered in the last step [kW].
+    """
+
+    __slots__ = ("params", "model", "equipment", "status", "started", "heat_kw", "reports_heat", "_min_steps",
+                 "_scale", "_pmin", "_pmax")
+
+    def __init__(self, params: Parameters) -> None:
+        self.params = params
+        self.model = params.model
+        self.equipment = params.equipment
+        self.reports_heat = bool(self.equipment.reports_heat)
+        self._min_steps = self.equipment.min_steps(params.horizon.step_h)
+        self.status = self.equipment.new_status()
+        self.started = False
+        self.heat_kw = 0.0
+
+    def new_episode(self) -> None:
+        """An independent episode: the unit off and free to start."""
+        self.status = self.equipment.new_status()
+
+    @property
+    def on(self) -> bool | None:
+        """Whether the unit ran in the previous step (None for a modulating unit)."""
+        return None if self.status is None else self.status.on
+
+    @property
+    def steps_in_state(self) -> int:
+        """Steps the unit has been on (or off) since it last switched (0 for a modulating unit)."""
+        return 0 if self.status is None else self.status.steps_in_state
+
+    def copy_status(self):
+        """A copy of the switching state (what a controller's context carries), or None."""
+        return None if self.status is None else type(self.status)(self.status.on, self.status.steps_in_state)
+
+    def begin_day(self, outdoor_temp_c: np.ndarray) -> None:
+        """The equipment's limits for each step of the day's outdoor temperatures [°C]."""
+        limits = self.equipment.limits(self.model, outdoor_temp_c)
+        self._scale = (limits.heat_per_kw / self.model.efficiency).tolist()  # power -> the zone model's input
+        self._pmax, self._pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
+
+    def max_power_kw(self, k: int) -> float:
+        """Pmax of step ``k`` of the day [kW]."""
+        return self._pmax[k]
+
+    def step(self, state: np.ndarray, k: int, outdoor_temp_c: float, power_kw: float
+             ) -> tuple[np.ndarray, float, bool]:
+        """Run the requested ``power_kw`` in step ``k``: the next state, the power applied [kW], and whether the
+        plant had to change the request."""
+        power, changed = self.equipment.command(power_kw, self.status, self._pmin[k], self._pmax[k],
+                                                *self._min_steps)
+        if self.status is not None:
+            self.started = advance_on_off(self.status, power > 0.0)
+        scaled = power * self._scale[k]
+        self.heat_kw = scaled * self.model.efficiency
+        return self.model.step_one(state, outdoor_temp_c, scaled), power, bool(changed)
+
+
+def fleet_max_power_kw(buildings: Sequence[Parameters], who: str) -> np.ndarray:
+    """Pmax of each building for the batched loops, which model modulating heaters of fixed Pmax [kW].
+
+    Raises :class:`ConfigError` naming the first building whose equipment has limits
+    that depend on the outdoor temperature or a switching state.
+    """
+    for i, b in enumerate(buildings):
+        if b.equipment.reports_heat or b.equipment.new_status() is not None:
+            raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
+                              "the ideal heater only (use simulate_controller for heat pumps)")
+    return np.array([b.model.max_power_kw for b in buildings])
