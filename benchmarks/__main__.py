@@ -9,32 +9,16 @@ process; see each module's docstring for its baseline.
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import importlib
-import importlib.metadata as metadata
 import json
-import os
-import platform
 import sys
 import time
 from pathlib import Path
 
+from hvacil.experiments.provenance import machine
+
 MODULES = ("bench_optimize", "bench_model", "bench_pipeline", "bench_fleet", "bench_equipment", "bench_labelling",
            "bench_serve")
-
-
-def machine() -> dict:
-    import hvacil
-
-    versions = {"hvacil": hvacil.__version__}
-    for name in ("numpy", "scipy", "highspy", "torch", "pandas"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = None
-    return {"platform": platform.platform(), "python": platform.python_version(), "processor": platform.processor(),
-            "cores_available": len(os.sched_getaffinity(0)), "versions": versions,
-            "when": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
 
 
 def main(argv=None) -> int:

@@ -49,3 +49,14 @@ try:
     _settings.load_profile("explore" if _os.environ.get("HVACIL_HYPOTHESIS_EXPLORE") else "replay")
 except ImportError:  # pragma: no cover - hypothesis is in the test extra
     pass
+
+
+def pytest_collection_modifyitems(config, items):
+    """Every test under tests/e2e/ is an end-to-end run (``-m "not e2e"`` is the fast loop); under
+    tests/properties/, a generated-input test."""
+    for item in items:
+        parts = item.path.parts
+        if "e2e" in parts:
+            item.add_marker(pytest.mark.e2e)
+        elif "properties" in parts:
+            item.add_marker(pytest.mark.properties)

@@ -4,7 +4,9 @@ The package is laid out along its data flow: ``data`` (real series in, Days out)
 ``model`` (the building) -> ``objective`` -> ``optimize`` (the expert) -> ``learning``
 (features, labels, network, DAgger) -> ``control`` (controllers) -> ``evaluation``
 (closed loop, metrics, report) -> ``experiments`` (reproduce, compare, alpha sweep).
-Names below are imported on first use, so ``import hvacil`` loads neither HiGHS nor torch.
+The names a user scripts with (the optimiser, labelling, training, the controllers,
+the closed loop and its metrics, a policy file and the numpy runtime) are imported
+on first use, so ``import hvacil`` loads neither HiGHS nor torch.
 """
 
 from __future__ import annotations
@@ -23,6 +25,14 @@ _LAZY = {
     "compute_objective": "objective", "evaluate_objective": "objective",
     "DayOptimizer": "optimize", "Schedule": "optimize", "SolveStatus": "optimize", "solve_day": "optimize",
     "solve_days": "optimize",
+    "Runtime": "runtime", "load_policy": "learning.network", "MLPPolicy": "learning.network",
+    "TrainingSettings": "learning.network", "label_days": "learning.labelling",
+    "Controller": "control.base", "Observation": "control.base", "DayContext": "control.base",
+    "ImitationController": "control.imitation", "GreedyController": "control.rules",
+    "HysteresisThermostat": "control.rules", "MPCController": "control.planning",
+    "SafetyLayer": "control.safety", "FeasibilityLayer": "control.safety",
+    "simulate_controller": "evaluation.simulation", "compute_metrics": "evaluation.metrics",
+    "evaluate_controllers": "experiments.reproduce",
 }
 
 __all__ = ["__version__", "ConfigError", "DataError", "HvacilError", "ModelMismatchError", "SolverError",

@@ -200,16 +200,22 @@ class PowerToTmin:
         self.ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
         self.cb = np.array([float(m.c @ m.b_power) for m in models])
         self.lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self.cb.shape)
+        self.pmax = np.array([m.max_power_kw for m in models])
 
     def take(self, index: np.ndarray) -> "PowerToTmin":
         """The same for the zones ``index`` names (one per batch row)."""
         out = object.__new__(PowerToTmin)
         out.ca, out.ce, out.cb, out.lower = self.ca[index], self.ce[index], self.cb[index], self.lower[index]
+        out.pmax = self.pmax[index]
         return out
 
     def __call__(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
         free = np.einsum("bn,bn->b", self.ca, state) + self.ce * outdoor_temp_c
         return (self.lower - free) / self.cb
+
+    def greedy_power_kw(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+        """The greedy rule of each zone: its power to Tmin within [0, Pmax] [kW]."""
+        return np.clip(self(state, outdoor_temp_c), 0.0, self.pmax)
 
 
 COMFORT_RULES = {"projection": ComfortProjection, "guard": OnOffComfortGuard}

@@ -35,7 +35,6 @@ import numpy as np
 from .errors import ConfigError, DataError
 from .model import ZoneModel, _check_number
 
-EQUIPMENT_KINDS: tuple[str, ...] = ("ideal", "heat-pump", "on-off-heat-pump")
 PERFORMANCE_COLUMNS: tuple[str, ...] = ("source_air_temp_c", "load_water_inlet_temp_c", "heating_capacity_kw",
                                         "electric_power_kw")
 #: A command this close to what the unit can do counts as followed (solver round-off is far smaller) [kW].
@@ -416,7 +415,11 @@ class OnOffHeatPump(_FittedCurves):
 
 
 Equipment = IdealHeater | HeatPump | OnOffHeatPump
+#: Every equipment class, by its TOML ``kind``: a new kind is registered here (and nowhere else outside this
+#: module, ``plant`` and ``optimize``).
 _KINDS = {"ideal": IdealHeater, "heat-pump": HeatPump, "on-off-heat-pump": OnOffHeatPump}
+EQUIPMENT_KINDS: tuple[str, ...] = tuple(_KINDS)
+EQUIPMENT_CLASSES: tuple[type, ...] = tuple(_KINDS.values())
 
 
 def equipment_from_dict(table: dict[str, Any], where: str = "equipment") -> Equipment:

@@ -4,7 +4,7 @@ Every part of hvacil that needs the zone's dynamics (optimiser, closed-loop
 simulator, rules, safety layer, thermostat, DAgger) reads them from one
 :class:`ZoneModel`. Three descriptions of a building produce one:
 
-- :class:`SingleZone`, the paper's one-state zone (eq. formula_input_temperature);
+- :class:`SingleZone`, the paper's one-state zone (the paper's zone equation, its eq. formula_input_temperature);
 - :class:`TwoNode`, the 2R2C grey-box model of building MPC (air node + thermal mass);
 - :class:`LinearZone`, any discrete-time linear model a user brings as matrices.
 
@@ -282,7 +282,7 @@ def zero_order_hold(a_c: np.ndarray, inputs_c: np.ndarray, step_h: float) -> tup
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class SingleZone:
-    """The paper's zone (eq. formula_input_temperature): ``T[t+1] = eps*T[t] + (1-eps)*(Tout[t] + eta*p[t]/A)``.
+    """The paper's zone (its zone equation): ``T[t+1] = eps*T[t] + (1-eps)*(Tout[t] + eta*p[t]/A)``.
 
     Parameters
     ----------

@@ -25,7 +25,7 @@ from .params import ComfortBand, Parameters
 
 
 def compute_discomfort_k(indoor_temp_c, comfort: ComfortBand) -> np.ndarray:
-    """Thermal discomfort TDC (paper eq. formula_discomfort): distance outside the band [K], element-wise."""
+    """Thermal discomfort TDC (the paper's discomfort equation): distance outside the band [K], element-wise."""
     temp = np.asarray(indoor_temp_c, dtype=float)
     return np.maximum(np.maximum(comfort.lower_c - temp, 0.0), temp - comfort.upper_c)
 

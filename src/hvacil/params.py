@@ -10,9 +10,9 @@ from typing import Any, Literal
 
 import functools
 
-from .equipment import Equipment, HeatPump, IdealHeater, OnOffHeatPump, equipment_from_dict
+from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from_dict
 from .errors import ConfigError
-from .model import ZONE_KINDS, LinearZone, SingleZone, TwoNode, ZoneDescription, ZoneModel, _check_number, check_step_h
+from .model import ZONE_KINDS, LinearZone, SingleZone, ZoneDescription, ZoneModel, _check_number, check_step_h
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
 HorizonMode = Literal["paper", "continuous"]
@@ -115,8 +115,8 @@ class Parameters:
     equipment: Equipment = field(default_factory=IdealHeater)
 
     def __post_init__(self) -> None:
-        for name, kind in (("zone", (SingleZone, TwoNode, LinearZone)), ("comfort", ComfortBand),
-                           ("horizon", Horizon), ("equipment", (IdealHeater, HeatPump, OnOffHeatPump))):
+        for name, kind in (("zone", tuple(ZONE_KINDS.values())), ("comfort", ComfortBand),
+                           ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES)):
             if not isinstance(getattr(self, name), kind):
                 allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
                 raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
@@ -125,8 +125,7 @@ class Parameters:
             raise ConfigError(f"objective.alpha_cents_per_kh={alpha!r} is out of range; allowed: >= 0")
         if isinstance(self.zone, LinearZone):
             _ = self.model  # a user's matrices must be resampleable to the horizon's step
-        if isinstance(self.equipment, OnOffHeatPump):
-            self.equipment.min_steps(self.horizon.step_h)  # run times must be whole steps
+        self.equipment.min_steps(self.horizon.step_h)  # an on/off unit's run times must be whole steps
 
     @property
     def model(self) -> ZoneModel:
@@ -145,7 +144,7 @@ class Parameters:
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
             "horizon": dataclasses.asdict(self.horizon),
             # The ideal heater is written as no table: files and policies of earlier versions stay the same.
-            **({} if isinstance(self.equipment, IdealHeater) else {"equipment": self.equipment.to_dict()}),
+            **({} if self.equipment == IdealHeater() else {"equipment": self.equipment.to_dict()}),
         }
 
 

@@ -86,14 +86,51 @@ class Plant:
         return self.model.step_one(state, outdoor_temp_c, scaled), power, bool(changed)
 
 
-def fleet_max_power_kw(buildings: Sequence[Parameters], who: str) -> np.ndarray:
-    """Pmax of each building for the batched loops, which model modulating heaters of fixed Pmax [kW].
+class FleetPlant:
+    """The plant of many buildings stepped in lockstep (the batched loops): modulating heaters of fixed Pmax.
 
     Raises :class:`ConfigError` naming the first building whose equipment has limits
     that depend on the outdoor temperature or a switching state.
     """
-    for i, b in enumerate(buildings):
-        if b.equipment.reports_heat or b.equipment.new_status() is not None:
-            raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
-                              "the ideal heater only (use simulate_controller for heat pumps)")
-    return np.array([b.model.max_power_kw for b in buildings])
+
+    def __init__(self, buildings: Sequence[Parameters], who: str) -> None:
+        for i, b in enumerate(buildings):
+            if b.equipment.reports_heat or b.equipment.new_status() is not None:
+                raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
+                                  "the ideal heater only (use simulate_controller for heat pumps)")
+        models = [b.model for b in buildings]
+        self.a = np.stack([m.a for m in models])
+        self.e0 = np.stack([m.e[:, 0] for m in models])
+        self.bp = np.stack([m.b_power for m in models])
+        #: Pmax of each building [kW].
+        self.max_power_kw = np.array([m.max_power_kw for m in models])
+
+    def batch(self, building: np.ndarray) -> "_Batch":
+        """The plant of a batch whose rows are the buildings ``building`` names (an index per row)."""
+        return _Batch(self.a[building], self.e0[building], self.bp[building], self.max_power_kw[building])
+
+
+class _Batch:
+    __slots__ = ("a", "e0", "bp", "pmax", "same_a", "a_t", "drive")
+
+    def __init__(self, a, e0, bp, pmax) -> None:
+        self.a, self.e0, self.bp, self.pmax = a, e0, bp, pmax
+        self.same_a = bool((a == a[:1]).all())  # one building type: a plain matrix product
+        self.a_t = np.ascontiguousarray(a[0].T)
+
+    def begin(self, outdoor_temp_c: np.ndarray) -> None:
+        """The outdoor temperatures of every row and step (rows, steps) [°C]: E d of every step, at once."""
+        self.drive = outdoor_temp_c[:, :, None] * self.e0[:, None, :]
+
+    def step(self, state: np.ndarray, k: int, power_kw: np.ndarray, next_state: np.ndarray,
+             applied_kw: np.ndarray) -> np.ndarray:
+        """Step ``k``: the requested powers held within [0, Pmax] into ``applied_kw``, the next states into
+        ``next_state`` (returned)."""
+        p = np.minimum(np.maximum(power_kw, 0.0, out=applied_kw), self.pmax, out=applied_kw)  # np.clip costs more
+        if self.same_a:
+            np.matmul(state, self.a_t, out=next_state)
+        else:
+            next_state[:] = np.einsum("bij,bj->bi", self.a, state)
+        next_state += self.drive[:, k]
+        next_state += self.bp * p[:, None]
+        return next_state

@@ -33,7 +33,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._version import __version__
-from .comfort import ACT_TOLERANCE_KW, comfort_rule, greedy_power, tmin_out_of_reach
+from .comfort import comfort_rule, greedy_power, tmin_out_of_reach
 from .equipment import OnOffStatus
 from .errors import DataError, ModelMismatchError
 from .params import Parameters

@@ -34,11 +34,6 @@ def per_fahrenheit_to_per_kelvin(value_per_f: float) -> float:
     return float(value_per_f) * FAHRENHEIT_PER_KELVIN
 
 
-def per_kelvin_to_per_fahrenheit(value_per_k: float) -> float:
-    """A quantity per K of temperature difference to the same quantity per °F."""
-    return float(value_per_k) / FAHRENHEIT_PER_KELVIN
-
-
 def usd_per_mwh_to_cents_per_kwh(price_usd_per_mwh):
     """Price [$/MWh] to price [cents/kWh]: 100 cents / 1000 kWh, i.e. divide by 10."""
     return np.asarray(price_usd_per_mwh, dtype=float) / 10.0

@@ -11,7 +11,7 @@ from ..comfort import PowerToTmin
 from ..errors import ConfigError
 from ..model import ZoneModel
 from ..params import Parameters
-from ..plant import fleet_max_power_kw
+from ..plant import FleetPlant
 from ..policy.features import build_features, day_rows, feature_set_of, needs_forecast, needs_need_power
 from ..policy.inference import BatchForward
 
@@ -103,7 +103,7 @@ class ImitationFleet:
             if not buildings:
                 raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
                                   "zone model: give buildings=[Parameters, ...] in simulate_fleet's order")
-            fleet_max_power_kw(buildings, "ImitationFleet")
+            FleetPlant(buildings, "ImitationFleet")  # refuses equipment the batched loops do not model
             self._models = PowerToTmin([b.model for b in buildings], [b.comfort.lower_c for b in buildings])
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
@@ -152,10 +152,9 @@ class GreedyFleet:
                  name: str = "greedy one-step") -> None:
         self.name = name
         self._need = PowerToTmin(models, lower_c)
-        self._pmax = np.array([m.max_power_kw for m in models])
 
     def reset(self, context: FleetContext) -> None:
         pass
 
     def decide(self, observation: FleetObservation) -> np.ndarray:
-        return np.clip(self._need(observation.state, observation.outdoor_temp_c), 0.0, self._pmax)
+        return self._need.greedy_power_kw(observation.state, observation.outdoor_temp_c)

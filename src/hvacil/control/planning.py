@@ -8,7 +8,7 @@ from ..data import episode_inputs, hold_hourly
 from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
-from ..optimize import DayOptimizer, Formulation, SolveStatus
+from ..optimize import DayOptimizer, Formulation, SolveStatus, needs_mip
 from ..params import Parameters
 from .base import Controller, DayContext, Observation
 
@@ -70,7 +70,7 @@ class MPCController:
         self.params = params
         self.forecast = forecast
         self.name = name or f"MPC ({forecast.name} forecast)"
-        self._on_off = bool(params.equipment.on_off)
+        self._on_off = params.equipment.new_status() is not None  # the unit carries a switching state
         self.relax_on_off = relax_on_off
         self.time_limit_s = time_limit_s
         self.lookahead = lookahead
@@ -227,7 +227,7 @@ def reference_controller(params: Parameters, days) -> Controller:
     With an on/off unit (a MILP) the reference is the day-by-day optimum
     (:class:`DayOptimumController`), chained in continuous operation.
     """
-    if params.equipment.on_off:
+    if needs_mip(params):
         return DayOptimumController(params)
     if params.horizon.mode == "continuous":
         return PeriodOptimumController(params, days)

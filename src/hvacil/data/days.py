@@ -337,6 +337,19 @@ def load_default_train_days() -> DaySet:
     return old.concat(recent)
 
 
+#: The days of 2017 the default experiment does not use (June-August left out): the validation days.
+VALIDATION_PERIOD = (dt.date(2017, 4, 1), dt.date(2017, 11, 30))
+
+
+def load_default_validation_days() -> DaySet:
+    """The default validation days: Detroit April-May and September-November 2017 with 2020 prices (150 days).
+
+    Neither training nor test days: model selection (DAgger's round, a variant) is made
+    on them, never on the test days.
+    """
+    return load_packaged_days(*VALIDATION_PERIOD)
+
+
 def load_default_test_days() -> DaySet:
     """The default test days: Detroit 2017-01-01 to 2017-03-31 with 2020 prices of the same dates (90 days)."""
     return build_days(_packaged_series("kaggle"), _packaged_series("prices"), price_year=2020,

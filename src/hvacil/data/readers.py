@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, Sequence
@@ -81,6 +82,10 @@ def _read_table(path: Path) -> pd.DataFrame:
         raise DataError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); save the file as UTF-8 "
                         "(Excel: 'CSV UTF-8')") from None
     except pd.errors.ParserError as exc:
+        quote = re.search(r"EOF inside string starting at row (\d+)", str(exc))
+        if quote:  # pandas counts rows from 0, header included: the file's line is one more
+            raise DataError(f"{path} line {int(quote.group(1)) + 1}: not a readable CSV file: a quote (\") opened "
+                            "there is never closed") from None
         raise DataError(f"{path}: not a readable CSV file: {str(exc).strip()}") from None
     except pd.errors.EmptyDataError:
         raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None

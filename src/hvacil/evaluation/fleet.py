@@ -11,7 +11,7 @@ from ..control.fleet import FleetContext, FleetController, FleetObservation
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..errors import ConfigError, DataError
 from ..params import Parameters
-from ..plant import fleet_max_power_kw
+from ..plant import FleetPlant
 from .simulation import ClosedLoopResult
 
 
@@ -39,16 +39,13 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
     if not days or not buildings:
         raise DataError(f"{fleet.name}: no days or no buildings to simulate")
     horizon = buildings[0].horizon
-    pmax = fleet_max_power_kw(buildings, "simulate_fleet")
+    plant = FleetPlant(buildings, "simulate_fleet")
     models = [b.model for b in buildings]
     if any(b.horizon != horizon for b in buildings) or len({m.n_states for m in models}) != 1:
         raise ConfigError("simulate_fleet: every building needs the same horizon (mode, hours, step_h) and the "
                           "same number of model states")
     n_b, n_d, steps, dt = len(buildings), len(days), horizon.steps, horizon.step_h
     n_s = models[0].n_states
-    a = np.stack([m.a for m in models])
-    e0 = np.stack([m.e[:, 0] for m in models])
-    bp = np.stack([m.b_power for m in models])
     c = np.stack([m.c for m in models])
     short = [d for d in days if d.hours < horizon.hours]
     if short:
@@ -77,13 +74,12 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         t0 = time.perf_counter()
         fleet.reset(context)
         reset_time[b_idx, d_idx] = (time.perf_counter() - t0) / len(b_idx)
-        a_b, e_b, bp_b, c_b, pmax_b = a[b_idx], e0[b_idx], bp[b_idx], c[b_idx], pmax[b_idx]
-        same_a = bool((a_b == a_b[:1]).all())  # one building type: a plain matrix product
-        a_t = np.ascontiguousarray(a_b[0].T)
+        c_b = c[b_idx]
+        batch = plant.batch(b_idx)
         one_hot = (c_b == c_b[:1]).all() and np.count_nonzero(c_b[0]) == 1 and c_b[0].max() == 1.0
         indoor_node = int(np.argmax(c_b[0])) if one_hot else None  # T = x[node]: a view, no product
         out_g, price_g = outdoor[d_idx], price[d_idx]
-        drive = out_g[:, :, None] * e_b[:, None, :]  # E d[k] of every episode and step, at once
+        batch.begin(out_g)
         x_g = np.empty((len(b_idx), steps + 1, n_s))
         p_g = np.empty((len(b_idx), steps))
         r_g = np.empty((len(b_idx), steps))
@@ -103,14 +99,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
                 raise DataError(f"{fleet.name} returned {p.shape[0] if p.ndim else 'one'} powers for {len(b_idx)} "
                                 f"buildings at step {k}")
             r_g[:, k] = p
-            p = np.minimum(np.maximum(p, 0.0, out=p_g[:, k]), pmax_b, out=p_g[:, k])  # np.clip's wrapper costs more
-            x = x_g[:, k + 1]
-            if same_a:
-                np.matmul(x_g[:, k], a_t, out=x)
-            else:
-                x[:] = np.einsum("bij,bj->bi", a_b, x_g[:, k])
-            x += drive[:, k]
-            x += bp_b * p[:, None]
+            x = batch.step(x_g[:, k], k, p, x_g[:, k + 1], p_g[:, k])
         if not np.isfinite(r_g).all():  # checked once per batch; the first bad step is named
             bad = np.argwhere(~np.isfinite(r_g))[0]
             raise DataError(f"{fleet.name} asked for power {float(r_g[bad[0], bad[1]])!r} on "
@@ -120,7 +109,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         end_state = x
     results = []
     for b, model in enumerate(models):
-        clipped = int(((requested[b] < 0.0) | (requested[b] > model.max_power_kw)).sum())
+        clipped = int(((requested[b] < 0.0) | (requested[b] > plant.max_power_kw[b])).sum())
         results.append(ClosedLoopResult(
             name=fleet.name, dates=list(dates), power_kw=power[b], requested_power_kw=requested[b],
             indoor_temp_c=states[b] @ model.c, outdoor_temp_c=outdoor, price_cents_per_kwh=price,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -224,3 +225,35 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
                                            "trained_max": float(policy.input_max_[i])}
     return {"ood_steps": int(outside.any(axis=1).sum()), "steps": int(rows.shape[0]), "margin": margin,
             "inputs": inputs}
+
+
+def out_of_range_reports(controllers, results, policy) -> dict[str, dict]:
+    """The out-of-range report of every imitation controller of a run (bare or inside a layer), with how many of
+    its steps the fallback decided (``fallback_steps``) and how many the full-power rule did (``full_power_steps``).
+
+    Each report's inputs outside their trained range are logged as a warning: nothing
+    the network extrapolated goes unsaid.
+    """
+    from ..control.imitation import ImitationController
+
+    reports = {}
+    for name, controller in controllers.items():
+        inner = getattr(controller, "inner", controller)
+        if not isinstance(inner, ImitationController):
+            continue
+        report = reports[name] = out_of_range_report(policy, results[name])
+        if report is None:  # recorded as such: the policy's inputs cannot be rebuilt from the trajectory
+            continue
+        info = results[name].info
+        report["fallback"] = inner.fallback
+        report["fallback_steps"] = int(np.nansum(info.get("ood_fallback", np.zeros(1))))
+        # steps where Tmin was out of reach at Pmax and Pmax ran (physics sets, guarded)
+        report["full_power_steps"] = int(np.nansum(info.get("full_power_rule", np.zeros(1))))
+        for input_name, seen in report.get("inputs", {}).items():
+            logging.getLogger("hvacil.evaluation").warning(
+                f"hvacil: warning: {name}: {input_name} outside the trained range "
+                f"[{seen['trained_min']:g}, {seen['trained_max']:g}] in {seen['steps']} of {report['steps']} steps "
+                f"(seen {seen['min']:g} to {seen['max']:g}); "
+                + ("the greedy rule decided there" if report["fallback"] == "greedy" else "the network extrapolated "
+                   "there"))
+    return reports

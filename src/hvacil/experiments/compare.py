@@ -28,7 +28,7 @@ from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
 from .heat_pumps import run_equipment_scenario
 from .reproduce import ScenarioOutcome
-from .reproduce import Evaluation, evaluate_controllers, train_policy
+from .reproduce import evaluate_controllers, train_policy
 from .scenario import Scenario
 
 IMITATION_PAPER = "imitation (paper inputs)"

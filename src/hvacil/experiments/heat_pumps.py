@@ -18,6 +18,7 @@ from ..forecasts import AR1_LEVELS, PerfectForecast
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
+from ..optimize import needs_mip
 from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
 from .scenario import Scenario
 
@@ -38,7 +39,7 @@ def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
     params = scenario.params
     forecast = EQUIPMENT_FORECAST
     out: dict[str, Controller] = {}
-    if params.equipment.on_off:
+    if needs_mip(params):  # an on/off unit: MILP-MPC, its LP relaxation with repair, the guarded rules
         out[f"MILP-MPC ({forecast.name})"] = FeasibilityLayer(
             MPCController(params, forecast, time_limit_s=scenario.mpc_time_limit_s), params,
             name=f"MILP-MPC ({forecast.name})")
@@ -51,7 +52,7 @@ def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
     out["thermostat (hysteresis)"] = FeasibilityLayer(HysteresisThermostat(params), params,
                                                       name="thermostat (hysteresis)")
     out["greedy one-step"] = FeasibilityLayer(GreedyController(params), params, name="greedy one-step")
-    if params.equipment.on_off:
+    if needs_mip(params):
         for name, rule in (("thermostat (hysteresis)", HysteresisThermostat), ("greedy one-step", GreedyController)):
             out[f"{name} + comfort guard"] = SafetyLayer(rule(params), params, name=f"{name} + comfort guard")
     return out
@@ -75,7 +76,7 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
     params = scenario.params
     train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
     log(f"[{scenario.name}] {len(train)} training, {len(test)} test days")
-    on_off = bool(params.equipment.on_off)
+    on_off = needs_mip(params)  # the on/off unit's variants: its state as inputs, MILP labels
     t0 = time.perf_counter()
     history: list[dict] = []
     best = 0

@@ -17,7 +17,7 @@ from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.simulation import simulate_controller
 from ..forecasts import ForecastModel
 from ..errors import ConfigError
-from ..optimize import DayOptimizer
+from ..optimize import DayOptimizer, needs_mip
 from ..params import Parameters
 from ..progress import progress_bar
 from ..policy.features import feature_names, needs_forecast
@@ -46,7 +46,7 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
     feature_set, forecast, seed
         As in :func:`hvacil.learning.labelling.label_days`.
     """
-    if params.equipment.on_off:
+    if needs_mip(params):
         raise ConfigError(f"DAgger relabels every visited step with a MILP for an on/off unit "
                           f"({params.equipment.kind!r}): not supported; train on the optimum's days")
     days = list(days)
@@ -123,7 +123,7 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
     """
     settings = settings or TrainingSettings()
     log = log or _LOG.info
-    if params.equipment.on_off:
+    if needs_mip(params):
         raise ConfigError(f"DAgger relabels every visited step with a MILP for an on/off unit "
                           f"({params.equipment.kind!r}): not supported; train on the optimum's days")
     dataset = label_days(train, params, feature_set=feature_set, forecast=forecast, seed=seed, progress=False,

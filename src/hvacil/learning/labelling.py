@@ -24,7 +24,7 @@ from ..equipment import OnOffStatus, trace_on_off
 from ..errors import DataError
 from ..files import refuse_folder, write_atomic
 from ..forecasts import ForecastModel, make_forecasts
-from ..optimize import DayOptimizer, Formulation
+from ..optimize import DayOptimizer, Formulation, needs_mip
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
 from ..comfort import greedy_power_kw, need_power_kw
@@ -370,10 +370,11 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     horizon = params.horizon
     items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s) for d, s in zip(days, starts)]
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
-    size = 1 if params.equipment.on_off else CHUNK_DAYS
+    mip = needs_mip(params)
+    size = 1 if mip else CHUNK_DAYS
     chunks = [(params, formulation, chunk, chained) for chunk in _chunks(items, chained, size)]
     order = None
-    if params.equipment.on_off and not chained and len(chunks) > 1 and (workers > 1 or scheduler is not None):
+    if mip and not chained and len(chunks) > 1 and (workers > 1 or scheduler is not None):
         work = relaxation_work(params, items)  # one day per chunk: the likely-long MILPs first
         order = sorted(range(len(chunks)), key=lambda i: -work[i])
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:

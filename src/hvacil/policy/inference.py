@@ -8,7 +8,6 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ..errors import DataError
 
 #: How far outside its training range an input may lie, as a fraction of that range, before it counts.
 OOD_MARGIN = 0.05

@@ -1,0 +1,359 @@
+"""Every case of the bad-input audit: a typed error naming file, line, field, value and what is allowed, or an
+explicit reported choice; never silent, never a traceback."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hvacil.cli import main
+from hvacil.data import packaged_path, parse_months
+from hvacil.errors import DataError
+from hvacil.files import replaced_folder
+from hvacil.params import PAPER, to_toml
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    """Bad variants of the packaged Detroit 2010 temperatures and Michigan prices."""
+    folder = tmp_path_factory.mktemp("bad")
+    prices = pd.read_csv(packaged_path("prices"), comment="#")
+    temps = pd.read_csv(packaged_path("detroit_2010"), comment="#")
+    out = {"temps": packaged_path("detroit_2010"), "prices": packaged_path("prices")}
+
+    def write(name, frame, **kwargs):
+        frame.to_csv(folder / name, index=False, **kwargs)
+        out[name] = folder / name
+
+    write("cents.csv", prices.assign(price_usd_per_mwh=prices.price_usd_per_mwh / 10))
+    one = prices.copy()
+    feb = one.timestamp.str.startswith("2019-02")
+    one.loc[feb, "price_usd_per_mwh"] /= 1000
+    write("one_month_kwh.csv", one)
+    negative = prices.copy()
+    negative.loc[negative.index % 7 == 0, "price_usd_per_mwh"] = -35.0  # negative hours are real, not an error
+    write("negative.csv", negative)
+    january = temps[temps.timestamp.str.startswith("2010-01")]
+    write("fahrenheit.csv", january.assign(outdoor_temp_c=january.outdoor_temp_c * 1.8 + 32))
+    dup = temps.copy()
+    dup["second"] = dup.outdoor_temp_c + 3
+    write("dup.csv", dup.rename(columns={"second": "outdoor_temp_c"}))
+    write("semicolon.csv", temps, sep=";", decimal=",")
+    write("july.csv", temps[temps.timestamp.str.startswith("2010-07")])
+    for name, header in (("header_t.csv", "timestamp,outdoor_temp_c"), ("header_p.csv", "timestamp,price_usd_per_mwh")):
+        (folder / name).write_text(header + "\n")
+        out[name] = folder / name
+    base = to_toml(PAPER)
+    for name, text in (("latin1.toml", (base + "# f\u00fcr\n").encode("latin-1")),
+                       ("absurd.toml", base.replace("lower_c = 19.0", "lower_c = -300.0").encode()),
+                       ("huge.toml", base.replace("upper_c = 24.0", "upper_c = 1e300").encode()),
+                       ("h12.toml", base.replace("hours = 24", "hours = 12").encode())):
+        (folder / name).write_bytes(text)
+        out[name] = folder / name
+    head = '[scenario]\nname = "mine"\ndescription = "x"\nprice = "time-of-use"\n'
+    for name, extra in (("scen_str.toml", 'peak_start_hour = "17"\n'),
+                        ("scen_nan.toml", "peak_adder_cents_per_kwh = nan\n"),
+                        ("scen_frac.toml", "peak_start_hour = 17.5\n")):
+        (folder / name).write_text(head + extra + base)
+        out[name] = folder / name
+    out["folder"] = folder
+    return out
+
+
+def _err(capsys) -> str:
+    err = capsys.readouterr().err.strip()
+    assert "Traceback" not in err
+    return err.splitlines()[-1] if err else ""
+
+
+def _solve(files, temperature, prices, *extra):
+    return ["solve", "--temperature", str(files[temperature]), "--prices", str(files[prices]), "--price-year", "2019",
+            "--date", "2010-01-15", *extra]
+
+
+@pytest.mark.parametrize("prices, message", [
+    ("cents.csv", r"cents.csv, field price_usd_per_mwh: month 2019-01 has a median price of 2\.\d+ \$/MWh; allowed: a "
+                  r"monthly median of at least 5 \$/MWh \(it looks like cents/kWh: multiply by 10; 24 months checked"),
+    ("one_month_kwh.csv", r"one_month_kwh.csv, field price_usd_per_mwh: month 2019-02 has a median price of 0\.0\d+ "
+                          r"\$/MWh.*looks like \$/kWh: multiply by 1000"),
+    ("header_p.csv", r"header_p.csv: header only, no data rows"),
+])
+def test_prices_in_the_wrong_unit_are_refused_per_month(files, capsys, prices, message):
+    import re
+
+    assert main(_solve(files, "temps", prices)) == 2
+    assert re.search(message, _err(capsys))
+
+
+def test_the_price_check_is_an_explicit_choice_and_negative_prices_pass(files, capsys):
+    assert main(_solve(files, "temps", "cents.csv", "--skip-plausibility-checks", "--format", "json")) == 0
+    assert main(_solve(files, "temps", "negative.csv", "--format", "json")) == 0
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("temperature, message", [
+    ("fahrenheit.csv", r"fahrenheit.csv: the 1 selected days average \d+\.\d °C outdoors, above the comfort band's "
+                       r"top \(24 °C\): nothing to heat. Is the file in °F\?"),
+    ("dup.csv", r"dup.csv, line 1: column\(s\) outdoor_temp_c appear more than once"),
+    ("header_t.csv", r"header_t.csv: header only, no data rows"),
+    ("semicolon.csv", r"semicolon.csv, line 1: missing column\(s\) timestamp, outdoor_temp_c; found: "
+                      r"timestamp;outdoor_temp_c; the header is separated by ';'"),
+])
+def test_temperature_files_that_lie_are_refused(files, capsys, temperature, message):
+    import re
+
+    assert main(_solve(files, temperature, "prices")) == 2
+    assert re.search(message, _err(capsys))
+
+
+def test_a_folder_given_as_a_file(files, capsys):
+    assert main(_solve(files, "folder", "prices")) == 2
+    assert _err(capsys).endswith(": is a folder; expected a CSV file")
+
+
+@pytest.mark.parametrize("name, message", [
+    ("latin1.toml", r"latin1.toml: the parameter file is not UTF-8 text \(byte \d+: invalid start byte\)"),
+    ("absurd.toml", r"absurd.toml: \[comfort\]: comfort.lower_c=-300.0 is out of range; allowed: -100 to 200"),
+    ("huge.toml", r"huge.toml: \[comfort\]: comfort.upper_c=1e\+300 is out of range"),
+])
+def test_parameter_files(files, capsys, name, message):
+    import re
+
+    assert main(["solve", "--params", str(files[name]), "--date", "2017-01-15"]) == 2
+    assert re.search(message, _err(capsys))
+
+
+@pytest.mark.parametrize("name, message", [
+    ("scen_str.toml", r"scenario.peak_start_hour='17'; allowed: a whole hour 0-24 \(an integer\)"),
+    ("scen_nan.toml", r"scenario.peak_adder_cents_per_kwh=nan; allowed: a finite number >= 0"),
+    ("scen_frac.toml", r"scenario.peak_start_hour=17.5; allowed: a whole hour"),
+])
+def test_scenario_files_are_checked_before_any_work(files, capsys, name, message):
+    import re
+
+    start = time.perf_counter()
+    assert main(["compare", "--scenario-file", str(files[name]), "--out", str(files["folder"] / "cmp")]) == 2
+    assert re.search(message, _err(capsys))
+    assert time.perf_counter() - start < 20  # refused up front, not after the default scenarios ran
+
+
+def test_left_out_days_are_reported_and_the_month_filter_is_an_option(tmp_path, capsys):
+    out = tmp_path / "x.parquet"
+    assert main(["label", "--start", "2017-01-01", "--end", "2017-11-28", "--out", str(out)]) == 0
+    captured = capsys.readouterr()
+    assert "days: 240 selected; 92 days of months 6, 7, 8 left out (--months to choose)" in captured.err
+    assert "labelled 240 days" in captured.out
+    assert main(["label", "--start", "2017-06-01", "--end", "2017-06-30", "--months", "all", "--out", str(out),
+                 "--quiet"]) == 0
+    assert "labelled 30 days" in capsys.readouterr().out
+    assert parse_months("1-5,9-12") == (1, 2, 3, 4, 5, 9, 10, 11, 12)
+    with pytest.raises(DataError, match=r"--months '13': '13' is out of range"):
+        parse_months("13")
+    assert main(["label", "--months", "1-3,x", "--out", str(out)]) == 2
+    assert "argument --months: '1-3,x': 'x' is not a month or range" in _err(capsys)
+
+
+def test_user_files_report_trimmed_hours_and_summer_days(files, tmp_path, capsys):
+    out = tmp_path / "x.parquet"
+    assert main(["label", "--temperature", str(files["temps"]), "--prices", str(files["prices"]), "--price-year",
+                 "2019", "--out", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "temperature hours and 0 price hours outside full EST days trimmed" in err
+    assert "days of June, July, August left out (--months to choose)" in err
+    assert main(["label", "--temperature", str(files["july.csv"]), "--prices", str(files["prices"]),
+                 "--price-year", "2019", "--out", str(out)]) == 2
+    assert "no complete day in the selected period (30 day(s) left out by the month filter: --months all keeps them)" \
+        in _err(capsys)  # July 2010 in UTC: 30 full EST days
+
+
+def test_the_alpha_sweep_follows_the_horizon_and_shows_no_paper_values_beside_another_day(files, tmp_path, capsys):
+    assert main(["alpha-sweep", "--params", str(files["h12.toml"]), "--alpha", "4", "--out", str(tmp_path)]) == 0
+    table = capsys.readouterr().out
+    assert "indoor temperature of slots 2..12" in table
+    assert "| 4 | 7.2 |" in table and table.count("| — | — |") == 1
+
+
+def test_the_last_packaged_day_is_named(capsys):
+    assert main(["solve", "--date", "2017-11-29"]) == 2
+    assert _err(capsys) == ("hvacil: error: no packaged day 2017-11-29; the packaged data hold the full EST days "
+                            "2010-01-02..2011-01-03 and 2016-12-01..2017-11-28 (a day runs 00:00-24:00 EST; the "
+                            "files' first and last days are partial)")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["label", "--workers", "-3", "--out", "x.parquet"], "argument --workers: '-3'; allowed: an integer >= 1"),
+    (["compare", "--workers", "0"], "argument --workers: '0'; allowed: an integer >= 1"),
+    (["train", "--data", "d", "--out", "p.npz", "--learning-rate", "0"], "argument --learning-rate: '0'; allowed: "
+                                                                         "a number > 0"),
+    (["compare", "--dagger-iterations", "-1"], "argument --dagger-iterations: '-1'; allowed: an integer >= 0"),
+    (["train", "--data", "d", "--out", "p.npz", "--epochs", "nan"], "argument --epochs: 'nan'; allowed: an integer"),
+    (["solve", "--date", "2017-01-15", "--initial-temp", "-300"], "argument --initial-temp: '-300'; allowed: a "
+                                                                 "number >= -90 and <= 80 [°C]"),
+    (["solve", "--date", "2017-01-15", "--time-limit", "inf"], "argument --time-limit: 'inf'; allowed: a number > 0"),
+    (["alpha-sweep", "--alpha", "-1"], "argument --alpha: '-1'; allowed: a number > 0"),
+    (["solve", "--date", "2017-02-30"], "argument --date: '2017-02-30' is not a date; allowed: YYYY-MM-DD"),
+])
+def test_numbers_on_the_command_line_are_checked_as_typed(capsys, argv, message):
+    assert main(argv) == 2
+    err = _err(capsys)
+    assert err.startswith("hvacil: error: hvacil ") and message in err
+    assert len(capsys.readouterr().err.splitlines()) == 0
+
+
+def test_outputs_are_checked_before_any_work(tmp_path, capsys):
+    a_file = tmp_path / "taken"
+    a_file.write_text("mine")
+    start = time.perf_counter()
+    assert main(["reproduce", "--out", str(a_file)]) == 2
+    assert _err(capsys) == f"hvacil: error: --out {a_file} is a file; give a folder (it is created if missing)"
+    assert time.perf_counter() - start < 10 and a_file.read_text() == "mine"
+    assert main(["label", "--out", str(tmp_path), "--start", "2010-01-02", "--end", "2010-01-03"]) == 2
+    assert _err(capsys) == f"hvacil: error: --out {tmp_path} is a folder; give a file name"
+    assert main(["label", "--out", str(a_file / "x.parquet")]) == 2
+    assert f"{a_file} is a file, so {a_file / 'x.parquet'} cannot be created" in _err(capsys)
+
+
+def test_a_folder_of_outputs_is_swapped_in_whole(tmp_path):
+    out = tmp_path / "results"
+    out.mkdir()
+    (out / "results.json").write_text("old run")
+    (out / "notes.txt").write_text("the user's own")
+    with pytest.raises(KeyboardInterrupt):
+        with replaced_folder(out) as stage:
+            (stage / "results.json").write_text("new run, interrupted")
+            raise KeyboardInterrupt
+    assert (out / "results.json").read_text() == "old run"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]  # no staging folder left
+    with replaced_folder(out) as stage:
+        (stage / "results.json").write_text("new run")
+        (stage / "figures").mkdir()
+    assert (out / "results.json").read_text() == "new run"
+    assert (out / "notes.txt").read_text() == "the user's own"  # carried over, not lost
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
+    assert oct(out.stat().st_mode & 0o777) != "0o700"  # the umask's mode, not mkdtemp's private one
+
+
+def _packaged_parquet(tmp_path, change):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from hvacil import load_default_train_days
+    from hvacil.learning.labelling import label_days
+
+    path = label_days(list(load_default_train_days())[:2], PAPER, progress=False).save(tmp_path / "ok.parquet")
+    table = pq.read_table(path)
+    table = change(pa, table)
+    pq.write_table(table, tmp_path / "bad.parquet")
+    return tmp_path / "bad.parquet"
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda pa, t: t.slice(0, 0), "bad.parquet: the data set has no rows"),
+    (lambda pa, t: t.set_column(t.schema.get_field_index("power_kw"), "power_kw",
+                                pa.array([float("nan")] * t.num_rows)), r"bad.parquet: row 1 has label power_kw=nan"),
+    (lambda pa, t: t.replace_schema_metadata({b"hvacil": b"{broken"}), "bad.parquet: the data set's hvacil metadata "
+                                                                      "is damaged"),
+])
+def test_damaged_data_sets_are_refused_by_name(tmp_path, capsys, change, message):
+    path = _packaged_parquet(tmp_path, change)
+    assert main(["train", "--data", str(path), "--out", str(tmp_path / "p.npz")]) == 2
+    assert message in _err(capsys)
+    assert main(["train", "--data", str(tmp_path), "--out", str(tmp_path / "p.npz")]) == 2
+    assert "is a folder; expected a data set file written by 'hvacil label'" in _err(capsys)
+
+
+def test_a_full_disk_keeps_the_old_file_and_says_so(tmp_path, capsys, monkeypatch):
+    import errno
+
+    import pyarrow.parquet as pq
+
+    out = tmp_path / "x.parquet"
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-03", "--out", str(out), "--quiet"]) == 0
+    before = out.read_bytes()
+    capsys.readouterr()
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(pq, "write_table", full)
+    assert main(["label", "--start", "2010-01-02", "--end", "2010-01-04", "--out", str(out), "--quiet"]) == 1
+    assert _err(capsys) == "hvacil: error: No space left on device"
+    assert out.read_bytes() == before and [p.name for p in tmp_path.iterdir()] == ["x.parquet"]
+
+
+def test_a_closed_stdout_ends_quietly():
+    script = ("import subprocess, sys\n"
+              "p = subprocess.Popen([sys.executable, '-m', 'hvacil', 'solve', '--date', '2017-01-15'],"
+              " stdout=subprocess.PIPE, stderr=subprocess.PIPE)\n"
+              "p.stdout.readline(); p.stdout.close()\n"
+              "err = p.stderr.read().decode(); p.wait()\n"
+              "print(p.returncode, repr(err))")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    rc, err = out.stdout.split(" ", 1)
+    assert "Traceback" not in err and "BrokenPipe" not in err
+    assert rc in ("0", "1")
+
+
+def test_ctrl_c_during_reproduce_stops_cleanly_and_writes_nothing(tmp_path):
+    out = tmp_path / "run"
+    process = subprocess.Popen([sys.executable, "-m", "hvacil", "reproduce", "--out", str(out), "--quiet"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(6)  # inside the work (labelling or training)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert err.strip().splitlines() == ["hvacil: interrupted; files already written are complete, none is "
+                                        "half-written"]
+    assert not out.exists() and os.listdir(tmp_path) == []
+
+
+def test_ctrl_c_leaves_no_traceback_from_a_librarys_clean_up_at_exit():
+    """A Dask LocalCluster stopped while its workers start fails in Dask's own atexit hook; after the interrupt
+    line nothing else is printed (the hook's failure is simulated: the real one depends on the moment)."""
+    script = (
+        "import atexit, sys\n"
+        "import hvacil.cli as cli\n"
+        "import hvacil.cli.commands as commands\n"
+        "def interrupted(args):\n"
+        "    raise KeyboardInterrupt\n"
+        "def failing_clean_up():\n"
+        "    raise AssertionError('Status.init')\n"
+        "atexit.register(failing_clean_up)\n"
+        "commands.cmd_solve = interrupted\n"
+        "sys.exit(cli.main(['solve', '--date', '2017-01-10']))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 130
+    assert out.stderr.strip().splitlines() == ["hvacil: interrupted; files already written are complete, none is "
+                                               "half-written"]
+
+
+def test_policy_metadata_forecast_is_recorded(tmp_path):
+    from hvacil import load_default_train_days
+    from hvacil.experiments.reproduce import train_policy
+    from hvacil.forecasts import forecast_model
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings, load_policy
+
+    data = label_days(list(load_default_train_days())[:3], PAPER, feature_set="prices+forecast",
+                      forecast=forecast_model("boptest-low"), progress=False)
+    assert data.forecast == "boptest-low"
+    path = train_policy(data, TrainingSettings(max_epochs=2)).save(tmp_path / "p.npz")
+    assert load_policy(path).forecast == "boptest-low"
+    assert json.loads(str(np.load(path)["metadata"]))["forecast"] == "boptest-low"
+
+
+def test_a_tokenizer_error_is_one_clean_line(tmp_path, capsys):
+    bad = tmp_path / "ragged.csv"
+    bad.write_text("timestamp\n" + "2019-01-01T00:00:00Z\n" * 3 + "a,b,c,d\n")
+    assert main(["solve", "--date", "2019-01-01", "--temperature", str(bad), "--prices", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("Expected 1 fields in line 5, saw 4"), err
