@@ -146,7 +146,7 @@ def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -
 def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
     """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
     need, pmax = need_power_and_max(params, state, outdoor_temp_c)
-    return min(max(need, 0.0), pmax), pmax
+    return (0.0 if need < 0.0 else pmax if need > pmax else need), pmax
 
 
 def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:

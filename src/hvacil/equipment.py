@@ -18,7 +18,7 @@ temperature through the manufacturer's points at that water temperature. Outside
 points' outdoor range the curves continue along the tangent at the nearer end,
 COP held >= 1 and Qmax >= 0 (a real unit there runs at its limit or its electric
 backup); part-load COP is taken equal to full-load COP. Errors against the data are
-in :attr:`PerformanceCurves.report` and in the README.
+in :attr:`PerformanceCurves.report` and in the docs (guide/equipment).
 """
 
 from __future__ import annotations
@@ -206,8 +206,9 @@ class StepLimits:
 def _clip_command(power_kw: float, status, min_power_kw: float, max_power_kw: float, min_on_steps: int = 0,
                   min_off_steps: int = 0) -> tuple[float, bool]:
     """A modulating unit's command: the power held within [0, Pmax]; and whether that changed it."""
-    applied = min(max(power_kw, 0.0), max_power_kw)
-    return applied, not 0.0 <= power_kw <= max_power_kw
+    if 0.0 <= power_kw <= max_power_kw:
+        return power_kw, False
+    return (0.0 if power_kw < 0.0 else max_power_kw), True
 
 
 def _no_min_steps(step_h: float) -> tuple[int, int]:

@@ -32,15 +32,18 @@ class Plant:
         Heat delivered in the last step [kW].
     """
 
-    __slots__ = ("params", "model", "equipment", "status", "started", "heat_kw", "reports_heat", "_min_steps",
-                 "_scale", "_pmin", "_pmax")
+    __slots__ = ("params", "model", "equipment", "status", "started", "heat_kw", "reports_heat", "_min_on",
+                 "_min_off", "_command", "_step", "_efficiency", "_scale", "_pmin", "_pmax")
 
     def __init__(self, params: Parameters) -> None:
         self.params = params
         self.model = params.model
         self.equipment = params.equipment
         self.reports_heat = bool(self.equipment.reports_heat)
-        self._min_steps = self.equipment.min_steps(params.horizon.step_h)
+        self._min_on, self._min_off = self.equipment.min_steps(params.horizon.step_h)
+        self._command = self.equipment.command
+        self._step = self.model.step_one
+        self._efficiency = self.model.efficiency
         self.status = self.equipment.new_status()
         self.started = False
         self.heat_kw = 0.0
@@ -77,13 +80,13 @@ class Plant:
              ) -> tuple[np.ndarray, float, bool]:
         """Run the requested ``power_kw`` in step ``k``: the next state, the power applied [kW], and whether the
         plant had to change the request."""
-        power, changed = self.equipment.command(power_kw, self.status, self._pmin[k], self._pmax[k],
-                                                *self._min_steps)
-        if self.status is not None:
-            self.started = advance_on_off(self.status, power > 0.0)
+        status = self.status
+        power, changed = self._command(power_kw, status, self._pmin[k], self._pmax[k], self._min_on, self._min_off)
+        if status is not None:
+            self.started = advance_on_off(status, power > 0.0)
         scaled = power * self._scale[k]
-        self.heat_kw = scaled * self.model.efficiency
-        return self.model.step_one(state, outdoor_temp_c, scaled), power, bool(changed)
+        self.heat_kw = scaled * self._efficiency
+        return self._step(state, outdoor_temp_c, scaled), power, changed
 
 
 class FleetPlant:

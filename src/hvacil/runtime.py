@@ -39,7 +39,7 @@ from .errors import DataError, ModelMismatchError
 from .params import Parameters
 from .policy.features import InputRows, feature_set_of, needs_need_power
 from .policy.file import PolicyFile, network_from_file, read_policy_file
-from .policy.inference import Network
+from .policy.inference import Network, forward_folded
 
 FALLBACKS = ("greedy", "none")
 
@@ -150,6 +150,8 @@ class Runtime:
         self.trained_low, self.trained_high = network.input_min, network.input_max
         self.input_low, self.input_high = ranges if ranges is not None else (None, None)
         self._day_key: bytes | None = None
+        #: The network's power in the last :meth:`step` [kW], None where a rule decided without it.
+        self.network_kw: float | None = None
 
     @classmethod
     def load(cls, path: str | Path, params: Parameters | None = None, **options: Any) -> "Runtime":
@@ -188,17 +190,18 @@ class Runtime:
         """
         x = self.rows.fill(step, outdoor_temp_c, indoor_temp_c, state, on, steps_in_state)
         info = None
+        self.network_kw = None
         if self.input_low is not None and ((x < self.input_low).any() or (x > self.input_high).any()):
             if self._greedy:
                 power = greedy_power(self.params, state, outdoor_temp_c)
                 info = {"ood_steps": 1.0, "ood_fallback": 1.0}
             else:
-                power = self.network.decide(x)
+                power = self.network_kw = self.network.decide(x)
                 info = {"ood_steps": 1.0, "ood_fallback": 0.0}
         elif self._full_power and tmin_out_of_reach(self.rows.need_kw, self.rows.max_power_kw):
             power, info = self.rows.max_power_kw, {"full_power_rule": 1.0}
         else:
-            power = self.network.decide(x)
+            power = self.network_kw = self.network.decide(x)
         if self.rule is not None:
             status = OnOffStatus(bool(on), int(steps_in_state)) if self.rule.needs_status else None
             power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step))
@@ -208,8 +211,6 @@ class Runtime:
     # ------------------------------------------------------------------ the deployed API, checked
     def predict(self, inputs: np.ndarray) -> np.ndarray:
         """The network's power for each row of ``inputs`` (rows x features) [kW], unclipped."""
-        from .policy.inference import forward_folded
-
         h = np.asarray(inputs, dtype=np.float64)
         if h.ndim != 2 or h.shape[1] != len(self.feature_names):
             raise DataError(f"inputs must have shape (rows, {len(self.feature_names)})")
@@ -254,8 +255,8 @@ class Runtime:
         request, info = self.step(step, outdoor, float(indoor_temp_c), x, on, steps)
         info = info or {}
         row = self.rows.last
-        far = self.out_of_range(row)
-        network = self.network.decide(row)
+        far = self.out_of_range(row) if "ood_steps" in info else ()
+        network = self.network_kw if self.network_kw is not None else self.network.decide(row)
         heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor)
         power = min(max(request, 0.0), pmax)
         ideal_power = power * heat_per_kw / model.efficiency  # the zone model's input: heat / efficiency

@@ -12,7 +12,8 @@ from ..errors import ConfigError
 from ..model import ZoneModel
 from ..params import Parameters
 from ..plant import FleetPlant
-from ..policy.features import build_features, day_rows, feature_set_of, needs_forecast, needs_need_power
+from ..policy.features import (HOUR, INDOOR, NEED, OUTDOOR, PRICE, build_features, day_rows, feature_set_of,
+                               needs_forecast, needs_need_power)
 from ..policy.inference import BatchForward
 
 
@@ -130,15 +131,15 @@ class ImitationFleet:
                 self._net = self.policy.batch_forward(n, self.dtype)
             net = self._net
             x = net.inputs
-            x[:, 0] = observation.outdoor_temp_c
-            x[:, 1] = observation.indoor_temp_c
-            x[:, 2] = observation.price_cents_per_kwh
-            x[:, 3] = observation.hour
+            x[:, OUTDOOR] = observation.outdoor_temp_c
+            x[:, INDOOR] = observation.indoor_temp_c
+            x[:, PRICE] = observation.price_cents_per_kwh
+            x[:, HOUR] = observation.hour
             return net().astype(np.float64)
         elif self._models is not None:
             x = self._day_rows[:, observation.step].copy()
-            x[:, 0], x[:, 1] = observation.outdoor_temp_c, observation.indoor_temp_c
-            x[:, 4] = self._rows(observation.state, observation.outdoor_temp_c)
+            x[:, OUTDOOR], x[:, INDOOR] = observation.outdoor_temp_c, observation.indoor_temp_c
+            x[:, NEED] = self._rows(observation.state, observation.outdoor_temp_c)
         else:
             x = build_features(self.feature_set, np.full(n, observation.step), observation.outdoor_temp_c,
                                observation.indoor_temp_c, self._prices, step_h=self._step_h)

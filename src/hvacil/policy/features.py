@@ -41,6 +41,15 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "physics": PAPER_FEATURES + PHYSICS_EXTRA,
     "physics+prices": PAPER_FEATURES + PHYSICS_EXTRA + PRICE_NEXT,
 }
+#: Where the measurements sit in every set's row (the paper's four come first in each), where the zone model's power
+#: to Tmin sits in the ``physics`` sets, and where an on/off unit's state starts in ``on-off``: the one place
+#: columns are placed by position.
+OUTDOOR, INDOOR, PRICE, HOUR = (PAPER_FEATURES.index(n) for n in
+                                ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour"))
+NEED = FEATURE_SETS["physics"].index("need_power_kw")
+ON_OFF_STATE = FEATURE_SETS["on-off"].index(ON_OFF_EXTRA[0])
+if FEATURE_SETS["physics+prices"].index("need_power_kw") != NEED:  # pragma: no cover - guards the tables above
+    raise AssertionError("the physics sets place need_power_kw apart")
 FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_per_kwh": "cents/kWh",
                  "hour": "h since 00:00 EST (start of the step)",
                  **{n: "cents/kWh" for n in PRICE_AHEAD}, **{n: "°C" for n in FORECAST_AHEAD},
@@ -253,15 +262,15 @@ class InputRows:
         """Step ``step``'s input row with the measurements [°C] and, where the set needs them, the zone state
         (n,) [°C] and an on/off unit's status. The row is the builder's own: copy it to keep it."""
         x = self.last = self._rows[step]
-        x[0] = outdoor_temp_c
-        x[1] = indoor_temp_c
+        x[OUTDOOR] = outdoor_temp_c
+        x[INDOOR] = indoor_temp_c
         if self._need:
             self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c)
-            x[4] = self.need_kw
+            x[NEED] = self.need_kw
         elif self._on_off:
             if on is None:
                 raise ConfigError("feature set 'on-off' needs an on/off unit's state; the observation has none")
-            base = len(PAPER_FEATURES) + AHEAD_HOURS
+            base = ON_OFF_STATE
             x[base] = float(state[-1])
             x[base + 1] = float(on)
             x[base + 2] = min(steps_in_state * self._step_h, HOURS_IN_STATE_CAP)
