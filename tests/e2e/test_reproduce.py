@@ -1,5 +1,6 @@
 from hvacil import PAPER, load_default_test_days, load_default_train_days
-from hvacil.experiments.reproduce import FORECAST_MILP, IMITATION, run_reproduce
+from hvacil.experiments.controllers import FORECAST_MILP, IMITATION
+from hvacil.experiments.reproduce import run_reproduce
 from hvacil.learning.network import TrainingSettings
 
 

@@ -254,3 +254,30 @@ def test_mpc_sees_the_next_days_prices_only_after_their_publication(test_days):
     assert not seen[1].any()  # the day after the last simulated one is unknown: plan to the end of today
     with pytest.raises(ConfigError, match="lookahead='week' is not allowed"):
         MPCController(params, PerfectForecast(), lookahead="week")
+
+
+def test_the_roster_builds_every_spec_with_its_layer_and_name(paper_policy):
+    """One grammar, KIND[:FORECAST][+LAYER], and the names a comparison gives its rows."""
+    from hvacil.control.safety import FeasibilityLayer, SafetyLayer
+    from hvacil.experiments.controllers import build_controllers, parse_controller_list
+    from hvacil.experiments.scenario import packaged_scenarios
+
+    on_off = packaged_scenarios()["heat-pump-on-off"].params
+    built = build_controllers(["mpc:ar1-daily-medium+feasibility", "mpc-relaxed:ar1-daily-medium+feasibility",
+                               "greedy+safety", "imitation+feasibility", "thermostat"], on_off, paper_policy,
+                              names={"mpc:ar1-daily-medium+feasibility": "MILP-MPC (ar1-daily-medium)"},
+                              mpc_time_limit_s=0.5)
+    assert list(built) == ["MILP-MPC (ar1-daily-medium)", "LP-relaxation MPC + repair (ar1-daily-medium) + feasibility",
+                           "greedy one-step + safety", "imitation learning + feasibility", "thermostat (hysteresis)"]
+    milp, relaxed, greedy, imitation, _ = built.values()
+    assert isinstance(milp, FeasibilityLayer) and milp.inner.time_limit_s == 0.5 and not milp.inner.relax_on_off
+    assert relaxed.inner.relax_on_off and relaxed.inner.time_limit_s is None
+    assert isinstance(greedy, SafetyLayer) and greedy.rule.needs_status
+    assert isinstance(imitation, FeasibilityLayer) and imitation.inner.fallback == "greedy"
+    assert parse_controller_list("greedy+feasibility,mpc:boptest-high+feasibility") == (
+        "greedy+feasibility", "mpc:boptest-high+feasibility")
+    for bad, message in (("greedy:gaussian", "greedy takes no forecast"),
+                         ("mpc:nope+feasibility", "unknown forecast 'nope'"),
+                         ("imitation-unguarded+safety", "not offered; use imitation\\+safety")):
+        with pytest.raises(ConfigError, match=message):
+            parse_controller_list(bad)

@@ -12,23 +12,20 @@ from typing import Callable, Sequence
 import numpy as np
 
 from .._version import __version__
-from ..control.base import Controller, load_controller_factory, make_controller
-from ..control.imitation import ImitationController
-from ..control.planning import MPCController, PlanController, forecast_milp_controller
-from ..control.rules import GreedyController, HysteresisThermostat
+from ..control.base import Controller
 from ..data import DaySet
 from ..data.augment import augment_days
 from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
 from ..evaluation.report import pyplot, save_figure
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
-from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS, GaussianForecastError, PerfectForecast
+from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
+from .controllers import build_controller, build_controllers
 from .heat_pumps import run_equipment_scenario
-from .reproduce import ScenarioOutcome
-from .reproduce import evaluate_controllers, train_policy
+from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
 from .scenario import Scenario
 
 IMITATION_PAPER = "imitation (paper inputs)"
@@ -58,23 +55,18 @@ class CompareResult:
                              for o in self.outcomes})
 
 
+#: The comparison's controllers that need no training, as roster specs, and the names its tables give them.
+BASELINES = {"forecast-milp:gaussian": "forecast-based MILP (gaussian)",
+             "forecast-milp:ar1-daily-high": "forecast-based MILP (ar1-daily-high)",
+             "forecast-milp:boptest-high": "forecast-based MILP (boptest-high)",
+             "mpc:perfect": "MPC (perfect forecast)",
+             **{f"mpc:{m.name}": f"MPC ({m.name})" for levels in (AR1_LEVELS, BOPTEST_LEVELS) for m in levels.values()},
+             "mpc:gaussian": "MPC (gaussian)", "thermostat": "thermostat (hysteresis)", "greedy": "greedy one-step"}
+
+
 def build_baselines(params) -> dict[str, Controller]:
     """Controllers that need no training: forecast-based MILP, MPC at every forecast level, rules."""
-    out: dict[str, Controller] = {
-        "forecast-based MILP (gaussian)": forecast_milp_controller(params),
-        "forecast-based MILP (ar1-daily-high)": PlanController(params, AR1_LEVELS["high"], formulation="milp",
-                                                               name="forecast-based MILP (ar1-daily-high)"),
-        "forecast-based MILP (boptest-high)": PlanController(params, BOPTEST_LEVELS["high"], formulation="milp",
-                                                             name="forecast-based MILP (boptest-high)"),
-        "MPC (perfect forecast)": MPCController(params, PerfectForecast()),
-    }
-    for levels in (AR1_LEVELS, BOPTEST_LEVELS):
-        for model in levels.values():
-            out[f"MPC ({model.name})"] = MPCController(params, model, name=f"MPC ({model.name})")
-    out["MPC (gaussian)"] = MPCController(params, GaussianForecastError(), name="MPC (gaussian)")
-    out["thermostat (hysteresis)"] = HysteresisThermostat(params)
-    out["greedy one-step"] = GreedyController(params)
-    return out
+    return build_controllers(list(BASELINES), params, names=BASELINES)
 
 
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
@@ -107,18 +99,16 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                                     feature_set="physics+prices", cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration
-    safe = ImitationController(dagger.policies[best], name=IMITATION_SAFE, params=params, safety=True)
-    controllers: dict[str, Controller] = {
-        IMITATION_PAPER: ImitationController(paper_policy, name=IMITATION_PAPER),
-        IMITATION_DAGGER: ImitationController(dagger.policies[best], name=IMITATION_DAGGER),
-        IMITATION_SAFE: safe,
-        IMITATION_PHYSICS: ImitationController(physics_policy, name=IMITATION_PHYSICS, params=params),
-        IMITATION_PHYSICS_PRICES: ImitationController(physics_prices_policy, name=IMITATION_PHYSICS_PRICES,
-                                                      params=params),
-        **build_baselines(params),
-    }
+    controllers: dict[str, Controller] = {}
+    for spec, policy, name in (("imitation", paper_policy, IMITATION_PAPER),
+                               ("imitation", dagger.policies[best], IMITATION_DAGGER),
+                               ("imitation+safety", dagger.policies[best], IMITATION_SAFE),
+                               ("imitation", physics_policy, IMITATION_PHYSICS),
+                               ("imitation", physics_prices_policy, IMITATION_PHYSICS_PRICES)):
+        controllers[name] = build_controller(spec, params, policy, name=name)
+    controllers.update(build_baselines(params))
     for spec in user_controllers:
-        controller = make_controller(load_controller_factory(spec), params, spec)
+        controller = build_controller(spec, params)
         if controller.name in controllers or controller.name == "optimum":
             raise ConfigError(f"controller {spec!r}: its name {controller.name!r} is taken by a built-in controller")
         controllers[controller.name] = controller

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Mapping, Sequence
 
 from ..control.base import Controller, load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import SafetyLayer
+from ..control.safety import FeasibilityLayer, SafetyLayer
 from ..errors import ConfigError
 from ..forecasts import FORECAST_NAMES, ForecastModel, forecast_model
 from ..learning.network import MLPPolicy
@@ -31,11 +31,28 @@ CONTROLLER_SPECS = {
     "thermostat": "a hysteresis thermostat 0.5 K above Tmin",
     "thermostat+safety": "the thermostat behind the same layer as imitation+safety",
     "mpc[:FORECAST]": f"re-plans the rest of the day every step on a forecast (default {DEFAULT_MPC_FORECAST})",
+    "mpc-relaxed[:FORECAST]": "MPC on the LP relaxation of an on/off unit's MILP, its plan repaired by the "
+                              "plant's rule",
     "forecast-milp[:FORECAST]": "the paper's forecast-based MILP: plans the day once, open loop (default the "
                                 "paper's gaussian forecast)",
+    "SPEC+feasibility": "any of these with only the commands the equipment can follow (its plant rule)",
 }
 DEFAULT_CONTROLLERS = ("imitation", "forecast-milp")
-_IMITATION_SPECS = ("imitation", "imitation-unguarded", "imitation+safety")
+_IMITATION_KINDS = ("imitation", "imitation-unguarded")
+_LAYERS = ("safety", "feasibility")
+_KINDS = (*_IMITATION_KINDS, "greedy", "thermostat", "mpc", "mpc-relaxed", "forecast-milp")
+_WITH_FORECAST = ("mpc", "mpc-relaxed", "forecast-milp")
+
+
+def _split(spec: str) -> tuple[str, str, str]:
+    """``kind[:forecast][+layer]`` -> (kind, forecast, layer); a user's ``module:Name`` is returned whole as kind."""
+    base, plus, layer = spec.rpartition("+")
+    if not plus or layer not in _LAYERS:
+        base, layer = spec, ""
+    kind, _, forecast = base.partition(":")
+    if kind not in _KINDS:
+        return spec, "", ""
+    return kind, forecast, layer
 
 
 def parse_controller_list(text: str) -> tuple[str, ...]:
@@ -48,12 +65,18 @@ def parse_controller_list(text: str) -> tuple[str, ...]:
     if len(set(specs)) != len(specs):
         raise ConfigError(f"{text!r}: a controller is named twice")
     for spec in specs:
-        kind, _, forecast = spec.partition(":")
-        if kind in ("mpc", "forecast-milp"):
+        kind, forecast, layer = _split(spec)
+        if kind in _WITH_FORECAST:
             if forecast and forecast not in FORECAST_NAMES:
                 raise ConfigError(f"{spec!r}: unknown forecast {forecast!r}; allowed: "
                                   f"{', '.join(FORECAST_NAMES)}")
-        elif ":" not in spec and spec not in CONTROLLER_SPECS and not _is_entry_point(spec):
+        elif kind in _KINDS:
+            if forecast:
+                raise ConfigError(f"{spec!r}: {kind} takes no forecast; allowed: {', '.join(CONTROLLER_SPECS)}")
+            if kind == "imitation-unguarded" and layer == "safety":
+                raise ConfigError(f"{spec!r}: the unguarded network behind the safety layer is imitation+safety "
+                                  "without its fallback: not offered; use imitation+safety")
+        elif ":" not in spec and not _is_entry_point(spec):
             raise ConfigError(f"unknown controller {spec!r}; allowed: {', '.join(CONTROLLER_SPECS)}, "
                               "or module:Name (file.py:Name) for your own")
     return specs
@@ -69,49 +92,26 @@ def _is_entry_point(name: str) -> bool:
 
 def needs_policy(specs: Sequence[str]) -> bool:
     """Whether any of ``specs`` runs the trained network."""
-    return any(s in _IMITATION_SPECS for s in specs)
+    return any(_split(s)[0] in _IMITATION_KINDS for s in specs)
 
 
 def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolicy | None = None,
-                      policy_forecast: ForecastModel | None = None, policy_label: str | None = None
+                      policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
+                      names: Mapping[str, str] | None = None, mpc_time_limit_s: float | None = None
                       ) -> dict[str, Controller]:
-    """The controllers ``specs`` name, keyed by the name their tables show.
+    """The controllers ``specs`` name, keyed by the name their tables show: the one roster of hvacil.
 
-    ``policy`` runs the imitation specs; ``policy_forecast`` is the forecast it was
-    trained on, if it uses one; ``policy_label``, if given, tells several policies
-    apart in the names (``imitation learning [physics]``).
+    ``evaluate``, ``compare``, ``stress``, ``reproduce`` and the equipment comparison all
+    build their controllers here. ``policy`` runs the imitation specs; ``policy_forecast``
+    is the forecast it was trained on, if it uses one; ``policy_label``, if given, tells
+    several policies apart in the names (``imitation learning [physics]``); ``names``
+    gives a spec another name (a comparison's own row labels); ``mpc_time_limit_s`` caps
+    each MPC solve (an on/off unit's MILP).
     """
     out: dict[str, Controller] = {}
-    base = IMITATION if policy_label is None else f"{IMITATION} [{policy_label}]"
     for spec in specs:
-        kind, _, forecast = spec.partition(":")
-        if spec in _IMITATION_SPECS:
-            if policy is None:
-                raise ConfigError(f"--controllers {spec}: needs a trained policy (--model FILE)")
-            guard = "none" if spec == "imitation-unguarded" else "greedy"
-            name = {"imitation": base, "imitation-unguarded": f"{base} (unguarded)",
-                    "imitation+safety": f"{base} + safety"}[spec]
-            if spec == "imitation+safety":
-                _check_safety(params, spec)
-            controller = ImitationController(policy, name=name, forecast=policy_forecast, fallback=guard,
-                                             params=params, safety=spec == "imitation+safety")
-        elif spec in ("greedy", "greedy+safety"):
-            controller = GreedyController(params)
-            if spec == "greedy+safety":
-                controller = _with_safety(controller, params, f"{controller.name} + safety", spec)
-        elif spec in ("thermostat", "thermostat+safety"):
-            controller = HysteresisThermostat(params)
-            if spec == "thermostat+safety":
-                controller = _with_safety(controller, params, f"{controller.name} + safety", spec)
-        elif kind == "mpc":
-            model = forecast_model(forecast or DEFAULT_MPC_FORECAST)
-            controller = MPCController(params, model, name=f"MPC ({model.name})")
-        elif kind == "forecast-milp":
-            controller = (forecast_milp_controller(params) if not forecast or forecast == "gaussian" else
-                          PlanController(params, forecast_model(forecast), formulation="milp",
-                                         name=f"{FORECAST_MILP} ({forecast})"))
-        else:
-            controller = make_controller(load_controller_factory(spec), params, spec)
+        controller = build_controller(spec, params, policy, policy_forecast, policy_label,
+                                      name=(names or {}).get(spec), mpc_time_limit_s=mpc_time_limit_s)
         if controller.name in out or controller.name == "optimum":
             raise ConfigError(f"--controllers: {spec!r} makes a controller named {controller.name!r}, a name "
                               "already taken")
@@ -119,14 +119,54 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
     return out
 
 
+def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = None,
+                     policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
+                     name: str | None = None, mpc_time_limit_s: float | None = None) -> Controller:
+    """The controller one spec names (see :func:`build_controllers`), called ``name`` if given."""
+    kind, forecast, layer = _split(spec)
+    if kind in _IMITATION_KINDS:
+        if policy is None:
+            raise ConfigError(f"--controllers {spec}: needs a trained policy (--model FILE)")
+        unguarded = kind == "imitation-unguarded"
+        bare = IMITATION if policy_label is None else f"{IMITATION} [{policy_label}]"
+        bare = f"{bare} (unguarded)" if unguarded else bare
+        display = name or (f"{bare} + {layer}" if layer else bare)
+        if layer == "safety":  # the runtime's own comfort rule, not a layer around it
+            _check_safety(params, spec)
+        inner = ImitationController(policy, name=bare if layer == "feasibility" else display,
+                                    forecast=policy_forecast, fallback="none" if unguarded else "greedy",
+                                    params=params, safety=layer == "safety")
+        return FeasibilityLayer(inner, params, name=display) if layer == "feasibility" else inner
+    if kind == "greedy":
+        inner = GreedyController(params)
+    elif kind == "thermostat":
+        inner = HysteresisThermostat(params)
+    elif kind in ("mpc", "mpc-relaxed"):
+        model = forecast_model(forecast or DEFAULT_MPC_FORECAST)
+        relaxed = kind == "mpc-relaxed"
+        inner = MPCController(params, model, relax_on_off=relaxed, time_limit_s=None if relaxed else mpc_time_limit_s,
+                              name=f"LP-relaxation MPC + repair ({model.name})" if relaxed else f"MPC ({model.name})")
+    elif kind == "forecast-milp":
+        inner = (forecast_milp_controller(params) if not forecast or forecast == "gaussian" else
+                 PlanController(params, forecast_model(forecast), formulation="milp",
+                                name=f"{FORECAST_MILP} ({forecast})"))
+    else:
+        inner = make_controller(load_controller_factory(spec), params, spec)
+        if name:
+            inner.name = name
+        return inner
+    if layer == "safety":
+        _check_safety(params, spec)
+        return SafetyLayer(inner, params, name=name or f"{inner.name} + safety")
+    if layer == "feasibility":
+        return FeasibilityLayer(inner, params, name=name or f"{inner.name} + feasibility")
+    if name:
+        inner.name = name
+    return inner
+
+
 def _check_safety(params: Parameters, spec: str) -> None:
     if params.equipment.comfort_rule is None:
         raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of the ideal heater or the "
                           f"comfort guard of an on/off heat pump; equipment {params.equipment.kind!r} has neither: "
                           f"use {spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
-
-
-def _with_safety(controller: Controller, params: Parameters, name: str, spec: str) -> Controller:
-    """The ``+safety`` layer around a rule: the equipment's comfort rule (:class:`SafetyLayer`)."""
-    _check_safety(params, spec)
-    return SafetyLayer(controller, params, name=name)

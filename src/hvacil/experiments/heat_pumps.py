@@ -9,16 +9,13 @@ from typing import Callable
 import numpy as np
 
 from ..control.base import Controller
-from ..control.imitation import ImitationController
-from ..control.planning import MPCController
-from ..control.rules import GreedyController, HysteresisThermostat
-from ..control.safety import FeasibilityLayer, SafetyLayer
 from ..data import DaySet
-from ..forecasts import AR1_LEVELS, PerfectForecast
+from ..forecasts import AR1_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings
 from ..optimize import needs_mip
+from .controllers import build_controller, build_controllers
 from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
 from .scenario import Scenario
 
@@ -37,25 +34,17 @@ def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
     """MPC (MILP, and for an on/off unit its LP relaxation with repair) and the rules, each with a feasibility layer;
     for an on/off unit also the rules behind the comfort guard."""
     params = scenario.params
-    forecast = EQUIPMENT_FORECAST
-    out: dict[str, Controller] = {}
+    f = EQUIPMENT_FORECAST.name
     if needs_mip(params):  # an on/off unit: MILP-MPC, its LP relaxation with repair, the guarded rules
-        out[f"MILP-MPC ({forecast.name})"] = FeasibilityLayer(
-            MPCController(params, forecast, time_limit_s=scenario.mpc_time_limit_s), params,
-            name=f"MILP-MPC ({forecast.name})")
-        out[f"LP-relaxation MPC + repair ({forecast.name})"] = FeasibilityLayer(
-            MPCController(params, forecast, relax_on_off=True), params,
-            name=f"LP-relaxation MPC + repair ({forecast.name})")
+        specs = {f"mpc:{f}+feasibility": f"MILP-MPC ({f})", f"mpc-relaxed:{f}+feasibility":
+                 f"LP-relaxation MPC + repair ({f})"}
     else:
-        out["MPC (perfect forecast)"] = MPCController(params, PerfectForecast())
-        out[f"MPC ({forecast.name})"] = MPCController(params, forecast, name=f"MPC ({forecast.name})")
-    out["thermostat (hysteresis)"] = FeasibilityLayer(HysteresisThermostat(params), params,
-                                                      name="thermostat (hysteresis)")
-    out["greedy one-step"] = FeasibilityLayer(GreedyController(params), params, name="greedy one-step")
+        specs = {"mpc:perfect": "MPC (perfect forecast)", f"mpc:{f}": f"MPC ({f})"}
+    specs.update({"thermostat+feasibility": "thermostat (hysteresis)", "greedy+feasibility": "greedy one-step"})
     if needs_mip(params):
-        for name, rule in (("thermostat (hysteresis)", HysteresisThermostat), ("greedy one-step", GreedyController)):
-            out[f"{name} + comfort guard"] = SafetyLayer(rule(params), params, name=f"{name} + comfort guard")
-    return out
+        specs.update({"thermostat+safety": "thermostat (hysteresis) + comfort guard",
+                      "greedy+safety": "greedy one-step + comfort guard"})
+    return build_controllers(list(specs), params, names=specs, mpc_time_limit_s=scenario.mpc_time_limit_s)
 
 
 def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
@@ -86,11 +75,9 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
         label_s = time.perf_counter() - t0
         policy = train_policy(data, settings)
         ensemble = train_policy(data, dataclasses.replace(settings, members=ON_OFF_MEMBERS))
-        learned: dict[str, Controller] = {
-            IMITATION_ON_OFF: FeasibilityLayer(ImitationController(policy, name=IMITATION_ON_OFF), params,
-                                               name=IMITATION_ON_OFF),
-            IMITATION_ON_OFF_GUARD: ImitationController(policy, name=IMITATION_ON_OFF_GUARD, safety=True),
-            IMITATION_ON_OFF_ENSEMBLE: ImitationController(ensemble, name=IMITATION_ON_OFF_ENSEMBLE, safety=True)}
+        variants = (("imitation+feasibility", policy, IMITATION_ON_OFF),
+                    ("imitation+safety", policy, IMITATION_ON_OFF_GUARD),
+                    ("imitation+safety", ensemble, IMITATION_ON_OFF_ENSEMBLE))
     else:
         data = label_days(train, params, progress=False, cache_dir=cache_dir)
         label_s = time.perf_counter() - t0
@@ -100,13 +87,10 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
                             warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
         history = dagger.history
         best = dagger.best_iteration
-        learned = {
-            IMITATION_PAPER_FEASIBLE: FeasibilityLayer(ImitationController(paper_policy), params,
-                                                       name=IMITATION_PAPER_FEASIBLE),
-            IMITATION_PRICES: FeasibilityLayer(ImitationController(dagger.policies[best]), params,
-                                               name=IMITATION_PRICES),
-        }
+        variants = (("imitation+feasibility", paper_policy, IMITATION_PAPER_FEASIBLE),
+                    ("imitation+feasibility", dagger.policies[best], IMITATION_PRICES))
     log(f"[{scenario.name}] labelled {len(train)} days in {label_s:.0f} s")
+    learned = {name: build_controller(spec, params, p, name=name) for spec, p, name in variants}
     controllers = {**learned, **equipment_baselines(scenario)}
     evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
     results = evaluation.results

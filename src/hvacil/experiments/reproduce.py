@@ -15,8 +15,7 @@ import pandas as pd
 from .._lazy import require
 from .._version import __version__
 from ..control.base import Controller
-from ..control.imitation import ImitationController
-from ..control.planning import forecast_milp_controller, reference_controller
+from ..control.planning import reference_controller
 from ..data import DaySet
 from ..evaluation.metrics import BOPTEST_KPIS, Metrics, boptest_kpis, compute_metrics
 from ..evaluation.report import (PAPER_RESULTS, format_alpha_table, format_extended_table, format_mape_notes,
@@ -28,9 +27,9 @@ from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
 from ..learning.labelling import LabelledDataset, label_days
 from ..learning.network import MLPPolicy, TrainingSettings
 from ..params import Parameters
-from .scenario import Scenario
 from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
-from .controllers import FORECAST_MILP, IMITATION
+from .controllers import DEFAULT_CONTROLLERS, build_controllers
+from .scenario import Scenario
 
 _LOG = logging.getLogger(__name__)
 OPTIMUM = "optimum"
@@ -85,7 +84,7 @@ def paper_controllers(policy: MLPPolicy, params: Parameters, forecast: ForecastM
 
     ``forecast`` is what the network sees if it was trained on forecast temperatures.
     """
-    return {IMITATION: ImitationController(policy, forecast=forecast), FORECAST_MILP: forecast_milp_controller(params)}
+    return build_controllers(DEFAULT_CONTROLLERS, params, policy, forecast)
 
 
 def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:
