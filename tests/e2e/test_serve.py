@@ -90,6 +90,31 @@ def test_decisions_over_http_are_the_runtimes(server, paper_policy_file, test_da
     assert httpx.get(server.url + "/healthz").json()["status"] == "ok"
 
 
+def test_the_service_decides_as_the_simulator_on_real_days(server, paper_policy_file, test_days):
+    """The one end-to-end equality test of the decision core: over HTTP, every step of two real test days decides
+    what the closed loop's imitation+safety decided from the same measurements (power and setpoint)."""
+    from hvacil.evaluation.simulation import simulate_controller
+    from hvacil.experiments.controllers import build_controllers
+    from hvacil.learning.network import load_policy
+    from hvacil.params import PAPER
+
+    days = [d for d in test_days if str(d.date) in (DAY, "2017-01-16")]
+    (name, controller), = build_controllers(["imitation+safety"], PAPER, load_policy(paper_policy_file)).items()
+    result = simulate_controller(controller, days, PAPER)
+    with server.client() as client:
+        for d, day in enumerate(days):
+            prices = [float(v) for v in day.price_cents_per_kwh]
+            assert client.put(f"/prices/{day.date}", json={"prices_cents_per_kwh": prices}).status_code == 200
+            for k in range(24):
+                body = client.post("/decision", json={"time": f"{day.date}T{k:02d}:00:00-05:00",
+                                                      "indoor_temp_c": float(result.indoor_temp_c[d, k]),
+                                                      "outdoor_temp_c": float(day.outdoor_temp_c[k])}).json()
+                assert (body["date"], body["step"]) == (str(day.date), k)
+                assert body["power_kw"] == pytest.approx(result.power_kw[d, k], abs=1e-9), (name, d, k)
+                assert body["setpoint_c"] == pytest.approx(result.indoor_temp_c[d, k + 1], abs=1e-9)
+    assert result.info["safety_acted"].any()  # the comfort rule had work to do on these days
+
+
 def test_bad_requests_get_the_right_status_and_change_nothing(server, test_days, tmp_path):
     prices = _prices(test_days)
     good = {"time": "2017-01-15T07:00:00-05:00", "indoor_temp_c": 19.0, "outdoor_temp_c": -3.0}

@@ -26,14 +26,14 @@ from ..experiments.alpha_sweep import run_alpha_sweep
 from ..experiments.compare import format_compare_table, format_regret_matrix, run_compare, write_compare
 from ..experiments.controllers import build_controllers, needs_policy
 from ..experiments.provenance import run_inputs
-from ..experiments.reproduce import evaluate_controllers, run_reproduce, train_policy, write_report
+from ..experiments.reproduce import evaluate_controllers, run_reproduce, write_report
 from ..experiments.scenario import packaged_scenarios, read_scenario
 from ..export import check_onnx_export, export_policy
 from ..files import replaced_folder, write_json_atomic, write_text_atomic
 from ..fitting import fit_zone
 from ..forecasts import forecast_model
 from ..learning.labelling import label_days, read_labelled_dataset
-from ..learning.network import TrainingSettings, load_policy
+from ..learning.network import TrainingSettings, load_policy, train_policy
 from ..optimize import DayOptimizer
 from ..params import PAPER, Parameters, read_parameters, to_toml
 

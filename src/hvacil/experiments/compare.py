@@ -22,10 +22,10 @@ from ..files import write_json_atomic, write_text_atomic
 from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
-from ..learning.network import TrainingSettings
+from ..learning.network import TrainingSettings, train_policy
 from .controllers import build_controller, build_controllers
 from .heat_pumps import run_equipment_scenario
-from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
+from .reproduce import ScenarioOutcome, evaluate_controllers
 from .scenario import Scenario
 
 IMITATION_PAPER = "imitation (paper inputs)"

@@ -13,10 +13,10 @@ from ..data import DaySet
 from ..forecasts import AR1_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
-from ..learning.network import TrainingSettings
+from ..learning.network import TrainingSettings, train_policy
 from ..optimize import needs_mip
 from .controllers import build_controller, build_controllers
-from .reproduce import ScenarioOutcome, evaluate_controllers, train_policy
+from .reproduce import ScenarioOutcome, evaluate_controllers
 from .scenario import Scenario
 
 #: The forecast every forecast-based controller of these scenarios gets (BOPTEST-like AR(1), medium).

@@ -25,7 +25,7 @@ from ..evaluation.simulation import ClosedLoopResult, simulate_controller
 from ..files import write_atomic, write_json_atomic, write_text_atomic
 from ..forecasts import ForecastModel, GaussianForecastError, make_forecasts
 from ..learning.labelling import LabelledDataset, label_days
-from ..learning.network import MLPPolicy, TrainingSettings
+from ..learning.network import MLPPolicy, TrainingSettings, train_policy
 from ..params import Parameters
 from .alpha_sweep import AlphaSweepResult, run_alpha_sweep
 from .controllers import DEFAULT_CONTROLLERS, build_controllers
@@ -85,12 +85,6 @@ def paper_controllers(policy: MLPPolicy, params: Parameters, forecast: ForecastM
     ``forecast`` is what the network sees if it was trained on forecast temperatures.
     """
     return build_controllers(DEFAULT_CONTROLLERS, params, policy, forecast)
-
-
-def train_policy(dataset: LabelledDataset, settings: TrainingSettings, progress: bool = False) -> MLPPolicy:
-    """Algorithm 1, step 2, on a labelled data set."""
-    return MLPPolicy(settings=settings, feature_names=dataset.feature_names, forecast=dataset.forecast).fit(
-        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, progress=progress)
 
 
 @dataclass(frozen=True, slots=True)

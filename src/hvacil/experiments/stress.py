@@ -53,11 +53,11 @@ from ..data.days import load_kaggle_city_days
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
 from ..learning.labelling import label_days
-from ..learning.network import MLPPolicy, TrainingSettings
+from ..learning.network import MLPPolicy, TrainingSettings, train_policy
 from ..params import Parameters
 from ..control.imitation import ImitationController
 from .controllers import build_controllers, needs_policy
-from .reproduce import Evaluation, evaluate_controllers, train_policy
+from .reproduce import Evaluation, evaluate_controllers
 
 _LOG = logging.getLogger(__name__)
 

@@ -20,9 +20,9 @@ from ..errors import ConfigError
 from ..optimize import DayOptimizer, needs_mip
 from ..params import Parameters
 from ..progress import progress_bar
-from ..policy.features import feature_names, needs_forecast
+from ..policy.features import needs_forecast
 from .labelling import LabelledDataset, build_day_table, label_days
-from .network import MLPPolicy, TrainingSettings
+from .network import MLPPolicy, TrainingSettings, train_policy
 
 _LOG = logging.getLogger(__name__)
 
@@ -93,14 +93,6 @@ class DaggerResult:
         return self.policies[self.best_iteration]
 
 
-def _fit(dataset: LabelledDataset, settings: TrainingSettings, warm_start: MLPPolicy | None = None) -> MLPPolicy:
-    # Rows are grouped by date, so a day's expert rows and every round's visited rows
-    # fall on the same side of the validation split.
-    return MLPPolicy(settings=settings, feature_names=feature_names(dataset.feature_set),
-                     forecast=dataset.forecast).fit(
-        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, warm_start=warm_start)
-
-
 def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper", iterations: int = 2,
                settings: TrainingSettings | None = None, validation: DaySet | None = None,
                forecast: ForecastModel | None = None, seed: int = 0, progress: bool = False,
@@ -145,9 +137,9 @@ def run_dagger(train: DaySet, params: Parameters, *, feature_set: str = "paper",
         if iteration > 0 and warm_epochs:
             # Later rounds start from the previous network: a short, gentler cycle adapts it to the new rows.
             warm = dataclasses.replace(settings, max_epochs=warm_epochs, learning_rate=settings.learning_rate / 3)
-            policy = _fit(dataset, warm, warm_start=policies[-1])
+            policy = train_policy(dataset, warm, warm_start=policies[-1])
         else:
-            policy = _fit(dataset, settings)
+            policy = train_policy(dataset, settings)
         entry = {"iteration": iteration, "rows": len(dataset.table), "fit_time_s": time.perf_counter() - start}
         if validation is not None:
             run = simulate_controller(ImitationController(policy, forecast=forecast), validation, params, seed=seed)

@@ -383,6 +383,20 @@ class MLPPolicy:
         return write_atomic(path, write)
 
 
+def train_policy(dataset, settings: TrainingSettings, progress: bool = False,
+                 warm_start: MLPPolicy | None = None) -> MLPPolicy:
+    """Algorithm 1, step 2: the network trained on a labelled data set (a
+    :class:`~hvacil.learning.labelling.LabelledDataset`), the one way hvacil trains a policy.
+
+    Rows are grouped by date, so a day's expert rows (and every DAgger round's visited
+    rows) fall on the same side of the validation split. ``warm_start`` continues from a
+    trained network of the same shape (DAgger's rounds).
+    """
+    return MLPPolicy(settings=settings, feature_names=dataset.feature_names, forecast=dataset.forecast).fit(
+        dataset.features(), dataset.labels, groups=dataset.groups, params=dataset.params, progress=progress,
+        warm_start=warm_start)
+
+
 def combine_members(members: list[MLPPolicy], settings: TrainingSettings | None = None) -> MLPPolicy:
     """One network whose power is the mean of ``members``' (same inputs and layers): exact to round-off.
 
