@@ -4,9 +4,17 @@ The package is laid out along its data flow: ``data`` (real series in, Days out)
 ``model`` (the building) -> ``objective`` -> ``optimize`` (the expert) -> ``learning``
 (features, labels, network, DAgger) -> ``control`` (controllers) -> ``evaluation``
 (closed loop, metrics, report) -> ``experiments`` (reproduce, compare, alpha sweep).
-The names a user scripts with (the optimiser, labelling, training, the controllers,
-the closed loop and its metrics, a policy file and the numpy runtime) are imported
-on first use, so ``import hvacil`` loads neither HiGHS nor torch.
+The names a user scripts with are imported on first use, so ``import hvacil`` loads
+neither HiGHS nor torch: the data (``load_default_train_days``,
+``load_default_test_days``, ``read_temperature_csv``, ``read_price_csv``,
+``build_days``), the building (``PAPER``, ``Parameters``, ``read_parameters``,
+``SingleZone``, ``TwoNode``, ``LinearZone``), the optimiser (``DayOptimizer``,
+``solve_day``, ``solve_days``), labelling and training (``label_days``,
+``MLPPolicy``, ``TrainingSettings``, ``load_policy``), the controllers
+(``ImitationController``, ``GreedyController``, ``HysteresisThermostat``,
+``MPCController``, ``SafetyLayer``, ``FeasibilityLayer``), the closed loop and its
+metrics (``simulate_controller``, ``evaluate_controllers``, ``compute_metrics``) and
+the numpy runtime (``Runtime``).
 """
 
 from __future__ import annotations
