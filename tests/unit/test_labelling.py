@@ -135,3 +135,23 @@ def test_dask_workers_leave_ctrl_c_to_the_hvacil_process():
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+def test_the_dask_cluster_listens_on_loopback_with_no_dashboard_unless_asked(train_days, monkeypatch):
+    """Every listener hvacil starts binds to loopback; the unauthenticated dashboard is off by default."""
+    import dask.distributed
+
+    seen = []
+
+    class Refused(Exception):
+        pass
+
+    def fake_cluster(**kwargs):
+        seen.append(kwargs)
+        raise Refused  # nothing is started: only the arguments are checked
+
+    monkeypatch.setattr(dask.distributed, "LocalCluster", fake_cluster)
+    for dashboard in (None, "127.0.0.1:8787"):
+        with pytest.raises(Refused):
+            label_days(list(train_days)[:60], PAPER, workers=2, progress=False, dashboard=dashboard)
+    assert [(k["host"], k["dashboard_address"]) for k in seen] == [("127.0.0.1", None), ("127.0.0.1", "127.0.0.1:8787")]

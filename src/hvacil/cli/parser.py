@@ -249,7 +249,12 @@ def build_parser() -> argparse.ArgumentParser:
     label.add_argument("--engine", choices=ENGINES, default="dask",
                        help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
     label.add_argument("--scheduler", metavar="ADDRESS",
-                       help="send the days to a running Dask scheduler (e.g. tcp://host:8786) instead")
+                       help="send the days to a running Dask scheduler (e.g. tcp://host:8786) instead; what it "
+                            "exposes is its own (see the docs' deployment page: Dask's TLS security)")
+    label.add_argument("--dashboard", metavar="HOST:PORT",
+                       help="with --workers > 1 on Dask: serve the LocalCluster's dashboard there (default: no "
+                            "dashboard; it has no authentication, so give a loopback address such as "
+                            "127.0.0.1:8787). The scheduler and workers always listen on loopback only")
     label.add_argument("--formulation", choices=FORMULATIONS, default="lp", help="'lp' (default) or 'milp'")
     label.add_argument("--features", choices=list(FEATURE_SETS), default="paper",
                        help="network inputs to store: the paper's four (default), plus the day's later prices, "

@@ -234,8 +234,12 @@ def _sigint_held():
         block(signal.SIG_SETMASK, previous)
 
 
+#: The address every listener hvacil starts binds to.
+LOOPBACK = "127.0.0.1"
+
+
 def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, bar,
-                order: Sequence[int] | None = None) -> list[list[dict]]:
+                order: Sequence[int] | None = None, dashboard: str | None = None) -> list[list[dict]]:
     """Solve the chunks on one process, a process pool or a Dask cluster; results in chunk order.
 
     ``order`` is the order in which the workers take the chunks (by default as given); the
@@ -268,8 +272,9 @@ def _run_chunks(chunks: list, workers: int, engine: str, scheduler: str | None, 
             # cluster's clean-up failed); the workers themselves ignore Ctrl-C from their preload on, and this
             # process closes the cluster.
             with _sigint_held():
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0", silence_logs=logging.CRITICAL,
+                # Every listener on loopback; the dashboard only where asked for (it has no authentication).
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host=LOOPBACK,
+                                       dashboard_address=dashboard, silence_logs=logging.CRITICAL,
                                        preload=["hvacil._dask_worker"])
             client = Client(cluster)
         else:
@@ -299,7 +304,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
                feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0,
                cache_dir: str | Path | None = None, engine: str = "dask",
-               scheduler: str | None = None) -> LabelledDataset:
+               scheduler: str | None = None, dashboard: str | None = None) -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
     Parameters
@@ -315,6 +320,10 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     engine : {"dask", "processes"}
         With ``workers > 1``: a Dask ``LocalCluster`` of single-threaded worker
         processes (needs ``hvacil[dask]``), or a standard-library process pool.
+    dashboard : str, optional
+        Where the ``LocalCluster``'s Dask dashboard listens (``127.0.0.1:8787``); off by
+        default. The scheduler and the workers listen on loopback only. The dashboard has
+        no authentication: give a loopback address, or put it behind one.
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``, e.g. one started by
         dask-jobqueue on a SLURM cluster): the chunks go there instead. Worker processes
@@ -353,7 +362,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
             return read_labelled_dataset(path)
         dataset = label_days(days, params, formulation=formulation, workers=workers, progress=progress,
                              initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed,
-                             engine=engine, scheduler=scheduler)
+                             engine=engine, scheduler=scheduler, dashboard=dashboard)
         dataset.save(path)
         return dataset
     starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
@@ -378,7 +387,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         work = relaxation_work(params, items)  # one day per chunk: the likely-long MILPs first
         order = sorted(range(len(chunks)), key=lambda i: -work[i])
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
-        results = [row for part in _run_chunks(chunks, workers, engine, scheduler, bar, order) for row in part]
+        results = [row for part in _run_chunks(chunks, workers, engine, scheduler, bar, order, dashboard)
+                   for row in part]
     return _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
 
 
