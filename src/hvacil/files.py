@@ -9,7 +9,7 @@ import shutil
 import tempfile
 import threading
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 from .errors import ConfigError, DataError
 
@@ -141,3 +141,30 @@ def refuse_folder(path: Path, expected: str) -> None:
         raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if folder:
         raise DataError(f"{path}: is a folder; expected {expected}")
+
+
+def same_path(a: Path, b: Path) -> bool:
+    """Whether ``a`` and ``b`` name the same file or folder (via ``..``, a symlink or a hard link), or ``a`` lies
+    inside the folder ``b``."""
+    try:
+        if a.exists() and b.exists() and os.path.samefile(a, b):
+            return True
+        resolved_a, resolved_b = a.resolve(), b.resolve()
+    except OSError:  # a path the system cannot look at is refused by its reader, with the system's reason
+        return False
+    return resolved_a == resolved_b or resolved_a.is_relative_to(resolved_b)
+
+
+def refuse_overwriting_inputs(written: Iterable[tuple[str, Path]], inputs: Iterable[tuple[str, Path]]) -> None:
+    """Refuse, before any work, a run whose output is one of its inputs: a file it reads would be replaced.
+
+    ``written`` pairs what the user gave (``--out h.toml``) with each path the run writes
+    there; ``inputs`` pairs an option (``--log``) with each file it reads. Raises
+    :class:`ConfigError` naming both.
+    """
+    inputs = list(inputs)
+    for given, out in written:
+        for option, path in inputs:
+            if same_path(Path(path), Path(out)):
+                raise ConfigError(f"{given}: this run writes {out}, which is the {option} file {path} it reads; a "
+                                  "run never writes over its own input: give another output")

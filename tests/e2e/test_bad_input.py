@@ -357,3 +357,33 @@ def test_a_tokenizer_error_is_one_clean_line(tmp_path, capsys):
     assert main(["solve", "--date", "2019-01-01", "--temperature", str(bad), "--prices", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.endswith("Expected 1 fields in line 5, saw 4"), err
+
+
+def test_no_command_writes_over_its_own_input(tmp_path, capsys, monkeypatch):
+    """fit-zone once turned its own log into TOML: an output that is an input (same file, via '..', via a symlink,
+    a file written beside the output, a file a folder output replaces) is refused before any work, naming both."""
+    monkeypatch.chdir(tmp_path)
+    log = tmp_path / "h.csv"
+    log.write_text("timestamp,indoor_temp_c,outdoor_temp_c,heat_kw\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "link.csv").symlink_to(log)
+    (tmp_path / "h_fit.json").write_text("{}")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "alpha_sweep.csv").write_text("x")
+    cases = [(["fit-zone", "--log", "h.csv", "--out", "h.csv"], "--out h.csv: this run writes h.csv, which is the "
+              "--log file h.csv it reads"),
+             (["fit-zone", "--log", "h.csv", "--out", "sub/../h.csv"], "--out sub/../h.csv: this run writes "
+              "sub/../h.csv, which is the --log file h.csv"),
+             (["fit-zone", "--log", "link.csv", "--out", "h.csv"], "which is the --log file link.csv"),
+             (["fit-zone", "--log", "h_fit.json", "--out", "h.toml"], "--out h.toml: this run writes h_fit.json, "
+              "which is the --log file h_fit.json"),
+             (["alpha-sweep", "--params", "out/alpha_sweep.csv", "--out", "out"], "--out out: this run writes "
+              "out/alpha_sweep.csv, which is the --params file out/alpha_sweep.csv")]
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("hvacil: error: ") and message in err, err
+        assert err.endswith("a run never writes over its own input: give another output"), err
+    assert log.read_text() == "timestamp,indoor_temp_c,outdoor_temp_c,heat_kw\n"  # untouched
+    assert (out / "alpha_sweep.csv").read_text() == "x" and not (tmp_path / "h.toml").exists()

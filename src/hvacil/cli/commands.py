@@ -28,8 +28,9 @@ from ..experiments.controllers import build_controllers, needs_policy
 from ..experiments.provenance import run_inputs
 from ..experiments.reproduce import evaluate_controllers, run_reproduce, write_report
 from ..experiments.scenario import packaged_scenarios, read_scenario
+from ..experiments.stress import DEFAULT_VARIANTS
 from ..export import check_onnx_export, export_policy
-from ..files import replaced_folder, write_json_atomic, write_text_atomic
+from ..files import refuse_overwriting_inputs, replaced_folder, write_json_atomic, write_text_atomic
 from ..fitting import fit_zone
 from ..forecasts import forecast_model
 from ..learning.labelling import label_days, read_labelled_dataset
@@ -38,6 +39,17 @@ from ..optimize import DayOptimizer
 from ..params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
+#: What fit-zone writes beside its --out TOML: the fit's report and figure (``<stem>_fit.json``, ``_fit.png``).
+FIT_ZONE_BESIDE = ("_fit.json", "_fit.png")
+
+
+def policy_file_name(label: str) -> str:
+    """The file a trained variant is saved as in a stress folder."""
+    return f"policy-{re.sub(r'[^A-Za-z0-9+.]+', '-', label)}.npz"
+
+
+#: The policies hvacil stress saves beside its tables when it trains them.
+STRESS_POLICY_FILES = tuple(policy_file_name(label) for label in DEFAULT_VARIANTS)
 
 def _params(args: argparse.Namespace) -> Parameters:
     return read_parameters(args.params) if args.params else PAPER
@@ -370,8 +382,7 @@ def cmd_stress(args: argparse.Namespace) -> int:
     with replaced_folder(out) as stage:
         written = write_stress(stage, result, _run_inputs(args, None, params))
         if trained:
-            written += [policy.save(stage / f"policy-{re.sub(r'[^A-Za-z0-9+.]+', '-', label)}.npz")
-                        for label, policy in policies.items()]
+            written += [policy.save(stage / policy_file_name(label)) for label, policy in policies.items()]
     print("Objective regret [%] against each case's perfect-information optimum\n")
     print(format_stress_table(result))
     print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {out}/: "
@@ -381,8 +392,7 @@ def cmd_stress(args: argparse.Namespace) -> int:
 
 def cmd_export(args: argparse.Namespace) -> int:
     out = args.out or args.model.with_suffix(".onnx")
-    if out.resolve() == args.model.resolve():
-        raise ConfigError(f"--out {out} is the model itself; give another file")
+    refuse_overwriting_inputs([(f"--out {out}", out)], [("--model", args.model)])
     path = export_policy(args.model, out, fmt=args.format, dtype=args.dtype)
     check = check_onnx_export(args.model, path)
     note = ("onnxruntime not installed: not checked" if check is None
@@ -414,8 +424,9 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
               f"{args.params or 'the paper'}.\n")
     write_text_atomic(out, header + to_toml(params))
     stem = out.with_suffix("")
-    report = write_json_atomic(Path(f"{stem}_fit.json"), {**result.summary(), "params_file": str(out)})
-    figure = result.plot(Path(f"{stem}_fit.png"))
+    report_suffix, figure_suffix = FIT_ZONE_BESIDE
+    report = write_json_atomic(Path(f"{stem}{report_suffix}"), {**result.summary(), "params_file": str(out)})
+    figure = result.plot(Path(f"{stem}{figure_suffix}"))
     print(f"{result.kind} model fitted to {log.source}: {log.n_days:.1f} days at {log.step_h * 60:g} min, "
           f"{result.train_steps} steps to fit, {result.held_out_steps} held out")
     print("| parameter | value | std |\n|---|---:|---:|")

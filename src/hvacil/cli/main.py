@@ -10,8 +10,10 @@ from typing import Sequence
 
 from .._lazy import require
 from ..errors import HvacilError
-from ..files import check_writable
-from .parser import _one_line, build_parser
+from pathlib import Path
+
+from ..files import check_writable, refuse_overwriting_inputs
+from .parser import _one_line, _path, build_parser
 
 class _StderrHandler(logging.StreamHandler):
     """A handler on whatever ``sys.stderr`` is when a message is written (a notebook or a test may swap it)."""
@@ -44,6 +46,29 @@ def _command_actions(parser: argparse.ArgumentParser, args: argparse.Namespace) 
     return list(sub.choices[args.command]._actions)
 
 
+def _inputs(parser: argparse.ArgumentParser, args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """The files a command reads: every path option but its outputs and working folders."""
+    found = []
+    for action in _command_actions(parser, args):
+        if action.type is not _path or action.dest in ("out", "cache_dir", "state_dir") or not action.option_strings:
+            continue
+        value = getattr(args, action.dest, None)
+        for path in value if isinstance(value, list) else [value]:
+            if path is not None:
+                found.append((action.option_strings[0], Path(path)))
+    return found
+
+
+def _written(args: argparse.Namespace) -> list[tuple[str, Path]]:
+    """What a command writes: its --out file (and the files beside it), or the names it writes in its --out folder."""
+    out = Path(args.out)
+    label = f"--out {out}"
+    if args.out_kind == "folder":
+        return [(label, out / name) for name in getattr(args, "writes", ())]
+    stem = out.with_suffix("")
+    return [(label, out), *((label, Path(f"{stem}{suffix}")) for suffix in getattr(args, "writes_beside", ()))]
+
+
 def _ignore_unraisable(unraisable) -> None:
     """After an interrupt: exceptions in clean-up at exit are not reported (see :func:`main`)."""
 
@@ -72,6 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             require(module, f"hvacil {args.command}")
         if getattr(args, "out_kind", None) and getattr(args, "out", None) is not None:
             check_writable(args.out, args.out_kind)  # before any work too: not a refusal after minutes of it
+            refuse_overwriting_inputs(_written(args), _inputs(parser, args))
         return int(args.func(args))
     except HvacilError as exc:
         print(f"hvacil: error: {_one_line(str(exc))}", file=sys.stderr)

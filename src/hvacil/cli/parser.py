@@ -27,6 +27,9 @@ from ..serve import TOKEN_ENV
 from . import commands
 from .commands import DEFAULT_OUT
 
+#: What a report folder holds (reproduce, evaluate).
+REPORT_FILES = ("results.json", "tables.md", "trajectories.parquet", "figures")
+
 def _add_data_options(parser: argparse.ArgumentParser, params: bool = True) -> None:
     group = parser.add_argument_group("data (default: the packaged Detroit temperatures and Michigan prices)")
     group.add_argument("--temperature", metavar="FILE", type=_path,
@@ -222,7 +225,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
                        help=f"where alpha_sweep.csv and alpha_sweep.json go (default {DEFAULT_OUT})")
     _add_data_options(sweep)
-    sweep.set_defaults(func=commands.cmd_alpha_sweep, out_kind="folder")
+    sweep.set_defaults(func=commands.cmd_alpha_sweep, out_kind="folder",
+                       writes=("alpha_sweep.csv", "alpha_sweep.json"))
 
     quiet = {"action": "store_true", "help": "no progress bars or phase messages"}
     reproduce = sub.add_parser(
@@ -238,7 +242,9 @@ def build_parser() -> argparse.ArgumentParser:
     reproduce.add_argument("--quiet", **quiet)
     _add_training_options(reproduce)
     _add_floor_area_option(reproduce)
-    reproduce.set_defaults(func=commands.cmd_reproduce, out_kind="folder", needs=("torch", "pyarrow", "matplotlib"))
+    reproduce.set_defaults(func=commands.cmd_reproduce, out_kind="folder",
+                           writes=("policy.npz", "dataset.parquet", *REPORT_FILES),
+                           needs=("torch", "pyarrow", "matplotlib"))
 
     label = sub.add_parser("label", help="solve historical days and write the labelled data set (Parquet)",
                            description="Algorithm 1, step 1: solve every selected day and write one row per "
@@ -304,7 +310,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_period_options(evaluate)
     _add_data_options(evaluate)
     _add_floor_area_option(evaluate)
-    evaluate.set_defaults(func=commands.cmd_evaluate, out_kind="folder", needs=("pyarrow", "matplotlib"))
+    evaluate.set_defaults(func=commands.cmd_evaluate, out_kind="folder", writes=REPORT_FILES,
+                          needs=("pyarrow", "matplotlib"))
 
     fit = sub.add_parser(
         "fit-zone", help="fit a zone model (single or two-node) to a building's log",
@@ -325,7 +332,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="comfort, objective and horizon for the written file (default: the paper's)")
     fit.add_argument("--out", required=True, type=_path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
-    fit.set_defaults(func=commands.cmd_fit_zone, out_kind="file", needs=("matplotlib",))
+    fit.set_defaults(func=commands.cmd_fit_zone, out_kind="file", writes_beside=commands.FIT_ZONE_BESIDE,
+                     needs=("matplotlib",))
 
     export = sub.add_parser(
         "export", help="export a trained policy for another runtime (ONNX)",
@@ -384,7 +392,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help=f"output folder (default {DEFAULT_OUT}/stress)")
     stress.add_argument("--quiet", **quiet)
     _add_training_options(stress)
-    stress.set_defaults(func=commands.cmd_stress, out_kind="folder", needs=())
+    stress.set_defaults(func=commands.cmd_stress, out_kind="folder",
+                        writes=("results.json", "tables.md", *commands.STRESS_POLICY_FILES), needs=())
 
     compare = sub.add_parser(
         "compare", help="every controller in every scenario (beyond the paper)",
@@ -419,7 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_period_options(compare)
     _add_data_options(compare, params=False)  # each scenario brings its parameters
     _add_floor_area_option(compare)
-    compare.set_defaults(func=commands.cmd_compare, out_kind="folder", needs=("torch", "matplotlib"))
+    compare.set_defaults(func=commands.cmd_compare, out_kind="folder", writes=("results.json", "tables.md", "figures"),
+                         needs=("torch", "matplotlib"))
     for name, command in sub.choices.items():
         if name != "serve":  # serve has its own, for its JSON logs
             command.add_argument("--log-level", choices=("debug", "info", "warning", "error"),
