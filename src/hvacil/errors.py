@@ -23,3 +23,7 @@ class ModelMismatchError(HvacilError, ValueError):
 
 class MissingDependencyError(HvacilError, ImportError):
     """A step needs an optional dependency that is not installed; the message names the extra that adds it."""
+
+
+class ControllerError(HvacilError, RuntimeError):
+    """A user's controller raised, returned something that is not a decision, or took too long."""

@@ -387,3 +387,70 @@ def test_no_command_writes_over_its_own_input(tmp_path, capsys, monkeypatch):
         assert err.endswith("a run never writes over its own input: give another output"), err
     assert log.read_text() == "timestamp,indoor_temp_c,outdoor_temp_c,heat_kw\n"  # untouched
     assert (out / "alpha_sweep.csv").read_text() == "x" and not (tmp_path / "h.toml").exists()
+
+
+PLUGIN = '''
+import sys
+
+class Controller:
+    forecast = None
+
+    def __init__(self, params):
+        self.name = "mine"
+
+    def reset(self, context):
+        {reset}
+
+    def decide(self, observation):
+        {decide}
+'''
+
+
+@pytest.mark.parametrize("reset, decide, message", [
+    ("pass", "sys.exit(0)", "decide raised SystemExit: 0"),
+    ("pass", "raise KeyError('boom')", "decide raised KeyError: 'boom'"),
+    ("raise RuntimeError('no day for me')", "return 1.0", "raised RuntimeError: no day for me"),
+    ("pass", "return '5'", "returned '5' (str); allowed: a number, the power [kW]"),
+    ("pass", "return True", "returned True (bool); allowed: a number, the power [kW]"),
+    ("pass", "return None", "returned None (NoneType); allowed: a number, the power [kW]"),
+    ("pass", "return (1.0, 2.0)", "returned (1.0, 2.0); allowed: a power [kW], or (power, info) with info a dict"),
+    ("pass", "return float('nan')", "returned power nan; allowed: a finite number [kW]"),
+    ("pass", "observation.state[0] = 700.0\n        return 0.0", "decide raised ValueError: assignment destination "
+     "is read-only"),
+])
+def test_a_faulty_user_controller_is_named_with_its_day_and_step(tmp_path, capsys, reset, decide, message):
+    """A user's controller that exits, raises, returns what is not a power or writes into the plant's state ends
+    evaluate with one line naming it, the day and the step, exit status 2 (the user's code is bad input)."""
+    path = tmp_path / "mine.py"
+    path.write_text(PLUGIN.format(reset=reset, decide=decide))
+    out = tmp_path / "out"
+    assert main(["evaluate", "--controllers", f"{path}:Controller", "--start", "2017-01-02", "--end", "2017-01-02",
+                 "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    where = "on 2017-01-02, reset" if reset != "pass" else "on 2017-01-02 step 0"
+    assert err[-1] == f"hvacil: error: controller 'mine' ({path}:Controller) {where}: {message}", err
+    assert not out.exists()
+
+
+def test_a_user_controller_that_exits_on_import_or_is_slow_is_refused(tmp_path, capsys):
+    exits = tmp_path / "exits.py"
+    exits.write_text("import sys\nsys.exit(0)\n")
+    assert main(["evaluate", "--controllers", f"{exits}:Nope", "--out", str(tmp_path / "o")]) == 2
+    assert "importing " in capsys.readouterr().err and not (tmp_path / "o").exists()
+    slow = tmp_path / "slow.py"
+    slow.write_text(PLUGIN.format(reset="pass", decide="import time; time.sleep(0.05)\n        return 0.0"))
+    assert main(["evaluate", "--controllers", f"{slow}:Controller", "--decision-time-limit", "0.01", "--start",
+                 "2017-01-02", "--end", "2017-01-02", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith("hvacil: error: controller 'mine'") and "step 0: decide took" in err
+    assert err.endswith("allowed: at most 0.01 s")
+
+
+def test_compare_tries_a_user_controller_before_it_trains(tmp_path, capsys):
+    path = tmp_path / "mine.py"
+    path.write_text(PLUGIN.format(reset="pass", decide="return 'x'"))
+    start = __import__("time").perf_counter()
+    assert main(["compare", "--scenario", "paper", "--controller", f"{path}:Controller", "--out",
+                 str(tmp_path / "c"), "--quiet"]) == 2
+    assert __import__("time").perf_counter() - start < 20  # no labelling or training ran first
+    assert "step 0: returned 'x' (str)" in capsys.readouterr().err

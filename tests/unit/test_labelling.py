@@ -63,7 +63,7 @@ def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
     assert all(isinstance(w, int) and w >= 0 for w in work) and max(work) > 0
     seen = {}
 
-    def spy(chunks, workers, engine, scheduler, bar, order=None):
+    def spy(chunks, workers, engine, scheduler, bar, order=None, dashboard=None):
         seen["order"] = order
         return [labelling._label_chunk(c) for c in chunks]
     monkeypatch.setattr(labelling, "_run_chunks", spy)

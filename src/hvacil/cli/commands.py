@@ -17,7 +17,7 @@ from ..data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_t
                     read_temperature_file, read_zone_log)
 from ..data.augment import augment_days
 from ..data.checks import check_heating_climate, count_negative_last_prices, report_days
-from ..control.base import load_controller_factory
+from ..control.plugins import load_controller_factory
 from ..equipment import IdealHeater
 from ..errors import ConfigError, DataError, ModelMismatchError
 from ..evaluation.metrics import out_of_range_reports
@@ -304,7 +304,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if policy is None and args.forecast:
         raise ConfigError("--forecast sets what a trained policy sees; without --model there is none (MPC takes its "
                           "forecast in its name: mpc:FORECAST)")
-    controllers = build_controllers(specs, params, policy, forecast)
+    controllers = build_controllers(specs, params, policy, forecast,
+                                    decision_time_limit_s=args.decision_time_limit)
     evaluation = evaluate_controllers(controllers, days, params, seed=args.seed, progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
     reports = out_of_range_reports(controllers, evaluation.results, policy)
@@ -340,12 +341,12 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"(Apr-May, Sep-Nov 2017) and {len(test)} test days ({where}, {test.dates[0]} to {test.dates[-1]})")
     start = time.perf_counter()
     specs = args.controller or []
-    for spec in specs:  # refuse a bad controller before minutes of training
+    for spec in specs:  # refuse a bad controller before minutes of training (run_compare then tries one decision)
         load_controller_factory(spec)
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
-                         cache_dir=args.cache_dir)
+                         cache_dir=args.cache_dir, decision_time_limit_s=args.decision_time_limit)
     with replaced_folder(Path(args.out)) as stage:
         written = [Path(args.out) / Path(p).relative_to(stage)
                    for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2,

@@ -294,6 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
                                           "its inputs and their sha256), tables.md and figures/.")
     evaluate.add_argument("--model", type=_path, metavar="FILE",
                           help="model from 'hvacil train' (needed by the imitation controllers)")
+    evaluate.add_argument("--decision-time-limit", type=POSITIVE, metavar="SECONDS",
+                          help="refuse a decision of your own controller that takes longer (default: no limit)")
     evaluate.add_argument("--controllers", type=_controllers, default=DEFAULT_CONTROLLERS, metavar="LIST",
                           help="comma-separated controllers to run (default: %s). Allowed: %s; module:Name or "
                                "file.py:Name for your own"
@@ -408,6 +410,8 @@ def build_parser() -> argparse.ArgumentParser:
                               "on/off heat-pump ones): " + ", ".join(packaged_scenarios()))
     compare.add_argument("--scenario-file", action="append", type=_path, metavar="TOML",
                          help="a scenario file of your own (repeatable)")
+    compare.add_argument("--decision-time-limit", type=POSITIVE, metavar="SECONDS",
+                         help="refuse a decision of your own controller that takes longer (default: no limit)")
     compare.add_argument("--controller", action="append", metavar="SPEC",
                          help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
                               "or 'path/to/file.py:Name' (called with the scenario's Parameters), or an entry point "

@@ -7,8 +7,7 @@ imported on first use of their names.
 from __future__ import annotations
 
 from .._lazy import lazy_getattr
-from .base import (Controller, ControllerWrapper, DayContext, Decision, Observation, day_context,
-                   load_controller_factory, make_controller, split_decision)
+from .base import Controller, ControllerWrapper, DayContext, Decision, Observation, day_context, split_decision
 
 _LAZY = {
     "ImitationController": "imitation",
@@ -16,10 +15,11 @@ _LAZY = {
     "forecast_milp_controller": "planning", "optimum_controller": "planning", "reference_controller": "planning",
     "GreedyController": "rules", "HysteresisThermostat": "rules", "observed_state": "rules",
     "SafetyLayer": "safety", "FeasibilityLayer": "safety",
+    "load_controller_factory": "plugins", "make_controller": "plugins", "GuardedController": "plugins",
 }
 
 __all__ = ["Controller", "ControllerWrapper", "DayContext", "Decision", "Observation", "day_context",
-           "load_controller_factory", "make_controller", "split_decision", *sorted(_LAZY)]
+           "split_decision", *sorted(_LAZY)]
 
 
 __getattr__ = lazy_getattr(__name__, _LAZY, globals())

@@ -7,25 +7,16 @@ module.
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
-import sys
 from dataclasses import dataclass, field
-from importlib import metadata
-from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import ConfigError
 from ..forecasts import ForecastModel
 from ..params import Parameters
 
 if TYPE_CHECKING:
     from ..data import Day
-
-#: Entry-point group under which packages offer controllers to ``hvacil compare --controller NAME``.
-ENTRY_POINT_GROUP = "hvacil.controllers"
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,61 +195,3 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
                       initial_steps_in_state=0 if status is None else int(status.steps_in_state),
                       next_price_cents_per_kwh=next_price, next_outdoor_forecast_c=next_forecast,
                       outdoor_forecast_issued_c=issued)
-
-
-def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:
-    """A user's controller class or factory, called with the scenario's Parameters to make a Controller.
-
-    ``spec`` is ``package.module:Name``, ``path/to/file.py:Name``, or the name of an entry
-    point in the group ``hvacil.controllers`` of an installed package.
-
-    Raises
-    ------
-    ConfigError
-        If the module, file, name or entry point cannot be found or imported.
-    """
-    if ":" not in spec:
-        found = [ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP) if ep.name == spec]
-        if not found:
-            names = sorted(ep.name for ep in metadata.entry_points(group=ENTRY_POINT_GROUP))
-            raise ConfigError(f"controller {spec!r}: not 'module:Name' or 'file.py:Name', and no installed entry "
-                              f"point of that name in group {ENTRY_POINT_GROUP!r} (installed: "
-                              f"{', '.join(names) or 'none'})")
-        try:
-            return found[0].load()
-        except Exception as exc:  # a plug-in's own import error, reported as the plug-in's
-            raise ConfigError(f"controller {spec!r}: loading its entry point failed: {exc}") from None
-    where, _, attr = spec.rpartition(":")
-    try:
-        if where.endswith(".py"):
-            path = Path(where)
-            if not path.is_file():
-                raise ConfigError(f"controller {spec!r}: file {where} not found")
-            module_name = f"hvacil_user_controller_{path.stem}"
-            loader = importlib.util.spec_from_file_location(module_name, path)
-            module = importlib.util.module_from_spec(loader)
-            sys.modules[module_name] = module
-            loader.loader.exec_module(module)
-        else:
-            module = importlib.import_module(where)
-    except ConfigError:
-        raise
-    except Exception as exc:  # the user's module failing to import is the user's error to see
-        raise ConfigError(f"controller {spec!r}: importing {where} failed: {type(exc).__name__}: {exc}") from None
-    if not hasattr(module, attr):
-        raise ConfigError(f"controller {spec!r}: {where} has no attribute {attr!r}")
-    return getattr(module, attr)
-
-
-def make_controller(factory: Callable[[Parameters], Controller], params: Parameters, spec: str = "") -> Controller:
-    """Call a factory from :func:`load_controller_factory` and check that it made a Controller."""
-    try:
-        controller = factory(params)
-    except Exception as exc:
-        raise ConfigError(f"controller {spec or factory!r}: making it with the scenario's parameters failed: "
-                          f"{type(exc).__name__}: {exc}") from None
-    missing = [m for m in ("name", "forecast", "reset", "decide") if not hasattr(controller, m)]
-    if missing:
-        raise ConfigError(f"controller {spec or factory!r}: the object it made lacks {', '.join(missing)}; a "
-                          "Controller has name, forecast, reset(context) and decide(observation)")
-    return controller

@@ -161,6 +161,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 start = float(day.outdoor_temp_c[0]) if (first is None or d > 0) else first
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
+            state.flags.writeable = False  # what a controller observes is not the plant's to change
             if not (carry and d > 0):
                 plant.new_episode()  # each independent day starts with the unit off, free to start
             following = days[d + 1] if d + 1 < n_days else None
@@ -189,6 +190,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                     info[key][d, k] = float(value)
                 requested[d, k] = power
                 state, power, changed = plant.step(state, k, outdoor[k], power)
+                state.flags.writeable = False
                 clipped += changed
                 if on_off:
                     starts[d] += plant.started

@@ -23,7 +23,7 @@ from ..forecasts import AR1_LEVELS, BOPTEST_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings, train_policy
-from .controllers import build_controller, build_controllers
+from .controllers import build_controller, build_controllers, dry_run
 from .heat_pumps import run_equipment_scenario
 from .reproduce import ScenarioOutcome, evaluate_controllers
 from .scenario import Scenario
@@ -72,10 +72,11 @@ def build_baselines(params) -> dict[str, Controller]:
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
                  log: Callable[[str], None], user_controllers: Sequence[str] = (),
-                 dagger_warm_epochs: int = 50, cache_dir=None, labelling_workers: int = 1) -> ScenarioOutcome:
+                 dagger_warm_epochs: int = 50, cache_dir=None, labelling_workers: int = 1,
+                 decision_time_limit_s: float | None = None) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
-    ``user_controllers`` are specs for :func:`hvacil.control.base.load_controller_factory`;
+    ``user_controllers`` are specs for :func:`hvacil.control.plugins.load_controller_factory`;
     the controllers their factories make with the scenario's parameters are evaluated
     beside hvacil's own.
     """
@@ -108,7 +109,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
         controllers[name] = build_controller(spec, params, policy, name=name)
     controllers.update(build_baselines(params))
     for spec in user_controllers:
-        controller = build_controller(spec, params)
+        controller = build_controller(spec, params, decision_time_limit_s=decision_time_limit_s)
         if controller.name in controllers or controller.name == "optimum":
             raise ConfigError(f"controller {spec!r}: its name {controller.name!r} is taken by a built-in controller")
         controllers[controller.name] = controller
@@ -126,7 +127,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
                 progress: bool = True, log: Callable[[str], None] | None = None, user_controllers: Sequence[str] = (),
-                workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None) -> CompareResult:
+                workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None,
+                decision_time_limit_s: float | None = None) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration.
 
     ``cache_dir`` keeps the expert data sets by content hash (see
@@ -136,9 +138,15 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
     depend on the number of workers.
     """
     log = log or _LOG.info
+    for scenario in scenarios:  # a user's controller that cannot decide says so before any training
+        if user_controllers and not scenario.equipment_study:
+            first = scenario.select(test)
+            for spec in user_controllers:
+                dry_run(build_controller(spec, scenario.params, decision_time_limit_s=decision_time_limit_s),
+                        first[0] if len(first) else test[0], scenario.params)
     kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
                   user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs,
-                  cache_dir=cache_dir)
+                  cache_dir=cache_dir, decision_time_limit_s=decision_time_limit_s)
     if workers <= 1 or len(scenarios) <= 1:
         outcomes = []
         for scenario in scenarios:  # one scenario at a time: its labelling may use the workers (Dask)

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from typing import Mapping, Sequence
 
-from ..control.base import Controller, load_controller_factory, make_controller
+import numpy as np
+
+from ..control.base import Controller
+from ..control.plugins import load_controller_factory, make_controller
 from ..control.imitation import ImitationController
 from ..control.planning import MPCController, PlanController, forecast_milp_controller
 from ..control.rules import GreedyController, HysteresisThermostat
@@ -97,8 +100,8 @@ def needs_policy(specs: Sequence[str]) -> bool:
 
 def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolicy | None = None,
                       policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
-                      names: Mapping[str, str] | None = None, mpc_time_limit_s: float | None = None
-                      ) -> dict[str, Controller]:
+                      names: Mapping[str, str] | None = None, mpc_time_limit_s: float | None = None,
+                      decision_time_limit_s: float | None = None) -> dict[str, Controller]:
     """The controllers ``specs`` name, keyed by the name their tables show: the one roster of hvacil.
 
     ``evaluate``, ``compare``, ``stress``, ``reproduce`` and the equipment comparison all
@@ -106,12 +109,14 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
     is the forecast it was trained on, if it uses one; ``policy_label``, if given, tells
     several policies apart in the names (``imitation learning [physics]``); ``names``
     gives a spec another name (a comparison's own row labels); ``mpc_time_limit_s`` caps
-    each MPC solve (an on/off unit's MILP).
+    each MPC solve (an on/off unit's MILP); ``decision_time_limit_s`` caps each decision
+    of a user's controller (which runs behind :class:`~hvacil.control.plugins.GuardedController`).
     """
     out: dict[str, Controller] = {}
     for spec in specs:
         controller = build_controller(spec, params, policy, policy_forecast, policy_label,
-                                      name=(names or {}).get(spec), mpc_time_limit_s=mpc_time_limit_s)
+                                      name=(names or {}).get(spec), mpc_time_limit_s=mpc_time_limit_s,
+                                      decision_time_limit_s=decision_time_limit_s)
         if controller.name in out or controller.name == "optimum":
             raise ConfigError(f"--controllers: {spec!r} makes a controller named {controller.name!r}, a name "
                               "already taken")
@@ -121,7 +126,8 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
 
 def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = None,
                      policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
-                     name: str | None = None, mpc_time_limit_s: float | None = None) -> Controller:
+                     name: str | None = None, mpc_time_limit_s: float | None = None,
+                     decision_time_limit_s: float | None = None) -> Controller:
     """The controller one spec names (see :func:`build_controllers`), called ``name`` if given."""
     kind, forecast, layer = _split(spec)
     if kind in _IMITATION_KINDS:
@@ -151,7 +157,7 @@ def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = N
                  PlanController(params, forecast_model(forecast), formulation="milp",
                                 name=f"{FORECAST_MILP} ({forecast})"))
     else:
-        inner = make_controller(load_controller_factory(spec), params, spec)
+        inner = make_controller(load_controller_factory(spec), params, spec, decision_time_limit_s)
         if name:
             inner.name = name
         return inner
@@ -170,3 +176,21 @@ def _check_safety(params: Parameters, spec: str) -> None:
         raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of the ideal heater or the "
                           f"comfort guard of an on/off heat pump; equipment {params.equipment.kind!r} has neither: "
                           f"use {spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
+
+
+def dry_run(controller: Controller, day, params: Parameters) -> None:
+    """One decision of ``controller`` on the first step of ``day``, as the closed loop would ask it: a user's
+    controller that cannot decide says so now, not after minutes of labelling and training (its
+    :class:`~hvacil.errors.ControllerError` names it, the day and the step)."""
+    from ..control.base import Observation, day_context
+
+    model = params.model
+    state = model.uniform_state(float(day.outdoor_temp_c[0]))
+    state.flags.writeable = False
+    status = params.equipment.new_status()
+    controller.reset(day_context(day, state, controller.forecast, np.random.default_rng(0), params, status))
+    controller.decide(Observation(hour=0, step=0, indoor_temp_c=model.indoor_one(state),
+                                  outdoor_temp_c=float(day.outdoor_temp_c[0]),
+                                  price_cents_per_kwh=float(day.price_cents_per_kwh[0]), state=state,
+                                  on=None if status is None else status.on,
+                                  steps_in_state=0 if status is None else status.steps_in_state))
