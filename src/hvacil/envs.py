@@ -51,6 +51,22 @@ from .params import Parameters
 
 gym = require("gymnasium", "hvacil.envs")
 spaces = gym.spaces
+#: The options :meth:`HvacilEnv.reset` takes.
+RESET_OPTIONS = ("day", "initial_temp_c")
+#: The indoor temperatures an episode may start from [°C].
+INITIAL_TEMP_RANGE_C = (-60.0, 80.0)
+
+
+class EnvOptionError(ConfigError, gym.error.Error):
+    """A ``reset`` option that is unknown or out of range (hvacil's ConfigError and gymnasium's Error)."""
+
+
+class EnvActionError(ConfigError, gym.error.InvalidAction):
+    """An action that is not one finite power (hvacil's ConfigError and gymnasium's InvalidAction)."""
+
+
+class EnvResetNeeded(ConfigError, gym.error.ResetNeeded):
+    """``step`` before ``reset`` or after the episode ended (hvacil's ConfigError and gymnasium's ResetNeeded)."""
 
 
 def env_id(scenario_name: str) -> str:
@@ -122,21 +138,32 @@ class HvacilEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(self.feature_names),), dtype=np.float64)
         self._day_index = 0
         self._state = None
+        self._ended = False
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode; ``options`` may fix ``"day"`` (index of the first day) and ``"initial_temp_c"``."""
         super().reset(seed=seed)
         options = options or {}
+        unknown = sorted(set(options) - set(RESET_OPTIONS), key=str)
+        if unknown:
+            raise EnvOptionError(f"reset options {', '.join(map(repr, unknown))} are not known; allowed: "
+                                 f"{', '.join(RESET_OPTIONS)}")
         last = len(self.days) - self.episode_days
         first = options.get("day")
         if first is None:
             first = int(self.np_random.integers(0, last + 1))
         elif isinstance(first, bool) or not isinstance(first, (int, np.integer)) or not 0 <= first <= last:
-            raise ConfigError(f"options['day']={first!r}; allowed: an integer 0..{last}")
+            raise EnvOptionError(f"options['day']={first!r}; allowed: an integer 0..{last}")
+        start = options.get("initial_temp_c")
+        low, high = INITIAL_TEMP_RANGE_C
+        if start is not None and (isinstance(start, (bool, np.bool_)) or not isinstance(start, (int, float, np.number))
+                                  or not low <= float(start) <= high):
+            raise EnvOptionError(f"options['initial_temp_c']={start!r}; allowed: a number from {low:g} to {high:g} "
+                                 "[°C]")
         self._first = int(first)
         self._d = 0
-        start = options.get("initial_temp_c")
+        self._ended = False
         start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
         self._state = self.params.model.uniform_state(start)
         self._plant.new_episode()
@@ -145,11 +172,10 @@ class HvacilEnv(gym.Env):
 
     def step(self, action):
         """Run the power ``action`` [kW] for one step: (observation, reward, terminated, truncated, info)."""
-        if self._state is None:
-            raise ConfigError("call reset() before step()")
-        requested = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
-        if not np.isfinite(requested):
-            raise ConfigError(f"action {action!r} is not a finite power")
+        if self._state is None or self._ended:
+            raise EnvResetNeeded("call reset() before step()" if self._state is None else
+                                 "the episode has ended: call reset() before step()")
+        requested = _power(action)
         params, model, k = self.params, self.params.model, self._k
         outdoor, price = float(self._outdoor[k]), float(self._price[k])
         self._state, power, clipped = self._plant.step(self._state, k, outdoor, requested)
@@ -164,7 +190,7 @@ class HvacilEnv(gym.Env):
         if self._k == self._steps:
             self._d += 1
             if self._d == self.episode_days:
-                terminated = True
+                terminated = self._ended = True
                 self._k = self._steps - 1  # the observation after the end repeats the last step's inputs
             else:
                 self._begin_day(reset_state=not params.horizon.mode == "continuous")
@@ -228,6 +254,23 @@ class HvacilEnv(gym.Env):
     def _info(self, clipped: bool, power: float) -> dict[str, Any]:
         return {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,
                 "clipped": clipped}
+
+
+def _power(action) -> float:
+    """The power [kW] of an action: one finite real number (shape (1,) or a scalar), or EnvActionError."""
+    if isinstance(action, (str, bytes, bool, np.bool_)):
+        raise EnvActionError(f"action {action!r}; allowed: one power [kW], an array of shape (1,)")
+    try:
+        array = np.asarray(action)
+    except (TypeError, ValueError):
+        raise EnvActionError(f"action {action!r}; allowed: one power [kW], an array of shape (1,)") from None
+    if array.size != 1 or array.ndim > 1 or array.dtype.kind not in "iuf":
+        raise EnvActionError(f"action {action!r} (shape {array.shape}, dtype {array.dtype}); allowed: one power "
+                             "[kW], an array of shape (1,)")
+    power = float(array.reshape(-1)[0])
+    if not np.isfinite(power):
+        raise EnvActionError(f"action {action!r} is not a finite power")
+    return power
 
 
 def _make_registrations() -> dict[str, str]:

@@ -118,3 +118,33 @@ def test_bad_options_are_refused():
         HvacilEnv("paper", features="on-off")
     with pytest.raises(ConfigError, match=r"episode_days=0; allowed: an integer >= 1"):
         HvacilEnv("paper", episode_days=0)
+
+
+def test_the_env_refuses_what_gymnasium_refuses_with_its_own_error_types():
+    env = HvacilEnv("paper")
+    with pytest.raises(gym.error.ResetNeeded, match=r"call reset\(\) before step\(\)"):
+        env.step([1.0])
+    for options, message in (({"initial_temp_c": float("nan")}, r"options\['initial_temp_c'\]=nan; allowed: a number "
+                               r"from -60 to 80 \[°C\]"),
+                             ({"initial_temp_c": float("inf")}, r"=inf; allowed"),
+                             ({"initial_temp_c": -1000}, r"=-1000; allowed"),
+                             ({"initial_temp_c": True}, r"=True; allowed"),
+                             ({"intial_temp_c": 18.0}, r"reset options 'intial_temp_c' are not known; allowed: day, "
+                              r"initial_temp_c")):
+        with pytest.raises(gym.error.Error, match=message):
+            env.reset(seed=0, options=options)
+    env.reset(seed=0, options={"day": 0, "initial_temp_c": 18.0})
+    for action in ("5", [1.0, 2.0], [], [[1.0]], True, [float("nan")], np.array(["5"])):
+        with pytest.raises(gym.error.InvalidAction, match=r"action .*(allowed: one power|not a finite power)"):
+            env.step(action)
+    assert isinstance(ConfigError("x"), Exception)  # the same errors are hvacil's ConfigError too
+    for _ in range(24):
+        _, reward, terminated, truncated, _ = env.step(np.array([2.0]))
+        assert np.isfinite(reward)
+    assert terminated and not truncated
+    with pytest.raises(gym.error.ResetNeeded, match="the episode has ended: call reset"):
+        env.step([1.0])
+    with pytest.raises(ConfigError):
+        env.step([1.0])
+    env.reset(seed=1)
+    env.step(3.0)  # a scalar is one power too
