@@ -173,6 +173,11 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
     if isinstance(held_out_days, bool) or not isinstance(held_out_days, int) or held_out_days < 1:
         raise DataError(f"held_out_days={held_out_days!r}; allowed: an integer >= 1")
     _check_log(log)
+    most = float(np.max(log.heat_kw)) / efficiency  # the electric power the log itself shows the heater running
+    if max_power_kw < most - 1e-9:
+        raise DataError(f"{log.source}: the log heats at up to {float(np.max(log.heat_kw)):g} kW, i.e. "
+                        f"{most:g} kW of electric power at efficiency {efficiency:g}; max_power_kw="
+                        f"{max_power_kw:g} (--max-power-kw) is below what the heater ran: allowed: >= {most:g}")
     step_h = log.step_h
     per_day = int(round(24 / step_h))
     n = log.indoor_temp_c.size

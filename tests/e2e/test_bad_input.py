@@ -454,3 +454,27 @@ def test_compare_tries_a_user_controller_before_it_trains(tmp_path, capsys):
                  str(tmp_path / "c"), "--quiet"]) == 2
     assert __import__("time").perf_counter() - start < 20  # no labelling or training ran first
     assert "step 0: returned 'x' (str)" in capsys.readouterr().err
+
+
+def test_quiet_is_not_silent_about_the_data(tmp_path, capsys):
+    """--quiet silences progress; what the selection did to the data (the months left out) is still said."""
+    assert main(["label", "--start", "2017-05-30", "--end", "2017-06-02", "--months", "1-5", "--out",
+                 str(tmp_path / "d.parquet"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "days: 2 selected; 2 days of months 6, 7, 8, 9, 10, 11, 12 left out (--months to choose)" in err, err
+
+
+def test_options_that_would_be_ignored_are_refused(tmp_path, capsys):
+    assert main(["label", "--features", "paper", "--forecast", "gaussian", "--out", str(tmp_path / "d.parquet")]) == 2
+    assert capsys.readouterr().err.strip() == ("hvacil: error: --forecast gaussian: the 'paper' features use no "
+                                               "forecast; leave --forecast out (it is for --features prices+forecast)")
+    log = tmp_path / "h.csv"
+    lines = ["timestamp,indoor_temp_c,outdoor_temp_c,heat_kw"]
+    for k in range(24 * 4 * 5):  # five days at 15 minutes, heating at up to 6 kW
+        lines.append(f"{(pd.Timestamp('2017-01-01T00:00-05:00') + pd.Timedelta(minutes=15 * k)).isoformat()},"
+                     f"{19 + (k % 7) * 0.1:.2f},{-5 + (k % 11) * 0.3:.2f},{6.0 * (k % 3 == 0):.1f}")
+    log.write_text("\n".join(lines) + "\n")
+    assert main(["fit-zone", "--log", str(log), "--out", str(tmp_path / "h.toml"), "--max-power-kw", "0.5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"hvacil: error: {log}: the log heats at up to 6 kW") and "max_power_kw=0.5" in err, err
+    assert not (tmp_path / "h.toml").exists()

@@ -36,6 +36,7 @@ from ..forecasts import forecast_model
 from ..learning.labelling import label_days, read_labelled_dataset
 from ..learning.network import TrainingSettings, load_policy, train_policy
 from ..optimize import DayOptimizer
+from ..policy.features import needs_forecast
 from ..params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
@@ -228,6 +229,9 @@ def cmd_label(args: argparse.Namespace) -> int:
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
         days = _packaged_days(args, load_default_train_days)
+    if args.forecast and not needs_forecast(args.features):
+        raise ConfigError(f"--forecast {args.forecast}: the {args.features!r} features use no forecast; leave "
+                          "--forecast out (it is for --features prices+forecast)")
     forecast = forecast_model(args.forecast) if args.forecast else None
     if args.augment:
         n = len(days)
@@ -255,7 +259,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def _policy_forecast(policy, args: argparse.Namespace):
     """The forecast a policy is evaluated with: the one it was trained on, checked against ``--forecast``."""
-    from ..policy.features import feature_set_of, needs_forecast
+    from ..policy.features import feature_set_of
 
     uses = needs_forecast(feature_set_of(policy.feature_names))
     if not uses:

@@ -9,6 +9,7 @@ import sys
 from typing import Sequence
 
 from .._lazy import require
+from ..data.checks import DATA  # noqa: F401 - registers the level name the quiet mode uses
 from ..errors import HvacilError
 from pathlib import Path
 
@@ -31,7 +32,8 @@ class _StderrHandler(logging.StreamHandler):
 
 
 def _configure_logging(args: argparse.Namespace) -> None:
-    level = getattr(args, "log_level", None) or ("warning" if getattr(args, "quiet", False) else "info")
+    # --quiet silences progress, not what the data say (hvacil.data.checks.DATA sits between info and warning).
+    level = getattr(args, "log_level", None) or ("DATA" if getattr(args, "quiet", False) else "info")
     logger = logging.getLogger("hvacil")
     if not any(isinstance(h, _StderrHandler) for h in logger.handlers):
         handler = _StderrHandler()

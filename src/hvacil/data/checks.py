@@ -13,10 +13,13 @@ from ..params import Parameters
 from .days import DaySet
 
 _LOG = logging.getLogger("hvacil.data")
+#: The level of reports about the data (what a selection left out): above progress, so ``--quiet`` keeps them.
+DATA = 25
+logging.addLevelName(DATA, "DATA")
 
 
 def report_days(days: DaySet, packaged: bool = False) -> None:
-    """Log what building the days left out or trimmed (nothing is dropped silently).
+    """Log what building the days left out or trimmed (nothing is dropped silently), at level :data:`DATA`.
 
     For the packaged files only the days the month filter left out are news (their
     partial first and last days are the same every time).
@@ -25,11 +28,11 @@ def report_days(days: DaySet, packaged: bool = False) -> None:
     if packaged:
         if report.month_filtered_days:
             months = ", ".join(str(m) for m in report.excluded_months)
-            _LOG.info(f"days: {len(days)} selected; {len(report.month_filtered_days)} days of months {months} left "
-                      "out (--months to choose)")
+            _LOG.log(DATA, f"days: {len(days)} selected; {len(report.month_filtered_days)} days of months {months} "
+                     "left out (--months to choose)")
     elif (report.month_filtered_days or report.incomplete_days_dropped or report.unpaired_days_dropped
             or report.boundary_hours_trimmed or report.price_hours_trimmed):
-        _LOG.info(f"days: {len(days)} selected; {report.describe()}")
+        _LOG.log(DATA, f"days: {len(days)} selected; {report.describe()}")
 
 
 def count_negative_last_prices(days: DaySet, params: Parameters) -> int:
