@@ -25,12 +25,20 @@ Endpoints (JSON; all but ``/healthz`` need ``Authorization: Bearer <token>``):
 ``GET /decision/last``
     The last decision made (survives a restart).
 
-Errors: 401 without the right token; 404 for a day without prices; 409 when a
-decision is asked for a day whose prices were not pushed; 422 for a malformed
-request, with one message naming the field, the value and what is allowed. The
-state (prices, last decision) lives in ``--state-dir`` and every change is written
-atomically before it is acknowledged, so a restart or a kill loses nothing that was
-acknowledged. Logs are JSON lines on standard error; tokens are never logged.
+Errors: 401 without the right token (checked before any body is read); 404 for a
+day without prices; 408 when a body does not arrive within ``BODY_TIMEOUT_S``; 409
+when a decision is asked for a day whose prices were not pushed; 413 for a body
+over ``MAX_BODY_BYTES``; 422 for a malformed request, with one message naming the
+field, the value (shortened) and what is allowed; 500 for a fault of the service,
+whose exception is logged. The OpenAPI description (``/openapi.json``) needs the
+token like everything but ``/healthz``; the interactive ``/docs`` pages are not
+served (they load their scripts from a CDN). The state (prices of the last
+``MAX_STORED_DAYS`` days pushed, the last decision) lives in ``--state-dir`` and
+every change is written atomically before it is acknowledged or kept in memory, so
+a restart or a kill loses nothing that was acknowledged and nothing unacknowledged
+is ever served. Logs are JSON lines on standard error; tokens are never logged.
+SIGINT or SIGTERM stops the service after at most ``GRACE_S`` seconds for open
+requests; a second signal stops it at once.
 """
 
 import datetime as dt
@@ -54,6 +62,18 @@ from .runtime import Runtime
 EST = dt.timezone(dt.timedelta(hours=-5), "EST")
 TOKEN_ENV = "HVACIL_TOKEN"
 STATE_FORMAT = "hvacil-serve-state-1"
+#: A request body larger than this is refused (413) before it is read further [bytes].
+MAX_BODY_BYTES = 64 * 1024
+#: A request body must arrive within this long (408 otherwise) [s].
+BODY_TIMEOUT_S = 10.0
+#: Open requests get this long after SIGINT or SIGTERM before the service stops anyway [s].
+GRACE_S = 5.0
+#: Days of pushed prices kept (the newest dates); older ones are pruned when a day is pushed.
+MAX_STORED_DAYS = 60
+#: Physical ranges of what a building system pushes and sends.
+PRICE_RANGE_CENTS_PER_KWH = (-1000.0, 10000.0)
+OUTDOOR_RANGE_C = (-90.0, 60.0)
+STATE_RANGE_C = (-60.0, 100.0)
 log = logging.getLogger("hvacil.serve")
 
 
@@ -69,6 +89,11 @@ class JsonLogFormatter(logging.Formatter):
         for key in self.FIELDS:
             if hasattr(record, key):
                 entry[key] = getattr(record, key)
+        if record.exc_info and record.exc_info[1] is not None:  # a fault: its type and message always, and
+            exc = record.exc_info[1]                              # the traceback with HVACIL_TRACEBACK=1
+            entry["exception"] = f"{type(exc).__name__}: {exc}"
+            if os.environ.get("HVACIL_TRACEBACK"):
+                entry["traceback"] = self.formatException(record.exc_info)
         return json.dumps(entry)
 
 
@@ -88,16 +113,29 @@ def read_token(token_file: Path | None) -> str:
         if not token:
             raise ConfigError(f"no token: give --token-file FILE or set {TOKEN_ENV} (the service refuses to run "
                               "without authentication)")
+    if token_file is not None:
+        token = token.splitlines()[0].strip() if token else token  # the first line is the token
     if len(token) < 16 or any(c.isspace() for c in token):
         raise ConfigError(f"{where}: the token must be at least 16 characters without spaces")
+    if not token.isascii() or not token.isprintable():
+        raise ConfigError(f"{where}: the token must be printable ASCII (an HTTP header carries it as bytes)")
     return token
 
 
 class ServiceState:
     """The prices pushed and the last decision, kept in memory and in ``state.json`` (atomic writes)."""
 
-    def __init__(self, folder: Path) -> None:
-        self.path = Path(folder) / "state.json"
+    def __init__(self, folder: Path, steps: int) -> None:
+        folder = Path(folder)
+        if folder.exists() and not folder.is_dir():
+            raise ConfigError(f"--state-dir {folder} is a file; give a folder (it is created if missing)")
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ConfigError(f"--state-dir {folder}: cannot create it: {exc.strerror or exc}") from None
+        if not os.access(folder, os.W_OK | os.X_OK):
+            raise ConfigError(f"--state-dir {folder}: no permission to write in it")
+        self.path = folder / "state.json"
         self.lock = threading.Lock()
         self.prices: dict[str, dict[str, Any]] = {}
         self.last_decision: dict[str, Any] | None = None
@@ -109,55 +147,94 @@ class ServiceState:
                                   "afresh") from None
             if not isinstance(data, dict) or data.get("format") != STATE_FORMAT:
                 raise ConfigError(f"{self.path}: not an hvacil serve state file (format {STATE_FORMAT!r} expected)")
-            self.prices = dict(data.get("prices") or {})
-            self.last_decision = data.get("last_decision")
+            self.prices = _checked_prices(self.path, data.get("prices") or {}, steps)
+            last = data.get("last_decision")
+            if last is not None and not isinstance(last, dict):
+                raise ConfigError(f"{self.path}: last_decision is {type(last).__name__}; allowed: an object or null "
+                                  "(move the file away to start afresh)")
+            self.last_decision = last
 
-    def save(self) -> None:
-        write_json_atomic(self.path, {"format": STATE_FORMAT, "prices": self.prices,
-                                      "last_decision": self.last_decision})
+    def commit(self, *, prices: dict | None = None, last_decision: Any = ...) -> None:
+        """Write the state with these changes, then keep them in memory: nothing is served that is not on disk."""
+        new_prices = self.prices if prices is None else prices
+        new_last = self.last_decision if last_decision is ... else last_decision
+        write_json_atomic(self.path, {"format": STATE_FORMAT, "prices": new_prices, "last_decision": new_last})
+        self.prices, self.last_decision = new_prices, new_last
+
+
+def _checked_prices(path: Path, prices: Any, steps: int) -> dict[str, dict[str, Any]]:
+    """The stored prices of a state file, each day checked (a date, ``steps`` finite numbers, their ranges)."""
+    def bad(what: str) -> ConfigError:
+        return ConfigError(f"{path}: {what} (move the file away to start afresh)")
+
+    if not isinstance(prices, dict):
+        raise bad(f"prices is {type(prices).__name__}; allowed: an object of days")
+    for day, entry in prices.items():
+        try:
+            dt.date.fromisoformat(day)
+        except (TypeError, ValueError):
+            raise bad(f"prices holds the day {day!r}; allowed: YYYY-MM-DD") from None
+        if not isinstance(entry, dict):
+            raise bad(f"prices[{day!r}] is {type(entry).__name__}; allowed: an object")
+        for key, (low, high) in (("prices_cents_per_kwh", PRICE_RANGE_CENTS_PER_KWH),
+                                 ("outdoor_forecast_c", OUTDOOR_RANGE_C)):
+            values = entry.get(key)
+            if values is None and key == "outdoor_forecast_c":
+                continue
+            if (not isinstance(values, list) or len(values) != steps
+                    or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not low <= v <= high
+                           for v in values)):
+                raise bad(f"prices[{day!r}].{key} is not {steps} numbers from {low:g} to {high:g}")
+    return dict(prices)
 
 
 def create_app(runtime: Runtime, token: str, state_dir: Path):
-    """The FastAPI application serving ``runtime``."""
+    """The service serving ``runtime``: the FastAPI application behind its guard (token, body size and time)."""
     require("fastapi", "hvacil serve")
     pydantic = require("pydantic", "hvacil serve")
-    from fastapi import Depends, FastAPI, HTTPException, Request
+    from fastapi import FastAPI, HTTPException, Request
     from fastapi.exceptions import RequestValidationError
     from fastapi.responses import JSONResponse
-    from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
     from starlette.exceptions import HTTPException as StarletteHTTPException
+
+    from typing import Annotated
 
     BaseModel, Field, ConfigDict = pydantic.BaseModel, pydantic.Field, pydantic.ConfigDict
     steps = runtime.steps_per_day
     step_h = runtime.params.horizon.step_h
     per_hour = int(round(1.0 / step_h))
-    state = ServiceState(state_dir)
+    state = ServiceState(state_dir, steps)
     finite = {"allow_inf_nan": False}
+
+    def number(low: float, high: float):
+        """A JSON number in [low, high]: ``true`` is not a number here (pydantic would take it as 1)."""
+        def no_bool(value):
+            if isinstance(value, bool):
+                raise ValueError("a boolean is not a number")
+            return value
+        return Annotated[float, pydantic.BeforeValidator(no_bool), Field(ge=low, le=high)]
+
+    Price, Outdoor, Node = number(*PRICE_RANGE_CENTS_PER_KWH), number(*OUTDOOR_RANGE_C), number(*STATE_RANGE_C)
 
     class Prices(BaseModel):
         model_config = ConfigDict(extra="forbid", **finite)
-        prices_cents_per_kwh: list[float] = Field(description="day-ahead price per hour (24) or per step [cents/kWh]")
-        outdoor_forecast_c: list[float] | None = Field(default=None, description="outdoor forecast, same layout [°C]")
+        prices_cents_per_kwh: list[Price] = Field(description="day-ahead price per hour (24) or per step [cents/kWh]",
+                                                  max_length=steps)
+        outdoor_forecast_c: list[Outdoor] | None = Field(default=None, max_length=steps,
+                                                         description="outdoor forecast, same layout [°C]")
 
     class DecisionRequest(BaseModel):
         model_config = ConfigDict(extra="forbid", **finite)
         time: dt.datetime = Field(description="start of the step, ISO 8601 with its UTC offset")
-        indoor_temp_c: float = Field(ge=-60.0, le=80.0, description="measured indoor temperature [°C]")
-        outdoor_temp_c: float = Field(ge=-90.0, le=60.0, description="measured outdoor temperature [°C]")
-        state: list[float] | None = Field(default=None, description="the zone's full state where it has more nodes")
+        indoor_temp_c: number(-60.0, 80.0) = Field(description="measured indoor temperature [°C]")
+        outdoor_temp_c: Outdoor = Field(description="measured outdoor temperature [°C]")
+        state: list[Node] | None = Field(default=None, max_length=16,
+                                         description="the zone's full state where it has more nodes [°C]")
         on: bool | None = Field(default=None, description="on/off unit: ran in the previous step")
-        steps_in_state: int | None = Field(default=None, ge=0, description="on/off unit: steps since it switched")
+        steps_in_state: int | None = Field(default=None, ge=0, le=10 ** 9,
+                                           description="on/off unit: steps since it switched")
 
-    bearer = Depends(HTTPBearer(auto_error=False))
-
-    def authorised(credentials: HTTPAuthorizationCredentials | None = bearer) -> None:
-        if credentials is None or credentials.scheme.lower() != "bearer":
-            raise HTTPException(401, "missing bearer token: send 'Authorization: Bearer <token>'",
-                                headers={"WWW-Authenticate": "Bearer"})
-        if not hmac.compare_digest(credentials.credentials.encode(), token.encode()):
-            raise HTTPException(401, "wrong token", headers={"WWW-Authenticate": "Bearer"})
-
-    app = FastAPI(title="hvacil controller service", version=runtime.version,
+    app = FastAPI(title="hvacil controller service", version=runtime.version, docs_url=None, redoc_url=None,
                   description="A trained hvacil policy: push day-ahead prices, ask for decisions.")
 
     @app.exception_handler(RequestValidationError)
@@ -166,13 +243,21 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         for error in exc.errors():
             where = ".".join(str(p) for p in error.get("loc", ()) if p != "body") or "body"
             value = error.get("input")
-            shown = "" if isinstance(value, (dict, list)) or value is None else f" (got {value!r})"
+            shown = "" if isinstance(value, (dict, list)) or value is None else f" (got {_short(value)})"
             messages.append(f"{where}: {error.get('msg')}{shown}")
-        return JSONResponse({"error": "; ".join(messages)}, status_code=422)
+        more = f"; ... ({len(messages) - 3} more)" if len(messages) > 3 else ""  # never megabytes back
+        return JSONResponse({"error": "; ".join(messages[:3]) + more}, status_code=422)
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException):
         return JSONResponse({"error": exc.detail}, status_code=exc.status_code, headers=exc.headers)
+
+    @app.exception_handler(Exception)
+    async def _fault(request: Request, exc: Exception):  # the service's own fault: logged with its exception
+        log.error("internal error", exc_info=exc, extra={"event": "error", "method": request.method,
+                                                          "path": request.url.path, "status": 500})
+        return JSONResponse({"error": f"internal error ({type(exc).__name__}); the service logged it"},
+                            status_code=500)
 
     @app.middleware("http")
     async def _log(request: Request, call_next):
@@ -200,11 +285,11 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
     def healthz() -> dict:
         return {"status": "ok", "model_version": runtime.version}
 
-    @app.get("/model", dependencies=[Depends(authorised)])
+    @app.get("/model")
     def model() -> dict:
         return runtime.describe()
 
-    @app.put("/prices/{date}", dependencies=[Depends(authorised)])
+    @app.put("/prices/{date}")
     def put_prices(date: str, body: Prices) -> dict:
         day = parse_date(date)
         prices = per_step("prices_cents_per_kwh", body.prices_cents_per_kwh)
@@ -213,20 +298,14 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         entry = {"prices_cents_per_kwh": prices, "outdoor_forecast_c": forecast,
                  "pushed_at": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
         with state.lock:
-            previous = state.prices.get(day)
-            state.prices[day] = entry
-            try:
-                state.save()
-            except BaseException:
-                if previous is None:
-                    state.prices.pop(day)
-                else:
-                    state.prices[day] = previous
-                raise
+            kept = {**state.prices, day: entry}
+            for old in sorted(kept)[:-MAX_STORED_DAYS]:  # the newest days only: the file stays small and fast
+                kept.pop(old)
+            state.commit(prices=kept)
         log.info("prices stored", extra={"event": "prices", "date": day})
         return {"date": day, "steps": steps, "stored": True}
 
-    @app.get("/prices/{date}", dependencies=[Depends(authorised)])
+    @app.get("/prices/{date}")
     def get_prices(date: str) -> dict:
         day = parse_date(date)
         with state.lock:
@@ -235,7 +314,7 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
             raise HTTPException(404, f"no prices pushed for {day}")
         return {"date": day, **entry}
 
-    @app.post("/decision", dependencies=[Depends(authorised)])
+    @app.post("/decision")
     def decision(body: DecisionRequest) -> dict:
         if body.time.tzinfo is None:
             raise HTTPException(422, f"time: {body.time.isoformat()} has no UTC offset; allowed: ISO 8601 with an "
@@ -262,12 +341,11 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         answer = {**made.to_dict(), "date": day, "step": step, "model_version": runtime.version,
                   "time": body.time.isoformat()}
         with state.lock:
-            state.last_decision = answer
-            state.save()
+            state.commit(last_decision=answer)  # on disk first: a failed write serves no unacknowledged decision
         log.info("decision", extra={"event": "decision", "date": day, "step": step, "power_kw": made.power_kw})
         return answer
 
-    @app.get("/decision/last", dependencies=[Depends(authorised)])
+    @app.get("/decision/last")
     def last_decision() -> dict:
         with state.lock:
             last = state.last_decision
@@ -275,7 +353,78 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
             raise HTTPException(404, "no decision made yet")
         return last
 
-    return app
+    return _Guard(app, token)
+
+
+def _short(value, limit: int = 80) -> str:
+    """``repr(value)`` of at most ``limit`` characters: an error never echoes megabytes of input back."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
+
+
+class _Guard:
+    """ASGI layer in front of the application: the token is checked from the headers before any body is read,
+    a body is bounded in size (``MAX_BODY_BYTES``, 413) and in time (``BODY_TIMEOUT_S``, 408)."""
+
+    OPEN = ("/healthz",)
+
+    def __init__(self, app, token: str) -> None:
+        self.app = app
+        self.token = token.encode()
+
+    async def __call__(self, scope, receive, send):
+        import asyncio
+
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        headers = dict(scope.get("headers") or [])
+        if scope.get("path") not in self.OPEN:
+            scheme, _, credentials = headers.get(b"authorization", b"").partition(b" ")
+            if scheme.lower() != b"bearer" or not credentials:
+                return await _reply(send, 401, "missing bearer token: send 'Authorization: Bearer <token>'")
+            if not hmac.compare_digest(credentials.strip(), self.token):
+                return await _reply(send, 401, "wrong token")
+        length = headers.get(b"content-length")
+        if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
+            return await _reply(send, 413, f"request body over {MAX_BODY_BYTES} bytes (Content-Length "
+                                           f"{_short(length)})")
+        # The body is read here, bounded in size and time, before the application sees the request.
+        deadline = time.monotonic() + BODY_TIMEOUT_S
+        chunks, size = [], 0
+        while True:
+            try:
+                message = await asyncio.wait_for(receive(), timeout=max(deadline - time.monotonic(), 0.0))
+            except asyncio.TimeoutError:
+                return await _reply(send, 408, f"the request body did not arrive within {BODY_TIMEOUT_S:g} s")
+            if message["type"] != "http.request":  # the client went away
+                return
+            size += len(message.get("body", b""))
+            if size > MAX_BODY_BYTES:
+                return await _reply(send, 413, f"request body over {MAX_BODY_BYTES} bytes")
+            chunks.append(message.get("body", b""))
+            if not message.get("more_body", False):
+                break
+        body = b"".join(chunks)
+        sent = False
+
+        async def replay():
+            nonlocal sent
+            if not sent:
+                sent = True
+                return {"type": "http.request", "body": body, "more_body": False}
+            return await receive()  # after the body: the disconnect, when it comes
+
+        await self.app(scope, replay, send)
+
+
+async def _reply(send, status: int, error: str) -> None:
+    body = json.dumps({"error": error}).encode()
+    headers = [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode())]
+    if status == 401:
+        headers.append((b"www-authenticate", b"Bearer"))
+    await send({"type": "http.response.start", "status": status, "headers": headers})
+    await send({"type": "http.response.body", "body": body})
+    log.info("request refused", extra={"event": "request", "status": status})
 
 
 def configure_logging(level: str) -> None:
@@ -296,14 +445,29 @@ def serve(model: Path, *, params=None, host: str = "127.0.0.1", port: int = 8000
     token = read_token(token_file)
     runtime = Runtime.load(model, params, allow_mismatch=allow_mismatch)
     app = create_app(runtime, token, Path(state_dir))
+    _check_port(host, port)
     configure_logging(log_level)
     log.info("serving", extra={"event": "start", "model_version": runtime.version, "host": host, "port": port,
                                "state_dir": str(state_dir)})
     config = uvicorn.Config(app, host=host, port=port, log_config=None, log_level=log_level.lower(),
-                            access_log=False)
+                            access_log=False, timeout_graceful_shutdown=GRACE_S, h11_max_incomplete_event_size=16384)
     server = _server_class()(config)
     server.run()
     log.info("stopped", extra={"event": "stop", "model_version": runtime.version})
+
+
+def _check_port(host: str, port: int) -> None:
+    """Refuse a port out of range or in use with one line, before uvicorn would print its own."""
+    import socket
+
+    if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+        raise ConfigError(f"--port {port!r}; allowed: an integer from 1 to 65535")
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn binds
+            probe.bind((host, port))
+    except OSError as exc:
+        raise ConfigError(f"--host {host} --port {port}: cannot listen there: {exc.strerror or exc}") from None
 
 
 def _server_class():
@@ -313,15 +477,18 @@ def _server_class():
     import uvicorn
 
     class Server(uvicorn.Server):
-        """uvicorn's server, stopped by SIGINT or SIGTERM after a graceful shutdown with exit status 0.
+        """uvicorn's server, stopped by SIGINT or SIGTERM after a graceful shutdown (open requests get
+        ``GRACE_S``) with exit status 0; a second signal of either kind stops it at once.
 
         (uvicorn itself re-raises the signal after shutting down, so the process would
-        end as killed by it.)
+        end as killed by it, and forces the exit only on a second SIGINT.)
         """
 
         @contextlib.contextmanager
         def capture_signals(self):
             def stop(signum, frame):
+                if self.should_exit:  # a second signal: stop now, open requests or not
+                    self.force_exit = True
                 self.should_exit = True
 
             previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
