@@ -18,14 +18,18 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Write ``path`` by calling ``write(tmp)`` on a temporary file beside it, then renaming it into place.
 
     The rename is atomic on POSIX file systems, so readers see the old file or the
-    complete new one, never a partial one.
+    complete new one, never a partial one. A file that exists keeps its permissions (a
+    user's 0600 stays 0600); a new one gets those of an ordinary new file under the
+    umask. Temporary files of earlier writes of the same ``path`` that a kill left
+    behind are removed once this write has succeeded.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.hvacil-incomplete-", suffix=".tmp", dir=path.parent)
+    prefix = f".{path.name}.hvacil-incomplete-"
+    fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=path.parent)
     os.close(fd)
-    # mkstemp makes the file private (0600); give it the permissions an ordinary new file gets under the umask.
-    os.chmod(tmp_name, 0o666 & ~current_umask())
+    # mkstemp makes the file private (0600): the old file's mode, or an ordinary new file's.
+    os.chmod(tmp_name, _mode_of(path, 0o666 & ~current_umask()))
     tmp = Path(tmp_name)
     try:
         write(tmp)
@@ -35,7 +39,44 @@ def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    _remove_leftovers(path.parent, prefix)
     return path
+
+
+def _mode_of(path: Path, default: int) -> int:
+    """The permission bits of ``path`` if it exists, else ``default``."""
+    try:
+        return path.stat().st_mode & 0o7777
+    except OSError:
+        return default
+
+
+#: A temporary file untouched this long is a leftover of an interrupted write, not another writer's [s].
+LEFTOVER_AGE_S = 60.0
+
+
+def _remove_leftovers(folder: Path, prefix: str) -> None:
+    """Remove what interrupted writes of one target left in ``folder`` (names starting with ``prefix``, untouched
+    for ``LEFTOVER_AGE_S``: a write still under way in another process is left alone)."""
+    import time
+
+    for leftover in folder.glob(f"{glob_escape(prefix)}*"):
+        try:
+            if time.time() - leftover.lstat().st_mtime < LEFTOVER_AGE_S:
+                continue
+            if leftover.is_dir() and not leftover.is_symlink():
+                shutil.rmtree(leftover, ignore_errors=True)
+            else:
+                leftover.unlink(missing_ok=True)
+        except OSError:  # gone meanwhile, or not ours to remove: it stays
+            continue
+
+
+def glob_escape(text: str) -> str:
+    """``text`` with glob's special characters escaped."""
+    import glob
+
+    return glob.escape(text)
 
 
 def current_umask() -> int:
@@ -96,8 +137,9 @@ def replaced_folder(out: str | Path) -> Iterator[Path]:
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} is a file; give a folder (it is created if missing)")
     out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.hvacil-incomplete-", dir=out.parent))
-    os.chmod(stage, 0o777 & ~current_umask())
+    prefix = f".{out.name}.hvacil-incomplete-"
+    stage = Path(tempfile.mkdtemp(prefix=prefix, dir=out.parent))
+    os.chmod(stage, _mode_of(out, 0o777 & ~current_umask()))  # an existing folder keeps its permissions
     try:
         yield stage
     except BaseException:
@@ -113,6 +155,8 @@ def replaced_folder(out: str | Path) -> Iterator[Path]:
         shutil.rmtree(previous, ignore_errors=True)
     else:
         os.rename(stage, out)
+    _remove_leftovers(out.parent, prefix)  # what earlier interrupted runs of this folder left
+    _remove_leftovers(out.parent, f".{out.name}.hvacil-previous-")
 
 
 def check_writable(path: str | Path, kind: str) -> None:

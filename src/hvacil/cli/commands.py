@@ -172,8 +172,10 @@ def cmd_alpha_sweep(args: argparse.Namespace) -> int:
     result = run_alpha_sweep(days, params, args.alpha, formulation=args.formulation)
     table = result.to_pandas()
     out = Path(args.out)
-    write_text_atomic(out / "alpha_sweep.csv", table.to_csv(index=False))
-    write_json_atomic(out / "alpha_sweep.json", {"n_days": result.n_days, "rows": table.to_dict(orient="records")})
+    with replaced_folder(out) as stage:  # the CSV and the JSON as one set: never a new one beside an old one
+        write_text_atomic(stage / "alpha_sweep.csv", table.to_csv(index=False))
+        write_json_atomic(stage / "alpha_sweep.json", {"n_days": result.n_days,
+                                                       "rows": table.to_dict(orient="records")})
     print(format_alpha_table(table, result.n_days, params))
     print(f"\nwritten: {out / 'alpha_sweep.csv'}, {out / 'alpha_sweep.json'}")
     return 0
