@@ -178,6 +178,7 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
         raise DataError(f"{log.source}: the log heats at up to {float(np.max(log.heat_kw)):g} kW, i.e. "
                         f"{most:g} kW of electric power at efficiency {efficiency:g}; max_power_kw="
                         f"{max_power_kw:g} (--max-power-kw) is below what the heater ran: allowed: >= {most:g}")
+    _check_climate(log)
     step_h = log.step_h
     per_day = int(round(24 / step_h))
     n = log.indoor_temp_c.size
@@ -230,9 +231,31 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
     parameters, std = _physical(kind, theta, best.jac, best.fun)
     if not all(np.isfinite(v) and v > 0 for k, v in parameters.items() if k != "mass_start_offset_k"):
         raise DataError(f"{log.source}: the {kind} fit gave non-physical parameters {parameters}")
+    slowest = (parameters["time_constant_h"] if kind == "single" else parameters["mass_capacity_kwh_per_k"]
+               * (parameters["air_mass_resistance_k_per_kw"] + parameters["air_outdoor_resistance_k_per_kw"]))
+    if slowest > MAX_TIME_CONSTANT_H:
+        raise DataError(f"{log.source}: the {kind} fit gives the building a time constant of {slowest:,.0f} h; "
+                        f"allowed: at most {MAX_TIME_CONSTANT_H:g} h (a heavy house is 100-300 h). The likely cause "
+                        "is a column in the wrong unit (a temperature in °F, heat in W) or a log too short to tell")
     return FitResult(kind=kind, zone=zone, parameters=parameters, std=std, train_steps=n_train,
                      held_out_steps=n - n_train, step_h=step_h, rmse_train_sim_c=rmse_train, rmse_1step_c=rmse_1,
                      rmse_24h_c=rmse_24, simulated_indoor_temp_c=simulated, log=log)
+
+
+#: The longest time constant a fitted building may have [h]: six weeks, far beyond any house's.
+MAX_TIME_CONSTANT_H = 1000.0
+
+
+def _check_climate(log: ZoneLog) -> None:
+    """Refuse a log whose heated building is colder inside than outside on average: heat cannot flow that way
+    (the likely cause: an outdoor temperature in °F)."""
+    indoor, outdoor, heat = (float(np.mean(log.indoor_temp_c)), float(np.mean(log.outdoor_temp_c)),
+                             float(np.mean(log.heat_kw)))
+    if heat > 0.0 and outdoor >= indoor:
+        raise DataError(f"{log.source}: outdoor_temp_c averages {outdoor:.1f} °C, at or above indoor_temp_c "
+                        f"({indoor:.1f} °C), while the heater delivers {heat:.2f} kW on average: a heated building is "
+                        "warmer inside than out. Is the outdoor column in °F (or are the columns swapped)? Convert "
+                        "it to °C")
 
 
 def _starting_points(kind: str, log: ZoneLog) -> list[np.ndarray]:

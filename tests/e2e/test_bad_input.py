@@ -478,3 +478,32 @@ def test_options_that_would_be_ignored_are_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"hvacil: error: {log}: the log heats at up to 6 kW") and "max_power_kw=0.5" in err, err
     assert not (tmp_path / "h.toml").exists()
+
+
+def test_fahrenheit_in_a_celsius_column_is_caught(tmp_path, capsys, test_days):
+    """A January read in °F as °C (mean about 20 "°C") is warned about; a building log whose outdoor column is in °F
+    is refused before a fit that would give the house a mass of thousands of kWh/K."""
+    from hvacil.units import celsius_to_fahrenheit
+
+    hours = pd.date_range("2017-01-01T00:00-05:00", periods=24 * 31, freq="h")
+    january = celsius_to_fahrenheit(np.concatenate([d.outdoor_temp_c for d in list(test_days)[:31]]))
+    january += 21.0 - january[24 * 9:24 * 10].mean()  # a winter day of 21 °F on average, as in the audit
+    path = tmp_path / "t.csv"
+    path.write_text("timestamp,outdoor_temp_c\n"
+                    + "".join(f"{t.isoformat()},{v:.2f}\n" for t, v in zip(hours, january)))
+    prices = tmp_path / "p.csv"
+    prices.write_text("timestamp,price_usd_per_mwh\n" + "".join(f"{t.isoformat()},25.0\n" for t in hours))
+    assert main(["solve", "--date", "2017-01-10", "--temperature", str(path), "--prices", str(prices),
+                 "--price-year", "2017"]) == 0
+    err = capsys.readouterr().err
+    assert "hvacil: warning:" in err and "at or above the comfort band's bottom (19 °C)" in err and "°F" in err, err
+    log = tmp_path / "h.csv"
+    lines = ["timestamp,indoor_temp_c,outdoor_temp_c,heat_kw"]
+    for k in range(24 * 4 * 5):
+        lines.append(f"{(pd.Timestamp('2017-01-01T00:00-05:00') + pd.Timedelta(minutes=15 * k)).isoformat()},"
+                     f"{19 + (k % 7) * 0.1:.2f},{celsius_to_fahrenheit(-5 + (k % 11) * 0.3):.2f},"
+                     f"{3.0 * (k % 3 == 0):.1f}")
+    log.write_text("\n".join(lines) + "\n")
+    assert main(["fit-zone", "--log", str(log), "--out", str(tmp_path / "h.toml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "outdoor_temp_c averages" in err and "at or above indoor_temp_c" in err and "in °F" in err, err

@@ -189,3 +189,17 @@ def test_a_log_in_electric_power_at_half_hour_steps_is_read_exactly(tmp_path):
     np.testing.assert_allclose(log.heat_kw, [1.0, 0.0, 0.75, 1.5, 0.125, 0.5])
     np.testing.assert_array_equal(log.outdoor_temp_c, [-3.0] * 6)
     assert log.timestamps[1] - log.timestamps[0] == pd.Timedelta(minutes=30) and str(log.timestamps.tz) == "UTC"
+
+
+def test_an_implausibly_slow_building_is_refused_with_its_likely_cause(tmp_path, test_days, monkeypatch):
+    """A fit whose time constant is beyond any house's (a temperature in °F, heat in W, a log too short) is not
+    written as a building: the bound is lowered here below the true 6.7 h so that the true house trips it."""
+    import hvacil.fitting as fitting
+
+    truth = SingleZone(inertia=0.86, efficiency=1.0, conductance_kw_per_k=0.3, max_power_kw=10.0)
+    path = make_log(tmp_path, truth, test_days, days=8, step_h=0.5, noise_k=0.05)
+    monkeypatch.setattr(fitting, "MAX_TIME_CONSTANT_H", 5.0)
+    with pytest.raises(DataError, match=r"log\.csv: the single fit gives the building a time constant of 7 h; "
+                                        r"allowed: at most 5 h \(a heavy house is 100-300 h\)\. The likely cause is a "
+                                        r"column in the wrong unit"):
+        fit_zone(read_zone_log(path), "single")

@@ -54,11 +54,16 @@ def count_negative_last_prices(days: DaySet, params: Parameters) -> int:
 
 
 def check_heating_climate(days: DaySet, params: Parameters, source: str) -> None:
-    """Refuse days that average warmer outdoors than the comfort band's top: nothing to heat (°F read as °C?).
+    """Refuse days that average warmer outdoors than the comfort band's top: nothing to heat (°F read as °C?);
+    warn where they average at or above its bottom: little to heat, which a °F file read as °C also gives.
 
     Raises :class:`DataError` naming ``source`` (the temperature file), the mean and the band.
     """
     mean = float(days.outdoor_temp_c.mean())
+    if params.comfort.lower_c <= mean <= params.comfort.upper_c:
+        _LOG.warning(f"hvacil: warning: {source}: the {len(days)} selected days average {mean:.1f} °C outdoors, at "
+                     f"or above the comfort band's bottom ({params.comfort.lower_c:g} °C): little heating is needed. "
+                     "If the file is in °F (a winter of 20-40 °F reads like this), convert it to °C")
     if mean > params.comfort.upper_c:
         raise DataError(f"{source}: the {len(days)} selected days average {mean:.1f} °C outdoors, "
                         f"above the comfort band's top ({params.comfort.upper_c:g} °C): nothing to heat. Is "
