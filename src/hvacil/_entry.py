@@ -8,6 +8,9 @@ import sys
 def main(argv=None) -> int:
     try:
         from .cli import main as cli_main
+    except KeyboardInterrupt:  # Ctrl-C while the command line loads (its imports take a second or two)
+        print("hvacil: interrupted; nothing was written", file=sys.stderr)
+        return 130
     except ImportError as exc:  # e.g. a numpy-only install (pip install --no-deps hvacil) for the runtime
         missing = getattr(exc, "name", None) or str(exc)
         print(f"hvacil: error: the command line needs {missing}, which is not installed (a numpy-only install runs "

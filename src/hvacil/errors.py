@@ -27,3 +27,10 @@ class MissingDependencyError(HvacilError, ImportError):
 
 class ControllerError(HvacilError, RuntimeError):
     """A user's controller raised, returned something that is not a decision, or took too long."""
+
+
+def shown(value, limit: int = 60) -> str:
+    """``repr(value)`` of at most ``limit`` characters, for messages: an error never echoes a whole field of
+    garbage (or megabytes of input) back."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(str(value))} characters)"

@@ -54,7 +54,7 @@ from pathlib import Path
 from typing import Any
 
 from ._lazy import require
-from .errors import ConfigError
+from .errors import ConfigError, shown
 from .files import write_json_atomic
 from .runtime import Runtime
 
@@ -243,8 +243,8 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         for error in exc.errors():
             where = ".".join(str(p) for p in error.get("loc", ()) if p != "body") or "body"
             value = error.get("input")
-            shown = "" if isinstance(value, (dict, list)) or value is None else f" (got {_short(value)})"
-            messages.append(f"{where}: {error.get('msg')}{shown}")
+            got = "" if isinstance(value, (dict, list)) or value is None else f" (got {shown(value)})"
+            messages.append(f"{where}: {error.get('msg')}{got}")
         more = f"; ... ({len(messages) - 3} more)" if len(messages) > 3 else ""  # never megabytes back
         return JSONResponse({"error": "; ".join(messages[:3]) + more}, status_code=422)
 
@@ -356,12 +356,6 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
     return _Guard(app, token)
 
 
-def _short(value, limit: int = 80) -> str:
-    """``repr(value)`` of at most ``limit`` characters: an error never echoes megabytes of input back."""
-    text = repr(value)
-    return text if len(text) <= limit else f"{text[:limit - 3]}... ({len(text)} characters)"
-
-
 class _Guard:
     """ASGI layer in front of the application: the token is checked from the headers before any body is read,
     a body is bounded in size (``MAX_BODY_BYTES``, 413) and in time (``BODY_TIMEOUT_S``, 408)."""
@@ -387,7 +381,7 @@ class _Guard:
         length = headers.get(b"content-length")
         if length is not None and (not length.isdigit() or int(length) > MAX_BODY_BYTES):
             return await _reply(send, 413, f"request body over {MAX_BODY_BYTES} bytes (Content-Length "
-                                           f"{_short(length)})")
+                                           f"{shown(length)})")
         # The body is read here, bounded in size and time, before the application sees the request.
         deadline = time.monotonic() + BODY_TIMEOUT_S
         chunks, size = [], 0

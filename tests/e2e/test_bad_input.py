@@ -507,3 +507,48 @@ def test_fahrenheit_in_a_celsius_column_is_caught(tmp_path, capsys, test_days):
     assert main(["fit-zone", "--log", str(log), "--out", str(tmp_path / "h.toml")]) == 2
     err = capsys.readouterr().err.strip()
     assert "outdoor_temp_c averages" in err and "at or above indoor_temp_c" in err and "in °F" in err, err
+
+
+def test_the_smaller_findings_each_get_their_own_line(tmp_path, capsys):
+    """Audit item 10: a comma-decimal file, a NUL field, a 'Datetime' header, --scheduler with --engine processes
+    or a bad port, an unknown feature set in a data set."""
+    decimal = tmp_path / "t.csv"
+    decimal.write_text("timestamp,outdoor_temp_c\n2017-01-01T00:00-05:00,-3,5\n")
+    nul = tmp_path / "p.csv"
+    nul.write_text("timestamp,price_usd_per_mwh\n2017-01-01T00:00-05:00," + "\0" * 8000 + "\n")
+    upper = tmp_path / "k.csv"
+    upper.write_text("Datetime,Detroit\n2017-01-01 00:00:00,270.1\n")
+    cases = [(["evaluate", "--controllers", "greedy", "--temperature", str(decimal), "--prices", str(nul), "--out",
+               str(tmp_path / "o")], f"{decimal}, line 2: 3 fields, the header has 2 "
+              "('2017-01-01T00:00-05:00,-3,5'): a decimal comma?"),
+             (["label", "--scheduler", "tcp://host:99999", "--out", str(tmp_path / "d.parquet")],
+              "argument --scheduler: 'tcp://host:99999'; allowed: a Dask scheduler address such as tcp://host:8786"),
+             (["label", "--scheduler", "tcp://127.0.0.1:8786", "--engine", "processes", "--out",
+               str(tmp_path / "d.parquet")], "--engine processes runs a local process pool: give one of them"),
+             (["evaluate", "--controllers", "greedy", "--temperature", str(upper), "--prices", str(nul), "--out",
+               str(tmp_path / "o")], "the first column is 'Datetime'; Kaggle's layout starts 'datetime,<city>,...' in "
+              "lower case")]
+    for argv, message in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and message in err, err
+    from hvacil.data import read_price_csv
+
+    with pytest.raises(DataError, match=r"unparsable number '\\x00\\x00.*\.\.\. \(8000 characters\); allowed"):
+        read_price_csv(nul)
+    assert len(str(pytest.raises(DataError, read_price_csv, nul).value)) < 300
+
+
+def test_ctrl_c_while_the_command_line_loads_is_one_line(tmp_path):
+    """A Ctrl-C during the first imports (about two seconds) ends with one line, not a traceback."""
+    script = ("import builtins, sys\n"
+              "real = builtins.__import__\n"
+              "def interrupt(name, *args, **kwargs):\n"
+              "    if name == 'cli' or name.endswith('.cli'):\n"
+              "        raise KeyboardInterrupt\n"
+              "    return real(name, *args, **kwargs)\n"
+              "builtins.__import__ = interrupt\n"
+              "from hvacil._entry import main\n"
+              "sys.exit(main(['solve', '--date', '2017-01-10']))\n")
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 130 and out.stderr.strip() == "hvacil: interrupted; nothing was written", out.stderr

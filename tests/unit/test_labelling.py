@@ -155,3 +155,21 @@ def test_the_dask_cluster_listens_on_loopback_with_no_dashboard_unless_asked(tra
         with pytest.raises(Refused):
             label_days(list(train_days)[:60], PAPER, workers=2, progress=False, dashboard=dashboard)
     assert [(k["host"], k["dashboard_address"]) for k in seen] == [("127.0.0.1", None), ("127.0.0.1", "127.0.0.1:8787")]
+
+
+def test_a_data_set_naming_an_unknown_feature_set_names_the_file(train_days, tmp_path):
+    import json
+
+    import pyarrow.parquet as pq
+
+    path = label_days(list(train_days)[:2], PAPER, progress=False).save(tmp_path / "d.parquet")
+    table = pq.read_table(path)
+    meta = dict(table.schema.metadata)
+    key = next(k for k in meta if b"hvacil" in k)
+    doc = json.loads(meta[key])
+    doc["feature_set"] = "nope"
+    meta[key] = json.dumps(doc).encode()
+    pq.write_table(table.replace_schema_metadata(meta), path)
+    with pytest.raises(DataError, match=r"d\.parquet: the data set's metadata names the feature set 'nope'; allowed: "
+                                        r"paper, prices"):
+        read_labelled_dataset(path)

@@ -231,6 +231,12 @@ def cmd_label(args: argparse.Namespace) -> int:
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
         days = _packaged_days(args, load_default_train_days)
+    if args.scheduler is not None and args.engine == "processes":
+        raise ConfigError(f"--scheduler {args.scheduler} sends the days to a Dask scheduler; --engine processes runs "
+                          "a local process pool: give one of them")
+    if args.dashboard is not None and args.scheduler is not None:
+        raise ConfigError(f"--dashboard {args.dashboard} is the local cluster's; with --scheduler {args.scheduler} the "
+                          "dashboard is that scheduler's own")
     if args.forecast and not needs_forecast(args.features):
         raise ConfigError(f"--forecast {args.forecast}: the {args.features!r} features use no forecast; leave "
                           "--forecast out (it is for --features prices+forecast)")

@@ -81,11 +81,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     0 ok; 1 the operating system refused (disk full, permission); 2 bad input or solver
     failure (a typed hvacil error); 3 an internal error; 130 interrupted (Ctrl-C).
     """
-    parser = build_parser()
     try:
+        parser = build_parser()
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, or a bad argument (already reported in one line)
         return int(exc.code or 0)
+    except KeyboardInterrupt:
+        print("hvacil: interrupted; nothing was written", file=sys.stderr)
+        return 130
     for action in _command_actions(parser, args):
         # argparse takes "--opt=--" as no value at all (an empty list) and skips the option's type
         if (isinstance(action, argparse._StoreAction) and action.type is not None and action.nargs is None

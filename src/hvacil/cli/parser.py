@@ -6,6 +6,7 @@ import argparse
 import datetime as dt
 import math
 import os
+import re
 from pathlib import Path
 from typing import Callable
 
@@ -97,6 +98,24 @@ def _path(text: str) -> Path:
     if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}; allowed: a file or folder name")
     return Path(text)
+
+
+def _address(text: str) -> str:
+    """An argparse type for ``--scheduler``: a Dask address ``scheme://host:port``, the port 1-65535."""
+    found = re.fullmatch(r"(tcp|tls|ucx|ws|wss)://([A-Za-z0-9._-]+|\[[0-9A-Fa-f:]+\]):(\d{1,5})", text.strip())
+    if not found or not 1 <= int(found.group(3)) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: a Dask scheduler address such as tcp://host:8786 or "
+                                         "tls://host:8786 (a port from 1 to 65535)")
+    return text.strip()
+
+
+def _host_port(text: str) -> str:
+    """An argparse type for ``--dashboard``: ``host:port``, the port 1-65535."""
+    host, _, port = text.strip().rpartition(":")
+    if not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: HOST:PORT such as 127.0.0.1:8787 (a port from 1 to "
+                                         "65535)")
+    return text.strip()
 
 
 def _controllers(text: str) -> tuple[str, ...]:
@@ -254,10 +273,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="worker processes (default 1); the data set is the same for any number")
     label.add_argument("--engine", choices=ENGINES, default="dask",
                        help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
-    label.add_argument("--scheduler", metavar="ADDRESS",
+    label.add_argument("--scheduler", metavar="ADDRESS", type=_address,
                        help="send the days to a running Dask scheduler (e.g. tcp://host:8786) instead; what it "
                             "exposes is its own (see the docs' deployment page: Dask's TLS security)")
-    label.add_argument("--dashboard", metavar="HOST:PORT",
+    label.add_argument("--dashboard", metavar="HOST:PORT", type=_host_port,
                        help="with --workers > 1 on Dask: serve the LocalCluster's dashboard there (default: no "
                             "dashboard; it has no authentication, so give a loopback address such as "
                             "127.0.0.1:8787). The scheduler and workers always listen on loopback only")

@@ -16,7 +16,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from ..errors import ConfigError, ControllerError
+from ..errors import ConfigError, ControllerError, shown
 from ..params import Parameters
 from .base import Controller, DayContext, Observation
 
@@ -131,20 +131,17 @@ def check_decision(decision, fault: Callable[[str], Exception]):
     power = decision
     if isinstance(decision, tuple):
         if len(decision) != 2 or not isinstance(decision[1], Mapping):
-            raise fault(f"returned {_shown(decision)}; allowed: a power [kW], or (power, info) with info a dict")
+            raise fault(f"returned {shown(decision)}; allowed: a power [kW], or (power, info) with info a dict")
         power, info = decision
     if isinstance(power, (bool, np.bool_)) or not isinstance(power, numbers.Real):
-        raise fault(f"returned {_shown(power)} ({type(power).__name__}); allowed: a number, the power [kW]")
+        raise fault(f"returned {shown(power)} ({type(power).__name__}); allowed: a number, the power [kW]")
     if not math.isfinite(float(power)):
         raise fault(f"returned power {float(power)!r}; allowed: a finite number [kW]")
     if info is None:
         return float(power)
     for key, value in info.items():
         if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-            raise fault(f"returned info[{key!r}] = {_shown(value)}; allowed: numbers (telemetry)")
+            raise fault(f"returned info[{key!r}] = {shown(value)}; allowed: numbers (telemetry)")
     return float(power), info
 
 
-def _shown(value) -> str:
-    text = repr(value)
-    return text if len(text) <= 80 else text[:77] + "..."

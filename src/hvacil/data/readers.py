@@ -11,7 +11,7 @@ from typing import Literal, Sequence
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError, DataError
+from ..errors import ConfigError, DataError, shown
 from ..files import refuse_folder
 from ..units import kelvin_to_celsius, usd_per_mwh_to_cents_per_kwh
 
@@ -89,6 +89,9 @@ def _read_table(path: Path) -> pd.DataFrame:
         raise DataError(f"{path}: not a readable CSV file: {str(exc).strip()}") from None
     except pd.errors.EmptyDataError:
         raise DataError(f"{path}: file is empty; expected a header line and hourly rows") from None
+    if not isinstance(table.index, pd.RangeIndex) and len(header) > 1:  # a row with more fields than the header:
+        _refuse_extra_fields(path, len(header))  # pandas took the first column for an index, and would blame the next
+        # (a one-column header is a semicolon-separated file, which the column check names)
     names = [h.strip() for h in header]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
@@ -97,6 +100,17 @@ def _read_table(path: Path) -> pd.DataFrame:
     if table.empty:
         raise DataError(f"{path}: header only, no data rows; expected hourly rows after line 1")
     return table
+
+
+def _refuse_extra_fields(path: Path, width: int) -> None:
+    """Name the first line with more fields than the header's ``width`` (a decimal comma, most often)."""
+    with open(path, encoding="utf-8-sig", newline="") as handle:
+        for line, row in enumerate(csv.reader(handle), start=1):
+            if len(row) > width:
+                raise DataError(f"{path}, line {line}: {len(row)} fields, the header has {width} "
+                                f"({shown(','.join(row))}): a decimal comma? hvacil reads comma-separated files "
+                                "with '.' as the decimal point")
+    raise DataError(f"{path}: rows with more fields than the header's {width}")  # pragma: no cover
 
 
 def _line(row: int) -> int:
@@ -119,7 +133,7 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {text.iloc[row]!r}; "
+            f"{path}, line {_line(row)}, field {field_name}: unparsable timestamp {shown(text.iloc[row])}; "
             f"allowed: {allowed}")
     index = pd.DatetimeIndex(parsed)
     if naive_utc:
@@ -130,7 +144,7 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
     if on_the_hour and off_hour.any():
         row = int(np.flatnonzero(off_hour)[0])
         raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is not on the hour; "
+            f"{path}, line {_line(row)}, field {field_name}: timestamp {shown(text.iloc[row])} is not on the hour; "
             "allowed: hourly timestamps (minutes and seconds 0)")
     ns = index.asi8
     step = np.diff(ns)
@@ -139,10 +153,10 @@ def _parse_timestamps(path: Path, text: pd.Series, field_name: str, *, naive_utc
         earlier = int(np.flatnonzero(ns[:row] == ns[row])[0]) if (ns[:row] == ns[row]).any() else None
         if earlier is not None:
             raise DataError(
-                f"{path}, line {_line(row)}, field {field_name}: duplicate timestamp {text.iloc[row]!r} "
+                f"{path}, line {_line(row)}, field {field_name}: duplicate timestamp {shown(text.iloc[row])} "
                 f"(first at line {_line(earlier)}); allowed: each {'hour' if on_the_hour else 'time'} once")
         raise DataError(
-            f"{path}, line {_line(row)}, field {field_name}: timestamp {text.iloc[row]!r} is earlier than the "
+            f"{path}, line {_line(row)}, field {field_name}: timestamp {shown(text.iloc[row])} is earlier than the "
             f"line before ({text.iloc[row - 1]!r}); allowed: increasing timestamps")
     return index
 
@@ -158,7 +172,7 @@ def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing
     unparsable |= np.isinf(values)
     if unparsable.any():
         row = int(np.flatnonzero(unparsable)[0])
-        raise DataError(f"{path}, line {_line(row)}, field {field_name}: unparsable number {text.iloc[row]!r}; "
+        raise DataError(f"{path}, line {_line(row)}, field {field_name}: unparsable number {shown(text.iloc[row])}; "
                         f"allowed: a decimal number in {unit}")
     if missing.any() and not allow_missing:
         rows = np.flatnonzero(missing.to_numpy())
@@ -169,7 +183,7 @@ def _parse_values(path: Path, text: pd.Series, field_name: str, *, allow_missing
     out = (values < lo) | (values > hi)
     if out.any():
         row = int(np.flatnonzero(out)[0])
-        raise DataError(f"{path}, line {_line(row)}, field {field_name}: implausible value {text.iloc[row]!r}; "
+        raise DataError(f"{path}, line {_line(row)}, field {field_name}: implausible value {shown(text.iloc[row])}; "
                         f"allowed: {lo:g} to {hi:g} {unit}{hint}")
     return values
 
@@ -331,6 +345,10 @@ def read_temperature_file(path: str | Path, city: str | None = None, *,
         raise DataError(f"{path}: cannot read: {exc.strerror or exc}") from None
     if header and header[0].strip() == "datetime":
         return read_kaggle_temperature(path, city or "Detroit", on_incomplete=on_incomplete)
+    if header and header[0].strip().lower() == "datetime":
+        raise DataError(f"{path}, line 1: the first column is {header[0].strip()!r}; Kaggle's layout starts "
+                        "'datetime,<city>,...' in lower case (Kelvin, UTC), the long layout is "
+                        "'timestamp,outdoor_temp_c' (°C, UTC offsets)")
     if city is not None:
         raise DataError(f"{path}, line 1: a city was given but the header is {','.join(header)!r}; "
                         "allowed with a city: Kaggle's layout 'datetime,<city>,...'")

@@ -21,14 +21,15 @@ from .._lazy import require
 from .._version import __version__
 from ..data import Day, DaySet, episode_inputs, hold_hourly
 from ..equipment import OnOffStatus, trace_on_off
-from ..errors import DataError
+from ..errors import DataError, shown
 from ..files import refuse_folder, write_atomic
 from ..forecasts import ForecastModel, make_forecasts
 from ..optimize import DayOptimizer, Formulation, needs_mip
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
 from ..comfort import greedy_power_kw, need_power_kw
-from ..policy.features import FEATURE_UNITS, build_features, feature_names, needs_forecast, needs_need_power
+from ..policy.features import (FEATURE_SETS, FEATURE_UNITS, build_features, feature_names, needs_forecast,
+                               needs_need_power)
 
 LABEL = "power_kw"
 #: Days per labelling chunk. Each chunk is solved on a fresh model, in order, whatever the number of
@@ -136,6 +137,9 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
         raise DataError(f"{path}: the data set's hvacil metadata is damaged ({type(exc).__name__}: {exc})") from None
     frame = table.to_pandas()
     feature_set = meta.get("feature_set", "paper")
+    if feature_set not in FEATURE_SETS:
+        raise DataError(f"{path}: the data set's metadata names the feature set {shown(feature_set)}; allowed: "
+                        f"{', '.join(FEATURE_SETS)} (a data set of another hvacil version?)")
     required = ["date", "hour", *feature_names(feature_set), LABEL]
     missing = [c for c in required if c not in frame.columns]
     if missing:
