@@ -26,6 +26,11 @@ for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what th
 equipment can do at this outdoor temperature (and an on/off unit's minimum run and
 rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
 
+Bad calls raise gymnasium's own error types (which are hvacil ``ConfigError`` s too):
+``step`` before ``reset`` or after the episode's end is ``gymnasium.error.ResetNeeded``,
+an action that is not one finite power is ``InvalidAction``, an unknown ``reset``
+option or an initial temperature outside -60..80 °C is ``gymnasium.error.Error``.
+
 Reward of a step: minus its energy cost [cents], minus alpha times the discomfort of
 the temperature it leads to if the objective counts that temperature [cents], minus
 the start-up penalty of an on/off unit's start. So an episode's return is minus the
