@@ -16,7 +16,7 @@ httpx = pytest.importorskip("httpx")
 pytest.importorskip("fastapi")
 pytest.importorskip("uvicorn")
 
-from test_serve import DAY, TOKEN, Server, _free_port  # noqa: E402  (the sibling module's real server)
+from serving import DAY, TOKEN, Server, _free_port  # noqa: E402  (tests/e2e/serving.py: a real server)
 
 PRICES = [2.0 + 0.1 * h for h in range(24)]
 GOOD = {"time": "2017-01-15T07:00:00-05:00", "indoor_temp_c": 19.0, "outdoor_temp_c": -3.0}
@@ -25,14 +25,6 @@ GOOD = {"time": "2017-01-15T07:00:00-05:00", "indoor_temp_c": 19.0, "outdoor_tem
 def _serve_cmd(model, state_dir, port):
     return [sys.executable, "-m", "hvacil", "serve", "--model", str(model), "--state-dir", str(state_dir),
             "--port", str(port)]
-
-
-@pytest.fixture()
-def service(paper_policy_file, tmp_path):
-    srv = Server(paper_policy_file, tmp_path / "state", tmp_path / "log.jsonl")
-    yield srv
-    if srv.process.poll() is None:
-        srv.stop()
 
 
 def _answer(sock: socket.socket) -> str:
@@ -103,8 +95,8 @@ def test_bodies_are_bounded_in_size_and_time(paper_policy_file, tmp_path, monkey
         srv.stop()
 
 
-def test_values_outside_physical_ranges_are_refused(service):
-    with service.client() as client:
+def test_values_outside_physical_ranges_are_refused(server):
+    with server.client() as client:
         for body, field in (({"prices_cents_per_kwh": [1e308] * 24}, "prices_cents_per_kwh.0"),
                             ({"prices_cents_per_kwh": [True] * 24}, "prices_cents_per_kwh.0"),
                             ({"prices_cents_per_kwh": PRICES, "outdoor_forecast_c": [1e6] * 24},
@@ -116,7 +108,7 @@ def test_values_outside_physical_ranges_are_refused(service):
         answer = client.post("/decision", json={**GOOD, "state": [1e300]})
         assert answer.status_code == 422 and answer.json()["error"].startswith("state.0"), answer.text
         assert client.get("/docs").status_code == 404
-        assert httpx.get(service.url + "/openapi.json").status_code == 401
+        assert httpx.get(server.url + "/openapi.json").status_code == 401
         assert client.get("/openapi.json").status_code == 200
 
 
@@ -229,10 +221,10 @@ def test_the_start_is_refused_in_one_line_for_a_bad_state_folder_port_or_token(p
         started.wait(timeout=20)
 
 
-def test_old_days_are_pruned(service):
+def test_old_days_are_pruned(server):
     from hvacil.serve import MAX_STORED_DAYS
 
-    with service.client() as client:
+    with server.client() as client:
         for d in range(MAX_STORED_DAYS + 5):
             day = f"2018-{1 + d // 28:02d}-{1 + d % 28:02d}"
             assert client.put(f"/prices/{day}", json={"prices_cents_per_kwh": PRICES}).status_code == 200

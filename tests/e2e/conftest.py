@@ -1,0 +1,17 @@
+"""The end-to-end tests' shared pieces: a real service per test (see serving.py)."""
+
+import pytest
+
+
+@pytest.fixture()
+def server(paper_policy_file, tmp_path):
+    """A real ``hvacil serve`` of the paper policy, stopped after the test."""
+    pytest.importorskip("httpx")
+    pytest.importorskip("fastapi")
+    pytest.importorskip("uvicorn")
+    from serving import Server
+
+    srv = Server(paper_policy_file, tmp_path / "state", tmp_path / "log.jsonl")
+    yield srv
+    if srv.process.poll() is None:
+        srv.stop()
