@@ -72,10 +72,6 @@ class Plant:
         self._scale = (limits.heat_per_kw / self.model.efficiency).tolist()  # power -> the zone model's input
         self._pmax, self._pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
 
-    def max_power_kw(self, k: int) -> float:
-        """Pmax of step ``k`` of the day [kW]."""
-        return self._pmax[k]
-
     def step(self, state: np.ndarray, k: int, outdoor_temp_c: float, power_kw: float
              ) -> tuple[np.ndarray, float, bool]:
         """Run the requested ``power_kw`` in step ``k``: the next state, the power applied [kW], and whether the
