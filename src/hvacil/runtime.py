@@ -270,6 +270,9 @@ class Runtime:
     def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state
                  ) -> np.ndarray:
         """Check one call's measurements, begin its day where the prices (or forecast) changed; the state."""
+        if self.params is None:
+            raise ModelMismatchError("the policy records no parameters; give the building's parameters "
+                                     "(Runtime(network, params)) to run it")
         for name, value in (("outdoor_temp_c", outdoor_temp_c), ("indoor_temp_c", indoor_temp_c)):
             if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
                 raise DataError(f"{name}={value!r}; allowed: a finite number [°C]")

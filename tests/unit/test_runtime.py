@@ -674,3 +674,17 @@ def test_the_runtime_guard_reads_the_units_state(train_days, tmp_path):
         with pytest.raises(DataError, match=r"^the comfort guard of an on/off unit needs its state"):
             runtime.decide(step=0, outdoor_temp_c=-3.0, indoor_temp_c=20.5, prices_cents_per_kwh=np.full(96, 3.0),
                            on=on, steps_in_state=since)
+
+
+def test_an_in_memory_network_runs_with_the_parameters_it_is_given():
+    from hvacil.errors import ModelMismatchError
+    from hvacil.policy.inference import Network
+
+    network = Network(feature_names=("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour"),
+                      weights=(np.array([[0.0], [0.0], [0.0], [0.5]]),), biases=(np.array([1.0]),))
+    with pytest.raises(ModelMismatchError, match=r"the policy records no parameters; give the building's "):
+        Runtime(network).decide(step=4, outdoor_temp_c=1.0, indoor_temp_c=19.0, prices_cents_per_kwh=[1.0] * 24)
+    decision = Runtime(network, PAPER, safety=False).decide(step=4, outdoor_temp_c=1.0, indoor_temp_c=19.0,
+                                                            prices_cents_per_kwh=[1.0] * 24)
+    assert decision.power_kw == decision.network_power_kw == 3.0  # 1 + 0.5 x hour 4
+    assert Runtime(network, PAPER).version.endswith("+memory")
