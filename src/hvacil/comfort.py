@@ -125,7 +125,7 @@ class OnOffComfortGuard:
         command, _ = params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
         if not status.on and status.steps_in_state < self.min_off:
             return command, 0.0  # resting: the plant has refused a start
-        need = model.power_to_reach_one(self._lower, state, outdoor_temp_c) * model.efficiency / heat_per_kw
+        need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw)
         if command > 0.0:
             return command, min(max(command, need), pmax)
         x = np.asarray(state, dtype=float).tolist()
@@ -151,10 +151,14 @@ def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: 
 
 def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
     """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW]."""
+    heat_per_kw, _, pmax = params.equipment.limits_one(params.model, outdoor_temp_c)
+    return _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw), pmax
+
+
+def _electric_power_to_tmin(params: Parameters, state, outdoor_temp_c: float, heat_per_kw: float) -> float:
+    """The zone model's power to Tmin next step as electric power at ``heat_per_kw`` (COP) [kW], unclipped."""
     model = params.model
-    heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
-    ideal = model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c)
-    return ideal * model.efficiency / heat_per_kw, pmax
+    return model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c) * model.efficiency / heat_per_kw
 
 
 def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:

@@ -184,21 +184,28 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
     return result
 
 
-def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: float = 1.0) -> np.ndarray:
+def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: float = 1.0,
+             day_forecast_c: np.ndarray | None = None) -> np.ndarray:
     """The inputs of every step of each day, shape (days, steps, features), with the measurements at zero.
 
-    What the days' prices say, computed once: a decision fills in ``outdoor_temp_c``,
-    ``indoor_temp_c`` (and ``need_power_kw``) of its step's row. For sets without
-    forecasts or an on/off unit's state.
+    What the days' prices (and forecasts, shape (days, steps) [°C]) say, computed once: a
+    decision fills in its step's measurements (:meth:`InputRows.fill`, or the fleet's
+    batched rows).
     """
-    if needs_forecast(feature_set) or feature_set == "on-off":
-        raise ConfigError(f"day_rows: feature set {feature_set!r} needs more than the day's prices")
+    if needs_forecast(feature_set) and day_forecast_c is None:
+        raise ConfigError(f"feature set {feature_set!r} needs a forecast")
     prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
     days, steps = prices.shape
     zeros = np.zeros(days * steps)
+    extra = {}
+    if needs_need_power(feature_set):
+        extra = dict(need_power_kw=zeros)
+    elif feature_set == "on-off":
+        extra = dict(mass_temp_c=zeros, on=zeros, steps_in_state=zeros, greedy_power_kw=zeros, max_power_kw=zeros)
+    forecast = (None if day_forecast_c is None else
+                np.repeat(np.atleast_2d(np.asarray(day_forecast_c, dtype=float)), steps, axis=0))
     return build_features(feature_set, np.tile(np.arange(steps), days), zeros, zeros,
-                          np.repeat(prices, steps, axis=0), step_h=step_h,
-                          need_power_kw=zeros if needs_need_power(feature_set) else None).reshape(days, steps, -1)
+                          np.repeat(prices, steps, axis=0), forecast, step_h=step_h, **extra).reshape(days, steps, -1)
 
 
 class InputRows:
@@ -240,21 +247,8 @@ class InputRows:
 
     def begin_day(self, price_cents_per_kwh, step_h: float = 1.0, outdoor_forecast_c=None) -> None:
         """The day's prices (and forecast) per step [cents/kWh], [°C]; the measurements are filled per step."""
-        prices = np.asarray(price_cents_per_kwh, dtype=float)[None, :]
-        steps = prices.shape[1]
-        if self.needs_forecast and outdoor_forecast_c is None:
-            raise ConfigError(f"feature set {self.feature_set!r} needs a forecast")
-        zeros = np.zeros(steps)
-        forecast = None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c, dtype=float)[None, :]
-        extra = {}
-        if self._need:
-            extra = dict(need_power_kw=zeros)
-        elif self._on_off:
-            extra = dict(mass_temp_c=zeros, on=zeros, steps_in_state=zeros, greedy_power_kw=zeros,
-                         max_power_kw=zeros)
-        self._rows = build_features(self.feature_set, np.arange(steps), zeros, zeros, np.repeat(prices, steps, axis=0),
-                                    None if forecast is None else np.repeat(forecast, steps, axis=0),
-                                    step_h=step_h, **extra)
+        self._rows = day_rows(self.feature_set, price_cents_per_kwh, step_h,
+                              None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c)[None, :])[0]
         self._step_h = step_h
 
     def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
