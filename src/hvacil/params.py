@@ -13,6 +13,7 @@ import functools
 from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from_dict
 from .errors import ConfigError
 from .model import ZONE_KINDS, LinearZone, SingleZone, ZoneDescription, ZoneModel, _check_number, check_step_h
+from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
 HorizonMode = Literal["paper", "continuous"]
@@ -106,6 +107,9 @@ class Parameters:
     equipment : IdealHeater, HeatPump or OnOffHeatPump
         What turns electric power into heat (see :mod:`hvacil.equipment`); the
         default is the paper's ideal heater with the zone's efficiency and Pmax.
+    tariff : Tariff
+        What the household pays per kWh (see :mod:`hvacil.tariff`); the default is the
+        price file's prices as they are (the paper's).
     """
 
     zone: ZoneDescription = field(default_factory=SingleZone)
@@ -113,10 +117,11 @@ class Parameters:
     alpha_cents_per_kh: float = 7.2
     horizon: Horizon = field(default_factory=Horizon)
     equipment: Equipment = field(default_factory=IdealHeater)
+    tariff: Tariff = field(default_factory=Tariff)
 
     def __post_init__(self) -> None:
         for name, kind in (("zone", tuple(ZONE_KINDS.values())), ("comfort", ComfortBand),
-                           ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES)):
+                           ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES), ("tariff", Tariff)):
             if not isinstance(getattr(self, name), kind):
                 allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
                 raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
@@ -145,7 +150,13 @@ class Parameters:
             "horizon": dataclasses.asdict(self.horizon),
             # The ideal heater is written as no table: files and policies of earlier versions stay the same.
             **({} if self.equipment == IdealHeater() else {"equipment": self.equipment.to_dict()}),
+            **({} if self.tariff.is_file_prices else {"tariff": self.tariff.to_dict()}),
         }
+
+    def same_building(self, other: "Parameters") -> bool:
+        """Whether ``other`` describes the same building and objective, whatever its tariff: a policy sees the
+        prices as inputs (and guards itself against price levels it never saw), so a tariff is no mismatch."""
+        return self.replace(tariff=other.tariff) == other
 
 
 # The paper's Table "main parameters" and Section V give A = 0.14 kW/°F, a comfort
@@ -224,11 +235,11 @@ def _build_zone(values: Any, where: str):
 
 def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Parameters:
     """Build :class:`Parameters` from the TOML layout; every key is required and no other is allowed."""
-    allowed = ["zone", "comfort", "objective", "horizon", "equipment"]
+    allowed = ["zone", "comfort", "objective", "horizon", "equipment", "tariff"]
     for key in data:
         if key not in allowed:
             raise ConfigError(f"{where}: unknown section [{key}]; allowed: {', '.join(allowed)}")
-    for key in allowed[:-1]:  # [equipment] is optional: the ideal heater
+    for key in allowed[:-2]:  # [equipment] and [tariff] are optional: the ideal heater, the price file's prices
         if key not in data:
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
@@ -240,6 +251,11 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
             raise ConfigError(f"{where}: [equipment] must be a table, got {data['equipment']!r}")
         try:
             parts["equipment"] = equipment_from_dict(data["equipment"])
+        except (ConfigError, TypeError) as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+    if "tariff" in data:
+        try:
+            parts["tariff"] = tariff_from_dict(data["tariff"])
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None
     try:
@@ -286,4 +302,6 @@ def _toml_value(value: Any) -> str:
         return f'"{value}"'
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + "}"
     return repr(value)

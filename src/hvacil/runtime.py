@@ -14,7 +14,8 @@ This module and what it imports (``params``, ``model``, ``equipment``, ``comfort
     decision.power_kw, decision.setpoint_c
 
 A decision is the network's power, replaced by the one-step greedy rule when an input
-lies outside the range the network was trained on (the out-of-distribution fallback),
+lies outside the range the network was trained on, or the day's prices outside the price
+regime of its training days (the out-of-distribution fallback),
 by Pmax where even Pmax leaves a ``physics`` policy's zone below Tmin, moved by the
 equipment's comfort rule (the ideal heater's projection; an on/off unit's comfort
 guard, which also keeps its minimum run and rest times), and held within what the
@@ -83,6 +84,9 @@ class RuntimeDecision:
     full_power_rule : bool
         A ``physics`` policy's zone could not reach Tmin this step even at full power,
         so Pmax ran whatever the network said (:func:`tmin_out_of_reach`).
+    price_regime : str or None
+        Why the day's prices lie outside the price regime of the training days
+        (:class:`~hvacil.policy.inference.PriceRegime`); None inside it or when not recorded.
     """
 
     power_kw: float
@@ -93,12 +97,13 @@ class RuntimeDecision:
     ood_fallback: bool
     out_of_range: tuple[OutOfRange, ...]
     full_power_rule: bool = False
+    price_regime: str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {"power_kw": self.power_kw, "network_power_kw": self.network_power_kw, "setpoint_c": self.setpoint_c,
                 "max_power_kw": self.max_power_kw, "safety_acted": self.safety_acted,
                 "ood_fallback": self.ood_fallback, "out_of_range": [r.describe() for r in self.out_of_range],
-                "full_power_rule": self.full_power_rule}
+                "full_power_rule": self.full_power_rule, "price_regime": self.price_regime}
 
 
 class Runtime:
@@ -149,6 +154,9 @@ class Runtime:
         #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
         self.trained_low, self.trained_high = network.input_min, network.input_max
         self.input_low, self.input_high = ranges if ranges is not None else (None, None)
+        self.regime = network.price_regime
+        #: Why the day begun last lies outside the training days' price regime (None: inside, or not recorded).
+        self.day_outside: str | None = None
         self._day_key: bytes | None = None
         #: The network's power in the last :meth:`step` [kW], None where a rule decided without it.
         self.network_kw: float | None = None
@@ -175,6 +183,7 @@ class Runtime:
         if step_h is None:
             step_h = self.params.horizon.step_h
         self.rows.begin_day(price_cents_per_kwh, step_h, outdoor_forecast_c)
+        self.day_outside = None if self.regime is None else self.regime.outside(price_cents_per_kwh)
         self._day_key = None
 
     def step(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
@@ -184,20 +193,24 @@ class Runtime:
         The request is the network's power, or the fallback's, or Pmax (full-power rule),
         moved by the comfort rule; the equipment's limits are left to the caller (the
         plant, or :meth:`decide`). Telemetry (None when nothing but the network decided):
-        ``ood_steps`` = 1 and ``ood_fallback`` on an out-of-range step, ``full_power_rule``
+        ``ood_steps`` = 1 and ``ood_fallback`` on an out-of-range step (``regime_steps`` = 1
+        too where the day's prices are outside the training days' regime), ``full_power_rule``
         = 1, and the comfort rule's own keys. ``state`` is the zone's model state (n,)
         [°C], needed by the rules and the zone-model inputs.
         """
         x = self.rows.fill(step, outdoor_temp_c, indoor_temp_c, state, on, steps_in_state)
         info = None
         self.network_kw = None
-        if self.input_low is not None and ((x < self.input_low).any() or (x > self.input_high).any()):
+        if self.day_outside is not None or (self.input_low is not None and (
+                (x < self.input_low).any() or (x > self.input_high).any())):
             if self._greedy:
                 power = greedy_power(self.params, state, outdoor_temp_c)
                 info = {"ood_steps": 1.0, "ood_fallback": 1.0}
             else:
                 power = self.network_kw = self.network.decide(x)
                 info = {"ood_steps": 1.0, "ood_fallback": 0.0}
+            if self.day_outside is not None:
+                info["regime_steps"] = 1.0
         elif self._full_power and tmin_out_of_reach(self.rows.need_kw, self.rows.max_power_kw):
             power, info = self.rows.max_power_kw, {"full_power_rule": 1.0}
         else:
@@ -265,7 +278,8 @@ class Runtime:
         return RuntimeDecision(power_kw=float(power), network_power_kw=network, setpoint_c=float(setpoint),
                                max_power_kw=float(pmax), safety_acted=acted,
                                ood_fallback=bool(info.get("ood_fallback", 0.0)), out_of_range=far,
-                               full_power_rule=bool(info.get("full_power_rule", 0.0)))
+                               full_power_rule=bool(info.get("full_power_rule", 0.0)),
+                               price_regime=self.day_outside)
 
     def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state
                  ) -> np.ndarray:
@@ -307,6 +321,7 @@ class Runtime:
                 "sha256": None if self.file is None else self.file.sha256,
                 "feature_set": self.feature_set, "feature_names": list(self.feature_names),
                 "params": self.params.to_dict(), "trained_ranges": meta.get("input_range"),
+                "price_regime": None if self.regime is None else self.regime.to_dict(),
                 "runtime_hvacil_version": __version__}
 
 

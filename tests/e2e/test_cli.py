@@ -38,6 +38,28 @@ def test_solve_on_user_files(tmp_path, capsys):
     assert result["steps"][3]["price_cents_per_kwh"] == pytest.approx(2.3)
 
 
+def test_a_household_tariff_sets_the_prices_every_command_sees(tmp_path, capsys):
+    from hvacil.params import PAPER, to_toml
+    from hvacil.tariff import Tariff, TariffPeriod
+
+    tariff = Tariff(adders=(TariffPeriod(start_hour=17, end_hour=21, cents_per_kwh=10.0),),
+                    network_cents_per_kwh=15.0, tax_percent=19.0)
+    household = tmp_path / "household.toml"
+    household.write_text(to_toml(PAPER.replace(tariff=tariff)))
+    assert main(["solve", "--date", "2017-01-15", "--format", "json"]) == 0
+    wholesale = [s["price_cents_per_kwh"] for s in json.loads(capsys.readouterr().out)["steps"]]
+    assert main(["solve", "--date", "2017-01-15", "--format", "json", "--params", str(household)]) == 0
+    paid = [s["price_cents_per_kwh"] for s in json.loads(capsys.readouterr().out)["steps"]]
+    expected = [(w + (10.0 if 17 <= h < 21 else 0.0) + 15.0) * 1.19 for h, w in enumerate(wholesale)]
+    assert paid == pytest.approx(expected)
+    household.write_text(to_toml(PAPER.replace(tariff=Tariff(network_cents_per_kwh=190.0))))
+    assert main(["solve", "--date", "2017-01-15", "--params", str(household)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hvacil: error: the packaged prices: on 2017-01-15 the household would pay") and \
+        err.count("\n") == 1
+    assert main(["solve", "--date", "2017-01-15", "--params", str(household), "--skip-plausibility-checks"]) == 0
+
+
 def test_alpha_sweep_writes_csv_and_json(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["alpha-sweep", "--alpha", "1", "4", "--out", str(out)]) == 0

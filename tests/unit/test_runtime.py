@@ -15,6 +15,7 @@ import hvacil
 from hvacil.control.base import ControllerWrapper
 from hvacil.control.imitation import ImitationController
 from hvacil.errors import DataError, ModelMismatchError
+from hvacil.tariff import Tariff
 from hvacil.evaluation.simulation import simulate_controller
 from hvacil.learning.network import load_policy
 from hvacil.params import PAPER
@@ -384,6 +385,11 @@ def test_runtime_options_and_its_widened_ranges(paper_policy_file):
                                                  r"model 15\.0, given 12\.0\); retrain it for these parameters, or "
                                                  r"pass allow_mismatch=True \(--allow-mismatch\) to use it anyway$"):
         Runtime(file, heavy)
+    with pytest.raises(ModelMismatchError, match=r"\(zone\.inertia: model 0\.7, given 0\.9; zone\.max_power_kw: "
+                                                 r"model 15\.0, given 12\.0\); retrain"):  # the tariff is no mismatch
+        Runtime(file, heavy.replace(tariff=Tariff(energy="flat", flat_cents_per_kwh=25.0)))
+    household = PAPER.replace(tariff=Tariff(energy="flat", flat_cents_per_kwh=25.0))
+    assert Runtime(file, household).params == household  # a policy runs under any tariff (its regime check guards)
     with pytest.raises(DataError, match=r"^fallback='mpc' is not allowed; allowed: greedy, none$"):
         Runtime(file, fallback="mpc")
 
@@ -435,7 +441,7 @@ def test_small_powers_are_kept_by_the_greedy_rule_the_comfort_rule_and_the_runti
     assert decision.power_kw == 0.5 and decision.network_power_kw == 0.5 and decision.max_power_kw == 15.0
     assert decision.to_dict() == {"power_kw": 0.5, "network_power_kw": 0.5, "setpoint_c": decision.setpoint_c,
                                   "max_power_kw": 15.0, "safety_acted": False, "ood_fallback": False,
-                                  "out_of_range": [], "full_power_rule": False}
+                                  "out_of_range": [], "full_power_rule": False, "price_regime": None}
     # DESIGN: T+ = 0.7 T + 0.3 (T_out + eta p / A)
     assert decision.setpoint_c == pytest.approx(0.7 * 19.5 + 0.3 * (-2.0 + 2.5 * 0.5 / 0.252), abs=1e-12)
     far = runtime.decide(step=5, outdoor_temp_c=-45.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices).to_dict()
@@ -558,7 +564,9 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
                          "feature_set": "paper", "feature_names": ["outdoor_temp_c", "indoor_temp_c",
                                                                   "price_cents_per_kwh", "hour"],
                          "params": PAPER.to_dict(), "trained_ranges": file.metadata["input_range"],
+                         "price_regime": file.metadata["price_regime"],
                          "runtime_hvacil_version": hvacil.__version__}
+    assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max", "day_spread_max"}
     assert json.loads(json.dumps(described)) == described  # what a building system logs as JSON
 
 

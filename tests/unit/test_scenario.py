@@ -3,7 +3,8 @@ import pytest
 
 from hvacil.errors import ConfigError
 from hvacil.params import PAPER, to_toml
-from hvacil.experiments.scenario import PriceModel, packaged_scenarios, read_scenario
+from hvacil.experiments.scenario import packaged_scenarios, read_scenario
+from hvacil.tariff import Tariff, TariffPeriod
 
 
 def test_packaged_scenarios_load():
@@ -50,13 +51,32 @@ def test_training_days_take_their_own_stride(tmp_path, test_days):
 
 
 def test_time_of_use_adds_the_peak_to_the_real_price(test_days):
-    model = PriceModel(kind="time-of-use", peak_start_hour=17, peak_end_hour=21, peak_adder_cents_per_kwh=10.0)
-    changed = model.apply(test_days[:2])
+    scenario = packaged_scenarios()["time-of-use"]
+    assert scenario.params.tariff == Tariff(adders=(TariffPeriod(start_hour=17, end_hour=21, cents_per_kwh=10.0),))
+    assert scenario.params.replace(tariff=Tariff()) == PAPER
+    changed = scenario.apply(test_days[:2])
     difference = changed.price_cents_per_kwh - test_days[:2].price_cents_per_kwh
     expected = np.zeros(24)
     expected[17:21] = 10.0
     np.testing.assert_allclose(difference, np.tile(expected, (2, 1)))
     np.testing.assert_array_equal(changed.outdoor_temp_c, test_days[:2].outdoor_temp_c)
+
+
+def test_a_scenario_file_before_tariffs_reads_as_its_tariff(tmp_path, test_days):
+    path = tmp_path / "s.toml"
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "time-of-use"\npeak_start_hour = 18\n'
+                    'peak_end_hour = 20\npeak_adder_cents_per_kwh = 4.0\n' + to_toml(PAPER))
+    old = read_scenario(path)
+    assert old.params.tariff == Tariff(adders=(TariffPeriod(start_hour=18, end_hour=20, cents_per_kwh=4.0),))
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\n' + to_toml(PAPER))
+    assert read_scenario(path).params == PAPER
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\n' + to_toml(PAPER)
+                    + '[tariff]\nenergy = "flat"\nflat_cents_per_kwh = 20.0\n')
+    with pytest.raises(ConfigError, match=r"scenario.price and \[tariff\] both set the prices"):
+        read_scenario(path)
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\npeak_end_hour = 20\n' + to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"scenario.peak_end_hour belongs to price = \"time-of-use\""):
+        read_scenario(path)
 
 
 def test_scenario_file_errors(tmp_path):
@@ -65,10 +85,12 @@ def test_scenario_file_errors(tmp_path):
     with pytest.raises(ConfigError, match=r"s.toml: missing section \[scenario\]"):
         read_scenario(path)
     path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "spot"\n' + to_toml(PAPER))
-    with pytest.raises(ConfigError, match=r"scenario.price='spot' is not allowed; allowed: real, time-of-use"):
+    with pytest.raises(ConfigError, match=r"scenario.price='spot' is not allowed; allowed: real, time-of-use \(or"):
         read_scenario(path)
     path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\ncolour = 1\n' + to_toml(PAPER))
     with pytest.raises(ConfigError, match=r"unknown key scenario.colour"):
         read_scenario(path)
-    with pytest.raises(ConfigError, match=r"peak hours 20..18 are out of range"):
-        PriceModel(kind="time-of-use", peak_start_hour=20, peak_end_hour=18)
+    path.write_text('[scenario]\nname = "x"\ndescription = "y"\nprice = "time-of-use"\npeak_start_hour = 20\n'
+                    'peak_end_hour = 18\npeak_adder_cents_per_kwh = 4.0\n' + to_toml(PAPER))
+    with pytest.raises(ConfigError, match=r"s.toml: scenario peak settings: tariff.adders\[0\]: hours 20..18 are out "):
+        read_scenario(path)

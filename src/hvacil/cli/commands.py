@@ -37,6 +37,7 @@ from ..learning.labelling import label_days, read_labelled_dataset
 from ..learning.network import TrainingSettings, load_policy, train_policy
 from ..optimize import DayOptimizer
 from ..policy.features import needs_forecast
+from ..data.tariffs import apply_tariff, check_price_level
 from ..params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
@@ -95,6 +96,15 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
     return days
 
 
+def _household(days: DaySet, params: Parameters, args: argparse.Namespace) -> DaySet:
+    """The days with the prices the household pays: the parameters' tariff applied (after its level check)."""
+    if params.tariff.is_file_prices:
+        return days
+    if not getattr(args, "skip_plausibility_checks", False):
+        check_price_level(days, params.tariff, str(getattr(args, "prices", None) or "the packaged prices"))
+    return apply_tariff(days, params.tariff)
+
+
 def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet]) -> DaySet:
     """The packaged days a command runs on: ``default()`` unless --start, --end or --months choose a period."""
     if args.start is None and args.end is None and args.months is None:
@@ -128,6 +138,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         raise DataError(what + (f"; the packaged data hold the full EST days {packaged_coverage()} (a day "
                                 "runs 00:00-24:00 EST; the files' first and last days are partial)"
                                 if packaged else ""))
+    days = _household(days, params, args)
     day = join_days(list(days)[:span]) if span > 1 else days[0]
     if args.time_limit is not None and not args.time_limit > 0:
         raise ConfigError(f"--time-limit={args.time_limit!r}; allowed: a number of seconds > 0")
@@ -169,6 +180,7 @@ def cmd_alpha_sweep(args: argparse.Namespace) -> int:
     days = _user_days(args, params=params)
     if days is None:
         days = load_default_train_days().concat(load_default_test_days())
+    days = _household(days, params, args)
     result = run_alpha_sweep(days, params, args.alpha, formulation=args.formulation)
     table = result.to_pandas()
     out = Path(args.out)
@@ -206,7 +218,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     params = _params(args)
     log = _log(args)
     start = time.perf_counter()
-    train, test = load_default_train_days(), load_default_test_days()
+    train, test = (_household(d, params, args) for d in (load_default_train_days(), load_default_test_days()))
     log(f"default scenario: {len(train)} training days (Detroit 2010 and Dec 2016, 2019 prices), "
         f"{len(test)} test days (Jan-Mar 2017, 2020 prices)")
     result = run_reproduce(train, test, params, settings=_settings(args), seed=args.seed, workers=args.workers,
@@ -231,6 +243,7 @@ def cmd_label(args: argparse.Namespace) -> int:
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
         days = _packaged_days(args, load_default_train_days)
+    days = _household(days, params, args)
     if args.scheduler is not None and args.engine == "processes":
         raise ConfigError(f"--scheduler {args.scheduler} sends the days to a Dask scheduler; --engine processes runs "
                           "a local process pool: give one of them")
@@ -311,6 +324,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
         days = _packaged_days(args, load_default_test_days)
+    days = _household(days, params, args)
     start = time.perf_counter()
     forecast = _policy_forecast(policy, args) if policy is not None else None
     if policy is None and args.forecast:
@@ -377,7 +391,8 @@ def cmd_stress(args: argparse.Namespace) -> int:
     params = _params(args)
     log = _log(args)
     start = time.perf_counter()
-    cases = make_stress_cases(args.cases, seed=args.seed)
+    cases = {name: _household(days, params, args)
+             for name, days in make_stress_cases(args.cases, seed=args.seed).items()}
     policies, trained = {}, False
     if needs_policy(args.controllers):
         if args.model:

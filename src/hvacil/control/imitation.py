@@ -26,6 +26,9 @@ class ImitationController:
     decides instead (``fallback="greedy"``, the default) or the network anyway
     (``"none"``). Such a step's info holds ``ood_steps`` = 1 and ``ood_fallback`` = 1 or
     0 (NaN on other steps), and :attr:`ood_steps` counts them over everything simulated.
+    So does every step of a day whose prices lie outside the price regime of the training
+    days (:class:`hvacil.policy.inference.PriceRegime`: a day's mean price and spread); those
+    steps also hold ``regime_steps`` = 1 and :attr:`regime_steps` counts them.
 
     A guarded ``physics`` or ``physics+prices`` policy also runs Pmax where even Pmax
     leaves the zone below Tmin at the end of the step
@@ -63,6 +66,7 @@ class ImitationController:
         self.forecast = forecast if self.runtime.rows.needs_forecast else None
         self.fallback = fallback
         self.ood_steps = 0
+        self.regime_steps = 0
         self.full_power_steps = 0
 
     def reset(self, context: DayContext) -> None:
@@ -77,5 +81,6 @@ class ImitationController:
         if info is None:
             return power
         self.ood_steps += "ood_steps" in info
+        self.regime_steps += "regime_steps" in info
         self.full_power_steps += "full_power_rule" in info
         return power, info

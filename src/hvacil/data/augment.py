@@ -32,12 +32,20 @@ NOISE_SIGMA = (0.1, 0.6)
 NOISE_SPIKE_SHARE, NOISE_SPIKE_HOURS, NOISE_SPIKE_FACTOR = 0.5, (1, 3), (3.0, 12.0)
 NOISE_NEGATIVE_SHARE, NOISE_NEGATIVE_HOURS = 0.4, (1, 4)
 NEGATIVE_PRICE_NOISE = (-20.0, -1.0)
+#: The ``levels`` copies: price levels a household tariff reaches (the packaged day-ahead prices average about 2.3
+#: cents/kWh; households pay 20-35), as factors on a day's prices, drawn log-uniformly.
+LEVEL_FACTOR = (0.3, 15.0)
+#: A ``levels`` time-of-use day: a flat base, its evening peak (17:00-21:00) and night (00:00-07:00) at these factors.
+TOU_PEAK_FACTOR, TOU_NIGHT_FACTOR = (1.3, 2.5), (0.5, 0.9)
 #: What ``hvacil label --augment`` adds (each a set of changed copies of the days).
 AUGMENTATIONS = {
     "cold": "every other day 12 K colder, the others 24 K colder",
     "prices": "a third of the days with a price spike, another third with negative night hours",
     "noise": "every day once more with real-time-like prices: hourly noise, on some days a spike or negative hours "
              "at any time",
+    "levels": "every day once more at another price level (its prices x 0.3-15, log-uniform), a third of the days "
+              "at a flat price and another third at a time-of-use price, both at such levels: the levels a "
+              "household tariff reaches",
 }
 
 
@@ -96,10 +104,35 @@ def with_noise(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return out
 
 
+def _log_uniform(rng: np.random.Generator, low_high: tuple[float, float]) -> float:
+    return float(np.exp(rng.uniform(np.log(low_high[0]), np.log(low_high[1]))))
+
+
+def at_level(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The day's prices times a factor drawn log-uniformly in :data:`LEVEL_FACTOR`."""
+    return np.asarray(prices, dtype=float) * _log_uniform(rng, LEVEL_FACTOR)
+
+
+def flat_at_level(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Every hour at the day's mean price times a factor drawn as :func:`at_level`'s."""
+    base = np.asarray(prices, dtype=float)
+    return np.full(base.shape, abs(base.mean()) * _log_uniform(rng, LEVEL_FACTOR))
+
+
+def time_of_use_at_level(prices: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A time-of-use day at a level drawn as :func:`flat_at_level`'s: the evening peak (17:00-21:00) and the night
+    (00:00-07:00) at factors of :data:`TOU_PEAK_FACTOR` and :data:`TOU_NIGHT_FACTOR` of that base."""
+    out = flat_at_level(prices, rng)
+    hours = np.arange(out.size)
+    out[(hours >= 17) & (hours < 21)] *= rng.uniform(*TOU_PEAK_FACTOR)
+    out[hours < 7] *= rng.uniform(*TOU_NIGHT_FACTOR)
+    return out
+
+
 def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
     """``days`` followed by the changed copies ``kinds`` name (see :data:`AUGMENTATIONS`).
 
-    Drawn from ``numpy.random.default_rng([seed, 7001])`` (``noise``: ``[seed, 7002]``):
+    Drawn from ``numpy.random.default_rng([seed, 7001])`` (``noise``: ``[seed, 7002]``, ``levels``: ``[seed, 7003]``):
     the same copies every run with the same seed, and other draws than the stress suite's.
     """
     unknown = [k for k in kinds if k not in AUGMENTATIONS]
@@ -116,4 +149,9 @@ def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
     if "noise" in kinds:
         noise_rng = np.random.default_rng([seed, 7002])
         out = out.concat(map_prices(days, lambda i, p: with_noise(p, noise_rng)))
+    if "levels" in kinds:
+        level_rng = np.random.default_rng([seed, 7003])
+        out = out.concat(map_prices(days, lambda i, p: at_level(p, level_rng)))
+        out = out.concat(map_prices(days[::3], lambda i, p: flat_at_level(p, level_rng)))
+        out = out.concat(map_prices(days[1::3], lambda i, p: time_of_use_at_level(p, level_rng)))
     return out

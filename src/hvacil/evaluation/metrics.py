@@ -242,6 +242,18 @@ def out_of_range_reports(controllers, results, policy) -> dict[str, dict]:
         if not isinstance(inner, ImitationController):
             continue
         report = reports[name] = out_of_range_report(policy, results[name])
+        regime = inner.runtime.regime
+        outside = [] if regime is None else [
+            {"date": str(date), "reason": why} for date, prices in zip(results[name].dates,
+                                                                      results[name].price_cents_per_kwh)
+            if (why := regime.outside(prices)) is not None]
+        if outside:
+            logging.getLogger("hvacil.evaluation").warning(
+                f"hvacil: warning: {name}: {len(outside)} of {len(results[name].dates)} days have prices outside the "
+                f"price regime of the training days (first, {outside[0]['date']}: {outside[0]['reason']}); "
+                + ("the greedy rule decided on those days" if inner.fallback == "greedy" else "the network "
+                   "extrapolated there") + ". Train on days at this price level (hvacil label --augment levels, or "
+                "--params with your tariff)")
         if report is None:  # recorded as such: the policy's inputs cannot be rebuilt from the trajectory
             continue
         info = results[name].info
@@ -249,6 +261,8 @@ def out_of_range_reports(controllers, results, policy) -> dict[str, dict]:
         report["fallback_steps"] = int(np.nansum(info.get("ood_fallback", np.zeros(1))))
         # steps where Tmin was out of reach at Pmax and Pmax ran (physics sets, guarded)
         report["full_power_steps"] = int(np.nansum(info.get("full_power_rule", np.zeros(1))))
+        report["regime_steps"] = int(np.nansum(info.get("regime_steps", np.zeros(1))))
+        report["price_regime"] = None if regime is None else {**regime.to_dict(), "days_outside": outside}
         for input_name, seen in report.get("inputs", {}).items():
             logging.getLogger("hvacil.evaluation").warning(
                 f"hvacil: warning: {name}: {input_name} outside the trained range "

@@ -256,9 +256,7 @@ def write_compare(out: Path, result: CompareResult, floor_area_m2: float | None 
         payload["scenarios"][o.scenario.name] = {
             "description": o.scenario.description,
             "params": o.scenario.params.to_dict(),
-            "prices": {"kind": o.scenario.prices.kind, "peak_start_hour": o.scenario.prices.peak_start_hour,
-                       "peak_end_hour": o.scenario.prices.peak_end_hour,
-                       "peak_adder_cents_per_kwh": o.scenario.prices.peak_adder_cents_per_kwh},
+            "tariff": o.scenario.params.tariff.describe(),
             "methods": {name: m.to_dict() for name, m in o.evaluation.metrics.items()},
             "kpis_boptest": {name: boptest_kpis(m, floor_area_m2) for name, m in o.evaluation.metrics.items()},
             "dagger": {"history": o.dagger_history, "chosen_iteration": o.dagger_best_iteration},

@@ -1,70 +1,29 @@
-"""Scenarios: parameter sets and price models shipped as TOML, including harder houses and time-of-use prices."""
+"""Scenarios: parameter sets (with their tariffs) shipped as TOML, including harder houses and time-of-use prices."""
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 
 from ..data import DaySet
+from ..data.tariffs import apply_tariff
 from ..equipment import IdealHeater
 from ..errors import ConfigError
 from ..params import Parameters, parameters_from_dict, read_toml_text
+from ..tariff import Tariff, TariffPeriod
 
-PRICE_MODELS = ("real", "time-of-use")
-
-
-@dataclass(frozen=True, kw_only=True, slots=True)
-class PriceModel:
-    """How a scenario's prices derive from the real day-ahead prices.
-
-    ``"real"`` leaves them as they are. ``"time-of-use"`` adds
-    ``peak_adder_cents_per_kwh`` in the hours ``peak_start_hour`` to
-    ``peak_end_hour - 1`` (EST) of every day: a sharp evening peak on top of the
-    real day-ahead price, as residential time-of-use tariffs put one.
-    """
-
-    kind: str = "real"
-    peak_start_hour: int = 17
-    peak_end_hour: int = 21
-    peak_adder_cents_per_kwh: float = 0.0
-
-    def __post_init__(self) -> None:
-        for name in ("peak_start_hour", "peak_end_hour"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(f"scenario.{name}={value!r}; allowed: a whole hour 0-24 (an integer)")
-        adder = self.peak_adder_cents_per_kwh
-        if isinstance(adder, bool) or not isinstance(adder, (int, float)) or not math.isfinite(adder):
-            raise ConfigError(f"scenario.peak_adder_cents_per_kwh={adder!r}; allowed: a finite number >= 0")
-        if self.kind not in PRICE_MODELS:
-            raise ConfigError(f"scenario.price={self.kind!r} is not allowed; allowed: {', '.join(PRICE_MODELS)}")
-        if not 0 <= self.peak_start_hour < self.peak_end_hour <= 24:
-            raise ConfigError(f"scenario peak hours {self.peak_start_hour}..{self.peak_end_hour} are out of range; "
-                              "allowed: 0 <= peak_start_hour < peak_end_hour <= 24")
-        if self.peak_adder_cents_per_kwh < 0:
-            raise ConfigError(f"scenario.peak_adder_cents_per_kwh={self.peak_adder_cents_per_kwh!r}; allowed: >= 0")
-
-    def apply(self, days: DaySet) -> DaySet:
-        """The days with this model's prices (the real ones are not changed)."""
-        if self.kind == "real":
-            return days
-        adder = np.zeros(24)
-        adder[self.peak_start_hour:self.peak_end_hour] = self.peak_adder_cents_per_kwh
-        changed = tuple(dataclasses.replace(d, price_cents_per_kwh=d.price_cents_per_kwh + adder[:d.hours])
-                        for d in days)
-        return DaySet(changed, days.report)
+#: The ``price`` key of scenario files before ``[tariff]``: still read (``"time-of-use"`` becomes a tariff adder).
+LEGACY_PRICE_MODELS = ("real", "time-of-use")
+_LEGACY_PEAK_KEYS = ("peak_start_hour", "peak_end_hour", "peak_adder_cents_per_kwh")
 
 
 @dataclass(frozen=True, slots=True)
 class Scenario:
-    """A named experiment setting: parameters and a price model.
+    """A named experiment setting: parameters, whose tariff (:mod:`hvacil.tariff`) makes the days' prices.
 
     Attributes
     ----------
@@ -86,7 +45,6 @@ class Scenario:
     name: str
     description: str
     params: Parameters
-    prices: PriceModel
     week_stride: int = 1
     in_default_set: bool = True
     mpc_time_limit_s: float | None = None
@@ -98,7 +56,8 @@ class Scenario:
         return self.params.equipment != IdealHeater()
 
     def apply(self, days: DaySet) -> DaySet:
-        return self.prices.apply(days)
+        """The days with the prices of the scenario's tariff."""
+        return apply_tariff(days, self.params.tariff)
 
     def select(self, days: DaySet) -> DaySet:
         """The scenario's days (see ``week_stride``), with the scenario's prices."""
@@ -117,8 +76,8 @@ def _every_week(days: DaySet, stride: int) -> DaySet:
     return DaySet(tuple(d for i, d in enumerate(days) if (i // 7) % stride == 0), days.report)
 
 
-_SCENARIO_KEYS = ("name", "description", "price", "peak_start_hour", "peak_end_hour", "peak_adder_cents_per_kwh",
-                  "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride")
+_SCENARIO_KEYS = ("name", "description", "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride",
+                  "price", *_LEGACY_PEAK_KEYS)
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -130,13 +89,15 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     for key in head:
         if key not in _SCENARIO_KEYS:
             raise ConfigError(f"{where}: unknown key scenario.{key}; allowed: {', '.join(_SCENARIO_KEYS)}")
-    for key in ("name", "description", "price"):
+    for key in ("name", "description"):
         if key not in head:
             raise ConfigError(f"{where}: missing value scenario.{key}")
-    try:
-        prices = PriceModel(kind=head["price"], **{k: head[k] for k in _SCENARIO_KEYS[3:6] if k in head})
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: {exc}") from None
+    params = parameters_from_dict(data, where)
+    legacy = _legacy_tariff(head, where)
+    if legacy is not None:
+        if "tariff" in data:
+            raise ConfigError(f"{where}: scenario.price and [tariff] both set the prices; keep [tariff]")
+        params = params.replace(tariff=legacy)
     stride = head.get("week_stride", 1)
     train_stride = head.get("train_week_stride")
     for key, value in (("week_stride", stride), ("train_week_stride", train_stride)):
@@ -148,9 +109,39 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     limit = head.get("mpc_time_limit_s")
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0):
         raise ConfigError(f"{where}: scenario.mpc_time_limit_s={limit!r} is out of range; allowed: a number > 0")
-    return Scenario(str(head["name"]), str(head["description"]), parameters_from_dict(data, where), prices,
-                    week_stride=stride, in_default_set=default,
+    return Scenario(str(head["name"]), str(head["description"]), params, week_stride=stride, in_default_set=default,
                     mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride)
+
+
+def _legacy_tariff(head: dict, where: str) -> Tariff | None:
+    """The tariff of a scenario file's ``price`` key (files before ``[tariff]``): ``"real"`` is the price file,
+    ``"time-of-use"`` adds ``peak_adder_cents_per_kwh`` in the hours ``peak_start_hour``..``peak_end_hour - 1``."""
+    kind = head.get("price")
+    peak = {k: head[k] for k in _LEGACY_PEAK_KEYS if k in head}
+    if kind is None:
+        if peak:
+            raise ConfigError(f"{where}: scenario.{next(iter(peak))} belongs to price = \"time-of-use\"; a "
+                              "surcharge on some hours is [tariff] adders")
+        return None
+    if kind not in LEGACY_PRICE_MODELS:
+        raise ConfigError(f"{where}: scenario.price={kind!r} is not allowed; allowed: "
+                          f"{', '.join(LEGACY_PRICE_MODELS)} (or leave it out and give a [tariff] table)")
+    if kind == "real":
+        return Tariff()
+    for name in ("peak_start_hour", "peak_end_hour"):
+        value = peak.get(name, 0)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: scenario.{name}={value!r}; allowed: a whole hour 0-24 (an integer)")
+    adder = peak.get("peak_adder_cents_per_kwh", 0.0)
+    if isinstance(adder, bool) or not isinstance(adder, (int, float)) or not adder >= 0 or adder == float("inf"):
+        raise ConfigError(f"{where}: scenario.peak_adder_cents_per_kwh={adder!r}; allowed: a finite number >= 0")
+    try:
+        period = TariffPeriod(start_hour=peak.get("peak_start_hour", 17), end_hour=peak.get("peak_end_hour", 21),
+                              cents_per_kwh=adder)
+        period.check("tariff.adders[0]")
+        return Tariff(adders=(period,) if adder else ())
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: scenario peak settings: {exc}") from None
 
 
 def read_scenario(path: str | Path) -> Scenario:

@@ -4,33 +4,40 @@ Each case starts from the default test days (Detroit, January-March 2017, with t
 2020 day-ahead prices of the same dates) or the same dates in another city of the
 packaged Kaggle file, and changes one thing:
 
-========================  ==================================================================
-case                      what changes
-========================  ==================================================================
-``test days``             nothing (the reference)
-``colder -10 K``          every outdoor temperature 10 K lower
-``colder -20 K``          20 K lower (Detroit's coldest test hour becomes about -38 °C)
-``warmer +5 K``           5 K higher
-``Chicago``, ``Toronto``  that city's temperatures of the same dates (Kaggle file)
-``price spikes``          each day, two consecutive hours at a random start cost 6-12 times the
-                          day's mean price (real-time prices reach about 44 cents/kWh)
-``negative prices``       each day, three consecutive hours starting between 00:00 and 05:00
-                          cost -2 to -20 cents/kWh (real-time prices reach about -21)
-``real-time-like``        prices times log-normal noise (sigma 0.35) per hour, with the spikes
-                          and the negative hours above on alternate days
-``prices x3``             every price three times higher (cost weighs more against comfort)
-``real-time-like B``      the day's deviations from its mean price 2.5 times larger, plus noise
-                          (sigma 0.3 x the mean, at least 0.2 x the mean); on a quarter of the days
-                          one hour at 10-20 x the mean, on another quarter 2-4 negative hours
-                          (-15 to -0.5 cents/kWh) starting 10:00-13:00 (solar-like)
-``shuffled prices``       each day gets another test day's prices times a slow random walk
-                          (log steps sigma 0.12 per hour), a 4-hour evening surge at 2-4 x on a
-                          third of the days
-========================  ==================================================================
+===========================  ==================================================================
+case                         what changes
+===========================  ==================================================================
+``test days``                nothing (the reference)
+``colder -10 K``             every outdoor temperature 10 K lower
+``colder -20 K``             20 K lower (Detroit's coldest test hour becomes about -38 °C)
+``warmer +5 K``              5 K higher
+``Chicago``, ``Toronto``     that city's temperatures of the same dates (Kaggle file)
+``price spikes``             each day, two consecutive hours at a random start cost 6-12 times the
+                             day's mean price (real-time prices reach about 44 cents/kWh)
+``negative prices``          each day, three consecutive hours starting between 00:00 and 05:00
+                             cost -2 to -20 cents/kWh (real-time prices reach about -21)
+``real-time-like``           prices times log-normal noise (sigma 0.35) per hour, with the spikes
+                             and the negative hours above on alternate days
+``prices x3``                every price three times higher (cost weighs more against comfort)
+``real-time-like B``         the day's deviations from its mean price 2.5 times larger, plus noise
+                             (sigma 0.3 x the mean, at least 0.2 x the mean); on a quarter of the days
+                             one hour at 10-20 x the mean, on another quarter 2-4 negative hours
+                             (-15 to -0.5 cents/kWh) starting 10:00-13:00 (solar-like)
+``shuffled prices``          each day gets another test day's prices times a slow random walk
+                             (log steps sigma 0.12 per hour), a 4-hour evening surge at 2-4 x on a
+                             third of the days
+``household flat``           a household's flat tariff: 25 cents/kWh every hour
+``household time-of-use``    a household's time-of-use tariff: 20 cents/kWh 00-07 h, 27 07-17 h and
+                             21-24 h, 35 17-21 h (``HOUSEHOLD_TARIFFS``)
+``household dynamic``        a household's dynamic tariff: the day-ahead price plus a 15 cents/kWh
+                             network charge, plus 19 % tax (about 20 cents/kWh on average)
+``... -10 K``, ``-20 K``     each household tariff on the colder cases' temperatures
+===========================  ==================================================================
 
-The last two are of no family the augmentation of training days draws from
-(:mod:`hvacil.data.augment`); the others share the generators of ``--augment prices``
-and are easier for a network trained on it.
+``real-time-like B`` and ``shuffled prices`` are of no family the augmentation of
+training days draws from (:mod:`hvacil.data.augment`); the other price cases share the
+generators of ``--augment prices``, and the household cases' levels those of ``--augment
+levels``, and are easier for a network trained on them.
 
 The injected values are drawn from ``numpy.random.default_rng(seed)``; a case is
 the same every run with the same seed.
@@ -50,11 +57,13 @@ from .._version import __version__
 from ..data import DaySet, load_default_test_days, load_default_train_days
 from ..data.augment import augment_days, map_prices, shift_temperatures, with_negative_hours, with_spike
 from ..data.days import load_kaggle_city_days
+from ..data.tariffs import apply_tariff
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
 from ..learning.labelling import label_days
 from ..learning.network import MLPPolicy, TrainingSettings, train_policy
 from ..params import Parameters
+from ..tariff import Tariff, TariffPeriod
 from ..control.imitation import ImitationController
 from .controllers import build_controllers, needs_policy
 from .reproduce import Evaluation, evaluate_controllers
@@ -75,6 +84,20 @@ STRESS_CASES = {
     "real-time-like B": "day-ahead deviations x2.5 plus noise; one-hour 10-20 x spikes or negative afternoon hours",
     "shuffled prices": "another test day's prices, a slow random walk, an evening surge on a third of the days",
 }
+#: Household tariffs (20-35 cents/kWh, 5-15 x the packaged day-ahead level) for the ``household`` cases.
+HOUSEHOLD_TARIFFS = {
+    "flat": Tariff(energy="flat", flat_cents_per_kwh=25.0),
+    "time-of-use": Tariff(energy="time-of-use", periods=(
+        TariffPeriod(start_hour=0, end_hour=7, cents_per_kwh=20.0),
+        TariffPeriod(start_hour=7, end_hour=17, cents_per_kwh=27.0),
+        TariffPeriod(start_hour=17, end_hour=21, cents_per_kwh=35.0),
+        TariffPeriod(start_hour=21, end_hour=24, cents_per_kwh=27.0))),
+    "dynamic": Tariff(network_cents_per_kwh=15.0, tax_percent=19.0),
+}
+_HOUSEHOLD_SHIFTS = {"": 0.0, " -10 K": -10.0, " -20 K": -20.0}
+STRESS_CASES.update({f"household {kind}{shift}": f"{HOUSEHOLD_TARIFFS[kind].describe()}"
+                     + (f", outdoor temperatures {-kelvin:g} K lower" if kelvin else "")
+                     for shift, kelvin in _HOUSEHOLD_SHIFTS.items() for kind in HOUSEHOLD_TARIFFS})
 #: The controllers of the stress table (specs of :mod:`hvacil.experiments.controllers`).
 STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat", "mpc:ar1-daily-high",
                       "forecast-milp")
@@ -87,7 +110,7 @@ def train_variants(params: Parameters, settings: TrainingSettings, variants: Map
                    seed: int = 0, log: Callable[[str], None] | None = None) -> dict[str, MLPPolicy]:
     """Label the default training days (with the variant's augmentation) and train each variant's network."""
     log = log or _LOG.info
-    train = load_default_train_days()
+    train = apply_tariff(load_default_train_days(), params.tariff)  # the household's prices, if it has a tariff
     out = {}
     for label, (feature_set, augment) in variants.items():
         start = time.perf_counter()
@@ -103,6 +126,11 @@ def train_variants(params: Parameters, settings: TrainingSettings, variants: Map
 def _case(name: str, base: DaySet, rng: np.random.Generator) -> DaySet:
     if name == "test days":
         return base
+    if name.startswith("household "):
+        for shift, kelvin in _HOUSEHOLD_SHIFTS.items():
+            for kind, tariff in HOUSEHOLD_TARIFFS.items():
+                if name == f"household {kind}{shift}":
+                    return apply_tariff(shift_temperatures(base, kelvin) if kelvin else base, tariff)
     shifts = {"colder -10 K": -10.0, "colder -20 K": -20.0, "warmer +5 K": 5.0}
     if name in shifts:
         return shift_temperatures(base, shifts[name])

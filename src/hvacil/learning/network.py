@@ -17,9 +17,9 @@ from ..errors import DataError
 from ..files import write_atomic
 from ..params import Parameters
 from ..progress import progress_bar
-from ..policy.features import FEATURE_UNITS, PAPER_FEATURES
+from ..policy.features import FEATURE_UNITS, HOUR_NAME, PAPER_FEATURES, PRICE_NAME
 from ..policy.file import POLICY_FORMAT, check_parameters, read_policy_file
-from ..policy.inference import BatchForward, Network, fold_arrays, forward_folded
+from ..policy.inference import BatchForward, Network, PriceRegime, fold_arrays, forward_folded
 
 LOSSES = ("mse", "l1", "huber")
 SCHEDULES = ("one-cycle", "plateau")
@@ -129,6 +129,8 @@ class MLPPolicy:
     history_: dict[str, Any] = field(default_factory=dict)
     #: The forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn from in training (or None).
     forecast: str | None = None
+    #: The price regime of the training days (:class:`~hvacil.policy.inference.PriceRegime`; None without days).
+    price_regime_: PriceRegime | None = None
     _folded: Network | None = None
 
     # ------------------------------------------------------------------ training
@@ -163,7 +165,7 @@ class MLPPolicy:
                 for k in range(self.settings.members)]
             combined = combine_members(members, settings=self.settings)
             for name in ("params", "weights_", "biases_", "input_mean_", "input_scale_", "input_min_", "input_max_",
-                         "output_mean_", "output_scale_", "history_"):
+                         "output_mean_", "output_scale_", "history_", "price_regime_"):
                 setattr(self, name, getattr(combined, name))
             self._folded = None
             return self
@@ -192,6 +194,10 @@ class MLPPolicy:
             raise DataError("inputs and labels must be finite")
         self.params = params if params is not None else self.params
         rng = np.random.default_rng(s.seed)
+        # The days' price regime, from the price now and the hour of the day among the inputs (rows in day order).
+        self.price_regime_ = (PriceRegime.of_rows(x[:, self.feature_names.index(PRICE_NAME)],
+                                                  x[:, self.feature_names.index(HOUR_NAME)])
+                              if {PRICE_NAME, HOUR_NAME} <= set(self.feature_names) else None)
         groups = np.arange(len(y)) if groups is None else np.asarray(groups)
         unique = np.unique(groups)
         n_val = int(round(s.validation_fraction * unique.size))
@@ -295,7 +301,8 @@ class MLPPolicy:
                                self.output_scale_)
             self._folded = Network(feature_names=tuple(self.feature_names), weights=tuple(w), biases=tuple(b),
                                    members=self.settings.members, input_min=self.input_min_,
-                                   input_max=self.input_max_, params=self.params, forecast=self.forecast)
+                                   input_max=self.input_max_, params=self.params, forecast=self.forecast,
+                                   price_regime=self.price_regime_)
         return self._folded
 
     def _fold(self, dtype=FLOAT64) -> tuple:
@@ -362,6 +369,7 @@ class MLPPolicy:
             "output_scale": self.output_scale_,
             "input_range": (None if self.input_min_ is None
                             else {"min": self.input_min_.tolist(), "max": self.input_max_.tolist()}),
+            "price_regime": None if self.price_regime_ is None else self.price_regime_.to_dict(),
             "params": self.params.to_dict() if self.params is not None else None,
             "forecast": self.forecast,
             "settings": {**{k: getattr(self.settings, k) for k in self.settings.__slots__},
@@ -446,7 +454,8 @@ def combine_members(members: list[MLPPolicy], settings: TrainingSettings | None 
                      biases_=biases, input_mean_=mean.copy(), input_scale_=scale.copy(),
                      input_min_=None if base.input_min_ is None else base.input_min_.copy(),
                      input_max_=None if base.input_max_ is None else base.input_max_.copy(),
-                     output_mean_=out_mean, output_scale_=out_scale, history_=history, forecast=base.forecast)
+                     output_mean_=out_mean, output_scale_=out_scale, history_=history, forecast=base.forecast,
+                     price_regime_=base.price_regime_)
 
 
 def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mismatch: bool = False) -> MLPPolicy:
@@ -481,4 +490,5 @@ def load_policy(path: str | Path, params: Parameters | None = None, *, allow_mis
         input_min_=None if ranges is None else np.array(ranges["min"], dtype=float),
         input_max_=None if ranges is None else np.array(ranges["max"], dtype=float),
         output_mean_=float(meta["output_mean"]), output_scale_=float(meta["output_scale"]),
-        history_=dict(meta.get("history") or {}), forecast=meta.get("forecast"))
+        history_=dict(meta.get("history") or {}), forecast=meta.get("forecast"),
+        price_regime_=PriceRegime.from_dict(meta.get("price_regime")))

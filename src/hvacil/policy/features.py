@@ -44,6 +44,7 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
 #: Where the measurements sit in every set's row (the paper's four come first in each), where the zone model's power
 #: to Tmin sits in the ``physics`` sets, and where an on/off unit's state starts in ``on-off``: the one place
 #: columns are placed by position.
+PRICE_NAME, HOUR_NAME = "price_cents_per_kwh", "hour"
 OUTDOOR, INDOOR, PRICE, HOUR = (PAPER_FEATURES.index(n) for n in
                                 ("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour"))
 NEED = FEATURE_SETS["physics"].index("need_power_kw")

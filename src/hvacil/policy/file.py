@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import DataError, ModelMismatchError
 from ..params import Parameters, parameters_from_dict
 from .features import FEATURE_SETS
-from .inference import Network, fold_arrays
+from .inference import Network, PriceRegime, fold_arrays
 
 POLICY_FORMAT = "hvacil-policy-1"
 
@@ -122,6 +122,10 @@ def read_policy_file(path: str | Path) -> PolicyFile:
                                                for k in ("min", "max")):
             raise DataError(f"{path}: metadata input_range must hold 'min' and 'max', {len(names)} finite numbers "
                             "each")
+    regime = meta.get("price_regime")
+    if regime is not None and PriceRegime.from_dict(regime) is None:
+        raise DataError(f"{path}: metadata price_regime must hold day_mean_min, day_mean_max and day_spread_max, "
+                        f"finite numbers [cents/kWh]; got {str(regime)[:200]}")
     return PolicyFile(path, meta, weights, biases, hashlib.sha256(raw).hexdigest())
 
 
@@ -149,11 +153,11 @@ def check_parameters(file: PolicyFile, params: Parameters | None, allow_mismatch
         raise ModelMismatchError(f"{file.path}: the policy does not record the parameters it imitates, so they "
                                  "cannot be checked against these; pass allow_mismatch=True (--allow-mismatch) "
                                  "to use it anyway")
-    if params != stored:
-        diffs = "; ".join(_differences(stored.to_dict(), params.to_dict()))
+    if not params.same_building(stored):
+        diffs = "; ".join(_differences(stored.to_dict(), params.replace(tariff=stored.tariff).to_dict()))
         raise ModelMismatchError(f"{file.path}: the policy imitates other parameters ({diffs}); retrain it for "
                                  "these parameters, or pass allow_mismatch=True (--allow-mismatch) to use it anyway")
-    return stored
+    return stored.replace(tariff=params.tariff)
 
 
 def _differences(expected: dict, given: dict, prefix: str = "") -> list[str]:
@@ -183,4 +187,5 @@ def network_from_file(file: PolicyFile, params: Parameters | None = None, allow_
                    members=meta["settings"].get("members", 1),
                    input_min=None if ranges is None else np.asarray(ranges["min"], dtype=float),
                    input_max=None if ranges is None else np.asarray(ranges["max"], dtype=float),
-                   params=check_parameters(file, params, allow_mismatch), forecast=meta.get("forecast"))
+                   params=check_parameters(file, params, allow_mismatch), forecast=meta.get("forecast"),
+                   price_regime=PriceRegime.from_dict(meta.get("price_regime")))

@@ -1,5 +1,5 @@
 """A trained network as numpy arrays: the scaling folded into its weights, the forward pass, ensembles' blocks,
-batched evaluation and the trained input range."""
+batched evaluation, the trained input range and the trained price regime."""
 
 from __future__ import annotations
 
@@ -70,6 +70,65 @@ def widened_range(low, high, margin: float = OOD_MARGIN) -> tuple[np.ndarray, np
     return low - pad, high + pad
 
 
+@dataclass(frozen=True, slots=True)
+class PriceRegime:
+    """The price regime of a network's training days: the range of a day's mean price and the largest spread.
+
+    Each input's range alone does not tell a regime the network never saw: a day of
+    household prices (a flat 25 cents/kWh) has every input inside the ranges that
+    wholesale days with noise and spikes produced, yet no training day was like it. A
+    day whose mean price [cents/kWh] lies outside the training days' range, or whose
+    spread (the standard deviation of its prices) exceeds theirs, both widened by
+    :data:`OOD_MARGIN` of the range, is outside the regime. A calmer day than any
+    trained (a flat one at a trained level) is not: its inputs are still checked one by one.
+    """
+
+    mean_low: float
+    mean_high: float
+    spread_high: float
+
+    @classmethod
+    def of_days(cls, day_prices) -> "PriceRegime":
+        """The regime of the days whose prices are ``day_prices`` (one array per day) [cents/kWh]."""
+        means = np.array([np.mean(p) for p in day_prices], dtype=float)
+        spreads = np.array([np.std(p) for p in day_prices], dtype=float)
+        return cls(float(means.min()), float(means.max()), float(spreads.max()))
+
+    @classmethod
+    def of_rows(cls, prices, hours) -> "PriceRegime":
+        """The regime of training rows in day order, as labelling writes them: each row's price now [cents/kWh] and
+        its hour of the day [h]; a day starts where the hour does not increase (the changed copies of a day that
+        augmentation adds share its date, so dates cannot tell them apart)."""
+        prices, hours = np.asarray(prices, dtype=float), np.asarray(hours, dtype=float)
+        starts = np.flatnonzero(np.diff(hours) <= 0.0) + 1
+        return cls.of_days(np.split(prices, starts))
+
+    def outside(self, day_prices) -> str | None:
+        """Why a day with these prices [cents/kWh] is outside the regime, or None when it is inside."""
+        prices = np.asarray(day_prices, dtype=float)
+        mean, spread = float(prices.mean()), float(prices.std())
+        pad = OOD_MARGIN * (self.mean_high - self.mean_low)
+        if not self.mean_low - pad <= mean <= self.mean_high + pad:
+            return (f"the day's mean price {mean:.3g} cents/kWh is outside the training days' "
+                    f"{self.mean_low:.3g} to {self.mean_high:.3g}")
+        if spread > self.spread_high * (1.0 + OOD_MARGIN):
+            return (f"the day's price spread (standard deviation) {spread:.3g} cents/kWh is above the training days' "
+                    f"largest, {self.spread_high:.3g}")
+        return None
+
+    def to_dict(self) -> dict[str, float]:
+        return {"day_mean_min": self.mean_low, "day_mean_max": self.mean_high, "day_spread_max": self.spread_high}
+
+    @classmethod
+    def from_dict(cls, values: Any) -> "PriceRegime | None":
+        """The regime a policy file records, or None (files of earlier versions record none)."""
+        if not isinstance(values, dict):
+            return None
+        numbers = [values.get(k) for k in ("day_mean_min", "day_mean_max", "day_spread_max")]
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in numbers):
+            return None
+        return cls(*(float(v) for v in numbers))
+
 
 @dataclass(eq=False)
 class Network:
@@ -90,6 +149,8 @@ class Network:
         The building it imitates.
     forecast : str or None
         The forecast it was trained on, if its inputs use one.
+    price_regime : PriceRegime or None
+        The price regime of its training days (None when not recorded).
     """
 
     feature_names: tuple[str, ...]
@@ -100,6 +161,7 @@ class Network:
     input_max: np.ndarray | None = None
     params: Any = None
     forecast: str | None = None
+    price_regime: PriceRegime | None = None
     _blocks: tuple | None = field(default=None, repr=False)
     _cast: dict = field(default_factory=dict, repr=False)
 
