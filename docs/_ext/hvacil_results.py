@@ -90,8 +90,8 @@ def _stress(data: dict) -> list[str]:
     guarded = list(dict.fromkeys(n for block in cases.values() for n in block.get("ood_steps", {})))
     if guarded:
         rows = [[n, *[block["ood_steps"].get(n, "—") for block in cases.values()]] for n in guarded]
-        out += ["Steps with an input outside the trained range (where the guarded rows' greedy rule decided), "
-                "per case of the days in its header:", "",
+        out += ["Steps with an input outside the trained range or on a day outside the training days' price regime "
+                "(where the guarded rows' greedy rule decided), per case of the days in its header:", "",
                 *_table(["controller", *[f"{c} ({block.get('days', '?')} days)" for c, block in cases.items()]],
                         rows)]
     definitions = data.get("case_definitions", {})
@@ -129,7 +129,7 @@ class ResultsDirective(Directive):
         try:
             data = json.loads(path.read_text())
         except (OSError, ValueError) as exc:
-            raise self.error(f"hvacil-results: cannot read {path}: {exc}")
+            raise self.error(f"hvacil-results: cannot read {path}: {exc}") from None
         lines = RENDER[name](data) + [f"*Rendered from* ``{path.relative_to(HERE.parent)}``.", ""]
         container = nodes.container()
         self.state.nested_parse(StringList(lines, source=str(path)), self.content_offset, container)

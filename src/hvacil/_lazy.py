@@ -33,6 +33,5 @@ def require(module: str, purpose: str) -> Any:
         from .errors import MissingDependencyError
 
         top = module.split(".")[0]
-        extra = EXTRAS.get(top, top)
-        raise MissingDependencyError(f"{purpose} needs {top}, which is not installed: pip install 'hvacil[{extra}]'"
-                                     ) from None
+        how = f"pip install 'hvacil[{EXTRAS[top]}]'" if top in EXTRAS else f"pip install {top}"  # else: a core one
+        raise MissingDependencyError(f"{purpose} needs {top}, which is not installed: {how}") from None

@@ -13,6 +13,7 @@ import functools
 from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from_dict
 from .errors import ConfigError
 from .model import ZONE_KINDS, LinearZone, SingleZone, ZoneDescription, ZoneModel, _check_number, check_step_h
+from .estimation import Measurement, measurement_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
@@ -110,6 +111,10 @@ class Parameters:
     tariff : Tariff
         What the household pays per kWh (see :mod:`hvacil.tariff`); the default is the
         price file's prices as they are (the paper's).
+    measurement : Measurement
+        What the controllers see of the zone (see :mod:`hvacil.estimation`): the model
+        state itself (the default), or a Kalman filter's estimate from a noisy air
+        temperature.
     """
 
     zone: ZoneDescription = field(default_factory=SingleZone)
@@ -118,10 +123,12 @@ class Parameters:
     horizon: Horizon = field(default_factory=Horizon)
     equipment: Equipment = field(default_factory=IdealHeater)
     tariff: Tariff = field(default_factory=Tariff)
+    measurement: Measurement = field(default_factory=Measurement)
 
     def __post_init__(self) -> None:
         for name, kind in (("zone", tuple(ZONE_KINDS.values())), ("comfort", ComfortBand),
-                           ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES), ("tariff", Tariff)):
+                           ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES), ("tariff", Tariff),
+                           ("measurement", Measurement)):
             if not isinstance(getattr(self, name), kind):
                 allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
                 raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
@@ -151,12 +158,14 @@ class Parameters:
             # The ideal heater is written as no table: files and policies of earlier versions stay the same.
             **({} if self.equipment == IdealHeater() else {"equipment": self.equipment.to_dict()}),
             **({} if self.tariff.is_file_prices else {"tariff": self.tariff.to_dict()}),
+            **({} if self.measurement == Measurement() else {"measurement": self.measurement.to_dict()}),
         }
 
     def same_building(self, other: "Parameters") -> bool:
-        """Whether ``other`` describes the same building and objective, whatever its tariff: a policy sees the
-        prices as inputs (and guards itself against price levels it never saw), so a tariff is no mismatch."""
-        return self.replace(tariff=other.tariff) == other
+        """Whether ``other`` describes the same building and objective, whatever its tariff and its measurement: a
+        policy sees the prices as inputs (and guards itself against price levels it never saw), and the state it
+        is given, estimated or not, so neither is a mismatch."""
+        return self.replace(tariff=other.tariff, measurement=other.measurement) == other
 
 
 # The paper's Table "main parameters" and Section V give A = 0.14 kW/°F, a comfort
@@ -235,11 +244,12 @@ def _build_zone(values: Any, where: str):
 
 def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Parameters:
     """Build :class:`Parameters` from the TOML layout; every key is required and no other is allowed."""
-    allowed = ["zone", "comfort", "objective", "horizon", "equipment", "tariff"]
+    allowed = ["zone", "comfort", "objective", "horizon", "equipment", "tariff", "measurement"]
     for key in data:
         if key not in allowed:
             raise ConfigError(f"{where}: unknown section [{key}]; allowed: {', '.join(allowed)}")
-    for key in allowed[:-2]:  # [equipment] and [tariff] are optional: the ideal heater, the price file's prices
+    for key in allowed[:4]:  # [equipment], [tariff], [measurement] are optional: the ideal heater, the price
+        # file's prices, the model state seen as it is
         if key not in data:
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
@@ -253,11 +263,12 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
             parts["equipment"] = equipment_from_dict(data["equipment"])
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None
-    if "tariff" in data:
-        try:
-            parts["tariff"] = tariff_from_dict(data["tariff"])
-        except (ConfigError, TypeError) as exc:
-            raise ConfigError(f"{where}: {exc}") from None
+    for section, build in (("tariff", tariff_from_dict), ("measurement", measurement_from_dict)):
+        if section in data:
+            try:
+                parts[section] = build(data[section])
+            except (ConfigError, TypeError) as exc:
+                raise ConfigError(f"{where}: {exc}") from None
     try:
         return Parameters(alpha_cents_per_kh=objective["alpha_cents_per_kh"], **parts)
     except ConfigError as exc:

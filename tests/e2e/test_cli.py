@@ -60,6 +60,25 @@ def test_a_household_tariff_sets_the_prices_every_command_sees(tmp_path, capsys)
     assert main(["solve", "--date", "2017-01-15", "--params", str(household), "--skip-plausibility-checks"]) == 0
 
 
+def test_an_air_temperature_only_site_reports_the_estimate_beside_the_regret(tmp_path, capsys):
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.params import to_toml
+
+    site = tmp_path / "site.toml"
+    site.write_text(to_toml(packaged_scenarios()["two-node, air temperature only"].params))
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--controllers", "greedy,mpc", "--params", str(site), "--start", "2017-01-02",
+                 "--end", "2017-01-05", "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    assert "estimate RMSE indoor_temp_c [K] | estimate RMSE mass_temp_c [K] |" in printed
+    methods = json.loads((out / "results.json").read_text())["methods"]
+    assert methods["optimum"]["estimation_rmse_k"] is not None  # the replayed optimum saw it too, unused
+    rmse = methods["greedy one-step"]["estimation_rmse_k"]
+    assert set(rmse) == {"indoor_temp_c", "mass_temp_c"} and 0 < rmse["indoor_temp_c"] < 0.2
+    frame = pd.read_parquet(out / "trajectories.parquet")
+    assert {"measured_temp_c", "estimated_mass_temp_c"} <= set(frame.columns)
+
+
 def test_alpha_sweep_writes_csv_and_json(tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["alpha-sweep", "--alpha", "1", "4", "--out", str(out)]) == 0

@@ -13,7 +13,7 @@ from hvacil.data.tariffs import apply_tariff
 from hvacil.errors import DataError
 from hvacil.params import PAPER
 from hvacil.policy.file import read_policy_file
-from hvacil.policy.inference import OOD_MARGIN, PriceRegime
+from hvacil.policy.inference import REGIME_MARGIN, PriceRegime
 from hvacil.runtime import Runtime
 from hvacil.tariff import Tariff
 
@@ -24,16 +24,15 @@ def test_the_regime_of_days_and_when_a_day_is_outside():
     days = [np.full(24, 2.0), np.r_[np.full(12, 3.0), np.full(12, 5.0)], np.linspace(1.0, 7.0, 24)]
     regime = PriceRegime.of_days(days)
     assert (regime.mean_low, regime.mean_high) == (2.0, 4.0)
-    assert regime.spread_high == pytest.approx(np.std(np.linspace(1.0, 7.0, 24)))
-    pad = OOD_MARGIN * 2.0
+    pad = REGIME_MARGIN * 2.0
     assert regime.outside(np.full(24, 4.0 + 0.99 * pad)) is None  # inside the widened range
     assert regime.outside(np.full(24, 2.0 - 0.99 * pad)) is None
     assert regime.outside(np.full(24, 3.0)) is None  # a flat day at a trained level: calmer, not outside
     assert regime.outside(np.full(24, 25.0)) == ("the day's mean price 25 cents/kWh is outside the training days' "
                                                  "2 to 4")
     assert regime.outside(np.full(24, 4.0 + 1.01 * pad)) is not None
-    wild = np.r_[np.full(12, 0.0), np.full(12, 6.0)]  # mean 3, spread 3
-    assert regime.outside(wild).startswith("the day's price spread (standard deviation) 3 cents/kWh is above")
+    wild = np.r_[np.full(12, -5.0), np.full(12, 11.0)]  # a wild day at a trained level: left to the inputs' boxes
+    assert regime.outside(wild) is None
     assert PriceRegime.from_dict(regime.to_dict()) == regime
     assert PriceRegime.from_dict(None) is None and PriceRegime.from_dict({"day_mean_min": 1.0}) is None
 
@@ -42,26 +41,25 @@ def test_rows_split_into_days_where_the_hour_starts_again():
     hours = np.tile(np.arange(24.0), 3)  # three days with one date: a day and two changed copies of it
     prices = np.r_[np.full(24, 2.0), np.full(24, 30.0), np.full(24, 4.0)]
     regime = PriceRegime.of_rows(prices, hours)
-    assert (regime.mean_low, regime.mean_high, regime.spread_high) == (2.0, 30.0, 0.0)
+    assert (regime.mean_low, regime.mean_high) == (2.0, 30.0)
 
 
 def test_a_trained_policy_records_its_days_regime(paper_policy, train_days):
     regime = paper_policy.price_regime_
     means = [d.price_cents_per_kwh.mean() for d in list(train_days)[:30]]
     assert regime.mean_low == pytest.approx(min(means)) and regime.mean_high == pytest.approx(max(means))
-    assert regime.spread_high == pytest.approx(max(d.price_cents_per_kwh.std() for d in list(train_days)[:30]))
 
 
 def test_a_day_outside_the_regime_is_decided_by_the_greedy_rule_and_said(paper_policy_file, test_days):
     from hvacil.comfort import greedy_power
 
     runtime = Runtime.load(paper_policy_file)
-    # 8 cents/kWh: within the price input's box (the 30 training days reach about 10), above every day's mean
-    day = apply_tariff(test_days[:1], Tariff(energy="flat", flat_cents_per_kwh=8.0))[0]
+    # 9 cents/kWh: within the price input's box (the 30 training days reach about 10), above every day's mean
+    day = apply_tariff(test_days[:1], Tariff(energy="flat", flat_cents_per_kwh=9.0))[0]
     decision = runtime.decide(step=3, outdoor_temp_c=-5.0, indoor_temp_c=18.0,
                               prices_cents_per_kwh=day.price_cents_per_kwh)
     assert decision.ood_fallback and decision.out_of_range == ()  # every input inside its box, the day is not
-    assert decision.price_regime.startswith("the day's mean price 8 cents/kWh is outside the training days'")
+    assert decision.price_regime.startswith("the day's mean price 9 cents/kWh is outside the training days'")
     assert decision.power_kw == pytest.approx(greedy_power(PAPER, np.array([18.0]), -5.0))
     inside = runtime.decide(step=3, outdoor_temp_c=-5.0, indoor_temp_c=18.0,
                             prices_cents_per_kwh=test_days[0].price_cents_per_kwh)
@@ -96,14 +94,14 @@ def test_a_malformed_regime_in_a_policy_file_is_refused(paper_policy_file, tmp_p
     with np.load(paper_policy_file) as data:
         arrays = {k: data[k] for k in data.files}
     meta = json.loads(str(arrays["metadata"]))
-    meta["price_regime"] = {"day_mean_min": 1.0, "day_mean_max": "x", "day_spread_max": 1.0}
+    meta["price_regime"] = {"day_mean_min": 1.0, "day_mean_max": "x"}
     arrays["metadata"] = np.array(json.dumps(meta))
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     path = tmp_path / "bad.npz"
     path.write_bytes(buffer.getvalue())
-    with pytest.raises(DataError, match=r"bad.npz: metadata price_regime must hold day_mean_min, day_mean_max and "
-                                        r"day_spread_max, finite numbers"):
+    with pytest.raises(DataError, match=r"bad.npz: metadata price_regime must hold day_mean_min and day_mean_max, "
+                                        r"finite numbers"):
         read_policy_file(path)
     del meta["price_regime"]  # a policy of an earlier version: no regime, no check
     arrays["metadata"] = np.array(json.dumps(meta))

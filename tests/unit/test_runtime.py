@@ -566,7 +566,7 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
                          "params": PAPER.to_dict(), "trained_ranges": file.metadata["input_range"],
                          "price_regime": file.metadata["price_regime"],
                          "runtime_hvacil_version": hvacil.__version__}
-    assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max", "day_spread_max"}
+    assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max"}
     assert json.loads(json.dumps(described)) == described  # what a building system logs as JSON
 
 

@@ -11,8 +11,11 @@ def test_packaged_scenarios_load():
     scenarios = packaged_scenarios()
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
-                               "heat-pump-on-off", "heat-pump-on-off + time-of-use"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 2
+                               "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 3
+    air_only = scenarios["two-node, air temperature only"].params
+    assert air_only.measurement.estimated and air_only.replace(measurement=two_node_measurement()) == \
+        scenarios["two-node"].params
     assert scenarios["paper"].params == PAPER
     assert scenarios["heavy-0.95 + time-of-use"].params.zone.inertia == 0.95
     assert scenarios["small heater"].params.zone.max_power_kw == 3.5
@@ -23,6 +26,12 @@ def test_packaged_scenarios_load():
     on_off = scenarios["heat-pump-on-off"]
     assert on_off.params.equipment.on_off and on_off.params.horizon.step_h == 0.25
     assert on_off.params.equipment.min_steps(0.25) == (4, 4)
+
+
+def two_node_measurement():
+    from hvacil.estimation import Measurement
+
+    return Measurement()
 
 
 def test_week_stride_keeps_runs_of_seven_consecutive_days(test_days):

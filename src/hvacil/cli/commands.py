@@ -403,7 +403,7 @@ def cmd_stress(args: argparse.Namespace) -> int:
                         for label, m in zip(labels, args.model)}
         else:
             require("torch", "training the default policies (or give --model FILE)")
-            log("no --model: training the paper's network and the two physics-input networks on augmented days")
+            log("no --model: training the paper's network and the three physics-input networks on augmented days")
             policies, trained = train_variants(params, _settings(args), seed=args.seed, log=log), True
     result = run_stress(policies or None, params, cases, controllers=args.controllers, seed=args.seed, log=log)
     out = Path(args.out)

@@ -400,8 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
     stress.add_argument("--model", type=_path, metavar="FILE", action="append",
                         help="policy to test (repeatable; tables name each by its file name). Default: train the "
                              "paper's network (as 'hvacil reproduce'), the 'physics' network on days augmented "
-                             "with cold and spiked or negative prices, and the 'physics+prices' network on those "
-                             "and noisy-price days")
+                             "with cold and spiked or negative prices, the 'physics+prices' network on those "
+                             "and noisy-price days, and the same on household price levels too (--augment levels)")
     stress.add_argument("--controllers", type=_controllers, default=STRESS_CONTROLLERS, metavar="LIST",
                         help="comma-separated controllers (default: %s; see 'hvacil evaluate --help')"
                              % ",".join(STRESS_CONTROLLERS))

@@ -34,7 +34,8 @@ class DayContext:
         The forecast the controller asked for, if any [°C]; never the real future
         (except for the perfect-information optimum, whose forecast is exact by definition).
     initial_state : numpy.ndarray or None, shape (n,)
-        The zone model's state at 00:00 [°C] (a perfect state estimate).
+        The zone model's state at 00:00 [°C]: the model state itself, or the Kalman filter's estimate where
+        ``[measurement] state = "estimated"`` (:mod:`hvacil.estimation`).
     step_h : float
         Control step [h].
     initial_on : bool or None
@@ -84,9 +85,10 @@ class Observation:
     step : int, optional
         Index of the step in the day; by default ``int(hour)`` (hourly steps).
     state : numpy.ndarray or None
-        The zone model's full state (node temperatures [°C]), as a state estimator
-        would give it; model-based controllers (MPC, rules) read it, the learned
-        controller sees only the indoor temperature.
+        The zone model's full state (node temperatures [°C]): the model state itself, or a
+        Kalman filter's estimate from the noisy air temperature (:mod:`hvacil.estimation`);
+        model-based controllers (MPC, rules) read it, the learned controller's physics
+        inputs too.
     on : bool or None
         For an on/off unit: whether it ran in the previous step; None for other equipment.
     steps_in_state : int

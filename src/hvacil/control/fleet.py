@@ -30,7 +30,7 @@ class FleetObservation:
     indoor_temp_c, outdoor_temp_c, price_cents_per_kwh : numpy.ndarray, shape (N,)
         [°C], [°C], [cents/kWh].
     state : numpy.ndarray, shape (N, n)
-        Each building's model state (a perfect state estimate) [°C].
+        Each building's model state (the fleet loops see the model state: no estimator) [°C].
     """
 
     step: int

@@ -49,8 +49,9 @@ class MPCController:
     current step and the forecast for the later steps; only its first step is
     applied. The horizon shrinks to the end of the day and follows the parameters'
     convention (in continuous operation the final temperature is penalised). The
-    state is the observation's (a perfect state estimate; for a one-node zone it is
-    the measured indoor temperature).
+    state is the observation's (the model state, or the Kalman filter's estimate where
+    ``[measurement] state = "estimated"``; for a one-node zone it is the measured indoor
+    temperature).
 
     ``lookahead="next-day"``: from ``publication_hour`` (EST; MISO publishes the next
     day's day-ahead prices in the early afternoon) the plan runs to the end of the next

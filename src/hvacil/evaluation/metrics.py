@@ -60,6 +60,8 @@ class Metrics:
     time_ratio: float = float("nan")
     #: ``J - J*`` over the days [cents]: defined whatever the sign of the optimum (regret divides it by ``|J*|``).
     objective_gap_cents: float = float("nan")
+    #: RMSE of the state estimate the controller saw, per node [K]; None where it saw the model state.
+    estimation_rmse_k: dict | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -143,6 +145,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         time_ratio=float((result.decision_time_s.sum() + result.reset_time_s.sum())
                          / (result.decision_time_s.size * result.step_h * 3600.0)),
         objective_gap_cents=objective - objective_opt,
+        estimation_rmse_k=result.estimation_rmse_k(),
     )
 
 

@@ -68,14 +68,19 @@ def format_paper_table(metrics: Mapping[str, Metrics]) -> str:
 
 
 def format_extended_table(metrics: Mapping[str, Metrics]) -> str:
-    """Totals over the test days: discomfort, energy, cost, objective regret, decision time, clipping."""
+    """Totals over the test days: discomfort, energy, cost, objective regret, decision time, clipping; and where the
+    controllers saw a state estimate, its RMSE per node."""
+    nodes = next((list(m.estimation_rmse_k) for m in metrics.values() if m.estimation_rmse_k), [])
     lines = ["| method | discomfort [K·h] | energy [kWh] | cost [cents] | objective [cents] | regret [%] | "
-             "decision [µs/step] | planning [ms/day] | clipped steps |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "decision [µs/step] | planning [ms/day] | clipped steps |"
+             + "".join(f" estimate RMSE {n} [K] |" for n in nodes),
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|" + "---:|" * len(nodes)]
     for name, m in metrics.items():
+        rmse = m.estimation_rmse_k or {}
         lines.append(f"| {name} | {m.discomfort_kh:.2f} | {m.energy_kwh:.1f} | {m.cost_cents:.1f} | "
                      f"{m.objective_cents:.1f} | {_fmt(m.objective_regret_pct, 3)} | {m.decision_time_us:.1f} | "
-                     f"{m.planning_time_ms_per_day:.2f} | {m.clipped_steps} |")
+                     f"{m.planning_time_ms_per_day:.2f} | {m.clipped_steps} |"
+                     + "".join(f" {_fmt(rmse.get(n, float('nan')), 3)} |" for n in nodes))
     return "\n".join(lines)
 
 

@@ -13,6 +13,7 @@ import pandas as pd
 from ..control.base import Controller, Observation, day_context, split_decision
 from ..data import Day, DaySet, episode_inputs
 from ..errors import DataError
+from ..estimation import KalmanFilter, Sensor
 from ..forecasts import day_rng
 from ..params import Parameters
 from ..plant import Plant
@@ -56,6 +57,11 @@ class ClosedLoopResult:
         Starts of an on/off unit per day.
     heat_kw : numpy.ndarray, shape (days, steps), or None
         Heat delivered (power x COP) where the equipment is not the ideal heater [kW].
+    estimated_state : numpy.ndarray, shape (days, steps + 1, n), or None
+        The Kalman filter's estimate the controller saw where ``[measurement] state =
+        "estimated"`` [°C] (``state`` stays the zone's own).
+    measured_temp_c : numpy.ndarray, shape (days, steps + 1), or None
+        The sensor's readings of the air temperature there [°C].
     """
 
     name: str
@@ -75,6 +81,15 @@ class ClosedLoopResult:
     on: np.ndarray | None = None
     starts: np.ndarray | None = None
     heat_kw: np.ndarray | None = None
+    estimated_state: np.ndarray | None = None
+    measured_temp_c: np.ndarray | None = None
+
+    def estimation_rmse_k(self) -> dict[str, float] | None:
+        """Root-mean-square error of the estimate of each node over every step [K]; None without an estimator."""
+        if self.estimated_state is None or self.state is None:
+            return None
+        error = self.estimated_state - self.state
+        return {name: float(np.sqrt(np.mean(error[..., i] ** 2))) for i, name in enumerate(self.state_names)}
 
     def to_pandas(self) -> pd.DataFrame:
         """The trajectory, one row per day and step: time, inputs, power, states and indoor temperature."""
@@ -98,6 +113,10 @@ class ClosedLoopResult:
         for key, values in (("heat_kw", self.heat_kw), ("on", self.on)):
             if values is not None:
                 frame[key] = values.ravel()
+        if self.estimated_state is not None:
+            frame["measured_temp_c"] = self.measured_temp_c[:, :-1].ravel()
+            for i, name in enumerate(self.state_names):
+                frame[f"estimated_{name}"] = self.estimated_state[:, :-1, i].ravel()
         for key, values in self.info.items():
             frame[f"info_{key}"] = values.ravel()
         return frame
@@ -126,6 +145,13 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
         as in the paper.
     initial_state : array_like, shape (n,), optional
         The first day's full state instead [°C].
+
+    With ``params.measurement.state == "estimated"`` the controller sees what a site
+    sees: a :class:`~hvacil.estimation.KalmanFilter`'s estimate from the air temperature
+    a :class:`~hvacil.estimation.Sensor` reads (noise from ``numpy.random.default_rng([seed,
+    i, 2])`` on day ``i``), as the observation's state and indoor temperature; the plant,
+    the metrics and ``state`` stay the zone's own. The filter starts from the first
+    reading of each independent day (every node at it) and carries over otherwise.
     """
     days = list(days)
     if not days:
@@ -151,6 +177,10 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     on_all = np.zeros((n_days, steps)) if on_off else None
     starts = np.zeros(n_days) if on_off else None
     heat_all = np.zeros((n_days, steps)) if plant.reports_heat else None
+    estimating = params.measurement.estimated
+    kalman = KalmanFilter(model, params.measurement) if estimating else None
+    estimates = np.zeros((n_days, steps + 1, model.n_states)) if estimating else None
+    readings = np.zeros((n_days, steps + 1)) if estimating else None
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, horizon.hours, dt)
@@ -162,12 +192,23 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
             state.flags.writeable = False  # what a controller observes is not the plant's to change
+            seen = state
+            if estimating:
+                sensor = Sensor(params.measurement, np.random.default_rng([seed, d, 2]))
+                if not (carry and d > 0):
+                    readings[d, 0] = sensor.read(model.indoor_one(state))
+                    kalman.start(readings[d, 0])
+                else:
+                    readings[d, 0] = readings[d - 1, -1]
+                seen = kalman.estimate.copy()
+                seen.flags.writeable = False
+                estimates[d, 0] = seen
             if not (carry and d > 0):
                 plant.new_episode()  # each independent day starts with the unit off, free to start
             following = days[d + 1] if d + 1 < n_days else None
             if following is not None and (following.date - day.date).days != 1:
                 following = None  # only the next calendar day's prices are published the day before
-            context = day_context(day, state, controller.forecast, day_rng(seed, d), params, plant.copy_status(),
+            context = day_context(day, seen, controller.forecast, day_rng(seed, d), params, plant.copy_status(),
                                   next_day=following, next_rng=np.random.default_rng([seed, d, 1]))
             t0 = time.perf_counter()
             controller.reset(context)
@@ -175,9 +216,9 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
             states[d, 0] = state
             plant.begin_day(outdoor)
             for k in range(steps):
-                obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(state),
+                obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(seen),
                                   outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
-                                  state=state, on=plant.on, steps_in_state=plant.steps_in_state)
+                                  state=seen, on=plant.on, steps_in_state=plant.steps_in_state)
                 t0 = time.perf_counter()
                 decision = controller.decide(obs)
                 decision_time[d, k] = time.perf_counter() - t0
@@ -199,10 +240,18 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                     heat_all[d, k] = plant.heat_kw
                 applied[d, k] = power
                 states[d, k + 1] = state
+                seen = state
+                if estimating:  # the filter runs on what the site knows: the unit's heat, the outdoor, the reading
+                    kalman.predict(float(outdoor[k]), plant.heat_kw / model.efficiency)
+                    readings[d, k + 1] = sensor.read(model.indoor_one(state))
+                    seen = kalman.correct(readings[d, k + 1]).copy()
+                    seen.flags.writeable = False
+                    estimates[d, k + 1] = seen
             previous_end = state
             bar.update(1)
     return ClosedLoopResult(
         name=controller.name, dates=[d.date for d in days], power_kw=applied, requested_power_kw=requested,
         indoor_temp_c=model.indoor_temp_c(states), outdoor_temp_c=outdoor_all, price_cents_per_kwh=price_all,
         clipped_steps=int(clipped), decision_time_s=decision_time, reset_time_s=reset_time, state=states,
-        state_names=model.state_names, step_h=dt, info=info, on=on_all, starts=starts, heat_kw=heat_all)
+        state_names=model.state_names, step_h=dt, info=info, on=on_all, starts=starts, heat_kw=heat_all,
+        estimated_state=estimates, measured_temp_c=readings)

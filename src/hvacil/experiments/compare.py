@@ -210,15 +210,20 @@ def format_compare_table(result: CompareResult) -> str:
         if o.scenario.equipment_study:
             blocks.append(format_equipment_table(o))
             continue
+        # where the controllers saw a Kalman filter's estimate: its error per node beside the regret
+        nodes = next((list(m.estimation_rmse_k) for m in o.evaluation.metrics.values() if m.estimation_rmse_k), [])
         lines = [f"### {o.scenario.name}", "", o.scenario.description, "",
                  "| controller | power MAE [kW] | power MAPE [%] | cost MAE [c] | cost MAPE [%] | indoor °C min-max | "
-                 "σ [K] | discomfort [K·h] | cost [c] | regret [%] |",
-                 "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|"]
+                 "σ [K] | discomfort [K·h] | cost [c] | regret [%] |" + "".join(f" estimate RMSE {n} [K] |"
+                                                                                for n in nodes),
+                 "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|" + "---:|" * len(nodes)]
         for name, m in o.evaluation.metrics.items():
+            rmse = m.estimation_rmse_k or {}
             lines.append(f"| {name} | {m.hourly_power_mae_kw:.4f} | {m.hourly_power_mape_pct:.2f} | "
                          f"{m.daily_cost_mae_cents:.2f} | {m.daily_cost_mape_pct:.2f} | "
                          f"{m.indoor_temp_min_c:.1f}-{m.indoor_temp_max_c:.1f} | {m.indoor_temp_std_c:.2f} | "
-                         f"{m.discomfort_kh:.1f} | {m.cost_cents:.0f} | {_pct(m.objective_regret_pct)} |")
+                         f"{m.discomfort_kh:.1f} | {m.cost_cents:.0f} | {_pct(m.objective_regret_pct)} |"
+                         + "".join(f" {rmse[n]:.3f} |" if n in rmse else " — |" for n in nodes))
         share = 100 * o.safety_acted / max(o.safety_steps, 1)
         lines += ["", f"Safety layer acted (moved power by > 1 W) in {o.safety_acted} of {o.safety_steps} hours "
                       f"({share:.1f} %). "

@@ -103,7 +103,9 @@ STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat"
                       "forecast-milp")
 #: The policies ``hvacil stress`` trains when given none: the paper's network, and the variant that holds up.
 DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("cold", "prices")),
-                    "physics+prices, augmented+noise": ("physics+prices", ("cold", "prices", "noise"))}
+                    "physics+prices, augmented+noise": ("physics+prices", ("cold", "prices", "noise")),
+                    # household price levels too: what a policy for a household tariff is trained on
+                    "physics+prices, augmented+noise+levels": ("physics+prices", ("cold", "prices", "noise", "levels"))}
 
 
 def train_variants(params: Parameters, settings: TrainingSettings, variants: Mapping[str, tuple] = DEFAULT_VARIANTS,
@@ -241,7 +243,8 @@ def format_stress_table(result: StressResult) -> str:
     guarded = [n for n in first if "(unguarded)" not in n]
     if guarded:
         steps = {case: e.results["optimum"].power_kw.size for case, e in result.evaluations.items()}
-        lines += ["", "Steps with an input outside the trained range (the greedy rule decided there):", "",
+        lines += ["", "Steps with an input outside the trained range or on a day outside the training days' price "
+                  "regime (the greedy rule decided there):", "",
                   "| network | " + " | ".join(cases) + " |", "|---|" + "---:|" * len(cases)]
         for n in guarded:
             lines.append(f"| {n} | " + " | ".join(f"{result.ood_steps[c][n]} of {steps[c]}" for c in cases) + " |")

@@ -124,8 +124,8 @@ def read_policy_file(path: str | Path) -> PolicyFile:
                             "each")
     regime = meta.get("price_regime")
     if regime is not None and PriceRegime.from_dict(regime) is None:
-        raise DataError(f"{path}: metadata price_regime must hold day_mean_min, day_mean_max and day_spread_max, "
-                        f"finite numbers [cents/kWh]; got {str(regime)[:200]}")
+        raise DataError(f"{path}: metadata price_regime must hold day_mean_min and day_mean_max, finite "
+                        f"numbers [cents/kWh]; got {str(regime)[:200]}")
     return PolicyFile(path, meta, weights, biases, hashlib.sha256(raw).hexdigest())
 
 

@@ -11,6 +11,11 @@ import numpy as np
 
 #: How far outside its training range an input may lie, as a fraction of that range, before it counts.
 OOD_MARGIN = 0.05
+#: How far outside the training days' range a day's mean price may lie, as a fraction of that range, before the day
+#: counts as another price regime. Wider than an input's margin: a day a little cheaper than any trained (a 2020
+#: test day against the 2019 training days) is the same regime; a household tariff at 5-10 times the wholesale
+#: level is not.
+REGIME_MARGIN = 0.5
 
 
 def fold_arrays(weights, biases, input_mean, input_scale, output_mean: float, output_scale: float
@@ -72,27 +77,26 @@ def widened_range(low, high, margin: float = OOD_MARGIN) -> tuple[np.ndarray, np
 
 @dataclass(frozen=True, slots=True)
 class PriceRegime:
-    """The price regime of a network's training days: the range of a day's mean price and the largest spread.
+    """The price level of a network's training days: the range of a day's mean price [cents/kWh].
 
-    Each input's range alone does not tell a regime the network never saw: a day of
+    Each input's range alone does not tell a price level the network never saw: a day of
     household prices (a flat 25 cents/kWh) has every input inside the ranges that
     wholesale days with noise and spikes produced, yet no training day was like it. A
-    day whose mean price [cents/kWh] lies outside the training days' range, or whose
-    spread (the standard deviation of its prices) exceeds theirs, both widened by
-    :data:`OOD_MARGIN` of the range, is outside the regime. A calmer day than any
-    trained (a flat one at a trained level) is not: its inputs are still checked one by one.
+    day whose mean price lies outside the training days' range widened by
+    :data:`REGIME_MARGIN` of it is outside the regime. The day's shape is left to the
+    inputs' own ranges: a spike or a negative hour is an input outside its box at the
+    steps where it matters (a check of the day's spread was tried and moved whole spiky
+    days to the fallback rule, which decided them worse than the network).
     """
 
     mean_low: float
     mean_high: float
-    spread_high: float
 
     @classmethod
     def of_days(cls, day_prices) -> "PriceRegime":
         """The regime of the days whose prices are ``day_prices`` (one array per day) [cents/kWh]."""
         means = np.array([np.mean(p) for p in day_prices], dtype=float)
-        spreads = np.array([np.std(p) for p in day_prices], dtype=float)
-        return cls(float(means.min()), float(means.max()), float(spreads.max()))
+        return cls(float(means.min()), float(means.max()))
 
     @classmethod
     def of_rows(cls, prices, hours) -> "PriceRegime":
@@ -105,26 +109,22 @@ class PriceRegime:
 
     def outside(self, day_prices) -> str | None:
         """Why a day with these prices [cents/kWh] is outside the regime, or None when it is inside."""
-        prices = np.asarray(day_prices, dtype=float)
-        mean, spread = float(prices.mean()), float(prices.std())
-        pad = OOD_MARGIN * (self.mean_high - self.mean_low)
+        mean = float(np.mean(day_prices))
+        pad = REGIME_MARGIN * (self.mean_high - self.mean_low)
         if not self.mean_low - pad <= mean <= self.mean_high + pad:
             return (f"the day's mean price {mean:.3g} cents/kWh is outside the training days' "
                     f"{self.mean_low:.3g} to {self.mean_high:.3g}")
-        if spread > self.spread_high * (1.0 + OOD_MARGIN):
-            return (f"the day's price spread (standard deviation) {spread:.3g} cents/kWh is above the training days' "
-                    f"largest, {self.spread_high:.3g}")
         return None
 
     def to_dict(self) -> dict[str, float]:
-        return {"day_mean_min": self.mean_low, "day_mean_max": self.mean_high, "day_spread_max": self.spread_high}
+        return {"day_mean_min": self.mean_low, "day_mean_max": self.mean_high}
 
     @classmethod
     def from_dict(cls, values: Any) -> "PriceRegime | None":
         """The regime a policy file records, or None (files of earlier versions record none)."""
         if not isinstance(values, dict):
             return None
-        numbers = [values.get(k) for k in ("day_mean_min", "day_mean_max", "day_spread_max")]
+        numbers = [values.get(k) for k in ("day_mean_min", "day_mean_max")]
         if not all(isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in numbers):
             return None
         return cls(*(float(v) for v in numbers))

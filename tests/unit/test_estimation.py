@@ -1,0 +1,135 @@
+"""State estimation: the sensor, the Kalman filter (against the scalar Riccati equation's closed form), and the
+closed loop that shows controllers the estimate while the plant and the metrics keep the zone's own state."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hvacil.errors import ConfigError
+from hvacil.estimation import KalmanFilter, Measurement, Sensor, measurement_from_dict, steady_state_gain
+from hvacil.experiments.scenario import packaged_scenarios
+from hvacil.params import PAPER, parameters_from_dict, read_parameters, to_toml
+
+NOISY = Measurement(state="estimated", sensor_noise_k=0.2)
+
+
+def test_the_steady_gain_of_one_node_is_the_scalar_riccati_solution():
+    model = PAPER.model  # x+ = 0.7 x + ...: A = 0.7, C = 1
+    q, r = 0.05 ** 2, 0.2 ** 2
+    gain, prior = steady_state_gain(model, np.array([[q]]), r)
+    # P = a² P - a² P² / (P + R) + Q  <=>  P² + (R - a² R - Q) P - Q R = 0, the positive root
+    a = 0.7
+    b = r - a * a * r - q
+    p = (-b + math.sqrt(b * b + 4 * q * r)) / 2
+    assert prior[0, 0] == pytest.approx(p, rel=1e-10) and gain[0] == pytest.approx(p / (p + r), rel=1e-10)
+
+
+def test_the_two_node_gain_solves_the_riccati_equation_and_the_time_varying_filter_reaches_it():
+    model = packaged_scenarios()["two-node"].params.model
+    kalman = KalmanFilter(model, Measurement(state="estimated", sensor_noise_k=0.2, filter="steady"))
+    a, c, q, r = model.a, model.c[None, :], kalman.q, kalman.r
+    p = kalman.prior
+    residual = a @ p @ a.T - a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + r) @ c @ p @ a.T + q - p
+    assert np.abs(residual).max() < 1e-12 and np.all(np.linalg.eigvalsh(p) > 0)
+    varying = KalmanFilter(model, Measurement(state="estimated", sensor_noise_k=0.2, filter="time-varying"))
+    varying.start(20.0)
+    for _ in range(500):
+        varying.predict(0.0, 1.0)
+        before = varying.covariance.copy()
+        varying.correct(20.0)
+    gain = (before @ model.c) / float(model.c @ before @ model.c + varying.r)
+    np.testing.assert_allclose(gain, kalman.gain, rtol=1e-6)
+
+
+def _track(measurement, steps=72, seed=1):
+    """Errors of the estimate (steps, 2) on a two-node house whose mass starts 3 K below its air."""
+    model = packaged_scenarios()["two-node"].params.model
+    truth = np.array([20.0, 17.0])
+    kalman = KalmanFilter(model, measurement)
+    sensor = Sensor(measurement, np.random.default_rng(seed))
+    start = kalman.start(sensor.read(model.indoor_one(truth))) - truth
+    errors = []
+    for k in range(steps):
+        outdoor, heat = -5.0 + 3 * math.sin(k / 4), 4.0 + 2 * math.cos(k / 3)
+        truth = model.step_one(truth, outdoor, heat)
+        kalman.predict(outdoor, heat)
+        kalman.correct(sensor.read(model.indoor_one(truth)))
+        errors.append(kalman.estimate - truth)
+    return start, np.array(errors)
+
+
+def test_the_filter_finds_the_mass_temperature_it_never_measures():
+    start, errors = _track(NOISY)  # the default: time-varying
+    assert start[1] == pytest.approx(3.0, abs=0.6)  # every node at the first reading: the mass 3 K off
+    late = np.abs(errors[-24:])
+    assert late[:, 1].max() < 0.3 and np.sqrt((late[:, 0] ** 2).mean()) < 0.2  # the air better than one reading
+    _, steady = _track(Measurement(state="estimated", sensor_noise_k=0.2, filter="steady"))
+    # from a start it knows to be uncertain, the time-varying gain finds the mass sooner than the steady one
+    assert np.abs(errors[:6, 1]).mean() < 0.5 * np.abs(steady[:6, 1]).mean()
+
+
+def test_the_sensor_adds_noise_bias_and_rounding():
+    rng = np.random.default_rng(0)
+    readings = np.array([Sensor(Measurement(sensor_noise_k=0.3, bias_k=0.5), rng).read(20.0) for _ in range(4000)])
+    assert readings.mean() == pytest.approx(20.5, abs=0.02) and readings.std() == pytest.approx(0.3, rel=0.05)
+    rounded = [Sensor(Measurement(quantum_k=0.1), rng).read(20.0 + u) for u in rng.uniform(0, 1, 50)]
+    assert all(abs(v * 10 - round(v * 10)) < 1e-9 for v in rounded)
+    assert Measurement(sensor_noise_k=0.2, quantum_k=0.1).sensor_variance == pytest.approx(0.04 + 0.01 / 12)
+
+
+def test_measurement_round_trips_through_toml_and_refuses_what_cannot_work(tmp_path):
+    path = tmp_path / "site.toml"
+    params = packaged_scenarios()["two-node"].params.replace(measurement=NOISY)
+    path.write_text(to_toml(params))
+    assert read_parameters(path) == params and "[measurement]" in path.read_text()
+    assert "[measurement]" not in to_toml(PAPER)
+    assert params.same_building(PAPER.replace(zone=params.zone, horizon=params.horizon))
+    for table, message in (({"state": "guessed"}, r"measurement.state='guessed' is not allowed; allowed: true, "
+                                                  r"estimated"),
+                           ({"state": "estimated"}, r"needs a sensor_noise_k or quantum_k > 0"),
+                           ({"state": "estimated", "sensor_noise_k": 0.2, "process_noise_k": 0.0},
+                            r"needs process_noise_k > 0"),
+                           ({"sensor_noise_k": -0.1}, r"measurement.sensor_noise_k=-0.1 is out of range"),
+                           ({"filter": "particle"}, r"measurement.filter='particle' is not allowed"),
+                           ({"noise": 0.1}, r"unknown key measurement.noise")):
+        with pytest.raises(ConfigError, match=message):
+            measurement_from_dict(table)
+        with pytest.raises(ConfigError, match=r"^site.toml: "):
+            parameters_from_dict({**PAPER.to_dict(), "measurement": table}, where="site.toml")
+
+
+def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
+    from hvacil.evaluation.simulation import simulate_controller
+
+    params = packaged_scenarios()["two-node"].params
+    seen = []
+
+    class Recorder:
+        name, forecast = "recorder", None
+
+        def reset(self, context):
+            pass
+
+        def decide(self, observation):
+            seen.append((observation.indoor_temp_c, observation.state.copy()))
+            return 3.0
+
+    days = test_days[:3]
+    truth = simulate_controller(Recorder(), days, params)
+    assert truth.estimated_state is None and truth.estimation_rmse_k() is None
+    seen.clear()
+    noisy = simulate_controller(Recorder(), days, params.replace(measurement=NOISY), seed=4)
+    # the same plant under the same commands; the controller saw the estimate, step by step
+    np.testing.assert_allclose(noisy.state, truth.state)
+    shown = np.array([s for _, s in seen]).reshape(3, 24, 2)
+    np.testing.assert_allclose(shown, noisy.estimated_state[:, :-1])
+    np.testing.assert_allclose([t for t, _ in seen], shown.reshape(-1, 2) @ params.model.c)
+    assert not np.allclose(noisy.estimated_state, noisy.state)
+    rmse = noisy.estimation_rmse_k()
+    assert set(rmse) == {"indoor_temp_c", "mass_temp_c"} and 0.0 < rmse["indoor_temp_c"] < 0.2
+    assert np.std(noisy.measured_temp_c - noisy.indoor_temp_c) == pytest.approx(0.2, rel=0.2)
+    again = simulate_controller(Recorder(), days, params.replace(measurement=NOISY), seed=4)
+    np.testing.assert_array_equal(again.estimated_state, noisy.estimated_state)  # seeded per day
+    frame = noisy.to_pandas()
+    assert {"measured_temp_c", "estimated_indoor_temp_c", "estimated_mass_temp_c"} <= set(frame.columns)
