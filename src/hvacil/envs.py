@@ -26,6 +26,13 @@ for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what th
 equipment can do at this outdoor temperature (and an on/off unit's minimum run and
 rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
 
+Where the scenario's ``[measurement]`` says ``state = "estimated"``
+(``hvacil/two-node-air-temperature-only-v0``), the observation is built from what a
+site sees: a Kalman filter's estimate from the noisy air temperature
+(:mod:`hvacil.estimation`; the sensor noise from the environment's generator);
+``info["state"]`` stays the zone's own, beside ``info["estimated_state"]`` and
+``info["measured_temp_c"]``, and the reward uses the true temperature.
+
 Bad calls raise gymnasium's own error types (which are hvacil ``ConfigError`` s too):
 ``step`` before ``reset`` or after the episode's end is ``gymnasium.error.ResetNeeded``,
 an action that is not one finite power is ``InvalidAction``, an unknown ``reset``
@@ -47,6 +54,7 @@ import numpy as np
 from ._lazy import require
 from .data import DaySet, episode_inputs, hold_hourly, load_default_test_days
 from .errors import ConfigError
+from .estimation import SiteView
 from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model
 from .plant import Plant
@@ -143,6 +151,9 @@ class HvacilEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(self.feature_names),), dtype=np.float64)
         self._day_index = 0
         self._state = None
+        #: What the policy sees of the state: the state itself, or the Kalman filter's estimate ([measurement]).
+        self._view = SiteView(model, params.measurement)
+        self._seen = None
         self._ended = False
 
     # ------------------------------------------------------------------ gymnasium API
@@ -171,6 +182,8 @@ class HvacilEnv(gym.Env):
         self._ended = False
         start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
         self._state = self.params.model.uniform_state(start)
+        self._view.new_sensor(self.np_random)  # sensor noise (where estimated) from the episode's generator
+        self._seen = self._view.start(self._state)
         self._plant.new_episode()
         self._begin_day(reset_state=False)
         return self._observation(), self._info(clipped=False, power=0.0)
@@ -184,6 +197,7 @@ class HvacilEnv(gym.Env):
         params, model, k = self.params, self.params.model, self._k
         outdoor, price = float(self._outdoor[k]), float(self._price[k])
         self._state, power, clipped = self._plant.step(self._state, k, outdoor, requested)
+        self._seen = self._view.advance(self._state, outdoor, self._plant.heat_kw / model.efficiency)
         start = float(self._plant.started) if self._plant.status is not None else 0.0
         indoor = model.indoor_one(self._state)
         counted = params.horizon.penalises_terminal or k < self._steps - 1
@@ -201,7 +215,7 @@ class HvacilEnv(gym.Env):
                 self._begin_day(reset_state=not params.horizon.mode == "continuous")
         info = self._info(clipped=bool(clipped), power=power)
         info.update(cost_cents=cost, discomfort_kh=discomfort, starts=start)
-        return self._observation(indoor), float(reward), terminated, False, info
+        return self._observation(), float(reward), terminated, False, info
 
     # ------------------------------------------------------------------ hvacil controllers in the loop
     def run_controller(self, controller, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -220,13 +234,13 @@ class HvacilEnv(gym.Env):
         while True:
             if self._k == 0:
                 day = self.days[self._first + self._d]
-                controller.reset(day_context(day, self._state, controller.forecast, self.np_random, self.params,
+                controller.reset(day_context(day, self._seen, controller.forecast, self.np_random, self.params,
                                              self._plant.copy_status()))
             k, model = self._k, self.params.model
             observation = Observation(hour=k if hourly else k * self._dt, step=k,
-                                      indoor_temp_c=model.indoor_one(self._state),
+                                      indoor_temp_c=model.indoor_one(self._seen),
                                       outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
-                                      state=self._state, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
+                                      state=self._seen, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
             power, _ = split_decision(controller.decide(observation))
             _, reward, terminated, _, _ = self.step([power])
             rewards.append(reward)
@@ -239,6 +253,7 @@ class HvacilEnv(gym.Env):
         day = self.days[self._first + self._d]
         if reset_state:
             self._state = model.uniform_state(float(day.outdoor_temp_c[0]))
+            self._seen = self._view.start(self._state)
             self._plant.new_episode()
         self._outdoor, self._price = episode_inputs(day, params.horizon.hours, self._dt)
         forecast = None
@@ -250,15 +265,18 @@ class HvacilEnv(gym.Env):
         self._k = 0
         self._date = day.date
 
-    def _observation(self, indoor: float | None = None) -> np.ndarray:
+    def _observation(self) -> np.ndarray:
+        """The policy's inputs from what it sees of the zone (the state, or its estimate)."""
         model, k = self.params.model, self._k
-        indoor = model.indoor_one(self._state) if indoor is None else indoor
-        return self._rows.fill(k, float(self._outdoor[k]), indoor, self._state, self._plant.on,
+        return self._rows.fill(k, float(self._outdoor[k]), model.indoor_one(self._seen), self._seen, self._plant.on,
                                self._plant.steps_in_state).copy()
 
     def _info(self, clipped: bool, power: float) -> dict[str, Any]:
-        return {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,
+        info = {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,
                 "clipped": clipped}
+        if self._view.estimating:
+            info.update(estimated_state=np.array(self._seen), measured_temp_c=self._view.reading)
+        return info
 
 
 def _power(action) -> float:

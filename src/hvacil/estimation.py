@@ -26,6 +26,7 @@ it shifts every estimate by itself, as it shifts any thermostat.
 
 from __future__ import annotations
 
+import datetime as dt
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -172,3 +173,130 @@ class KalmanFilter:
             self.covariance = self.covariance - np.outer(gain, pc)
         self.estimate = self.estimate + gain * (reading_c - self.model.indoor_one(self.estimate))
         return self.estimate
+
+
+class SiteView:
+    """What the controllers see of a simulated zone, step by step: the state itself (``state = "true"``), or the
+    filter's estimate from the sensor's reading of the air temperature.
+
+    The closed-loop simulator and the gym environment both step their plant, then this:
+    :meth:`start` at an independent episode's start, :meth:`advance` after every step
+    (carrying over between days of continuous operation). ``seen`` is a read-only array.
+    """
+
+    def __init__(self, model: ZoneModel, measurement: Measurement) -> None:
+        self.model = model
+        self.measurement = measurement
+        self.estimating = measurement.estimated
+        self.kalman = KalmanFilter(model, measurement) if self.estimating else None
+        self.sensor: Sensor | None = None
+        #: The last reading of the air temperature [°C] (None where the state is seen as it is).
+        self.reading: float | None = None
+
+    def new_sensor(self, rng: np.random.Generator) -> None:
+        """The sensor's noise from now on comes from ``rng`` (the simulator gives each day its own stream)."""
+        if self.estimating:
+            self.sensor = Sensor(self.measurement, rng)
+
+    def start(self, state: np.ndarray) -> np.ndarray:
+        """An independent episode begins in ``state``: what the controllers see of it."""
+        if not self.estimating:
+            return state
+        self.reading = self.sensor.read(self.model.indoor_one(state))
+        return _frozen(self.kalman.start(self.reading))
+
+    def advance(self, state: np.ndarray, outdoor_temp_c: float, model_input_kw: float) -> np.ndarray:
+        """The plant moved to ``state`` over a step with this outdoor temperature [°C] and zone-model input (heat /
+        efficiency) [kW]: what the controllers see now."""
+        if not self.estimating:
+            return state
+        self.kalman.predict(outdoor_temp_c, model_input_kw)
+        self.reading = self.sensor.read(self.model.indoor_one(state))
+        return _frozen(self.kalman.correct(self.reading))
+
+
+def _frozen(x: np.ndarray) -> np.ndarray:
+    out = x.copy()
+    out.flags.writeable = False
+    return out
+
+
+class StateTracker:
+    """The deployed controller's estimate between decisions: a :class:`KalmanFilter` fed, call by call, with the
+    site's reading of the air temperature and the power decided for the step before.
+
+    :meth:`observe` before a decision, :meth:`decided` after it. A call for the step after
+    the last one (the next step of the same day, or step 0 of the next day) predicts with
+    the last step's outdoor temperature and decided power and corrects with the new
+    reading; a call for the same step again (a retry) keeps the estimate; any other call
+    (the first, or after a gap) starts again from the reading. The estimate assumes the
+    decided power ran: a site that ran something else gives ``state`` itself.
+    """
+
+    def __init__(self, model: ZoneModel, measurement: Measurement, steps_per_day: int) -> None:
+        self.kalman = KalmanFilter(model, measurement)
+        self.steps = int(steps_per_day)
+        #: (day, step) of the last observation, and the outdoor temperature and zone-model input decided for it.
+        self.last: tuple[str | None, int] | None = None
+        self.pending: tuple[float, float] | None = None
+
+    def _follows(self, day: str | None, step: int) -> bool:
+        if self.last is None or self.pending is None:
+            return False
+        last_day, last_step = self.last
+        if step == last_step + 1:
+            return day == last_day
+        if step != 0 or last_step != self.steps - 1:
+            return False
+        if day is None or last_day is None:
+            return day is last_day
+        return dt.date.fromisoformat(day) - dt.date.fromisoformat(last_day) == dt.timedelta(days=1)
+
+    def observe(self, day: str | None, step: int, reading_c: float) -> tuple[np.ndarray, bool]:
+        """The estimate for this step from the site's reading [°C], and whether it started again from the reading."""
+        if self.last == (day, step):
+            return self.kalman.estimate, False  # the same step again (a retry): its decision is made anew
+        restarted = not self._follows(day, step)
+        if restarted:
+            self.kalman.start(reading_c)
+        else:
+            self.kalman.predict(*self.pending)
+            self.kalman.correct(reading_c)
+        self.last, self.pending = (day, step), None
+        return self.kalman.estimate, restarted
+
+    def decided(self, outdoor_temp_c: float, model_input_kw: float) -> None:
+        """What ran over the step just observed: the outdoor temperature [°C] and the zone-model input (heat /
+        efficiency) [kW]."""
+        self.pending = (float(outdoor_temp_c), float(model_input_kw))
+
+    def to_dict(self) -> dict[str, Any]:
+        """What a service keeps between requests (JSON)."""
+        return {"estimate": self.kalman.estimate.tolist(), "covariance": self.kalman.covariance.tolist(),
+                "last": None if self.last is None else list(self.last),
+                "pending": None if self.pending is None else list(self.pending)}
+
+    def load(self, data: Any, where: str) -> None:
+        """Resume from :meth:`to_dict`'s output; a :class:`ConfigError` naming ``where`` if it does not fit."""
+        n = self.kalman.model.n_states
+
+        def numbers(value, shape) -> np.ndarray | None:
+            try:
+                array = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                return None
+            return array if array.shape == shape and np.isfinite(array).all() else None
+
+        if not isinstance(data, dict):
+            raise ConfigError(f"{where}: the estimator's state is {type(data).__name__}; allowed: an object")
+        estimate, covariance = numbers(data.get("estimate"), (n,)), numbers(data.get("covariance"), (n, n))
+        last, pending = data.get("last"), data.get("pending")
+        ok_last = last is None or (isinstance(last, list) and len(last) == 2 and (last[0] is None or isinstance(
+            last[0], str)) and isinstance(last[1], int) and not isinstance(last[1], bool) and 0 <= last[1] < self.steps)
+        ok_pending = pending is None or numbers(pending, (2,)) is not None
+        if estimate is None or covariance is None or not ok_last or not ok_pending:
+            raise ConfigError(f"{where}: the estimator's state must hold estimate ({n} numbers), covariance ({n}x{n}), "
+                              "last ([day, step] or null) and pending ([outdoor, input] or null)")
+        self.kalman.estimate, self.kalman.covariance = estimate, covariance
+        self.last = None if last is None else (last[0], int(last[1]))
+        self.pending = None if pending is None else (float(pending[0]), float(pending[1]))

@@ -36,6 +36,7 @@ import numpy as np
 from ._version import __version__
 from .comfort import comfort_rule, greedy_power, tmin_out_of_reach
 from .equipment import OnOffStatus
+from .estimation import StateTracker
 from .errors import DataError, ModelMismatchError
 from .params import Parameters
 from .policy.features import InputRows, feature_set_of, needs_need_power
@@ -87,6 +88,12 @@ class RuntimeDecision:
     price_regime : str or None
         Why the day's prices lie outside the price regime of the training days
         (:class:`~hvacil.policy.inference.PriceRegime`); None inside it or when not recorded.
+    estimated_state : tuple of float or None
+        The state the decision used where the parameters' ``[measurement]`` estimates it
+        from the air temperature (:class:`~hvacil.estimation.StateTracker`) [°C]; None
+        where the state was given or is the measured temperature itself.
+    estimate_restarted : bool
+        The estimate started again from this reading (the first call, or after a gap).
     """
 
     power_kw: float
@@ -98,12 +105,16 @@ class RuntimeDecision:
     out_of_range: tuple[OutOfRange, ...]
     full_power_rule: bool = False
     price_regime: str | None = None
+    estimated_state: tuple[float, ...] | None = None
+    estimate_restarted: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return {"power_kw": self.power_kw, "network_power_kw": self.network_power_kw, "setpoint_c": self.setpoint_c,
                 "max_power_kw": self.max_power_kw, "safety_acted": self.safety_acted,
                 "ood_fallback": self.ood_fallback, "out_of_range": [r.describe() for r in self.out_of_range],
-                "full_power_rule": self.full_power_rule, "price_regime": self.price_regime}
+                "full_power_rule": self.full_power_rule, "price_regime": self.price_regime,
+                **({} if self.estimated_state is None else {"estimated_state": list(self.estimated_state),
+                                                             "estimate_restarted": self.estimate_restarted})}
 
 
 class Runtime:
@@ -155,6 +166,9 @@ class Runtime:
         self.trained_low, self.trained_high = network.input_min, network.input_max
         self.input_low, self.input_high = ranges if ranges is not None else (None, None)
         self.regime = network.price_regime
+        #: Where the parameters estimate the state from the air temperature: the estimate kept between decisions.
+        self.tracker = (StateTracker(self.params.model, self.params.measurement, self.params.horizon.steps)
+                        if self.params is not None and self.params.measurement.estimated else None)
         #: Why the day begun last lies outside the training days' price regime (None: inside, or not recorded).
         self.day_outside: str | None = None
         self._day_key: bytes | None = None
@@ -250,17 +264,26 @@ class Runtime:
     def decide(self, *, step: int, outdoor_temp_c: float, indoor_temp_c: float,
                prices_cents_per_kwh: Sequence[float], outdoor_forecast_c: Sequence[float] | None = None,
                state: Sequence[float] | None = None, on: bool | None = None,
-               steps_in_state: int | None = None) -> RuntimeDecision:
+               steps_in_state: int | None = None, day: str | None = None) -> RuntimeDecision:
         """Decide one step from the measurements and the day's prices (and forecast).
 
         ``step`` is the step of the day (the hour with hourly steps); ``state`` the
-        zone's full state where it has more than one node (by default every node at
-        the indoor temperature).
+        zone's full state where it has more than one node. Without it: where the
+        parameters' ``[measurement]`` says ``state = "estimated"``, the Kalman filter's
+        estimate from this and the earlier calls' readings (``indoor_temp_c``) and decided
+        powers (``day``, an ISO date, tells consecutive days apart); otherwise every node
+        at the indoor temperature.
         """
         x = self._checked(step, outdoor_temp_c, indoor_temp_c, prices_cents_per_kwh, outdoor_forecast_c, state, on,
                           steps_in_state)
         params, model = self.params, self.params.model
         outdoor = float(outdoor_temp_c)
+        tracked = self.tracker is not None and state is None
+        restarted = False
+        if tracked:
+            estimate, restarted = self.tracker.observe(day, int(step), float(indoor_temp_c))
+            x = estimate.copy()
+            indoor_temp_c = model.indoor_one(x)  # the filtered air temperature, as the closed loop's inputs
         if self.rule is not None and self.rule.needs_status and (on is None or steps_in_state is None):
             raise DataError("the comfort guard of an on/off unit needs its state: give on and steps_in_state "
                             "(or load the runtime with safety=False)")
@@ -274,12 +297,16 @@ class Runtime:
         power = min(max(request, 0.0), pmax)
         ideal_power = power * heat_per_kw / model.efficiency  # the zone model's input: heat / efficiency
         setpoint = model.indoor_one(model.step_one(x, outdoor, ideal_power))
+        if tracked:
+            self.tracker.decided(outdoor, ideal_power)
         acted = bool(info.get("safety_acted", False) or info.get("guard_acted", False))
         return RuntimeDecision(power_kw=float(power), network_power_kw=network, setpoint_c=float(setpoint),
                                max_power_kw=float(pmax), safety_acted=acted,
                                ood_fallback=bool(info.get("ood_fallback", 0.0)), out_of_range=far,
                                full_power_rule=bool(info.get("full_power_rule", 0.0)),
-                               price_regime=self.day_outside)
+                               price_regime=self.day_outside,
+                               estimated_state=tuple(float(v) for v in x) if tracked else None,
+                               estimate_restarted=restarted)
 
     def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state
                  ) -> np.ndarray:

@@ -125,7 +125,7 @@ def read_token(token_file: Path | None) -> str:
 class ServiceState:
     """The prices pushed and the last decision, kept in memory and in ``state.json`` (atomic writes)."""
 
-    def __init__(self, folder: Path, steps: int) -> None:
+    def __init__(self, folder: Path, steps: int, tracker=None) -> None:
         folder = Path(folder)
         if folder.exists() and not folder.is_dir():
             raise ConfigError(f"--state-dir {folder} is a file; give a folder (it is created if missing)")
@@ -139,6 +139,8 @@ class ServiceState:
         self.lock = threading.Lock()
         self.prices: dict[str, dict[str, Any]] = {}
         self.last_decision: dict[str, Any] | None = None
+        #: The state estimate kept between decisions (a policy whose parameters estimate the state), or None.
+        self.tracker = tracker
         if self.path.exists():
             try:
                 data = json.loads(self.path.read_text(encoding="utf-8"))
@@ -153,12 +155,19 @@ class ServiceState:
                 raise ConfigError(f"{self.path}: last_decision is {type(last).__name__}; allowed: an object or null "
                                   "(move the file away to start afresh)")
             self.last_decision = last
+            saved = data.get("estimator")
+            if tracker is not None and saved is not None:
+                tracker.load(saved, f"{self.path} (move the file away to start afresh)")
 
     def commit(self, *, prices: dict | None = None, last_decision: Any = ...) -> None:
-        """Write the state with these changes, then keep them in memory: nothing is served that is not on disk."""
+        """Write the state with these changes, then keep them in memory: nothing is served that is not on disk.
+
+        The estimator's state (already moved by the decision) is written with it; if the
+        write fails, the caller restores it (:meth:`decide_and_commit`)."""
         new_prices = self.prices if prices is None else prices
         new_last = self.last_decision if last_decision is ... else last_decision
-        write_json_atomic(self.path, {"format": STATE_FORMAT, "prices": new_prices, "last_decision": new_last})
+        write_json_atomic(self.path, {"format": STATE_FORMAT, "prices": new_prices, "last_decision": new_last,
+                                      "estimator": None if self.tracker is None else self.tracker.to_dict()})
         self.prices, self.last_decision = new_prices, new_last
 
 
@@ -203,7 +212,7 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
     steps = runtime.steps_per_day
     step_h = runtime.params.horizon.step_h
     per_hour = int(round(1.0 / step_h))
-    state = ServiceState(state_dir, steps)
+    state = ServiceState(state_dir, steps, runtime.tracker)
     finite = {"allow_inf_nan": False}
 
     def number(low: float, high: float):
@@ -323,25 +332,28 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         day = local.date().isoformat()
         since = (local - local.replace(hour=0, minute=0, second=0, microsecond=0)).total_seconds() / 3600.0
         step = min(int(math.floor(since / step_h + 1e-9)), steps - 1)
-        with state.lock:
+        with state.lock:  # one decision at a time: the state estimate moves with each
             entry = state.prices.get(day)
-        if entry is None:
-            raise HTTPException(409, f"no prices pushed for {day} (EST): PUT /prices/{day} first")
-        try:
-            made = runtime.decide(step=step, outdoor_temp_c=body.outdoor_temp_c, indoor_temp_c=body.indoor_temp_c,
-                                  prices_cents_per_kwh=entry["prices_cents_per_kwh"],
-                                  outdoor_forecast_c=entry.get("outdoor_forecast_c"), state=body.state, on=body.on,
-                                  steps_in_state=body.steps_in_state)
-        except Exception as exc:  # a typed hvacil error: the request does not fit this policy
-            from .errors import HvacilError
+            if entry is None:
+                raise HTTPException(409, f"no prices pushed for {day} (EST): PUT /prices/{day} first")
+            before = None if state.tracker is None else state.tracker.to_dict()
+            try:
+                made = runtime.decide(step=step, outdoor_temp_c=body.outdoor_temp_c,
+                                      indoor_temp_c=body.indoor_temp_c,
+                                      prices_cents_per_kwh=entry["prices_cents_per_kwh"],
+                                      outdoor_forecast_c=entry.get("outdoor_forecast_c"), state=body.state,
+                                      on=body.on, steps_in_state=body.steps_in_state, day=day)
+                answer = {**made.to_dict(), "date": day, "step": step, "model_version": runtime.version,
+                          "time": body.time.isoformat()}
+                state.commit(last_decision=answer)  # on disk first: a failed write serves no unacknowledged decision
+            except Exception as exc:
+                if before is not None:  # memory as on disk: the estimate as before this request
+                    state.tracker.load(before, "the service's own estimator state")
+                from .errors import HvacilError
 
-            if isinstance(exc, HvacilError):
-                raise HTTPException(422, str(exc)) from None
-            raise
-        answer = {**made.to_dict(), "date": day, "step": step, "model_version": runtime.version,
-                  "time": body.time.isoformat()}
-        with state.lock:
-            state.commit(last_decision=answer)  # on disk first: a failed write serves no unacknowledged decision
+                if isinstance(exc, HvacilError):  # a typed hvacil error: the request does not fit this policy
+                    raise HTTPException(422, str(exc)) from None
+                raise
         log.info("decision", extra={"event": "decision", "date": day, "step": step, "power_kw": made.power_kw})
         return answer
 

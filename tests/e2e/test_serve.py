@@ -149,3 +149,49 @@ def test_the_service_refuses_to_start_without_a_token_or_with_a_broken_state(pap
     out = subprocess.run(base, env={**env, "HVACIL_TOKEN": TOKEN}, capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and "state.json: the service state cannot be read" in out.stderr
     assert len(out.stderr.strip().splitlines()) == 1
+
+
+def test_an_air_temperature_only_service_keeps_its_estimate_across_a_restart(tmp_path, test_days):
+    """A policy whose parameters estimate the state: each decision needs only the air temperature, the estimate
+    moves from call to call, lives in the state file, and survives a restart."""
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    params = packaged_scenarios()["two-node, air temperature only"].params
+    data = label_days(list(test_days)[:4], params, feature_set="physics")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=params)
+    model = policy.save(tmp_path / "site.npz")
+    prices = _prices(test_days)
+    state_dir, log = tmp_path / "state", tmp_path / "log.jsonl"
+    server = Server(model, state_dir, log)
+    try:
+        with server.client() as client:
+            assert client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": prices}).status_code == 200
+            first = client.post("/decision", json={"time": f"{DAY}T07:00:00-05:00", "indoor_temp_c": 19.4,
+                                                   "outdoor_temp_c": -6.0}).json()
+            second = client.post("/decision", json={"time": f"{DAY}T08:00:00-05:00", "indoor_temp_c": 19.2,
+                                                    "outdoor_temp_c": -6.5}).json()
+    finally:
+        server.stop()
+    assert first["estimate_restarted"] is True and first["estimated_state"] == [19.4, 19.4]
+    assert second["estimate_restarted"] is False and second["estimated_state"] != [19.2, 19.2]
+    saved = json.loads((state_dir / "state.json").read_text())["estimator"]
+    assert saved["estimate"] == second["estimated_state"] and saved["last"] == [DAY, 8]
+    server = Server(model, state_dir, log)
+    try:
+        with server.client() as client:
+            third = client.post("/decision", json={"time": f"{DAY}T09:00:00-05:00", "indoor_temp_c": 19.1,
+                                                   "outdoor_temp_c": -7.0}).json()
+    finally:
+        server.stop()
+    from hvacil.estimation import KalmanFilter
+
+    kalman = KalmanFilter(params.model, params.measurement)  # what the three calls amount to, by hand
+    kalman.start(19.4)
+    for reading, outdoor, power in ((19.2, -6.0, first["power_kw"]), (19.1, -6.5, second["power_kw"])):
+        kalman.predict(outdoor, power)
+        kalman.correct(reading)
+    assert third["estimate_restarted"] is False
+    assert third["estimated_state"] == pytest.approx(kalman.estimate.tolist(), abs=1e-9)

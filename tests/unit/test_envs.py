@@ -28,7 +28,7 @@ def test_every_packaged_scenario_is_registered():
 @pytest.mark.parametrize("scenario, kwargs", [
     ("paper", {}), ("heat-pump-on-off", {}), ("two-node", {"features": "prices"}),
     ("continuous", {"episode_days": 2}), ("paper", {"features": "prices+forecast"}),
-    ("two-node", {"features": "physics"}),
+    ("two-node", {"features": "physics"}), ("two-node, air temperature only", {"features": "physics"}),
 ])
 def test_gymnasiums_checker_passes(scenario, kwargs):
     with warnings.catch_warnings():
@@ -148,3 +148,23 @@ def test_the_env_refuses_what_gymnasium_refuses_with_its_own_error_types():
         env.step([1.0])
     env.reset(seed=1)
     env.step(3.0)  # a scalar is one power too
+
+
+def test_an_air_temperature_only_env_observes_the_estimate_and_rewards_the_truth():
+    from hvacil.envs import HvacilEnv, env_id
+    from hvacil.objective import compute_discomfort_k
+
+    env = HvacilEnv("two-node, air temperature only", features="physics")
+    assert env_id("two-node, air temperature only") == "hvacil/two-node-air-temperature-only-v0"
+    observation, info = env.reset(seed=3, options={"day": 5})
+    model = env.params.model
+    assert observation[1] == pytest.approx(model.indoor_one(info["estimated_state"]))
+    for _ in range(20):
+        observation, reward, _, _, info = env.step([4.0])
+    truth, seen = info["state"], info["estimated_state"]
+    assert not np.allclose(truth, seen) and np.abs(truth - seen).max() < 0.3
+    assert observation[1] == pytest.approx(model.indoor_one(seen))
+    assert abs(info["measured_temp_c"] - model.indoor_one(truth)) < 1.0
+    expected = -(info["cost_cents"] + env.params.alpha_cents_per_kh * float(
+        compute_discomfort_k(model.indoor_one(truth), env.params.comfort)) * env.params.horizon.step_h)
+    assert reward == pytest.approx(expected)

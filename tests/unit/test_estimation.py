@@ -133,3 +133,67 @@ def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
     np.testing.assert_array_equal(again.estimated_state, noisy.estimated_state)  # seeded per day
     frame = noisy.to_pandas()
     assert {"measured_temp_c", "estimated_indoor_temp_c", "estimated_mass_temp_c"} <= set(frame.columns)
+
+
+def _air_only():
+    return packaged_scenarios()["two-node, air temperature only"].params
+
+
+def test_the_deployed_tracker_follows_consecutive_calls_and_restarts_after_a_gap():
+    from hvacil.estimation import StateTracker
+
+    params = _air_only()
+    model, measurement = params.model, params.measurement
+    tracker = StateTracker(model, measurement, steps_per_day=24)
+    manual = KalmanFilter(model, measurement)
+    estimate, restarted = tracker.observe("2017-01-15", 22, 19.4)
+    np.testing.assert_allclose(estimate, manual.start(19.4)) and restarted
+    assert restarted
+    tracker.decided(-3.0, 2.5)
+    again, restarted = tracker.observe("2017-01-15", 22, 19.6)  # a retry of the same step: no new information
+    assert not restarted and np.array_equal(again, estimate)
+    tracker.decided(-3.0, 2.0)
+    following, restarted = tracker.observe("2017-01-15", 23, 19.2)
+    manual.predict(-3.0, 2.0)
+    np.testing.assert_allclose(following, manual.correct(19.2))
+    assert not restarted
+    tracker.decided(-4.0, 3.0)
+    next_day, restarted = tracker.observe("2017-01-16", 0, 19.1)  # midnight: the next day's first step follows
+    manual.predict(-4.0, 3.0)
+    np.testing.assert_allclose(next_day, manual.correct(19.1))
+    assert not restarted
+    saved = tracker.to_dict()
+    tracker.decided(-4.0, 3.0)
+    _, restarted = tracker.observe("2017-01-16", 5, 19.0)  # a gap: start again from the reading
+    assert restarted and np.allclose(tracker.kalman.estimate, 19.0)
+    resumed = StateTracker(model, measurement, steps_per_day=24)
+    resumed.load(saved, "state.json")
+    assert resumed.to_dict() == saved
+    for bad in ({"estimate": [1.0]}, {**saved, "last": ["2017-01-16", 24]}, {**saved, "pending": ["x", 1.0]}, 3):
+        with pytest.raises(ConfigError, match=r"^state.json: the estimator's state"):
+            resumed.load(bad, "state.json")
+
+
+def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_days):
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+    from hvacil.runtime import Runtime
+
+    params = _air_only()
+    data = label_days(list(test_days)[:4], params, feature_set="physics")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=params)
+    runtime = Runtime(policy.to_network(), params)
+    manual = KalmanFilter(params.model, params.measurement)
+    prices = test_days[0].price_cents_per_kwh
+    readings = [19.5, 19.3, 19.1, 19.2]
+    for k, reading in enumerate(readings):
+        decision = runtime.decide(step=k, outdoor_temp_c=-5.0, indoor_temp_c=reading, prices_cents_per_kwh=prices,
+                                  day="2017-01-15")
+        expected = manual.start(reading) if k == 0 else manual.correct(reading)
+        np.testing.assert_allclose(decision.estimated_state, expected)
+        assert decision.estimate_restarted == (k == 0)
+        manual.predict(-5.0, decision.power_kw)  # the ideal heater: the zone model's input is the power
+    given = runtime.decide(step=4, outdoor_temp_c=-5.0, indoor_temp_c=19.2, prices_cents_per_kwh=prices,
+                           state=[19.2, 18.0], day="2017-01-15")
+    assert given.estimated_state is None and "estimated_state" not in given.to_dict()

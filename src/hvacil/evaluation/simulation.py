@@ -13,7 +13,7 @@ import pandas as pd
 from ..control.base import Controller, Observation, day_context, split_decision
 from ..data import Day, DaySet, episode_inputs
 from ..errors import DataError
-from ..estimation import KalmanFilter, Sensor
+from ..estimation import SiteView
 from ..forecasts import day_rng
 from ..params import Parameters
 from ..plant import Plant
@@ -177,8 +177,8 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     on_all = np.zeros((n_days, steps)) if on_off else None
     starts = np.zeros(n_days) if on_off else None
     heat_all = np.zeros((n_days, steps)) if plant.reports_heat else None
-    estimating = params.measurement.estimated
-    kalman = KalmanFilter(model, params.measurement) if estimating else None
+    view = SiteView(model, params.measurement)
+    estimating = view.estimating
     estimates = np.zeros((n_days, steps + 1, model.n_states)) if estimating else None
     readings = np.zeros((n_days, steps + 1)) if estimating else None
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
@@ -192,17 +192,11 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                 state = np.asarray(start, dtype=float)
                 state = model.uniform_state(state) if state.ndim == 0 else state.copy()
             state.flags.writeable = False  # what a controller observes is not the plant's to change
-            seen = state
+            view.new_sensor(np.random.default_rng([seed, d, 2]))
+            if not (carry and d > 0):
+                seen = view.start(state)
             if estimating:
-                sensor = Sensor(params.measurement, np.random.default_rng([seed, d, 2]))
-                if not (carry and d > 0):
-                    readings[d, 0] = sensor.read(model.indoor_one(state))
-                    kalman.start(readings[d, 0])
-                else:
-                    readings[d, 0] = readings[d - 1, -1]
-                seen = kalman.estimate.copy()
-                seen.flags.writeable = False
-                estimates[d, 0] = seen
+                readings[d, 0], estimates[d, 0] = view.reading, seen
             if not (carry and d > 0):
                 plant.new_episode()  # each independent day starts with the unit off, free to start
             following = days[d + 1] if d + 1 < n_days else None
@@ -240,13 +234,10 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
                     heat_all[d, k] = plant.heat_kw
                 applied[d, k] = power
                 states[d, k + 1] = state
-                seen = state
-                if estimating:  # the filter runs on what the site knows: the unit's heat, the outdoor, the reading
-                    kalman.predict(float(outdoor[k]), plant.heat_kw / model.efficiency)
-                    readings[d, k + 1] = sensor.read(model.indoor_one(state))
-                    seen = kalman.correct(readings[d, k + 1]).copy()
-                    seen.flags.writeable = False
-                    estimates[d, k + 1] = seen
+                # what the site knows: the unit's heat, the outdoor temperature, the reading (or the state itself)
+                seen = view.advance(state, float(outdoor[k]), plant.heat_kw / model.efficiency)
+                if estimating:
+                    readings[d, k + 1], estimates[d, k + 1] = view.reading, seen
             previous_end = state
             bar.update(1)
     return ClosedLoopResult(
