@@ -300,3 +300,22 @@ class StateTracker:
         self.kalman.estimate, self.kalman.covariance = estimate, covariance
         self.last = None if last is None else (last[0], int(last[1]))
         self.pending = None if pending is None else (float(pending[0]), float(pending[1]))
+
+
+#: The least process noise a fit gives the filter [K]: a model that explains the log to the sensor's noise still errs.
+MIN_FITTED_PROCESS_NOISE_K = 0.001
+
+
+def measurement_from_fit(model: ZoneModel, one_step_rmse_k: float, sensor_noise_k: float) -> Measurement:
+    """The ``[measurement]`` of a house fitted to its log (``hvacil fit-zone --sensor-noise-k``).
+
+    fit-zone's held-out one-step error predicts each reading from the previous one (and the
+    model's own mass temperature), so it holds the sensor's noise twice, once carried
+    through the air's own decay ``a = C A Cᵀ``, and the model's error once:
+    ``rmse² = sensor² (1 + a²) + process²``. The process noise is what is left, at least
+    :data:`MIN_FITTED_PROCESS_NOISE_K`.
+    """
+    a = float(model.c @ model.a @ model.c)
+    left = one_step_rmse_k ** 2 - sensor_noise_k ** 2 * (1.0 + a * a)
+    process = max(math.sqrt(left) if left > 0 else 0.0, MIN_FITTED_PROCESS_NOISE_K)
+    return Measurement(state="estimated", sensor_noise_k=sensor_noise_k, process_noise_k=round(process, 6))

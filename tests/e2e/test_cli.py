@@ -224,6 +224,26 @@ def _fitted_two_node_toml(tmp_path, test_days, capsys):
     return toml
 
 
+def test_fit_zone_with_a_sensor_noise_writes_an_air_temperature_only_site(tmp_path, test_days, capsys):
+    from test_fitting import TRUE_TWO_NODE, make_log
+
+    from hvacil.params import read_parameters
+
+    log = make_log(tmp_path, TRUE_TWO_NODE, test_days, days=8, step_h=0.5)
+    toml = tmp_path / "site.toml"
+    assert main(["fit-zone", "--log", str(log), "--efficiency", "2.5", "--sensor-noise-k", "0.05",
+                 "--out", str(toml)]) == 0
+    assert "[measurement]: the air temperature only, sensor noise 0.05 K, process noise" in capsys.readouterr().out
+    measurement = read_parameters(toml).measurement
+    assert measurement.estimated and measurement.sensor_noise_k == 0.05
+    assert measurement.process_noise_k < 0.03  # the log's model is exact: little is left beside its 0.05 K noise
+    assert main(["evaluate", "--controllers", "greedy", "--params", str(toml), "--start", "2017-01-02",
+                 "--end", "2017-01-03", "--out", str(tmp_path / "eval"), "--quiet"]) == 0
+    assert "estimate RMSE mass_temp_c [K]" in capsys.readouterr().out
+    assert main(["fit-zone", "--log", str(log), "--sensor-noise-k", "0", "--out", str(toml)]) == 2
+    assert "--sensor-noise-k: '0'" in capsys.readouterr().err
+
+
 def _rk4_step(zone, state, outdoor, power, substeps=2000):
     """The 2R2C equations integrated numerically: a reference independent of hvacil's exact discretisation."""
     ca, cm = zone["air_capacity_kwh_per_k"], zone["mass_capacity_kwh_per_k"]

@@ -197,3 +197,17 @@ def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_
     given = runtime.decide(step=4, outdoor_temp_c=-5.0, indoor_temp_c=19.2, prices_cents_per_kwh=prices,
                            state=[19.2, 18.0], day="2017-01-15")
     assert given.estimated_state is None and "estimated_state" not in given.to_dict()
+
+
+def test_a_fit_gives_the_filter_what_its_one_step_error_leaves_beside_the_sensor():
+    from hvacil.estimation import MIN_FITTED_PROCESS_NOISE_K, measurement_from_fit
+
+    model = packaged_scenarios()["two-node"].params.model
+    a = float(model.c @ model.a @ model.c)
+    rmse = math.sqrt(0.1 ** 2 * (1 + a * a) + 0.04 ** 2)  # a sensor of 0.1 K and a model error of 0.04 K per step
+    fitted = measurement_from_fit(model, rmse, 0.1)
+    assert fitted.estimated and fitted.sensor_noise_k == 0.1
+    assert fitted.process_noise_k == pytest.approx(0.04, abs=1e-6)
+    exact = measurement_from_fit(model, 0.1 * math.sqrt(1 + a * a), 0.1)  # all of it is the sensor's
+    assert exact.process_noise_k == MIN_FITTED_PROCESS_NOISE_K
+    assert measurement_from_fit(model, 0.01, 0.2).process_noise_k == MIN_FITTED_PROCESS_NOISE_K

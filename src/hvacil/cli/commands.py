@@ -38,6 +38,7 @@ from ..learning.network import TrainingSettings, load_policy, train_policy
 from ..optimize import DayOptimizer
 from ..policy.features import needs_forecast
 from ..data.tariffs import apply_tariff, check_price_level
+from ..estimation import measurement_from_fit
 from ..params import PAPER, Parameters, read_parameters, to_toml
 
 DEFAULT_OUT = "hvacil-output"
@@ -445,6 +446,9 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
                       max_power_kw=args.max_power_kw,
                       held_out_days=args.held_out_days)
     params = base.replace(zone=result.zone)
+    if args.sensor_noise_k is not None:  # the house measures its air temperature only: a Kalman filter for it
+        params = params.replace(measurement=measurement_from_fit(params.model, result.rmse_1step_c,
+                                                                 args.sensor_noise_k))
     out = Path(args.out)
     header = (f"# hvacil fit-zone: {result.kind} model fitted to {log.source} ({log.n_days:.1f} days, "
               f"{log.step_h * 60:g}-min steps); held-out RMSE 1 step {result.rmse_1step_c:.4f} K, "
@@ -462,5 +466,9 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
         print(f"| {name} | {value:.6g} | {result.std[name]:.2g} |")
     print(f"RMSE [K]: training simulation {result.rmse_train_sim_c:.4f}, held-out 1 step {result.rmse_1step_c:.4f}, "
           f"held-out 24 h {result.rmse_24h_c:.4f}")
+    if args.sensor_noise_k is not None:
+        m = params.measurement
+        print(f"[measurement]: the air temperature only, sensor noise {m.sensor_noise_k:g} K, process noise "
+              f"{m.process_noise_k:g} K per step (from the held-out 1-step RMSE less the sensor's share)")
     print(f"written: {out} (parameters for --params), {report}, {figure}")
     return 0

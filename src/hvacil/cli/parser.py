@@ -141,6 +141,9 @@ POSITIVE = _number(float, 0, strict_low=True)
 TEMPERATURE = _number(float, -90, 80, what=" [°C]")
 
 
+SENSOR_NOISE = _number(float, 0, 10, strict_low=True, what=" [K]")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse with hvacil's error contract: one line ``hvacil: error: ...`` on standard error, exit status 2."""
 
@@ -351,6 +354,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="days at the end kept out of the fit (default 1)")
     fit.add_argument("--params", metavar="TOML", type=_path,
                      help="comfort, objective and horizon for the written file (default: the paper's)")
+    fit.add_argument("--sensor-noise-k", type=SENSOR_NOISE, metavar="K",
+                     help="the air-temperature sensor's noise (standard deviation) [K]: the written file then "
+                          "estimates the state from the air temperature ([measurement], a Kalman filter whose "
+                          "process noise is the held-out 1-step error less the sensor's share)")
     fit.add_argument("--out", required=True, type=_path, metavar="TOML",
                      help="parameter file to write; FILE_fit.json and FILE_fit.png go beside it")
     fit.set_defaults(func=commands.cmd_fit_zone, out_kind="file", writes_beside=commands.FIT_ZONE_BESIDE,
