@@ -306,16 +306,20 @@ class StateTracker:
 MIN_FITTED_PROCESS_NOISE_K = 0.001
 
 
-def measurement_from_fit(model: ZoneModel, one_step_rmse_k: float, sensor_noise_k: float) -> Measurement:
+def measurement_from_fit(log_model: ZoneModel, one_step_rmse_k: float, sensor_noise_k: float,
+                         step_h: float) -> Measurement:
     """The ``[measurement]`` of a house fitted to its log (``hvacil fit-zone --sensor-noise-k``).
 
     fit-zone's held-out one-step error predicts each reading from the previous one (and the
-    model's own mass temperature), so it holds the sensor's noise twice, once carried
-    through the air's own decay ``a = C A Cᵀ``, and the model's error once:
-    ``rmse² = sensor² (1 + a²) + process²``. The process noise is what is left, at least
-    :data:`MIN_FITTED_PROCESS_NOISE_K`.
+    model's own mass temperature) over one step of the log (``log_model``, the fitted zone
+    on the log's step), so it holds the sensor's noise twice, once carried through the
+    air's own decay over that step ``a = C A Cᵀ``, and the model's error once:
+    ``rmse² = sensor² (1 + a²) + process²``. What is left is the process noise per log
+    step; over the control step ``step_h`` [h] its variance adds up, step by step, to
+    ``process² step_h / log step``. At least :data:`MIN_FITTED_PROCESS_NOISE_K`.
     """
-    a = float(model.c @ model.a @ model.c)
+    a = float(log_model.c @ log_model.a @ log_model.c)
     left = one_step_rmse_k ** 2 - sensor_noise_k ** 2 * (1.0 + a * a)
-    process = max(math.sqrt(left) if left > 0 else 0.0, MIN_FITTED_PROCESS_NOISE_K)
+    per_log_step = math.sqrt(left) if left > 0 else 0.0
+    process = max(per_log_step * math.sqrt(step_h / log_model.step_h), MIN_FITTED_PROCESS_NOISE_K)
     return Measurement(state="estimated", sensor_noise_k=sensor_noise_k, process_noise_k=round(process, 6))

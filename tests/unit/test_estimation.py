@@ -202,12 +202,14 @@ def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_
 def test_a_fit_gives_the_filter_what_its_one_step_error_leaves_beside_the_sensor():
     from hvacil.estimation import MIN_FITTED_PROCESS_NOISE_K, measurement_from_fit
 
-    model = packaged_scenarios()["two-node"].params.model
-    a = float(model.c @ model.a @ model.c)
-    rmse = math.sqrt(0.1 ** 2 * (1 + a * a) + 0.04 ** 2)  # a sensor of 0.1 K and a model error of 0.04 K per step
-    fitted = measurement_from_fit(model, rmse, 0.1)
+    zone = packaged_scenarios()["two-node"].params.zone
+    log_model = zone.discretise(0.25)  # a 15-minute log
+    a = float(log_model.c @ log_model.a @ log_model.c)
+    rmse = math.sqrt(0.1 ** 2 * (1 + a * a) + 0.02 ** 2)  # a sensor of 0.1 K, a model error of 0.02 K per log step
+    fitted = measurement_from_fit(log_model, rmse, 0.1, step_h=1.0)
     assert fitted.estimated and fitted.sensor_noise_k == 0.1
-    assert fitted.process_noise_k == pytest.approx(0.04, abs=1e-6)
-    exact = measurement_from_fit(model, 0.1 * math.sqrt(1 + a * a), 0.1)  # all of it is the sensor's
+    assert fitted.process_noise_k == pytest.approx(0.02 * 2.0, abs=1e-6)  # four log steps per hour: sqrt(4)
+    assert measurement_from_fit(log_model, rmse, 0.1, step_h=0.25).process_noise_k == pytest.approx(0.02, abs=1e-6)
+    exact = measurement_from_fit(log_model, 0.1 * math.sqrt(1 + a * a), 0.1, step_h=1.0)  # all the sensor's
     assert exact.process_noise_k == MIN_FITTED_PROCESS_NOISE_K
-    assert measurement_from_fit(model, 0.01, 0.2).process_noise_k == MIN_FITTED_PROCESS_NOISE_K
+    assert measurement_from_fit(log_model, 0.01, 0.2, step_h=1.0).process_noise_k == MIN_FITTED_PROCESS_NOISE_K

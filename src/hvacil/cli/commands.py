@@ -447,8 +447,8 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
                       held_out_days=args.held_out_days)
     params = base.replace(zone=result.zone)
     if args.sensor_noise_k is not None:  # the house measures its air temperature only: a Kalman filter for it
-        params = params.replace(measurement=measurement_from_fit(params.model, result.rmse_1step_c,
-                                                                 args.sensor_noise_k))
+        params = params.replace(measurement=measurement_from_fit(
+            result.zone.discretise(result.step_h), result.rmse_1step_c, args.sensor_noise_k, params.horizon.step_h))
     out = Path(args.out)
     header = (f"# hvacil fit-zone: {result.kind} model fitted to {log.source} ({log.n_days:.1f} days, "
               f"{log.step_h * 60:g}-min steps); held-out RMSE 1 step {result.rmse_1step_c:.4f} K, "
@@ -469,6 +469,7 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
     if args.sensor_noise_k is not None:
         m = params.measurement
         print(f"[measurement]: the air temperature only, sensor noise {m.sensor_noise_k:g} K, process noise "
-              f"{m.process_noise_k:g} K per step (from the held-out 1-step RMSE less the sensor's share)")
+              f"{m.process_noise_k:g} K per {params.horizon.step_h:g} h step (the held-out 1-step RMSE less the "
+              "sensor's share)")
     print(f"written: {out} (parameters for --params), {report}, {figure}")
     return 0
