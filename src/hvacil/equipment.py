@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ConfigError, DataError
-from .model import ZoneModel, _check_number
+from .model import ZoneModel, _check_number, check_range
 
 PERFORMANCE_COLUMNS: tuple[str, ...] = ("source_air_temp_c", "load_water_inlet_temp_c", "heating_capacity_kw",
                                         "electric_power_kw")
@@ -221,17 +221,6 @@ def _no_status() -> None:
     return None
 
 
-def _check_range(owner: str, name: str, value: Any, low: float, high: float | None = None,
-                 low_open: bool = False) -> float:
-    number = _check_number(owner, name, value)
-    bad = number <= low if low_open else number < low
-    if bad or (high is not None and number > high):
-        lo = f"> {low:g}" if low_open else f">= {low:g}"
-        raise ConfigError(f"{owner}.{name}={value!r} is out of range; allowed: {lo}"
-                          + (f" and <= {high:g}" if high is not None else ""))
-    return number
-
-
 @dataclass(frozen=True, kw_only=True, slots=True)
 class IdealHeater:
     """The paper's heater: heat = the zone's ``efficiency`` x power, power in [0, the zone's ``max_power_kw``]."""
@@ -280,7 +269,7 @@ class _FittedCurves:
 
     def _check_unit(self) -> None:
         _check_number("equipment", "water_temp_c", self.water_temp_c)
-        _check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
+        check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
         if self.performance_file is not None and not isinstance(self.performance_file, str):
             raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
         _ = self.curves  # a water temperature the data lacks fails here, not mid-run
@@ -367,12 +356,12 @@ class OnOffHeatPump(_FittedCurves):
 
     def __post_init__(self) -> None:
         self._check_unit()
-        modulation = _check_range("equipment", "min_modulation", self.min_modulation, 0.0, 1.0)
+        modulation = check_range("equipment", "min_modulation", self.min_modulation, 0.0, 1.0)
         if modulation >= 1.0:
             raise ConfigError(f"equipment.min_modulation={self.min_modulation!r} is out of range; allowed: >= 0 "
                               "and < 1")
         for name in ("min_on_h", "min_off_h", "start_cost_cents"):
-            _check_range("equipment", name, getattr(self, name), 0.0)
+            check_range("equipment", name, getattr(self, name), 0.0)
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
         cop = self.cop(outdoor_temp_c)

@@ -35,21 +35,13 @@ import numpy as np
 
 from ._lazy import require
 from .errors import ConfigError
-from .model import ZoneModel
+from .model import ZoneModel, check_range
 
 STATE_SOURCES: tuple[str, ...] = ("true", "estimated")
 FILTERS: tuple[str, ...] = ("steady", "time-varying")
 #: Standard deviation of the time-varying filter's start covariance, per node [K]: a mass temperature a few
 #: kelvin from the measured air temperature.
 START_STD_K = 2.0
-
-
-def _number(name: str, value: Any, low: float, high: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"measurement.{name}={value!r} must be a finite number [K]")
-    if not low <= value <= high:
-        raise ConfigError(f"measurement.{name}={value!r} is out of range; allowed: {low:g} to {high:g} [K]")
-    return float(value)
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -71,7 +63,8 @@ class Measurement:
             raise ConfigError(f"measurement.filter={self.filter!r} is not allowed; allowed: {', '.join(FILTERS)}")
         for name, low, high in (("sensor_noise_k", 0.0, 10.0), ("quantum_k", 0.0, 5.0), ("bias_k", -10.0, 10.0),
                                 ("process_noise_k", 0.0, 10.0)):
-            object.__setattr__(self, name, _number(name, getattr(self, name), low, high))
+            object.__setattr__(self, name, check_range("measurement", name, getattr(self, name), low, high,
+                                                       unit=" [K]"))
         if self.estimated and self.sensor_variance <= 0.0:
             raise ConfigError('measurement.state = "estimated" needs a sensor_noise_k or quantum_k > 0 (a filter '
                               "weighs the measurement by its noise)")

@@ -38,6 +38,19 @@ def _check_number(owner: str, name: str, value: Any) -> float:
     return float(value)
 
 
+def check_range(owner: str, name: str, value: Any, low: float, high: float | None = None, low_open: bool = False,
+                unit: str = "") -> float:
+    """``value`` as a float if it is a finite number within ``[low, high]`` (``(low, ...`` with ``low_open``), else a
+    :class:`ConfigError` naming ``owner.name``, the value and what is allowed (with ``unit``, e.g. ``" [K]"``)."""
+    number = _check_number(owner, name, value)
+    bad = number <= low if low_open else number < low
+    if bad or (high is not None and number > high):
+        lo = f"> {low:g}" if low_open else f">= {low:g}"
+        raise ConfigError(f"{owner}.{name}={value!r} is out of range; allowed: {lo}"
+                          + (f" and <= {high:g}" if high is not None else "") + unit)
+    return number
+
+
 def _check_positive(owner: str, names: tuple[str, ...], obj: Any) -> None:
     for name in names:
         value = _check_number(owner, name, getattr(obj, name))

@@ -25,13 +25,13 @@ controllers and the metrics then see.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .errors import ConfigError
+from .model import check_range
 
 TARIFF_ENERGY: tuple[str, ...] = ("file", "flat", "time-of-use")
 DAY_TYPES: tuple[str, ...] = ("all", "weekdays", "weekends")
@@ -40,12 +40,9 @@ TARIFF_PRICE_RANGE = (-100.0, 200.0)
 HOURS_PER_DAY = 24
 
 
-def _number(name: str, value: Any, low: float, high: float, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ConfigError(f"{name}={value!r} must be a finite number ({what})")
-    if not low <= value <= high:
-        raise ConfigError(f"{name}={value!r} is out of range; allowed: {low:g} to {high:g} ({what})")
-    return float(value)
+def _number(name: str, value: Any, low: float, high: float, unit: str) -> float:
+    owner, _, key = name.rpartition(".")
+    return check_range(owner, key, value, low, high, unit=f" [{unit}]")
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -143,7 +140,7 @@ class Tariff:
                                                                   self.network_cents_per_kwh, 0.0,
                                                                   TARIFF_PRICE_RANGE[1], "cents/kWh"))
         object.__setattr__(self, "tax_percent", _number("tariff.tax_percent", self.tax_percent, 0.0, 100.0,
-                                                        "percent of the price before tax"))
+                                                        "% of the price before tax"))
 
     @property
     def is_file_prices(self) -> bool:

@@ -63,10 +63,10 @@ def test_a_tariff_is_not_a_building_mismatch():
     ({"energy": "spot"}, r"tariff.energy='spot' is not allowed; allowed: file, flat, time-of-use"),
     ({"energy": "flat"}, r'energy = "flat" needs tariff.flat_cents_per_kwh'),
     ({"energy": "file", "flat_cents_per_kwh": 20.0}, r"flat_cents_per_kwh=20.0 is only for energy = \"flat\""),
-    ({"energy": "flat", "flat_cents_per_kwh": 2500.0}, r"flat_cents_per_kwh=2500.0 is out of range; allowed: -100 to "
-                                                       r"200 \(cents/kWh\)"),
-    ({"energy": "flat", "flat_cents_per_kwh": "25"}, r"flat_cents_per_kwh='25' must be a finite number"),
-    ({"energy": "file", "tax_percent": 119.0}, r"tariff.tax_percent=119.0 is out of range; allowed: 0 to 100"),
+    ({"energy": "flat", "flat_cents_per_kwh": 2500.0}, r"flat_cents_per_kwh=2500.0 is out of range; allowed: >= -100 "
+                                                       r"and <= 200 \[cents/kWh\]"),
+    ({"energy": "flat", "flat_cents_per_kwh": "25"}, r"flat_cents_per_kwh='25' must be a number"),
+    ({"energy": "file", "tax_percent": 119.0}, r"tariff.tax_percent=119.0 is out of range; allowed: >= 0 and <= 100 \[%"),
     ({"energy": "file", "network_cents_per_kwh": -1.0}, r"network_cents_per_kwh=-1.0 is out of range"),
     ({"energy": "file", "colour": 1}, r"unknown key tariff.colour; allowed: energy, flat_cents_per_kwh"),
     ({"flat_cents_per_kwh": 1.0}, r"missing value tariff.energy"),
