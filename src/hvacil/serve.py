@@ -298,6 +298,16 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
     def model() -> dict:
         return runtime.describe()
 
+    def write_state(request_path: str, **changes) -> None:
+        """:meth:`ServiceState.commit`, a failed write answered as the 500 it is (logged with its exception) while
+        the connection stays usable: an exception left to the server would close it."""
+        try:
+            state.commit(**changes)
+        except OSError as exc:
+            log.error("internal error", exc_info=exc, extra={"event": "error", "path": request_path, "status": 500})
+            raise HTTPException(500, f"internal error ({type(exc).__name__}: the state could not be written, nothing "
+                                     "was stored); the service logged it") from None
+
     @app.put("/prices/{date}")
     def put_prices(date: str, body: Prices) -> dict:
         day = parse_date(date)
@@ -310,7 +320,7 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
             kept = {**state.prices, day: entry}
             for old in sorted(kept)[:-MAX_STORED_DAYS]:  # the newest days only: the file stays small and fast
                 kept.pop(old)
-            state.commit(prices=kept)
+            write_state(request_path=f"/prices/{day}", prices=kept)
         log.info("prices stored", extra={"event": "prices", "date": day})
         return {"date": day, "steps": steps, "stored": True}
 
@@ -345,7 +355,7 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
                                       on=body.on, steps_in_state=body.steps_in_state, day=day)
                 answer = {**made.to_dict(), "date": day, "step": step, "model_version": runtime.version,
                           "time": body.time.isoformat()}
-                state.commit(last_decision=answer)  # on disk first: a failed write serves no unacknowledged decision
+                write_state(request_path="/decision", last_decision=answer)  # on disk first: nothing unacknowledged
             except Exception as exc:
                 if before is not None:  # memory as on disk: the estimate as before this request
                     state.tracker.load(before, "the service's own estimator state")

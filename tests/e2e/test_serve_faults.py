@@ -171,6 +171,53 @@ def test_a_full_disk_serves_nothing_unacknowledged(paper_policy_file, tmp_path):
         subprocess.run(["umount", str(mount)], capture_output=True)
 
 
+def test_a_failed_write_leaves_the_state_estimate_as_acknowledged(tmp_path, test_days):
+    """An air-temperature-only service on a full disk: the refused decision's reading does not move the estimate, in
+    memory or on disk; the retry after the disk is freed continues from the acknowledged one."""
+    from hvacil.estimation import KalmanFilter
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    params = packaged_scenarios()["two-node, air temperature only"].params
+    data = label_days(list(test_days)[:4], params, feature_set="physics")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=params)
+    model = policy.save(tmp_path / "site.npz")
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("no tmpfs can be mounted here")
+    try:
+        srv = Server(model, mount / "state", tmp_path / "log.jsonl")
+        with srv.client() as client:
+            assert client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": PRICES}).status_code == 200
+            first = client.post("/decision", json=GOOD).json()
+            filler = mount / "filler"
+            descriptor = os.open(filler, os.O_WRONLY | os.O_CREAT)
+            try:  # the disk is full now
+                while os.write(descriptor, b"\0" * 4096):
+                    pass
+            except OSError:
+                pass
+            finally:
+                os.close(descriptor)
+            later = {**GOOD, "time": "2017-01-15T08:00:00-05:00"}
+            assert client.post("/decision", json={**later, "indoor_temp_c": 23.0}).status_code == 500
+            filler.unlink()
+            retry = client.post("/decision", json={**later, "indoor_temp_c": 18.8}).json()
+        srv.stop()
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)
+    kalman = KalmanFilter(params.model, params.measurement)
+    kalman.start(GOOD["indoor_temp_c"])
+    kalman.predict(GOOD["outdoor_temp_c"], first["power_kw"])
+    kalman.correct(18.8)  # the refused 23.0 never counted
+    assert retry["estimate_restarted"] is False
+    assert retry["estimated_state"] == pytest.approx(kalman.estimate.tolist(), abs=1e-9)
+
+
 @pytest.mark.parametrize("content, message", [
     ('{"format": "hvacil-serve-state-1", "prices": [1, 2]}', "prices is list; allowed: an object of days"),
     ('{"format": "hvacil-serve-state-1", "prices": {"2017-01-15": {"prices_cents_per_kwh": "cheap"}}}',
