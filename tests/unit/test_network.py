@@ -143,6 +143,7 @@ def test_an_ensemble_is_one_network_with_its_members_mean(members_data, hidden, 
     assert loaded.settings.members == 3
     np.testing.assert_allclose([loaded.decide(row.copy()) for row in x[:40]], mean[:40], rtol=0, atol=1e-12)
     runtime = Runtime(read_policy_file(tmp_path / "ensemble.npz"))  # the torch-free runtime
+    assert runtime.network.members == 3  # decided by its members' blocks, not the dense matrices
     np.testing.assert_allclose(runtime.predict(x), mean, rtol=0, atol=1e-12)
     rows = x[:24].copy()
     rows[:, 3] = np.arange(24)  # the paper's hour input is the step

@@ -71,23 +71,43 @@ def test_a_day_outside_the_regime_is_decided_by_the_greedy_rule_and_said(paper_p
 
 
 def test_the_closed_loop_counts_and_reports_the_days_outside(paper_policy, test_days, caplog):
+    import dataclasses
+
     from hvacil.evaluation.metrics import out_of_range_reports
     from hvacil.experiments.controllers import build_controllers
     from hvacil.experiments.reproduce import evaluate_controllers
 
     days = test_days[:2].concat(apply_tariff(test_days[2:4], FLAT_25))
-    controllers = build_controllers(["imitation", "imitation-unguarded"], PAPER, paper_policy)
+    controllers = build_controllers(["greedy", "imitation", "imitation-unguarded", "imitation+safety"], PAPER,
+                                    paper_policy)
     evaluation = evaluate_controllers(controllers, days, PAPER)
-    guarded, unguarded = controllers.values()
+    _, guarded, unguarded, safe = controllers.values()
     assert guarded.regime_steps == 48 and guarded.ood_steps >= 48 and unguarded.regime_steps == 48
     with caplog.at_level(logging.WARNING, logger="hvacil.evaluation"):
         reports = out_of_range_reports(controllers, evaluation.results, paper_policy)
+    assert set(reports) == {guarded.name, unguarded.name, safe.name}  # the rule is no network; the layer's is
     report = reports[guarded.name]
     assert report["regime_steps"] == 48 and report["fallback_steps"] >= 48
-    assert [d["date"] for d in report["price_regime"]["days_outside"]] == [str(d) for d in days.dates[2:]]
-    assert f"{guarded.name}: 2 of 4 days have prices outside the price regime of the training days (first, " \
-           f"{days.dates[2]}: the day's mean price 25 cents/kWh" in caplog.text
-    assert "the greedy rule decided on those days" in caplog.text and "the network extrapolated there" in caplog.text
+    outside = report["price_regime"]["days_outside"]
+    assert [d["date"] for d in outside] == [str(d) for d in days.dates[2:]]
+    assert all(d["reason"].startswith("the day's mean price 25 cents/kWh is outside") for d in outside)
+    assert report["price_regime"]["day_mean_min"] == paper_policy.price_regime_.mean_low
+    warned = [r for r in caplog.records if "price regime" in r.getMessage()]
+    assert {r.name for r in warned} == {"hvacil.evaluation"} and len(warned) == 3
+    text = warned[0].getMessage()
+    assert text == (f"hvacil: warning: {guarded.name}: 2 of 4 days have prices outside the price regime of the "
+                    f"training days (first, {days.dates[2]}: {outside[0]['reason']}); the greedy rule decided on "
+                    "those days. Train on days at this price level (hvacil label --augment levels, or --params "
+                    "with your tariff)")
+    assert "; the network extrapolated there. Train on" in warned[1].getMessage()
+    # a policy of an earlier version records no regime: nothing is outside, nothing said
+    caplog.clear()
+    plain = dataclasses.replace(paper_policy, price_regime_=None, _folded=None)
+    again = build_controllers(["imitation"], PAPER, plain)
+    with caplog.at_level(logging.WARNING, logger="hvacil.evaluation"):
+        quiet = out_of_range_reports(again, evaluate_controllers(again, days, PAPER).results, plain)
+    assert next(iter(quiet.values()))["price_regime"] is None and next(iter(quiet.values()))["regime_steps"] == 0
+    assert not [r for r in caplog.records if "price regime" in r.getMessage()]
 
 
 def test_a_malformed_regime_in_a_policy_file_is_refused(paper_policy_file, tmp_path):

@@ -690,9 +690,40 @@ def test_an_in_memory_network_runs_with_the_parameters_it_is_given():
 
     network = Network(feature_names=("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour"),
                       weights=(np.array([[0.0], [0.0], [0.0], [0.5]]),), biases=(np.array([1.0]),))
-    with pytest.raises(ModelMismatchError, match=r"the policy records no parameters; give the building's "):
+    with pytest.raises(ModelMismatchError, match=r"^the policy records no parameters; give the building's "
+                                                 r"parameters \(Runtime\(network, params\)\) to run it$"):
         Runtime(network).decide(step=4, outdoor_temp_c=1.0, indoor_temp_c=19.0, prices_cents_per_kwh=[1.0] * 24)
     decision = Runtime(network, PAPER, safety=False).decide(step=4, outdoor_temp_c=1.0, indoor_temp_c=19.0,
                                                             prices_cents_per_kwh=[1.0] * 24)
     assert decision.power_kw == decision.network_power_kw == 3.0  # 1 + 0.5 x hour 4
     assert Runtime(network, PAPER).version.endswith("+memory")
+    described = Runtime(network, PAPER).describe()  # in memory: no file, no ranges, no regime
+    assert described["sha256"] is None and described["hvacil_version"] == hvacil.__version__
+    assert described["price_regime"] is None and described["trained_ranges"] is None
+    ranged = Network(feature_names=network.feature_names, weights=network.weights, biases=network.biases,
+                     input_min=np.array([-30.0, 10.0, 0.0, 0.0]), input_max=np.array([20.0, 25.0, 5.0, 23.0]))
+    outside = Runtime(ranged, PAPER, safety=False).decide(step=4, outdoor_temp_c=-50.0, indoor_temp_c=19.0,
+                                                          prices_cents_per_kwh=[1.0] * 24)
+    # the greedy rule decided; the network's own power is still reported
+    assert outside.ood_fallback and outside.network_power_kw == 3.0 and outside.power_kw != 3.0
+
+
+def test_a_new_forecast_with_the_same_prices_begins_a_new_day(train_days, tmp_path):
+    from hvacil.forecasts import forecast_model
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    data = label_days(list(train_days)[:3], PAPER, feature_set="prices+forecast",
+                      forecast=forecast_model("gaussian"))
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=2, patience=2), feature_names=data.feature_names,
+                       forecast="gaussian").fit(data.features(), data.labels, groups=data.groups, params=PAPER)
+    path = policy.save(tmp_path / "forecast.npz")
+    runtime = Runtime.load(path)
+    assert runtime.network.forecast == "gaussian"  # the file's forecast reaches the network
+    prices = [2.0] * 24
+    first = runtime.inputs(step=3, outdoor_temp_c=0.0, indoor_temp_c=19.0, prices_cents_per_kwh=prices,
+                           outdoor_forecast_c=[0.0] * 24)
+    second = runtime.inputs(step=3, outdoor_temp_c=0.0, indoor_temp_c=19.0, prices_cents_per_kwh=prices,
+                            outdoor_forecast_c=[-10.0] * 24)
+    index = runtime.feature_names.index("outdoor_forecast_ahead_1h_c")
+    assert first[index] == 0.0 and second[index] == -10.0
