@@ -28,6 +28,10 @@ def test_the_steady_gain_of_one_node_is_the_scalar_riccati_solution():
 def test_the_two_node_gain_solves_the_riccati_equation_and_the_time_varying_filter_reaches_it():
     model = packaged_scenarios()["two-node"].params.model
     kalman = KalmanFilter(model, Measurement(state="estimated", sensor_noise_k=0.2, filter="steady"))
+    np.testing.assert_array_equal(kalman.q, np.eye(2) * 0.05 ** 2)  # Q = process_noise_k² I, R = the sensor's
+    assert kalman.r == pytest.approx(0.04)
+    np.testing.assert_array_equal(kalman.start(18.5), [18.5, 18.5])
+    np.testing.assert_array_equal(kalman.covariance, np.eye(2) * 4.0)  # START_STD_K = 2 K per node
     a, c, q, r = model.a, model.c[None, :], kalman.q, kalman.r
     p = kalman.prior
     residual = a @ p @ a.T - a @ p @ c.T @ np.linalg.inv(c @ p @ c.T + r) @ c @ p @ a.T + q - p
@@ -71,6 +75,9 @@ def test_the_filter_finds_the_mass_temperature_it_never_measures():
 
 def test_the_sensor_adds_noise_bias_and_rounding():
     rng = np.random.default_rng(0)
+    assert Sensor(Measurement(bias_k=0.5), rng).read(20.0) == 20.5  # no noise: the biased truth exactly
+    assert Sensor(Measurement(quantum_k=0.1), rng).read(20.04) == pytest.approx(20.0, abs=1e-12)
+    assert Sensor(Measurement(quantum_k=0.5), rng).read(20.3) == pytest.approx(20.5, abs=1e-12)
     readings = np.array([Sensor(Measurement(sensor_noise_k=0.3, bias_k=0.5), rng).read(20.0) for _ in range(4000)])
     assert readings.mean() == pytest.approx(20.5, abs=0.02) and readings.std() == pytest.approx(0.3, rel=0.05)
     rounded = [Sensor(Measurement(quantum_k=0.1), rng).read(20.0 + u) for u in rng.uniform(0, 1, 50)]
@@ -112,6 +119,7 @@ def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
             pass
 
         def decide(self, observation):
+            assert not observation.state.flags.writeable  # what a controller sees is not its to change
             seen.append((observation.indoor_temp_c, observation.state.copy()))
             return 3.0
 
@@ -162,16 +170,46 @@ def test_the_deployed_tracker_follows_consecutive_calls_and_restarts_after_a_gap
     manual.predict(-4.0, 3.0)
     np.testing.assert_allclose(next_day, manual.correct(19.1))
     assert not restarted
+    tracker.decided(-4.0, 2.5)
     saved = tracker.to_dict()
-    tracker.decided(-4.0, 3.0)
-    _, restarted = tracker.observe("2017-01-16", 5, 19.0)  # a gap: start again from the reading
-    assert restarted and np.allclose(tracker.kalman.estimate, 19.0)
+    assert saved["last"] == ["2017-01-16", 0] and saved["pending"] == [-4.0, 2.5]
+    assert saved["estimate"] == tracker.kalman.estimate.tolist()
     resumed = StateTracker(model, measurement, steps_per_day=24)
     resumed.load(saved, "state.json")
     assert resumed.to_dict() == saved
-    for bad in ({"estimate": [1.0]}, {**saved, "last": ["2017-01-16", 24]}, {**saved, "pending": ["x", 1.0]}, 3):
-        with pytest.raises(ConfigError, match=r"^state.json: the estimator's state"):
+    a, _ = tracker.observe("2017-01-16", 1, 19.3)  # the resumed one continues exactly as the original
+    b, restarted = resumed.observe("2017-01-16", 1, 19.3)
+    assert not restarted and np.array_equal(a, b)
+    tracker.decided(-4.0, 3.0)
+    _, restarted = tracker.observe("2017-01-16", 5, 19.0)  # a gap: start again from the reading
+    assert restarted and np.allclose(tracker.kalman.estimate, 19.0)
+    _, restarted = tracker.observe("2017-01-16", 6, 19.0)  # the next step, but nothing decided for the last one
+    assert restarted
+    tracker.decided(-4.0, 3.0)
+    _, restarted = tracker.observe("2017-01-18", 0, 19.0)  # step 0 two days later
+    assert restarted
+    tracker.decided(-4.0, 3.0)
+    _, restarted = tracker.observe("2017-01-18", 0, 19.1)  # the same step again
+    assert not restarted
+    undated = StateTracker(model, measurement, steps_per_day=24)
+    undated.observe(None, 23, 19.0)
+    undated.decided(-4.0, 3.0)
+    assert not undated.observe(None, 0, 19.0)[1]  # without dates, step 0 after the last step follows
+    undated.decided(-4.0, 3.0)
+    assert undated.observe("2017-01-19", 1, 19.0)[1]  # a dated call after an undated one does not
+    for bad in ({**saved, "estimate": [1.0]}, {**saved, "covariance": [[1.0, np.nan], [0.0, 1.0]]},
+                {**saved, "last": ["2017-01-16", 24]}, {**saved, "last": [3, 4]}, {**saved, "last": ["d", True]},
+                {**saved, "pending": ["x", 1.0]}, {**saved, "pending": [1.0, 2.0, 3.0]}):
+        with pytest.raises(ConfigError, match=r"^state.json: the estimator's state must hold estimate \(2 numbers\), "
+                                              r"covariance \(2x2\), last \(\[day, step\] or null\) and pending "
+                                              r"\(\[outdoor, input\] or null\)$"):
             resumed.load(bad, "state.json")
+    with pytest.raises(ConfigError, match=r"^state.json: the estimator's state is int; allowed: an object$"):
+        resumed.load(3, "state.json")
+    resumed.load({**saved, "last": [None, 3], "pending": None}, "state.json")
+    assert resumed.last == (None, 3) and resumed.pending is None and resumed.to_dict()["pending"] is None
+    resumed.load({**saved, "last": None}, "state.json")
+    assert resumed.to_dict()["last"] is None
 
 
 def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_days):
@@ -193,10 +231,17 @@ def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_
         expected = manual.start(reading) if k == 0 else manual.correct(reading)
         np.testing.assert_allclose(decision.estimated_state, expected)
         assert decision.estimate_restarted == (k == 0)
+        assert decision.to_dict()["estimated_state"] == list(decision.estimated_state)
+        assert decision.to_dict()["estimate_restarted"] == (k == 0)
         manual.predict(-5.0, decision.power_kw)  # the ideal heater: the zone model's input is the power
     given = runtime.decide(step=4, outdoor_temp_c=-5.0, indoor_temp_c=19.2, prices_cents_per_kwh=prices,
                            state=[19.2, 18.0], day="2017-01-15")
-    assert given.estimated_state is None and "estimated_state" not in given.to_dict()
+    assert given.estimated_state is None and given.estimate_restarted is False
+    assert "estimated_state" not in given.to_dict() and "estimate_restarted" not in given.to_dict()
+    runtime.decide(step=23, outdoor_temp_c=-5.0, indoor_temp_c=19.0, prices_cents_per_kwh=prices, day="2017-01-15")
+    later = runtime.decide(step=0, outdoor_temp_c=-5.0, indoor_temp_c=19.0, prices_cents_per_kwh=prices,
+                           day="2017-01-17")
+    assert later.estimate_restarted  # the day it is told: two days on, the estimate starts again
 
 
 def test_a_fit_gives_the_filter_what_its_one_step_error_leaves_beside_the_sensor():

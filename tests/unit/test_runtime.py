@@ -567,6 +567,13 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
                          "price_regime": file.metadata["price_regime"],
                          "runtime_hvacil_version": hvacil.__version__}
     assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max"}
+
+
+def test_the_description_names_the_version_that_trained_the_policy(paper_policy_file, tmp_path):
+    older = _rewrite(paper_policy_file, tmp_path / "older.npz", _meta("hvacil_version", "0.1.0"))
+    described = Runtime.load(older).describe()
+    assert described["hvacil_version"] == "0.1.0" and described["runtime_hvacil_version"] == hvacil.__version__
+    assert Runtime.load(older).version.startswith("0.1.0+")
     assert json.loads(json.dumps(described)) == described  # what a building system logs as JSON
 
 

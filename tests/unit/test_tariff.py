@@ -66,7 +66,8 @@ def test_a_tariff_is_not_a_building_mismatch():
     ({"energy": "flat", "flat_cents_per_kwh": 2500.0}, r"flat_cents_per_kwh=2500.0 is out of range; allowed: >= -100 "
                                                        r"and <= 200 \[cents/kWh\]"),
     ({"energy": "flat", "flat_cents_per_kwh": "25"}, r"flat_cents_per_kwh='25' must be a number"),
-    ({"energy": "file", "tax_percent": 119.0}, r"tariff.tax_percent=119.0 is out of range; allowed: >= 0 and <= 100 \[%"),
+    ({"energy": "file", "tax_percent": 119.0},
+     r"tariff.tax_percent=119.0 is out of range; allowed: >= 0 and <= 100 \[%"),
     ({"energy": "file", "network_cents_per_kwh": -1.0}, r"network_cents_per_kwh=-1.0 is out of range"),
     ({"energy": "file", "colour": 1}, r"unknown key tariff.colour; allowed: energy, flat_cents_per_kwh"),
     ({"flat_cents_per_kwh": 1.0}, r"missing value tariff.energy"),
@@ -112,3 +113,50 @@ def test_the_level_check_knows_retail_from_wholesale(test_days, caplog):
     with pytest.raises(DataError, match=r"^retail.csv: on 2017-\d\d-\d\d the household would pay 1\d\d\.\d cents/kWh "
                                         r"on average .*at most 150 cents/kWh. Is a price or charge in \$/MWh"):
         check_price_level(retail_file, Tariff(network_cents_per_kwh=150.0), "retail.csv")
+
+
+def test_a_tariff_describes_itself_in_one_line():
+    assert Tariff().describe() == "the price file's hourly prices"
+    assert Tariff(energy="flat", flat_cents_per_kwh=25.0).describe() == "flat 25 cents/kWh"
+    assert TOU.describe() == ("time-of-use 00-07 h 12, 07-17 h 20 (weekdays), 17-21 h 35 (weekdays), 07-21 h 18 "
+                              "(weekends), 21-24 h 12 cents/kWh + network 5 cents/kWh + 10 % tax")
+    peak = Tariff(adders=(TariffPeriod(start_hour=17, end_hour=21, cents_per_kwh=10.0),
+                          TariffPeriod(start_hour=6, end_hour=9, cents_per_kwh=2.5, days="weekdays")))
+    assert peak.describe() == ("the price file's hourly prices + 10 cents/kWh 17-21 h + 2.5 cents/kWh 06-09 h "
+                               "(weekdays)")
+
+
+def test_adders_add_up_where_they_overlap_and_keep_to_their_day_types():
+    tariff = Tariff(adders=(TariffPeriod(start_hour=17, end_hour=21, cents_per_kwh=10.0),
+                            TariffPeriod(start_hour=18, end_hour=19, cents_per_kwh=5.0),
+                            TariffPeriod(start_hour=6, end_hour=9, cents_per_kwh=3.0, days="weekdays"),
+                            TariffPeriod(start_hour=10, end_hour=12, cents_per_kwh=4.0, days="weekends")))
+    weekday, weekend = tariff.hourly(np.zeros(24), weekend=False), tariff.hourly(np.zeros(24), weekend=True)
+    assert weekday[18] == 15.0 and weekday[17] == 10.0 and weekday[7] == 3.0 and weekday[11] == 0.0
+    assert weekend[18] == 15.0 and weekend[7] == 0.0 and weekend[11] == 4.0
+    part = TOU.hourly(np.zeros(12), weekend=False)  # a day's first 12 hours: as many prices as hours
+    assert part.shape == (12,) and part[8] == pytest.approx(25.0 * 1.1)
+    assert TariffPeriod(start_hour=1, end_hour=2, cents_per_kwh=1.0).to_dict() == {
+        "start_hour": 1, "end_hour": 2, "cents_per_kwh": 1.0}  # the default day type is not written
+    assert 'days = "all"' not in to_toml(PAPER.replace(tariff=Tariff(adders=(
+        TariffPeriod(start_hour=1, end_hour=2, cents_per_kwh=1.0),))))
+
+
+def test_the_level_check_names_the_worst_day_and_only_warns_where_the_file_sets_the_energy(test_days, caplog):
+    retail = apply_tariff(test_days[:5], Tariff(network_cents_per_kwh=15.0))  # a retailer's dynamic prices
+    with caplog.at_level(logging.WARNING, logger="hvacil.data"):
+        check_price_level(retail, Tariff(energy="flat", flat_cents_per_kwh=20.0, network_cents_per_kwh=8.0), "r.csv")
+    assert not caplog.records  # the file's prices are not used: nothing is counted twice
+    with caplog.at_level(logging.WARNING, logger="hvacil.data"):
+        check_price_level(retail, Tariff(network_cents_per_kwh=8.0), "r.csv")  # a network charge alone
+    assert [r.name for r in caplog.records] == ["hvacil.data"] and caplog.records[0].getMessage().endswith(
+        "the tariff adds a network charge of 8 cents/kWh and 0 % tax on top: are they counted twice?")
+    means = retail.price_cents_per_kwh.mean(axis=1)
+    worst = int(np.argmax(means))
+    ceiling = Tariff(network_cents_per_kwh=150.0 - float(means.max()) + 0.5 * float(np.ptp(means)))
+    with pytest.raises(DataError) as caught:
+        check_price_level(retail, ceiling, "r.csv")
+    message = str(caught.value)
+    assert message.startswith(f"r.csv: on {retail.dates[worst]} the household would pay ")
+    assert message.endswith("Is a price or charge in $/MWh? (divide by 10 for cents/kWh); or skip this check with "
+                            "--skip-plausibility-checks")
