@@ -67,9 +67,14 @@ def test_batch_forward_is_the_network_to_round_off(policies, rows):
     net = policy.batch_forward(rows)
     net.inputs[:, :4] = x
     np.testing.assert_allclose(net(), policy.predict(x), rtol=1e-12, atol=1e-12)
+    out = net()
+    assert net() is out and out.dtype == np.float64  # one buffer, overwritten by each call
     net32 = policy.batch_forward(rows, np.float32)
+    assert net32.inputs.dtype == np.float32 and all(h.dtype == np.float32 for _, h in net32._hidden)
     net32.inputs[:, :4] = x
-    np.testing.assert_allclose(net32(), policy.predict(x), rtol=0, atol=1e-4)
+    out32 = net32()
+    assert out32.dtype == np.float32 and net32() is out32
+    np.testing.assert_allclose(out32, policy.predict(x), rtol=0, atol=1e-4)
 
 
 def test_fleet_decisions_are_not_overwritten_by_the_next_step(policies):

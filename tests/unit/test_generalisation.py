@@ -452,6 +452,16 @@ def test_where_tmin_is_out_of_reach_a_guarded_physics_policy_runs_full_power(phy
                 assert not live.full_power_rule
                 assert live.network_power_kw == pytest.approx(network_says[name], abs=1e-9)
         assert controller.full_power_steps == (1 if fallback == "greedy" else 0)
+    # in closed loop: days that start 40 K colder begin with Tmin out of reach, and the report counts those steps
+    from hvacil.data import load_default_test_days
+    from hvacil.data.augment import shift_temperatures
+    from hvacil.evaluation.metrics import out_of_range_reports
+    from hvacil.experiments.reproduce import evaluate_controllers
+
+    controllers = {"imitation": ImitationController(wide, params=PAPER)}
+    results = evaluate_controllers(controllers, shift_temperatures(load_default_test_days()[:2], -40.0), PAPER).results
+    report = out_of_range_reports(controllers, results, wide)["imitation"]
+    assert report["full_power_steps"] == controllers["imitation"].full_power_steps >= 2
 
 
 def test_the_closed_loop_fills_the_physics_prices_inputs_the_builder_builds(train_days, test_days):

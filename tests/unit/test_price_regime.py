@@ -77,23 +77,25 @@ def test_the_closed_loop_counts_and_reports_the_days_outside(paper_policy, test_
     from hvacil.experiments.controllers import build_controllers
     from hvacil.experiments.reproduce import evaluate_controllers
 
-    days = test_days[:2].concat(apply_tariff(test_days[2:4], FLAT_25))
-    controllers = build_controllers(["greedy", "imitation", "imitation-unguarded", "imitation+safety"], PAPER,
-                                    paper_policy)
+    days = test_days[:2].concat(apply_tariff(test_days[2:3], FLAT_25)).concat(
+        apply_tariff(test_days[3:4], Tariff(energy="flat", flat_cents_per_kwh=30.0)))
+    controllers = build_controllers(["greedy", "imitation", "imitation-unguarded", "imitation+safety",
+                                     "imitation+feasibility"], PAPER, paper_policy)
     evaluation = evaluate_controllers(controllers, days, PAPER)
-    _, guarded, unguarded, safe = controllers.values()
+    _, guarded, unguarded, safe, layered = controllers.values()
     assert guarded.regime_steps == 48 and guarded.ood_steps >= 48 and unguarded.regime_steps == 48
     with caplog.at_level(logging.WARNING, logger="hvacil.evaluation"):
         reports = out_of_range_reports(controllers, evaluation.results, paper_policy)
-    assert set(reports) == {guarded.name, unguarded.name, safe.name}  # the rule is no network; the layer's is
+    # the rule is no network; the one inside the feasibility layer is
+    assert set(reports) == {guarded.name, unguarded.name, safe.name, layered.name}
     report = reports[guarded.name]
     assert report["regime_steps"] == 48 and report["fallback_steps"] >= 48
     outside = report["price_regime"]["days_outside"]
     assert [d["date"] for d in outside] == [str(d) for d in days.dates[2:]]
-    assert all(d["reason"].startswith("the day's mean price 25 cents/kWh is outside") for d in outside)
+    assert [d["reason"][:24] for d in outside] == ["the day's mean price 25 ", "the day's mean price 30 "]
     assert report["price_regime"]["day_mean_min"] == paper_policy.price_regime_.mean_low
     warned = [r for r in caplog.records if "price regime" in r.getMessage()]
-    assert {r.name for r in warned} == {"hvacil.evaluation"} and len(warned) == 3
+    assert {r.name for r in warned} == {"hvacil.evaluation"} and len(warned) == 4
     text = warned[0].getMessage()
     assert text == (f"hvacil: warning: {guarded.name}: 2 of 4 days have prices outside the price regime of the "
                     f"training days (first, {days.dates[2]}: {outside[0]['reason']}); the greedy rule decided on "
@@ -108,6 +110,27 @@ def test_the_closed_loop_counts_and_reports_the_days_outside(paper_policy, test_
         quiet = out_of_range_reports(again, evaluate_controllers(again, days, PAPER).results, plain)
     assert next(iter(quiet.values()))["price_regime"] is None and next(iter(quiet.values()))["regime_steps"] == 0
     assert not [r for r in caplog.records if "price regime" in r.getMessage()]
+
+
+def test_policies_whose_inputs_cannot_be_rebuilt_are_still_warned_of_each_day_outside(train_days, test_days,
+                                                                                     caplog):
+    from hvacil.evaluation.metrics import out_of_range_reports
+    from hvacil.experiments.controllers import build_controllers
+    from hvacil.experiments.reproduce import evaluate_controllers
+    from hvacil.forecasts import forecast_model
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    forecast = forecast_model("gaussian")
+    data = label_days(list(train_days)[:3], PAPER, feature_set="prices+forecast", forecast=forecast)
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=2, patience=2), feature_names=data.feature_names,
+                       forecast="gaussian").fit(data.features(), data.labels, groups=data.groups, params=PAPER)
+    controllers = build_controllers(["imitation", "imitation-unguarded"], PAPER, policy, policy_forecast=forecast)
+    days = apply_tariff(test_days[:2], FLAT_25)
+    with caplog.at_level(logging.WARNING, logger="hvacil.evaluation"):
+        reports = out_of_range_reports(controllers, evaluate_controllers(controllers, days, PAPER).results, policy)
+    assert list(reports.values()) == [None, None]  # a forecast's inputs cannot be rebuilt from the trajectory
+    assert len([r for r in caplog.records if "price regime" in r.getMessage()]) == 2  # but each is warned of
 
 
 def test_a_malformed_regime_in_a_policy_file_is_refused(paper_policy_file, tmp_path):
