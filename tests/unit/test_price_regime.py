@@ -39,9 +39,12 @@ def test_the_regime_of_days_and_when_a_day_is_outside():
 
 def test_rows_split_into_days_where_the_hour_starts_again():
     hours = np.tile(np.arange(24.0), 3)  # three days with one date: a day and two changed copies of it
-    prices = np.r_[np.full(24, 2.0), np.full(24, 30.0), np.full(24, 4.0)]
+    ramp = np.linspace(-1.0, 1.0, 24)  # each day's prices vary about its mean
+    prices = np.r_[2.0 + ramp, 30.0 + 5 * ramp, 4.0 + ramp]
     regime = PriceRegime.of_rows(prices, hours)
-    assert (regime.mean_low, regime.mean_high) == (2.0, 30.0)
+    assert (regime.mean_low, regime.mean_high) == pytest.approx((2.0, 30.0))
+    quarter = np.tile(np.arange(96) * 0.25, 2)  # quarter-hour rows: the hour input rises by 0.25 a step
+    assert PriceRegime.of_rows(np.r_[np.full(96, 1.0), np.full(96, 3.0)], quarter) == PriceRegime(1.0, 3.0)
 
 
 def test_a_trained_policy_records_its_days_regime(paper_policy, train_days):

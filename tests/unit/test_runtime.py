@@ -569,6 +569,19 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
     assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max"}
 
 
+def test_a_policy_file_without_members_is_one_network(paper_policy_file, tmp_path):
+    def drop(arrays):
+        meta = json.loads(str(arrays["metadata"]))
+        del meta["settings"]["members"]  # files of versions before ensembles
+        arrays["metadata"] = np.array(json.dumps(meta))
+
+    older = _rewrite(paper_policy_file, tmp_path / "single.npz", drop)
+    runtime = Runtime.load(older)
+    assert runtime.network.members == 1
+    assert runtime.decide(step=3, outdoor_temp_c=-2.0, indoor_temp_c=19.0,
+                          prices_cents_per_kwh=[2.0] * 24).power_kw >= 0.0
+
+
 def test_the_description_names_the_version_that_trained_the_policy(paper_policy_file, tmp_path):
     older = _rewrite(paper_policy_file, tmp_path / "older.npz", _meta("hvacil_version", "0.1.0"))
     described = Runtime.load(older).describe()

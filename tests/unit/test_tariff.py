@@ -41,6 +41,7 @@ def test_time_of_use_follows_the_day_type(test_days):
         np.testing.assert_array_equal(day.outdoor_temp_c, original.outdoor_temp_c)
     assert {d.date.weekday() >= 5 for d in priced} == {False, True}
     assert apply_tariff(test_days, Tariff()) is test_days
+    assert priced.report is test_days.report  # what building the days left out stays said
 
 
 def test_a_tariff_round_trips_through_toml(tmp_path):
