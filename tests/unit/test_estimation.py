@@ -104,6 +104,11 @@ def test_measurement_round_trips_through_toml_and_refuses_what_cannot_work(tmp_p
             measurement_from_dict(table)
         with pytest.raises(ConfigError, match=r"^site.toml: "):
             parameters_from_dict({**PAPER.to_dict(), "measurement": table}, where="site.toml")
+    with pytest.raises(ConfigError, match=r"^unknown key measurement.noise; allowed: state, sensor_noise_k, quantum_k, "
+                                          r"bias_k, process_noise_k, filter$"):
+        measurement_from_dict({"noise": 0.1})
+    with pytest.raises(ConfigError, match=r"^\[measurement\] must be a table, got 3$"):
+        measurement_from_dict(3)
 
 
 def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
@@ -136,6 +141,10 @@ def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
     assert not np.allclose(noisy.estimated_state, noisy.state)
     rmse = noisy.estimation_rmse_k()
     assert set(rmse) == {"indoor_temp_c", "mass_temp_c"} and 0.0 < rmse["indoor_temp_c"] < 0.2
+    from hvacil.evaluation.metrics import compute_metrics
+
+    assert compute_metrics(noisy, truth, params).estimation_rmse_k == rmse  # the metrics carry it
+    assert compute_metrics(truth, truth, params).estimation_rmse_k is None
     assert np.std(noisy.measured_temp_c - noisy.indoor_temp_c) == pytest.approx(0.2, rel=0.2)
     again = simulate_controller(Recorder(), days, params.replace(measurement=NOISY), seed=4)
     np.testing.assert_array_equal(again.estimated_state, noisy.estimated_state)  # seeded per day

@@ -73,3 +73,13 @@ def test_boptest_kpis_under_their_names_and_units():
     bare = boptest_kpis(metrics)
     assert bare["ener_tot"] is None and bare["cost_tot"] is None and bare["pele_tot"] is None
     assert bare["tdis_tot"] == 12.5
+
+
+def test_daily_cost_mape_is_the_error_over_the_optimal_cost():
+    from hvacil.evaluation.metrics import compute_daily_cost_errors
+
+    price = [[2.0, 4.0]]
+    optimum = _result("optimum", [[1.0, 0.0]], [[0, 19.0, 19.0]], price)  # 2 cents
+    method = _result("m", [[1.0, 1.0]], [[0, 19.0, 19.0]], price)  # 6 cents: 4 too many, 200 %
+    error, mape, counted = compute_daily_cost_errors(method, optimum)
+    assert error.tolist() == [4.0] and mape.tolist() == [200.0] and counted.tolist() == [True]

@@ -116,6 +116,13 @@ def test_the_level_check_knows_retail_from_wholesale(test_days, caplog):
         check_price_level(retail_file, Tariff(network_cents_per_kwh=150.0), "retail.csv")
 
 
+def test_a_tariff_table_is_a_table_with_an_energy():
+    with pytest.raises(ConfigError, match=r"^\[tariff\] must be a table, got 'flat'$"):
+        tariff_from_dict("flat")
+    with pytest.raises(ConfigError, match=r"^missing value tariff.energy; allowed: file, flat, time-of-use$"):
+        tariff_from_dict({"tax_percent": 5.0})
+
+
 def test_a_tariff_describes_itself_in_one_line():
     assert Tariff().describe() == "the price file's hourly prices"
     assert Tariff(energy="flat", flat_cents_per_kwh=25.0).describe() == "flat 25 cents/kWh"
