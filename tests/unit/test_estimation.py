@@ -109,6 +109,23 @@ def test_measurement_round_trips_through_toml_and_refuses_what_cannot_work(tmp_p
         measurement_from_dict({"noise": 0.1})
     with pytest.raises(ConfigError, match=r"^\[measurement\] must be a table, got 3$"):
         measurement_from_dict(3)
+    for key, bad, high in (("sensor_noise_k", 10.5, 10), ("quantum_k", 5.5, 5), ("bias_k", 10.5, 10),
+                           ("process_noise_k", 10.5, 10)):
+        with pytest.raises(ConfigError, match=rf"^measurement\.{key}={bad} is out of range; allowed: >= -?\d+ and "
+                                              rf"<= {high} \[K\]$"):
+            Measurement(**{key: bad})
+    with pytest.raises(ConfigError, match=r"^measurement\.bias_k=-10\.5 is out of range; allowed: >= -10 and <= 10"):
+        Measurement(bias_k=-10.5)
+    assert Measurement(sensor_noise_k=10.0, quantum_k=5.0, bias_k=-10.0, process_noise_k=10.0).bias_k == -10.0
+    with pytest.raises(ConfigError, match=r"^measurement\.filter='particle' is not allowed; allowed: steady, "
+                                          r"time-varying$"):
+        Measurement(filter="particle")
+    with pytest.raises(ConfigError, match=r'^measurement\.state = "estimated" needs a sensor_noise_k or quantum_k > 0 '
+                                          r'\(a filter weighs the measurement by its noise\)$'):
+        Measurement(state="estimated")
+    with pytest.raises(ConfigError, match=r'^measurement\.state = "estimated" needs process_noise_k > 0 \(a model '
+                                          r'without error would never let the measurement correct it\)$'):
+        Measurement(state="estimated", sensor_noise_k=0.1, process_noise_k=0.0)
 
 
 def test_controllers_see_the_estimate_and_the_metrics_the_zone(test_days):
@@ -200,12 +217,19 @@ def test_the_deployed_tracker_follows_consecutive_calls_and_restarts_after_a_gap
     tracker.decided(-4.0, 3.0)
     _, restarted = tracker.observe("2017-01-18", 0, 19.1)  # the same step again
     assert not restarted
+    tracker.decided(-4.0, 3.0)
+    tracker.observe("2017-01-18", 5, 19.0)
+    tracker.decided(-4.0, 3.0)
+    assert tracker.observe("2017-01-19", 0, 19.0)[1]  # the next day's first step, but not after the last step
     undated = StateTracker(model, measurement, steps_per_day=24)
     undated.observe(None, 23, 19.0)
     undated.decided(-4.0, 3.0)
     assert not undated.observe(None, 0, 19.0)[1]  # without dates, step 0 after the last step follows
     undated.decided(-4.0, 3.0)
     assert undated.observe("2017-01-19", 1, 19.0)[1]  # a dated call after an undated one does not
+    undated.observe(None, 23, 19.0)
+    undated.decided(-4.0, 3.0)
+    assert undated.observe("2017-01-20", 0, 19.0)[1]  # nor at midnight
     for bad in ({**saved, "estimate": [1.0]}, {**saved, "covariance": [[1.0, np.nan], [0.0, 1.0]]},
                 {**saved, "last": ["2017-01-16", 24]}, {**saved, "last": [3, 4]}, {**saved, "last": ["d", True]},
                 {**saved, "pending": ["x", 1.0]}, {**saved, "pending": [1.0, 2.0, 3.0]}):

@@ -70,7 +70,7 @@ def test_batch_forward_is_the_network_to_round_off(policies, rows):
     out = net()
     assert net() is out and out.dtype == np.float64  # one buffer, overwritten by each call
     net32 = policy.batch_forward(rows, np.float32)
-    assert net32.inputs.dtype == np.float32 and all(h.dtype == np.float32 for _, h in net32._hidden)
+    assert net32.inputs.dtype == np.float32 and all(w.dtype == h.dtype == np.float32 for w, h in net32._hidden)
     net32.inputs[:, :4] = x
     out32 = net32()
     assert out32.dtype == np.float32 and net32() is out32

@@ -105,6 +105,11 @@ def test_the_closed_loop_counts_and_reports_the_days_outside(paper_policy, test_
                     "those days. Train on days at this price level (hvacil label --augment levels, or --params "
                     "with your tariff)")
     assert "; the network extrapolated there. Train on" in warned[1].getMessage()
+    boxed = [r.getMessage() for r in caplog.records if "outside the trained range" in r.getMessage()]
+    assert any(m.startswith(f"hvacil: warning: {guarded.name}: price_cents_per_kwh outside the trained range")
+               and m.endswith("; the greedy rule decided there") for m in boxed)
+    assert any(m.startswith(f"hvacil: warning: {unguarded.name}: price_cents_per_kwh")
+               and m.endswith("; the network extrapolated there") for m in boxed)
     # a policy of an earlier version records no regime: nothing is outside, nothing said
     caplog.clear()
     plain = dataclasses.replace(paper_policy, price_regime_=None, _folded=None)
@@ -147,7 +152,8 @@ def test_a_malformed_regime_in_a_policy_file_is_refused(paper_policy_file, tmp_p
     path = tmp_path / "bad.npz"
     path.write_bytes(buffer.getvalue())
     with pytest.raises(DataError, match=r"bad.npz: metadata price_regime must hold day_mean_min and day_mean_max, "
-                                        r"finite numbers"):
+                                        r"finite numbers \[cents/kWh\]; got "
+                                        r"\{'day_mean_min': 1\.0, 'day_mean_max': 'x'\}$"):
         read_policy_file(path)
     del meta["price_regime"]  # a policy of an earlier version: no regime, no check
     arrays["metadata"] = np.array(json.dumps(meta))

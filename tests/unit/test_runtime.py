@@ -569,6 +569,23 @@ def test_runtime_describes_the_model_it_runs(paper_policy_file):
     assert set(file.metadata["price_regime"]) == {"day_mean_min", "day_mean_max"}
 
 
+def test_the_comfort_rule_leaves_the_last_step_of_a_paper_day_alone():
+    """In the paper's convention the temperature after the day does not count: the safety rule acts on every step
+    but the last (heating then would buy nothing the objective values)."""
+    from hvacil.policy.inference import Network
+
+    network = Network(feature_names=("outdoor_temp_c", "indoor_temp_c", "price_cents_per_kwh", "hour"),
+                      weights=(np.zeros((4, 1)),), biases=(np.zeros(1),))  # a network that never heats
+    runtime = Runtime(network, PAPER)
+    prices = [2.0] * 24
+    cold = {"outdoor_temp_c": -10.0, "indoor_temp_c": 18.0, "prices_cents_per_kwh": prices}
+    assert runtime.decide(step=22, **cold).power_kw > 0 and runtime.decide(step=22, **cold).safety_acted
+    last = runtime.decide(step=23, **cold)
+    assert last.power_kw == 0.0 and not last.safety_acted
+    with pytest.raises(DataError, match=r"^mine: fallback='mpc' is not allowed; allowed: greedy, none$"):
+        Runtime(network, PAPER, fallback="mpc", name="mine")
+
+
 def test_a_policy_file_without_members_is_one_network(paper_policy_file, tmp_path):
     def drop(arrays):
         meta = json.loads(str(arrays["metadata"]))

@@ -116,6 +116,32 @@ def test_the_level_check_knows_retail_from_wholesale(test_days, caplog):
         check_price_level(retail_file, Tariff(network_cents_per_kwh=150.0), "retail.csv")
 
 
+def test_the_messages_name_the_key_the_value_and_the_unit():
+    with pytest.raises(ConfigError, match=r"^tariff\.adders\[0\]\.cents_per_kwh=500\.0 is out of range; allowed: "
+                                          r">= -100 and <= 200 \[cents/kWh\]$"):
+        tariff_from_dict({"energy": "file", "adders": [{"start_hour": 1, "end_hour": 2, "cents_per_kwh": 500.0}]})
+    with pytest.raises(ConfigError, match=r"^tariff\.periods\[0\]: unknown key price; allowed: start_hour, end_hour, "
+                                          r"cents_per_kwh, days$"):
+        tariff_from_dict({"energy": "time-of-use", "periods": [{"start_hour": 0, "end_hour": 24, "price": 1.0}]})
+    with pytest.raises(ConfigError, match=r'^tariff\.energy = "flat" needs tariff\.flat_cents_per_kwh \(the price of '
+                                          r'every hour\)$'):
+        tariff_from_dict({"energy": "flat"})
+    with pytest.raises(ConfigError, match=r"^tariff\.network_cents_per_kwh=500\.0 is out of range; allowed: >= 0 and "
+                                          r"<= 200 \[cents/kWh\]$"):
+        tariff_from_dict({"energy": "file", "network_cents_per_kwh": 500.0})
+    with pytest.raises(ConfigError, match=r"^tariff\.flat_cents_per_kwh=300\.0 is out of range; allowed: >= -100 and "
+                                          r"<= 200 \[cents/kWh\]$"):
+        tariff_from_dict({"energy": "flat", "flat_cents_per_kwh": 300.0})
+    with pytest.raises(ConfigError, match=r"^tariff\.tax_percent=101\.0 is out of range; allowed: >= 0 and <= 100 "
+                                          r"\[% of the price before tax\]$"):
+        tariff_from_dict({"energy": "file", "tax_percent": 101.0})
+    with pytest.raises(ConfigError, match=r"^tariff\.adders\[0\]: hours 5\.\.5 are out of range"):
+        tariff_from_dict({"energy": "file", "adders": [{"start_hour": 5, "end_hour": 5, "cents_per_kwh": 1.0}]})
+    with pytest.raises(ConfigError, match=r"^tariff\.periods\[0\]\.cents_per_kwh"):
+        tariff_from_dict({"energy": "time-of-use", "periods": [{"start_hour": 0, "end_hour": 24,
+                                                                 "cents_per_kwh": 900.0}]})
+
+
 def test_a_tariff_table_is_a_table_with_an_energy():
     with pytest.raises(ConfigError, match=r"^\[tariff\] must be a table, got 'flat'$"):
         tariff_from_dict("flat")
