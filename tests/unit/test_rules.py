@@ -118,3 +118,68 @@ def test_thermostat_substeps_follow_the_model():
                                          price_cents_per_kwh=1.0)) == PAPER.zone.max_power_kw
     quarter = HysteresisThermostat(PAPER.replace(horizon=Horizon(step_h=0.25)), substeps=3)
     assert quarter._fine.step_h == pytest.approx(1 / 12)
+
+
+def test_the_greedy_rule_is_held_within_zero_and_pmax_in_every_form():
+    """DESIGN: power to reach T* next step = (T* - 0.7 T - 0.3 T_out) A / ((1 - 0.7) eta) on the paper's house."""
+    import numpy as np
+
+    from hvacil.comfort import PowerToTmin, greedy_power_and_max, greedy_power_kw
+    from hvacil.params import PAPER
+
+    per_kelvin = 0.252 / (0.3 * 2.5)
+    states = np.array([[30.0], [18.9], [-40.0]])  # warm (no heat), a little (0.5 kW-ish), out of reach
+    outdoor = np.array([10.0, 14.0, -30.0])
+    need = (19.0 - 0.7 * states[:, 0] - 0.3 * outdoor) * per_kelvin
+    expected = np.clip(need, 0.0, 15.0)
+    assert need[0] < 0 and 0 < need[1] < 1 and need[2] > 15.0
+    for i in range(3):
+        assert greedy_power_and_max(PAPER, states[i], outdoor[i]) == (pytest.approx(expected[i]), 15.0)
+    powers, pmax = greedy_power_kw(PAPER, states, outdoor)
+    np.testing.assert_allclose(powers, expected) and np.testing.assert_allclose(pmax, 15.0)
+    fleet = PowerToTmin([PAPER.model] * 3, 19.0)
+    np.testing.assert_allclose(fleet.greedy_power_kw(states, outdoor), expected)
+    taken = fleet.take(np.array([2, 2]))  # the batch's rows name their zones
+    np.testing.assert_allclose(taken.greedy_power_kw(states[[2, 2]], outdoor[[2, 2]]), [15.0, 15.0])
+
+
+def test_the_fleet_plant_holds_requests_within_pmax_and_refuses_what_it_cannot_model():
+    import numpy as np
+
+    from hvacil.equipment import HeatPump
+    from hvacil.errors import ConfigError
+    from hvacil.params import PAPER
+    from hvacil.plant import FleetPlant
+
+    plant = FleetPlant([PAPER, PAPER], "fleet")
+    batch = plant.batch(np.array([0, 1]))
+    batch.begin(np.zeros((2, 24)))
+    applied, nxt = np.empty(2), np.empty((2, 1))
+    batch.step(np.array([[19.0], [19.0]]), 0, np.array([100.0, -3.0]), nxt, applied)
+    assert applied.tolist() == [15.0, 0.0]
+    with pytest.raises(ConfigError, match=r"^fleet: building 1 has equipment 'heat-pump'; the batched loop models "
+                                          r"the ideal heater only \(use simulate_controller for heat pumps\)$"):
+        FleetPlant([PAPER, PAPER.replace(equipment=HeatPump())], "fleet")
+
+
+def test_the_on_off_guard_reports_its_changes_and_leaves_an_uncounted_step_to_the_plants_rule():
+    import numpy as np
+
+    from hvacil.comfort import OnOffComfortGuard
+    from hvacil.equipment import OnOffStatus
+    from hvacil.experiments.scenario import packaged_scenarios
+
+    params = packaged_scenarios()["heat-pump-on-off"].params
+    guard = OnOffComfortGuard(params)
+    cold = np.array([18.0, 17.5])
+    _, pmin, pmax = params.equipment.limits_one(params.model, -5.0)
+    power, info = guard.decide(cold, -5.0, 0.0, OnOffStatus(False, 10))  # off, free to start, the zone too cold
+    assert power > 0 and info["guard_acted"]
+    assert info == {"feasibility_change_kw": pytest.approx(power), "guard_change_kw": pytest.approx(power),
+                    "guard_acted": True}
+    running = OnOffStatus(True, 1)  # on for one step of its four: it must keep running
+    power, info = guard.decide(np.array([22.0, 21.0]), -5.0, 0.0, running, counted=False)
+    assert power == pytest.approx(pmin) and info == {"feasibility_change_kw": pytest.approx(pmin),
+                                                     "guard_change_kw": 0.0, "guard_acted": False}
+    resting = OnOffStatus(False, 1)  # off for one step of its four: it must stay off, even when asked
+    assert guard.decide(cold, -5.0, pmax, resting, counted=False)[0] == 0.0
