@@ -37,6 +37,25 @@ def paper_policy_file(paper_policy, tmp_path_factory):
     return paper_policy.save(tmp_path_factory.mktemp("policy") / "policy.npz")
 
 
+@pytest.fixture(scope="session")
+def air_only_policy(test_days):
+    """A physics-input policy for the two-node house that measures only its air temperature (its parameters
+    estimate the state), trained for 3 epochs on 4 labelled days (seed 0): for the estimator's deployment tests."""
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import MLPPolicy, TrainingSettings
+
+    params = packaged_scenarios()["two-node, air temperature only"].params
+    data = label_days(list(test_days)[:4], params, feature_set="physics")
+    return MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=params)
+
+
+@pytest.fixture(scope="session")
+def air_only_policy_file(air_only_policy, tmp_path_factory):
+    return air_only_policy.save(tmp_path_factory.mktemp("air_only") / "site.npz")
+
+
 # Generated tests replay a fixed sequence by default, so that a run (and CI) is reproducible; set
 # HVACIL_HYPOTHESIS_EXPLORE=1 to explore new examples on every run, as a developer should now and then.
 try:

@@ -151,18 +151,11 @@ def test_the_service_refuses_to_start_without_a_token_or_with_a_broken_state(pap
     assert len(out.stderr.strip().splitlines()) == 1
 
 
-def test_an_air_temperature_only_service_keeps_its_estimate_across_a_restart(tmp_path, test_days):
+def test_an_air_temperature_only_service_keeps_its_estimate_across_a_restart(tmp_path, test_days, air_only_policy,
+                                                                           air_only_policy_file):
     """A policy whose parameters estimate the state: each decision needs only the air temperature, the estimate
     moves from call to call, lives in the state file, and survives a restart."""
-    from hvacil.experiments.scenario import packaged_scenarios
-    from hvacil.learning.labelling import label_days
-    from hvacil.learning.network import MLPPolicy, TrainingSettings
-
-    params = packaged_scenarios()["two-node, air temperature only"].params
-    data = label_days(list(test_days)[:4], params, feature_set="physics")
-    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
-        data.features(), data.labels, groups=data.groups, params=params)
-    model = policy.save(tmp_path / "site.npz")
+    params, model = air_only_policy.params, air_only_policy_file
     prices = _prices(test_days)
     state_dir, log = tmp_path / "state", tmp_path / "log.jsonl"
     server = Server(model, state_dir, log)

@@ -134,28 +134,40 @@ def test_a_kill_during_writes_keeps_every_acknowledged_change(paper_policy_file,
         again.stop()
 
 
-def test_a_full_disk_serves_nothing_unacknowledged(paper_policy_file, tmp_path):
-    """With the state folder on a 64 KB tmpfs filled up, a decision is refused (500, logged) and /decision/last
-    still answers the last acknowledged one, before and after a restart."""
+def _small_tmpfs(tmp_path):
+    """A 64 KB tmpfs under ``tmp_path`` (the test is skipped where none can be mounted); unmount it after."""
     mount = tmp_path / "small"
     mount.mkdir()
     if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
                       capture_output=True).returncode != 0:
         pytest.skip("no tmpfs can be mounted here")
+    return mount
+
+
+def _fill(mount):
+    """Fill the file system of ``mount`` to the last byte; the file that did it."""
+    filler = mount / "filler"
+    descriptor = os.open(filler, os.O_WRONLY | os.O_CREAT)
+    try:
+        while os.write(descriptor, b"\0" * 4096):
+            pass
+    except OSError:
+        pass
+    finally:
+        os.close(descriptor)
+    return filler
+
+
+def test_a_full_disk_serves_nothing_unacknowledged(paper_policy_file, tmp_path):
+    """With the state folder on a 64 KB tmpfs filled up, a decision is refused (500, logged) and /decision/last
+    still answers the last acknowledged one, before and after a restart."""
+    mount = _small_tmpfs(tmp_path)
     try:
         srv = Server(paper_policy_file, mount / "state", tmp_path / "log.jsonl")
         with srv.client() as client:
             assert client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": PRICES}).status_code == 200
             first = client.post("/decision", json=GOOD).json()
-            filler = mount / "filler"
-            descriptor = os.open(filler, os.O_WRONLY | os.O_CREAT)
-            try:  # the disk is full now
-                while os.write(descriptor, b"\0" * 4096):
-                    pass
-            except OSError:
-                pass
-            finally:
-                os.close(descriptor)
+            filler = _fill(mount)  # the disk is full now
             failed = client.post("/decision", json={**GOOD, "indoor_temp_c": 21.5})
             assert failed.status_code == 500 and "the service logged it" in failed.json()["error"]
             assert client.get("/decision/last").json() == first
@@ -171,38 +183,19 @@ def test_a_full_disk_serves_nothing_unacknowledged(paper_policy_file, tmp_path):
         subprocess.run(["umount", str(mount)], capture_output=True)
 
 
-def test_a_failed_write_leaves_the_state_estimate_as_acknowledged(tmp_path, test_days):
+def test_a_failed_write_leaves_the_state_estimate_as_acknowledged(tmp_path, air_only_policy, air_only_policy_file):
     """An air-temperature-only service on a full disk: the refused decision's reading does not move the estimate, in
     memory or on disk; the retry after the disk is freed continues from the acknowledged one."""
     from hvacil.estimation import KalmanFilter
-    from hvacil.experiments.scenario import packaged_scenarios
-    from hvacil.learning.labelling import label_days
-    from hvacil.learning.network import MLPPolicy, TrainingSettings
 
-    params = packaged_scenarios()["two-node, air temperature only"].params
-    data = label_days(list(test_days)[:4], params, feature_set="physics")
-    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
-        data.features(), data.labels, groups=data.groups, params=params)
-    model = policy.save(tmp_path / "site.npz")
-    mount = tmp_path / "small"
-    mount.mkdir()
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mount)],
-                      capture_output=True).returncode != 0:
-        pytest.skip("no tmpfs can be mounted here")
+    params, model = air_only_policy.params, air_only_policy_file
+    mount = _small_tmpfs(tmp_path)
     try:
         srv = Server(model, mount / "state", tmp_path / "log.jsonl")
         with srv.client() as client:
             assert client.put(f"/prices/{DAY}", json={"prices_cents_per_kwh": PRICES}).status_code == 200
             first = client.post("/decision", json=GOOD).json()
-            filler = mount / "filler"
-            descriptor = os.open(filler, os.O_WRONLY | os.O_CREAT)
-            try:  # the disk is full now
-                while os.write(descriptor, b"\0" * 4096):
-                    pass
-            except OSError:
-                pass
-            finally:
-                os.close(descriptor)
+            filler = _fill(mount)  # the disk is full now
             later = {**GOOD, "time": "2017-01-15T08:00:00-05:00"}
             assert client.post("/decision", json={**later, "indoor_temp_c": 23.0}).status_code == 500
             filler.unlink()

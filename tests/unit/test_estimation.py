@@ -245,16 +245,11 @@ def test_the_deployed_tracker_follows_consecutive_calls_and_restarts_after_a_gap
     assert resumed.to_dict()["last"] is None
 
 
-def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_days):
-    from hvacil.learning.labelling import label_days
-    from hvacil.learning.network import MLPPolicy, TrainingSettings
+def test_the_runtime_decides_from_its_estimate_of_the_air_temperature_only(test_days, air_only_policy):
     from hvacil.runtime import Runtime
 
     params = _air_only()
-    data = label_days(list(test_days)[:4], params, feature_set="physics")
-    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3, patience=3), feature_names=data.feature_names).fit(
-        data.features(), data.labels, groups=data.groups, params=params)
-    runtime = Runtime(policy.to_network(), params)
+    runtime = Runtime(air_only_policy.to_network(), params)
     manual = KalmanFilter(params.model, params.measurement)
     prices = test_days[0].price_cents_per_kwh
     readings = [19.5, 19.3, 19.1, 19.2]
