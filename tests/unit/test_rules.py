@@ -173,9 +173,9 @@ def test_the_on_off_guard_reports_its_changes_and_leaves_an_uncounted_step_to_th
     guard = OnOffComfortGuard(params)
     cold = np.array([18.0, 17.5])
     _, pmin, pmax = params.equipment.limits_one(params.model, -5.0)
-    power, info = guard.decide(cold, -5.0, 0.0, OnOffStatus(False, 10))  # off, free to start, the zone too cold
-    assert power > 0 and info["guard_acted"]
-    assert info == {"feasibility_change_kw": pytest.approx(power), "guard_change_kw": pytest.approx(power),
+    power, info = guard.decide(cold, -5.0, 0.1, OnOffStatus(False, 10))  # off, free to start, the zone too cold
+    assert power > 0.1 and info["guard_acted"]  # the plant's own rule would not start for 0.1 kW: the guard did
+    assert info == {"feasibility_change_kw": pytest.approx(power - 0.1), "guard_change_kw": pytest.approx(power),
                     "guard_acted": True}
     running = OnOffStatus(True, 1)  # on for one step of its four: it must keep running
     power, info = guard.decide(np.array([22.0, 21.0]), -5.0, 0.0, running, counted=False)
