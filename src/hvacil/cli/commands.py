@@ -101,9 +101,10 @@ def _household(days: DaySet, params: Parameters, args: argparse.Namespace) -> Da
     """The days with the prices the household pays: the parameters' tariff applied (after its level check)."""
     if params.tariff.is_file_prices:
         return days
+    paid = apply_tariff(days, params.tariff)
     if not getattr(args, "skip_plausibility_checks", False):
-        check_price_level(days, params.tariff, str(getattr(args, "prices", None) or "the packaged prices"))
-    return apply_tariff(days, params.tariff)
+        check_price_level(days, params.tariff, str(getattr(args, "prices", None) or "the packaged prices"), paid)
+    return paid
 
 
 def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet]) -> DaySet:

@@ -38,13 +38,14 @@ def apply_tariff(days: DaySet, tariff: Tariff) -> DaySet:
     return DaySet(changed, days.report)
 
 
-def check_price_level(days: DaySet, tariff: Tariff, source: str) -> None:
+def check_price_level(days: DaySet, tariff: Tariff, source: str, paid: DaySet | None = None) -> None:
     """Check the level of a tariff's prices: before and after the tariff (``days`` hold the price file's prices).
 
     Warns where a tariff adds a network charge or taxes to a price file already at a
     retail level (median above :data:`RETAIL_LEVEL_CENTS_PER_KWH`: counted twice?);
     raises :class:`DataError` naming ``source`` where a day's mean household price
-    exceeds :data:`HOUSEHOLD_MEAN_CEILING_CENTS_PER_KWH`.
+    exceeds :data:`HOUSEHOLD_MEAN_CEILING_CENTS_PER_KWH`. ``paid``: the days with the tariff
+    applied already (:func:`apply_tariff`), where the caller has them.
     """
     if not len(days):
         return
@@ -55,7 +56,7 @@ def check_price_level(days: DaySet, tariff: Tariff, source: str) -> None:
                          f"household's level already (wholesale markets: a few cents/kWh); the tariff adds a network "
                          f"charge of {tariff.network_cents_per_kwh:g} cents/kWh and {tariff.tax_percent:g} % tax on "
                          "top: are they counted twice?")
-    paid = apply_tariff(days, tariff).price_cents_per_kwh.mean(axis=1)
+    paid = (apply_tariff(days, tariff) if paid is None else paid).price_cents_per_kwh.mean(axis=1)
     worst = int(np.argmax(paid))
     if paid[worst] > HOUSEHOLD_MEAN_CEILING_CENTS_PER_KWH:
         raise DataError(f"{source}: on {days.dates[worst]} the household would pay {paid[worst]:.1f} cents/kWh on "
