@@ -56,7 +56,7 @@ from .data import DaySet, episode_inputs, hold_hourly, load_default_test_days
 from .errors import ConfigError
 from .estimation import SiteView
 from .experiments.scenario import Scenario, packaged_scenarios
-from .forecasts import ForecastModel, forecast_model
+from .forecasts import ForecastModel, forecast_model, make_forecast
 from .plant import Plant
 from .policy.features import FEATURE_SETS, InputRows, feature_names, needs_forecast
 from .objective import compute_discomfort_k
@@ -258,7 +258,8 @@ class HvacilEnv(gym.Env):
         self._outdoor, self._price = episode_inputs(day, params.horizon.hours, self._dt)
         forecast = None
         if self.forecast is not None:
-            made = self.forecast.make(day.outdoor_temp_c, self.np_random)[:params.horizon.hours]
+            made = make_forecast(self.forecast, day.outdoor_temp_c, self.np_random, day.solar_gain_k,
+                                 params.gains.solar_forecast_sd)[:params.horizon.hours]
             forecast = hold_hourly(made, self._dt)
         self._rows.begin_day(self._price, self._dt, forecast)
         self._plant.begin_day(self._outdoor)

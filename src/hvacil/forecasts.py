@@ -170,9 +170,33 @@ def day_rng(seed: int, day_index: int) -> np.random.Generator:
     return np.random.default_rng([seed, day_index])
 
 
-def make_forecasts(model: ForecastModel, outdoor_temp_c: np.ndarray, seed: int) -> np.ndarray:
+def solar_forecast_error_k(model: ForecastModel, solar_gain_k, sd: float, rng: np.random.Generator) -> np.ndarray:
+    """What a day's forecast of the sun's heat is off by [K]: the sun's part of the sol-air temperature times
+    ``exp(N(-sd²/2, sd)) - 1``, one draw per day (mean 0), drawn after the temperature forecast's; zeros for the
+    perfect forecast, without sun or with ``sd = 0`` (no draw then)."""
+    solar = np.asarray(solar_gain_k, dtype=float)
+    if isinstance(model, PerfectForecast) or sd == 0.0 or not solar.any():
+        return np.zeros(solar.shape)
+    return solar * np.expm1(rng.normal(-0.5 * sd * sd, sd))
+
+
+def make_forecast(model: ForecastModel, outdoor_temp_c, rng: np.random.Generator, solar_gain_k=None,
+                  solar_sd: float = 0.0) -> np.ndarray:
+    """One day's forecast of the (sol-air) outdoor temperature [°C]: the temperature forecast of ``model``, plus the
+    solar forecast's error when the day has sun (:func:`solar_forecast_error_k`)."""
+    made = model.make(outdoor_temp_c, rng)
+    if solar_gain_k is None:
+        return made
+    return made + solar_forecast_error_k(model, solar_gain_k, solar_sd, rng)[:made.size]
+
+
+def make_forecasts(model: ForecastModel, outdoor_temp_c: np.ndarray, seed: int, solar_gain_k=None,
+                   solar_sd: float = 0.0) -> np.ndarray:
     """Forecasts of many days, shape (days, hours) [°C], drawn as closed-loop simulation draws them."""
-    return np.stack([model.make(row, day_rng(seed, i)) for i, row in enumerate(np.atleast_2d(outdoor_temp_c))])
+    rows = np.atleast_2d(outdoor_temp_c)
+    solar = [None] * len(rows) if solar_gain_k is None else np.atleast_2d(solar_gain_k)
+    return np.stack([make_forecast(model, row, day_rng(seed, i), sun, solar_sd)
+                     for i, (row, sun) in enumerate(zip(rows, solar))])
 
 
 def forecast_model(name: str) -> ForecastModel:

@@ -9,10 +9,19 @@ simulator, rules, safety layer, thermostat, DAgger) reads them from one
 - :class:`LinearZone`, any discrete-time linear model a user brings as matrices.
 
 States are node temperatures [°C]; the heat input ``q`` [kW of heat] enters through
-``B``; the disturbance vector ``d`` holds the outdoor temperature [°C] (its first and,
-for now, only entry: solar gains would be further columns of ``E``). The heater is
-the paper's ideal one: heat = ``efficiency`` x electric power, power in
-[0, ``max_power_kw``].
+``B``; the disturbances ``d = (T_out, I_sol, Q_int)`` enter through the columns of
+``E``: the outdoor temperature [°C], the solar irradiance on the windows [W/m²]
+(times the zone's effective aperture [m²]: kW of heat) and the internal gains of
+people and appliances [kW]. The heater is the paper's ideal one: heat =
+``efficiency`` x electric power, power in [0, ``max_power_kw``].
+
+Sun and people enter the zone the way the outdoor temperature does (the columns of
+``E`` are parallel; :class:`ZoneModel` checks it), so their effect is exactly that of
+an outdoor temperature raised by ``w_sol I_sol + w_int Q_int``: the *sol-air
+temperature* of building physics (:meth:`ZoneModel.sol_air_c`). Every controller, the
+optimiser and the simulator take that one temperature as "the outdoor temperature"
+(``hvacil.data.gains.apply_gains`` makes the days' series of it); without sun and
+people it is the outdoor temperature itself.
 """
 
 from __future__ import annotations
@@ -25,8 +34,12 @@ import numpy as np
 
 from .errors import ConfigError
 
-#: Names of the disturbance inputs d, in order (columns of E).
-DISTURBANCES: tuple[str, ...] = ("outdoor_temp_c",)
+#: Names of the disturbance inputs d, in order (columns of E): [°C], [W/m²], [kW].
+DISTURBANCES: tuple[str, ...] = ("outdoor_temp_c", "solar_w_m2", "internal_gains_kw")
+#: Irradiance on one m² of aperture [W/m²] in kW.
+KW_PER_W = 1e-3
+#: The largest effective solar aperture a zone may have [m²] (beyond: a unit error, e.g. cm²).
+MAX_APERTURE_M2 = 1000.0
 ZONE_MODELS: tuple[str, ...] = ("single", "two-node", "linear")
 
 
@@ -81,8 +94,10 @@ class ZoneModel:
         State transition over one step [-].
     b : numpy.ndarray, shape (n,)
         Temperature change of each node per kW of heat held over one step [K/kW].
-    e : numpy.ndarray, shape (n, len(DISTURBANCES))
-        Effect of the disturbances (outdoor temperature) [K/K].
+    e : numpy.ndarray, shape (n, 3) or (n, 1)
+        Effect of the disturbances over one step: outdoor temperature [K/K], solar irradiance [K/(W/m²)],
+        internal gains [K/kW]; one column means no sun or gains (zeros). The second and third columns must be
+        multiples of the first (see :meth:`sol_air_c`).
     c : numpy.ndarray, shape (n,)
         Indoor air temperature as a combination of the states [-].
     step_h : float
@@ -110,6 +125,7 @@ class ZoneModel:
     _ce: float = field(init=False, repr=False)
     _e0: np.ndarray = field(init=False, repr=False)
     _lists: tuple = field(init=False, repr=False)
+    gain_weights: tuple[float, float] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         a = np.array(self.a, dtype=float, ndmin=2)
@@ -117,14 +133,16 @@ class ZoneModel:
         b = np.array(self.b, dtype=float).reshape(-1)
         e = np.array(self.e, dtype=float)
         e = e.reshape(n, -1) if e.size else e
+        if e.ndim == 2 and e.shape == (n, 1):  # the outdoor temperature alone: no sun, no internal gains
+            e = np.column_stack([e, np.zeros((n, len(DISTURBANCES) - 1))])
         c = np.array(self.c, dtype=float).reshape(-1)
         where = f"zone model {self.name!r}"
         if a.shape != (n, n) or n < 1:
             raise ConfigError(f"{where}: A must be a square matrix, got shape {a.shape}")
         if b.shape != (n,) or c.shape != (n,) or e.shape != (n, len(DISTURBANCES)):
             raise ConfigError(f"{where}: with {n} states B and C need {n} entries and E shape ({n}, "
-                              f"{len(DISTURBANCES)}) (disturbances: {', '.join(DISTURBANCES)}); got B {b.shape}, "
-                              f"C {c.shape}, E {e.shape}")
+                              f"{len(DISTURBANCES)}) or ({n}, 1) (disturbances: {', '.join(DISTURBANCES)}); got B "
+                              f"{b.shape}, C {c.shape}, E {e.shape}")
         for label, arr in (("A", a), ("B", b), ("E", e), ("C", c)):
             if not np.isfinite(arr).all():
                 raise ConfigError(f"{where}: {label} has non-finite entries")
@@ -136,6 +154,7 @@ class ZoneModel:
         _check_positive(where, ("efficiency", "max_power_kw"), self)
         if len(self.state_names) != n:
             raise ConfigError(f"{where}: {len(self.state_names)} state names for {n} states")
+        object.__setattr__(self, "gain_weights", _gain_weights(e, where))
         cb = float(c @ b)
         if cb <= 0.0:
             raise ConfigError(f"{where}: C·B = {cb:.6g}; allowed: > 0 (heat must raise the indoor temperature "
@@ -159,6 +178,22 @@ class ZoneModel:
     @property
     def n_states(self) -> int:
         return int(self.a.shape[0])
+
+    def sol_air_c(self, outdoor_temp_c, solar_w_m2=0.0, internal_gains_kw=0.0) -> np.ndarray:
+        """The outdoor temperature that has the effect of the outdoor temperature, the sun and the internal gains
+        together: ``T_out + w_sol I_sol + w_int Q_int`` [°C], element-wise (``E d = E[:, 0] T_sol-air``).
+
+        Parameters
+        ----------
+        outdoor_temp_c : array_like [°C]
+        solar_w_m2 : array_like
+            Irradiance on the aperture's plane [W/m²].
+        internal_gains_kw : array_like
+            Heat from people and appliances [kW].
+        """
+        w_sol, w_int = self.gain_weights
+        return (np.asarray(outdoor_temp_c, dtype=float) + w_sol * np.asarray(solar_w_m2, dtype=float)
+                + w_int * np.asarray(internal_gains_kw, dtype=float))
 
     def uniform_state(self, temp_c) -> np.ndarray:
         """The state with every node at ``temp_c`` [°C]; shape ``temp_c.shape + (n,)``."""
@@ -278,6 +313,25 @@ class ZoneModel:
                          max_power_kw=self.max_power_kw, state_names=self.state_names, name=self.name)
 
 
+def _gain_weights(e: np.ndarray, where: str) -> tuple[float, float]:
+    """``(w_sol, w_int)`` with ``E[:, j] = w_j E[:, 0]``, or a :class:`ConfigError` when a gain column is not a
+    multiple of the outdoor temperature's."""
+    outdoor = e[:, 0]
+    norm = float(outdoor @ outdoor)
+    weights = []
+    for j, name in ((1, "solar_w_m2"), (2, "internal_gains_kw")):
+        column = e[:, j]
+        w = float(column @ outdoor) / norm if norm > 0.0 else 0.0
+        scale = max(float(np.abs(column).max()), 1e-300)
+        if float(np.abs(column - w * outdoor).max()) > 1e-9 * scale:
+            raise ConfigError(f"{where}: column {j + 1} of E ({name}) is not a multiple of column 1 "
+                              "(outdoor_temp_c); allowed: gains that enter the zone the way the outdoor temperature "
+                              "does (into the same nodes in the same proportion), which hvacil folds into one "
+                              "sol-air temperature")
+        weights.append(w)
+    return weights[0], weights[1]
+
+
 def zero_order_hold(a_c: np.ndarray, inputs_c: np.ndarray, step_h: float) -> tuple[np.ndarray, np.ndarray]:
     """Exact discretisation of ``dx/dt = A_c x + B_c u`` with ``u`` held over ``step_h`` [h].
 
@@ -307,6 +361,10 @@ class SingleZone:
         A, overall thermal conductance of the envelope [kW/K], > 0.
     max_power_kw : float
         Pmax, rated electric power of the heater [kW], > 0.
+    solar_aperture_m2 : float
+        Effective aperture for the sun [m²], >= 0: the heat the zone gains per W/m² of irradiance on the
+        aperture's plane is ``solar_aperture_m2 / 1000`` kW (window area times transmittance and shading).
+        Internal gains [kW] are heat, as the heater's.
 
     Notes
     -----
@@ -319,6 +377,7 @@ class SingleZone:
     efficiency: float = 2.5
     conductance_kw_per_k: float = 0.252
     max_power_kw: float = 15.0
+    solar_aperture_m2: float = 0.0
 
     model = "single"
 
@@ -327,6 +386,7 @@ class SingleZone:
         if not 0.0 < eps < 1.0:
             raise ConfigError(f"zone.inertia={self.inertia!r} is out of range; allowed: 0 < inertia < 1")
         _check_positive("zone", ("efficiency", "conductance_kw_per_k", "max_power_kw"), self)
+        check_range("zone", "solar_aperture_m2", self.solar_aperture_m2, 0.0, MAX_APERTURE_M2, unit=" [m²]")
 
     @property
     def heating_gain_k_per_kw(self) -> float:
@@ -342,7 +402,9 @@ class SingleZone:
         """The :class:`ZoneModel` of this zone on a step of ``step_h`` hours."""
         step_h = check_step_h(step_h)
         eps = self.inertia ** step_h  # eps**1.0 is eps exactly: hourly results are the paper's to the last bit
-        return ZoneModel(a=[[eps]], b=[(1.0 - eps) / self.conductance_kw_per_k], e=[[1.0 - eps]], c=[1.0],
+        per_kw = (1.0 - eps) / self.conductance_kw_per_k
+        return ZoneModel(a=[[eps]], b=[per_kw], e=[[1.0 - eps, per_kw * self.solar_aperture_m2 * KW_PER_W, per_kw]],
+                         c=[1.0],
                          step_h=step_h, efficiency=self.efficiency, max_power_kw=self.max_power_kw,
                          state_names=("indoor_temp_c",), name="single")
 
@@ -368,6 +430,9 @@ class TwoNode:
         Heat per unit of electric power [-], > 0.
     max_power_kw : float
         Largest electric power [kW], > 0.
+    solar_aperture_m2 : float
+        Effective aperture for the sun [m²], >= 0 (see :class:`SingleZone`). Sun and internal gains heat the air
+        node, as the heater does.
     """
 
     air_capacity_kwh_per_k: float = 0.5
@@ -376,20 +441,24 @@ class TwoNode:
     air_outdoor_resistance_k_per_kw: float = 4.0
     efficiency: float = 2.5
     max_power_kw: float = 15.0
+    solar_aperture_m2: float = 0.0
 
     model = "two-node"
 
     def __post_init__(self) -> None:
         _check_positive("zone", ("air_capacity_kwh_per_k", "mass_capacity_kwh_per_k", "air_mass_resistance_k_per_kw",
                                  "air_outdoor_resistance_k_per_kw", "efficiency", "max_power_kw"), self)
+        check_range("zone", "solar_aperture_m2", self.solar_aperture_m2, 0.0, MAX_APERTURE_M2, unit=" [m²]")
 
     def continuous(self) -> tuple[np.ndarray, np.ndarray]:
-        """Continuous-time ``A_c`` [1/h] and ``[B_c E_c]`` [K/(kWh), 1/h] of the states (Ta, Tm)."""
+        """Continuous-time ``A_c`` [1/h] and ``[B_c E_c]`` of the states (Ta, Tm): heat [K/kWh], outdoor
+        temperature [1/h], irradiance [K/h per W/m²], internal gains [K/kWh]."""
         ca, cm = self.air_capacity_kwh_per_k, self.mass_capacity_kwh_per_k
         ram, rao = self.air_mass_resistance_k_per_kw, self.air_outdoor_resistance_k_per_kw
         a_c = np.array([[-(1.0 / ram + 1.0 / rao) / ca, 1.0 / (ram * ca)],
                         [1.0 / (ram * cm), -1.0 / (ram * cm)]])
-        inputs_c = np.array([[1.0 / ca, 1.0 / (rao * ca)], [0.0, 0.0]])
+        inputs_c = np.array([[1.0 / ca, 1.0 / (rao * ca), self.solar_aperture_m2 * KW_PER_W / ca, 1.0 / ca],
+                             [0.0, 0.0, 0.0, 0.0]])
         return a_c, inputs_c
 
     def discretise(self, step_h: float = 1.0) -> ZoneModel:
@@ -411,8 +480,9 @@ class LinearZone:
         State transition per step [-]; spectral radius < 1.
     b : sequence, n
         Node temperature change per kW of heat over one step [K/kW].
-    e : sequence of sequences, n x 1
-        Effect of the outdoor temperature [-].
+    e : sequence of sequences, n x 1 or n x 3
+        Effect of the outdoor temperature [-] (and of the irradiance [K per W/m²] and internal gains [K/kW],
+        columns that must be multiples of the first).
     c : sequence, n
         Indoor air temperature from the states [-].
     step_h : float

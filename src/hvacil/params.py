@@ -14,6 +14,7 @@ from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from
 from .errors import ConfigError
 from .model import ZONE_KINDS, LinearZone, SingleZone, ZoneDescription, ZoneModel, _check_number, check_step_h
 from .estimation import Measurement, measurement_from_dict
+from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
@@ -93,6 +94,11 @@ class Horizon:
         return self.penalises_terminal or step != self.steps - 1
 
 
+@functools.lru_cache(maxsize=64)
+def _zone_model(zone: ZoneDescription, step_h: float) -> ZoneModel:
+    return zone.discretise(step_h)
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
 class Parameters:
     """Everything the day-ahead optimisation needs besides the day itself.
@@ -115,6 +121,8 @@ class Parameters:
         What the controllers see of the zone (see :mod:`hvacil.estimation`): the model
         state itself (the default), or a Kalman filter's estimate from a noisy air
         temperature.
+    gains : Gains
+        Where sun and internal gains come from (see :mod:`hvacil.gains`); the default has none.
     """
 
     zone: ZoneDescription = field(default_factory=SingleZone)
@@ -124,11 +132,12 @@ class Parameters:
     equipment: Equipment = field(default_factory=IdealHeater)
     tariff: Tariff = field(default_factory=Tariff)
     measurement: Measurement = field(default_factory=Measurement)
+    gains: Gains = field(default_factory=Gains)
 
     def __post_init__(self) -> None:
         for name, kind in (("zone", tuple(ZONE_KINDS.values())), ("comfort", ComfortBand),
                            ("horizon", Horizon), ("equipment", EQUIPMENT_CLASSES), ("tariff", Tariff),
-                           ("measurement", Measurement)):
+                           ("measurement", Measurement), ("gains", Gains)):
             if not isinstance(getattr(self, name), kind):
                 allowed = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
                 raise ConfigError(f"parameters.{name} must be a {allowed}, got {getattr(self, name)!r}")
@@ -138,6 +147,13 @@ class Parameters:
         if isinstance(self.zone, LinearZone):
             _ = self.model  # a user's matrices must be resampleable to the horizon's step
         self.equipment.min_steps(self.horizon.step_h)  # an on/off unit's run times must be whole steps
+        w_sol, w_int = self.model.gain_weights
+        if self.gains.has_solar and w_sol == 0.0:
+            raise ConfigError(f"gains.solar={self.gains.solar!r} but the zone lets no sun in (zone.solar_aperture_m2 "
+                              "is 0, or E's second column is 0): set the zone's effective aperture [m²]")
+        if self.gains.internal_gain_kw and w_int == 0.0:
+            raise ConfigError("gains.internal_gain_kw is set but the zone's E has no internal-gains column (a linear "
+                              "zone's E needs three columns: outdoor, solar, internal gains)")
 
     @property
     def model(self) -> ZoneModel:
@@ -151,7 +167,7 @@ class Parameters:
     def to_dict(self) -> dict[str, dict[str, Any]]:
         """The TOML layout as nested dicts (the inverse of :func:`parameters_from_dict`)."""
         return {
-            "zone": {"model": self.zone.model, **dataclasses.asdict(self.zone)},
+            "zone": _zone_dict(self.zone),
             "comfort": dataclasses.asdict(self.comfort),
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
             "horizon": dataclasses.asdict(self.horizon),
@@ -159,6 +175,7 @@ class Parameters:
             **({} if self.equipment == IdealHeater() else {"equipment": self.equipment.to_dict()}),
             **({} if self.tariff.is_file_prices else {"tariff": self.tariff.to_dict()}),
             **({} if self.measurement == Measurement() else {"measurement": self.measurement.to_dict()}),
+            **({} if self.gains == Gains() else {"gains": self.gains.to_dict()}),
         }
 
     def same_building(self, other: "Parameters") -> bool:
@@ -193,9 +210,12 @@ PAPER = Parameters(
     horizon=Horizon(mode="paper", hours=24),
 )
 
-@functools.lru_cache(maxsize=64)
-def _zone_model(zone: ZoneDescription, step_h: float) -> ZoneModel:
-    return zone.discretise(step_h)
+def _zone_dict(zone: ZoneDescription) -> dict[str, Any]:
+    """The [zone] table; a zone without solar aperture is written without the key, as before there was one."""
+    values = {"model": zone.model, **dataclasses.asdict(zone)}
+    if values.get("solar_aperture_m2") == 0.0:
+        del values["solar_aperture_m2"]
+    return values
 
 
 _SECTIONS: dict[str, type] = {"comfort": ComfortBand, "horizon": Horizon}
@@ -234,7 +254,7 @@ def _build_zone(values: Any, where: str):
         raise ConfigError(f"{where}: zone.model={kind_name!r} is not allowed; allowed: {', '.join(ZONE_KINDS)}")
     kind = ZONE_KINDS[kind_name]
     names = [f.name for f in dataclasses.fields(kind)]
-    optional = ("step_h",) if kind is LinearZone else ()
+    optional = ("step_h",) if kind is LinearZone else ("solar_aperture_m2",)
     _check_keys("zone", values, names, where, optional)
     try:
         return kind(**values)
@@ -244,12 +264,12 @@ def _build_zone(values: Any, where: str):
 
 def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Parameters:
     """Build :class:`Parameters` from the TOML layout; every key is required and no other is allowed."""
-    allowed = ["zone", "comfort", "objective", "horizon", "equipment", "tariff", "measurement"]
+    allowed = ["zone", "comfort", "objective", "horizon", "equipment", "tariff", "measurement", "gains"]
     for key in data:
         if key not in allowed:
             raise ConfigError(f"{where}: unknown section [{key}]; allowed: {', '.join(allowed)}")
-    for key in allowed[:4]:  # [equipment], [tariff], [measurement] are optional: the ideal heater, the price
-        # file's prices, the model state seen as it is
+    for key in allowed[:4]:  # [equipment], [tariff], [measurement], [gains] are optional: the ideal heater, the
+        # price file's prices, the model state seen as it is, no sun and no people
         if key not in data:
             raise ConfigError(f"{where}: missing section [{key}]")
     parts = {name: _build_section(name, kind, data[name], where) for name, kind in _SECTIONS.items()}
@@ -263,7 +283,8 @@ def parameters_from_dict(data: dict[str, Any], where: str = "parameters") -> Par
             parts["equipment"] = equipment_from_dict(data["equipment"])
         except (ConfigError, TypeError) as exc:
             raise ConfigError(f"{where}: {exc}") from None
-    for section, build in (("tariff", tariff_from_dict), ("measurement", measurement_from_dict)):
+    for section, build in (("tariff", tariff_from_dict), ("measurement", measurement_from_dict),
+                           ("gains", gains_from_dict)):
         if section in data:
             try:
                 parts[section] = build(data[section])

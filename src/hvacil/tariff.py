@@ -32,9 +32,9 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
+from .windows import applies, check_window, coverage, describe_window, table_items, window_to_dict
 
 TARIFF_ENERGY: tuple[str, ...] = ("file", "flat", "time-of-use")
-DAY_TYPES: tuple[str, ...] = ("all", "weekdays", "weekends")
 #: Prices a household tariff's hour can be given [cents/kWh]: no household pays $2/kWh; beyond is a unit error.
 TARIFF_PRICE_RANGE = (-100.0, 200.0)
 HOURS_PER_DAY = 24
@@ -47,7 +47,7 @@ def _number(name: str, value: Any, low: float, high: float, unit: str) -> float:
 
 @dataclass(frozen=True, kw_only=True, slots=True)
 class TariffPeriod:
-    """A window of hours ``[start_hour, end_hour)`` on ``days`` with a price [cents/kWh]."""
+    """A window of hours ``[start_hour, end_hour)`` on ``days`` with a price [cents/kWh] (:mod:`hvacil.windows`)."""
 
     start_hour: int
     end_hour: int
@@ -55,45 +55,20 @@ class TariffPeriod:
     days: str = "all"
 
     def check(self, where: str) -> None:
-        for name in ("start_hour", "end_hour"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(f"{where}.{name}={value!r}; allowed: a whole hour 0-24 (an integer)")
-        if not 0 <= self.start_hour < self.end_hour <= HOURS_PER_DAY:
-            raise ConfigError(f"{where}: hours {self.start_hour}..{self.end_hour} are out of range; allowed: "
-                              "0 <= start_hour < end_hour <= 24")
+        check_window(where, self.start_hour, self.end_hour, self.days)
         _number(f"{where}.cents_per_kwh", self.cents_per_kwh, *TARIFF_PRICE_RANGE, "cents/kWh")
-        if self.days not in DAY_TYPES:
-            raise ConfigError(f"{where}.days={self.days!r} is not allowed; allowed: {', '.join(DAY_TYPES)}")
 
     def applies(self, weekend: bool) -> bool:
-        return self.days == "all" or (self.days == "weekends") == weekend
+        return applies(self.days, weekend)
 
     def to_dict(self) -> dict[str, Any]:
-        out = {"start_hour": self.start_hour, "end_hour": self.end_hour, "cents_per_kwh": self.cents_per_kwh}
-        return out if self.days == "all" else {**out, "days": self.days}
+        return window_to_dict(self, cents_per_kwh=self.cents_per_kwh)
 
 
 def _periods(value: Any, where: str) -> tuple[TariffPeriod, ...]:
     """Periods from TOML (a list of tables) or Python (TariffPeriod objects or dicts)."""
-    if isinstance(value, (list, tuple)):
-        out = []
-        for i, item in enumerate(value):
-            if isinstance(item, dict):
-                allowed = ("start_hour", "end_hour", "cents_per_kwh", "days")
-                for key in item:
-                    if key not in allowed:
-                        raise ConfigError(f"{where}[{i}]: unknown key {key}; allowed: {', '.join(allowed)}")
-                for key in allowed[:3]:
-                    if key not in item:
-                        raise ConfigError(f"{where}[{i}]: missing value {key}")
-                item = TariffPeriod(**item)
-            if not isinstance(item, TariffPeriod):
-                raise ConfigError(f"{where}[{i}]={item!r} must be a table {{start_hour, end_hour, cents_per_kwh}}")
-            item.check(f"{where}[{i}]")
-            out.append(item)
-        return tuple(out)
-    raise ConfigError(f"{where}={value!r} must be a list of tables {{start_hour, end_hour, cents_per_kwh}}")
+    return tuple(table_items(value, where, ("start_hour", "end_hour", "cents_per_kwh"), ("days",), TariffPeriod,
+                             TariffPeriod))
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -123,10 +98,7 @@ class Tariff:
                               f"(this tariff's energy is {self.energy!r})")
         if self.energy == "time-of-use":
             for weekend in (False, True):
-                covered = np.zeros(HOURS_PER_DAY, dtype=int)
-                for p in self.periods:
-                    if p.applies(weekend):
-                        covered[p.start_hour:p.end_hour] += 1
+                covered = coverage(self.periods, weekend)
                 bad = np.flatnonzero(covered != 1)
                 if bad.size:
                     kind = "weekend" if weekend else "weekday"
@@ -182,8 +154,7 @@ class Tariff:
                      + " cents/kWh"]
         else:
             parts = ["the price file's hourly prices"]
-        parts += [f"+ {p.cents_per_kwh:g} cents/kWh {p.start_hour:02d}-{p.end_hour:02d} h"
-                  + ("" if p.days == "all" else f" ({p.days})") for p in self.adders]
+        parts += [f"+ {p.cents_per_kwh:g} cents/kWh {describe_window(p)}" for p in self.adders]
         if self.network_cents_per_kwh:
             parts.append(f"+ network {self.network_cents_per_kwh:g} cents/kWh")
         if self.tax_percent:

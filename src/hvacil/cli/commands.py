@@ -37,7 +37,8 @@ from ..learning.labelling import label_days, read_labelled_dataset
 from ..learning.network import TrainingSettings, load_policy, train_policy
 from ..optimize import DayOptimizer
 from ..policy.features import needs_forecast
-from ..data.tariffs import apply_tariff, check_price_level
+from ..data.gains import apply_site
+from ..data.tariffs import check_price_level
 from ..estimation import measurement_from_fit
 from ..params import PAPER, Parameters, read_parameters, to_toml
 
@@ -98,13 +99,12 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
 
 
 def _household(days: DaySet, params: Parameters, args: argparse.Namespace) -> DaySet:
-    """The days with the prices the household pays: the parameters' tariff applied (after its level check)."""
-    if params.tariff.is_file_prices:
-        return days
-    paid = apply_tariff(days, params.tariff)
-    if not getattr(args, "skip_plausibility_checks", False):
-        check_price_level(days, params.tariff, str(getattr(args, "prices", None) or "the packaged prices"), paid)
-    return paid
+    """The days as the site sees them: the prices the household pays (the parameters' tariff, after its level
+    check), then its sun and people (:func:`hvacil.data.gains.apply_site`)."""
+    site = apply_site(days, params)
+    if not params.tariff.is_file_prices and not getattr(args, "skip_plausibility_checks", False):
+        check_price_level(days, params.tariff, str(getattr(args, "prices", None) or "the packaged prices"), site)
+    return site
 
 
 def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet]) -> DaySet:

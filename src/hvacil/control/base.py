@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..forecasts import ForecastModel
+from ..forecasts import ForecastModel, make_forecast, solar_forecast_error_k
 from ..params import Parameters
 
 if TYPE_CHECKING:
@@ -182,13 +182,21 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
         if next_day is not None:
             real = np.concatenate([real, next_day.outdoor_temp_c[:hours]])
         issued = forecast.issue(real, hours, rng)
+        if day.solar_gain_k is not None:  # one solar error per day on every issued forecast
+            sun = day.solar_gain_k[:hours]
+            if next_day is not None:
+                sun = np.concatenate([sun, np.zeros(hours) if next_day.solar_gain_k is None
+                                      else next_day.solar_gain_k[:hours]])
+            issued = issued + solar_forecast_error_k(forecast, sun, params.gains.solar_forecast_sd, rng)
         made = hold_hourly(issued[0, :hours], step_h)
         if real.size > hours:
             next_forecast = hold_hourly(issued[0, hours:], step_h)
     elif forecast is not None:
-        made = hold_hourly(forecast.make(day.outdoor_temp_c, rng)[:hours], step_h)
+        sd = params.gains.solar_forecast_sd
+        made = hold_hourly(make_forecast(forecast, day.outdoor_temp_c, rng, day.solar_gain_k, sd)[:hours], step_h)
         if next_day is not None and next_rng is not None:
-            next_forecast = hold_hourly(forecast.make(next_day.outdoor_temp_c, next_rng)[:hours], step_h)
+            next_forecast = hold_hourly(make_forecast(forecast, next_day.outdoor_temp_c, next_rng,
+                                                      next_day.solar_gain_k, sd)[:hours], step_h)
     state = np.asarray(initial_state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
     return DayContext(date=day.date, price_cents_per_kwh=price,

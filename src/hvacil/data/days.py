@@ -22,15 +22,25 @@ EST = dt.timezone(dt.timedelta(hours=-5), "EST")
 
 @dataclass(frozen=True, slots=True)
 class Day:
-    """One day 00:00-24:00 EST: 24 hourly outdoor temperatures [°C] and prices [cents/kWh]."""
+    """One day 00:00-24:00 EST: 24 hourly outdoor temperatures [°C] and prices [cents/kWh].
+
+    With sun and people (:func:`hvacil.data.gains.apply_gains`), ``outdoor_temp_c`` is the
+    sol-air temperature the zone model takes (:meth:`hvacil.model.ZoneModel.sol_air_c`) and
+    ``solar_gain_k`` and ``internal_gain_k`` are what the sun and the internal gains add to
+    the outdoor temperature in it [K]; ``None`` without them.
+    """
 
     date: dt.date
     outdoor_temp_c: np.ndarray
     price_cents_per_kwh: np.ndarray
     price_date: dt.date | None = None
+    solar_gain_k: np.ndarray | None = None
+    internal_gain_k: np.ndarray | None = None
 
     def __post_init__(self) -> None:
-        for name in ("outdoor_temp_c", "price_cents_per_kwh"):
+        names = ["outdoor_temp_c", "price_cents_per_kwh"]
+        names += [n for n in ("solar_gain_k", "internal_gain_k") if getattr(self, n) is not None]
+        for name in names:
             arr = np.array(getattr(self, name), dtype=float)
             if arr.ndim != 1 or not np.all(np.isfinite(arr)):
                 raise DataError(f"day {self.date}: {name} must be a 1-D array of finite numbers")
@@ -40,6 +50,10 @@ class Day:
             raise DataError(
                 f"day {self.date}: {self.outdoor_temp_c.size} temperatures but "
                 f"{self.price_cents_per_kwh.size} prices; both must have one value per hour")
+        for name in names[2:]:
+            if getattr(self, name).shape != self.outdoor_temp_c.shape:
+                raise DataError(f"day {self.date}: {getattr(self, name).size} values of {name} for "
+                                f"{self.outdoor_temp_c.size} hours; allowed: one per hour")
 
     @property
     def hours(self) -> int:
@@ -164,9 +178,14 @@ def join_days(days: Sequence[Day]) -> Day:
         if after.date != before.date + dt.timedelta(days=1):
             raise DataError(f"days {before.date} and {after.date} are not consecutive; a horizon beyond one day "
                             "needs every day in between")
+    gains = {}
+    for name in ("solar_gain_k", "internal_gain_k"):
+        parts = [getattr(d, name) for d in days]
+        if any(p is not None for p in parts):
+            gains[name] = np.concatenate([np.zeros(d.hours) if p is None else p for d, p in zip(days, parts)])
     return Day(date=days[0].date, outdoor_temp_c=np.concatenate([d.outdoor_temp_c for d in days]),
                price_cents_per_kwh=np.concatenate([d.price_cents_per_kwh for d in days]),
-               price_date=days[0].price_date)
+               price_date=days[0].price_date, **gains)
 
 
 # --------------------------------------------------------------------------- days

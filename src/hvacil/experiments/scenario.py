@@ -10,7 +10,7 @@ from typing import Any
 
 
 from ..data import DaySet
-from ..data.tariffs import apply_tariff
+from ..data.gains import apply_site
 from ..equipment import IdealHeater
 from ..errors import ConfigError
 from ..params import Parameters, parameters_from_dict, read_toml_text
@@ -56,8 +56,8 @@ class Scenario:
         return self.params.equipment != IdealHeater()
 
     def apply(self, days: DaySet) -> DaySet:
-        """The days with the prices of the scenario's tariff."""
-        return apply_tariff(days, self.params.tariff)
+        """The days with the prices of the scenario's tariff and its sun and people (:func:`apply_site`)."""
+        return apply_site(days, self.params)
 
     def select(self, days: DaySet) -> DaySet:
         """The scenario's days (see ``week_stride``), with the scenario's prices."""

@@ -57,6 +57,7 @@ from .._version import __version__
 from ..data import DaySet, load_default_test_days, load_default_train_days
 from ..data.augment import augment_days, map_prices, shift_temperatures, with_negative_hours, with_spike
 from ..data.days import load_kaggle_city_days
+from ..data.gains import apply_site
 from ..data.tariffs import apply_tariff
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
@@ -112,7 +113,7 @@ def train_variants(params: Parameters, settings: TrainingSettings, variants: Map
                    seed: int = 0, log: Callable[[str], None] | None = None) -> dict[str, MLPPolicy]:
     """Label the default training days (with the variant's augmentation) and train each variant's network."""
     log = log or _LOG.info
-    train = apply_tariff(load_default_train_days(), params.tariff)  # the household's prices, if it has a tariff
+    train = apply_site(load_default_train_days(), params)  # the household's prices and sun, if it has them
     out = {}
     for label, (feature_set, augment) in variants.items():
         start = time.perf_counter()

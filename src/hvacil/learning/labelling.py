@@ -430,7 +430,9 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
     outdoor = np.stack([i[0] for i in inputs])
     forecasts = None
     if needs_forecast(feature_set):
-        hourly = make_forecasts(forecast, np.stack([d.outdoor_temp_c for d in days]), seed)[:, :horizon.hours]
+        sun = None if days[0].solar_gain_k is None else np.stack([d.solar_gain_k for d in days])
+        hourly = make_forecasts(forecast, np.stack([d.outdoor_temp_c for d in days]), seed, sun,
+                                params.gains.solar_forecast_sd)[:, :horizon.hours]
         forecasts = hold_hourly(hourly, horizon.step_h)
     steps = outdoor.shape[1]
     need = None
