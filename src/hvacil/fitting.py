@@ -111,20 +111,70 @@ class FitResult:
 
 # --------------------------------------------------------------------------- models for the fit
 
-def _model_of(kind: str, theta: np.ndarray, step_h: float) -> ZoneModel:
+def _model_of(kind: str, theta: np.ndarray, step_h: float, gains: tuple[str, ...] = ()) -> ZoneModel:
     """The zone of ``theta`` with efficiency 1, so that its power input is the log's heat [kW]."""
-    return _zone_of(kind, theta).discretise(step_h)
+    return _zone_of(kind, theta, gains=gains).discretise(step_h)
 
 
-def _zone_of(kind: str, theta: np.ndarray, efficiency: float = 1.0, max_power_kw: float = 1.0):
+def _envelope_size(kind: str) -> int:
+    """Entries of ``theta`` before the gains' (log-parameters and, for two nodes, the mass's start offset)."""
+    return 2 if kind == "single" else 5
+
+
+def _gain_values(kind: str, theta: np.ndarray, gains: tuple[str, ...]) -> dict[str, float]:
+    """The fitted aperture [m²] and internal-gain level [kW] of ``theta`` (log-parameters after the envelope's)."""
+    start = _envelope_size(kind)
+    return {GAIN_PARAMETERS[g]: float(np.exp(theta[start + i])) for i, g in enumerate(gains)}
+
+
+def _zone_of(kind: str, theta: np.ndarray, efficiency: float = 1.0, max_power_kw: float = 1.0,
+             gains: tuple[str, ...] = ()):
+    aperture = _gain_values(kind, theta, gains).get("solar_aperture_m2", 0.0)
     if kind == "single":
         tau_h, conductance = np.exp(theta[:2])
         return SingleZone(inertia=float(np.exp(-1.0 / tau_h)), efficiency=efficiency,
-                          conductance_kw_per_k=float(conductance), max_power_kw=max_power_kw)
+                          conductance_kw_per_k=float(conductance), max_power_kw=max_power_kw,
+                          solar_aperture_m2=aperture)
     ca, cm, ram, rao = np.exp(theta[:4])
     return TwoNode(air_capacity_kwh_per_k=float(ca), mass_capacity_kwh_per_k=float(cm),
                    air_mass_resistance_k_per_kw=float(ram), air_outdoor_resistance_k_per_kw=float(rao),
-                   efficiency=efficiency, max_power_kw=max_power_kw)
+                   efficiency=efficiency, max_power_kw=max_power_kw, solar_aperture_m2=aperture)
+
+
+#: The log's columns of free heat and the parameter each one fits.
+GAIN_PARAMETERS = {"solar_w_m2": "solar_aperture_m2", "occupancy": "internal_gain_kw"}
+#: Starting values of those parameters: a few m² of window, a couple of people.
+GAIN_STARTS = {"solar_w_m2": 2.0, "occupancy": 0.2}
+#: The largest relative standard deviation at which a gain parameter counts as identified by the log.
+MAX_GAIN_RELATIVE_STD = 0.5
+
+
+def _log_gains(log: ZoneLog) -> tuple[str, ...]:
+    """The log's columns of free heat, each checked to vary (a constant says nothing the envelope does not)."""
+    out = []
+    for name in GAIN_PARAMETERS:
+        values = getattr(log, name)
+        if values is None:
+            continue
+        if float(np.ptp(values)) <= 0.0:
+            raise DataError(f"{log.source}: {name} does not vary (all {values[0]:g}); a constant cannot be told from "
+                            f"the envelope's own heat balance, so {GAIN_PARAMETERS[name]} cannot be identified: "
+                            "drop the column or use a log in which it varies")
+        if float(np.ptp(log.heat_kw)) > 0.0 and abs(float(np.corrcoef(values, log.heat_kw)[0, 1])) > 0.99:
+            raise DataError(f"{log.source}: {name} moves with heat_kw (correlation above 0.99); the log cannot tell "
+                            f"{GAIN_PARAMETERS[name]} from the heater's effect")
+        out.append(name)
+    return tuple(out)
+
+
+def _sol_air(model: ZoneModel, log: ZoneLog, kind: str, theta: np.ndarray, gains: tuple[str, ...]) -> np.ndarray:
+    """The log's outdoor temperature with the sun and the people (at the level of ``theta``) folded in [°C]."""
+    if not gains:
+        return log.outdoor_temp_c
+    level = _gain_values(kind, theta, gains).get("internal_gain_kw", 0.0)
+    solar = 0.0 if log.solar_w_m2 is None or "solar_w_m2" not in gains else log.solar_w_m2
+    people = 0.0 if log.occupancy is None or "occupancy" not in gains else level * log.occupancy
+    return model.sol_air_c(log.outdoor_temp_c, solar, people)
 
 
 def _initial_state(kind: str, theta: np.ndarray, indoor0: float) -> np.ndarray:
@@ -187,19 +237,22 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
     if n_train * step_h / 24.0 < MIN_LOG_DAYS - 1:
         raise DataError(f"{log.source}: {log.n_days:.2f} days leave {n_train * step_h / 24:.2f} days to fit after "
                         f"holding out {held_out_days}; allowed: at least {MIN_LOG_DAYS - 1:g} days to fit")
-    indoor, outdoor, heat = log.indoor_temp_c, log.outdoor_temp_c, log.heat_kw
-    train_out, train_heat, train_in = outdoor[:n_train - 1], heat[:n_train - 1], indoor[:n_train]
+    gains = _log_gains(log)
+    indoor, heat = log.indoor_temp_c, log.heat_kw
+    train_heat, train_in = heat[:n_train - 1], indoor[:n_train]
 
     def residuals(theta: np.ndarray) -> np.ndarray:
         try:
-            model = _model_of(kind, theta, step_h)
+            model = _model_of(kind, theta, step_h, gains)
         except ConfigError:  # a trial point outside the physical range (e.g. inertia rounding to 1)
             return np.full(n_train, 1e3)
+        train_out = _sol_air(model, log, kind, theta, gains)[:n_train - 1]
         states = model.simulate(_initial_state(kind, theta, train_in[0]), train_out, train_heat)
         return states @ model.c - train_in
 
     best = None
     for start in _starting_points(kind, log):
+        start = np.concatenate([start, np.log([GAIN_STARTS[g] for g in gains])])
         try:
             found = least_squares(residuals, start, method="trf", x_scale="jac", max_nfev=400 * start.size)
         except (ValueError, np.linalg.LinAlgError, FloatingPointError):
@@ -209,8 +262,9 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
     if best is None:
         raise DataError(f"{log.source}: the {kind} model could not be fitted (every start failed)")
     theta = best.x
-    zone = _zone_of(kind, theta, efficiency, max_power_kw)
-    model = _model_of(kind, theta, step_h)  # driven by the log's heat
+    zone = _zone_of(kind, theta, efficiency, max_power_kw, gains)
+    model = _model_of(kind, theta, step_h, gains)  # driven by the log's heat
+    outdoor = _sol_air(model, log, kind, theta, gains)
     x0 = _initial_state(kind, theta, indoor[0])
     full = model.simulate(x0, outdoor[:-1], heat[:-1])
     simulated = full @ model.c
@@ -228,7 +282,12 @@ def fit_zone(log: ZoneLog, kind: str = "two-node", *, efficiency: float = 1.0, m
         run = model.simulate(estimate[k0], outdoor[k0:k1], heat[k0:k1]) @ model.c
         errors.append(run[1:] - indoor[k0 + 1:k1 + 1])
     rmse_24 = float(np.sqrt(np.mean(np.concatenate(errors) ** 2)))
-    parameters, std = _physical(kind, theta, best.jac, best.fun)
+    parameters, std = _physical(kind, theta, best.jac, best.fun, gains)
+    for name in (GAIN_PARAMETERS[g] for g in gains):
+        if not std[name] <= MAX_GAIN_RELATIVE_STD * parameters[name]:
+            raise DataError(f"{log.source}: the log does not identify {name}: {parameters[name]:.3g} ± "
+                            f"{std[name]:.2g} (more than {MAX_GAIN_RELATIVE_STD:.0%} of the value); use a longer log, "
+                            "one with more sun or occupancy variation, or drop the column")
     if not all(np.isfinite(v) and v > 0 for k, v in parameters.items() if k != "mass_start_offset_k"):
         raise DataError(f"{log.source}: the {kind} fit gave non-physical parameters {parameters}")
     slowest = (parameters["time_constant_h"] if kind == "single" else parameters["mass_capacity_kwh_per_k"]
@@ -274,7 +333,8 @@ def _starting_points(kind: str, log: ZoneLog) -> list[np.ndarray]:
     return starts
 
 
-def _physical(kind: str, theta: np.ndarray, jac: np.ndarray, residual: np.ndarray) -> tuple[dict, dict]:
+def _physical(kind: str, theta: np.ndarray, jac: np.ndarray, residual: np.ndarray,
+              gains: tuple[str, ...] = ()) -> tuple[dict, dict]:
     names = (("time_constant_h", "conductance_kw_per_k") if kind == "single" else
              ("air_capacity_kwh_per_k", "mass_capacity_kwh_per_k", "air_mass_resistance_k_per_kw",
               "air_outdoor_resistance_k_per_kw"))
@@ -294,25 +354,40 @@ def _physical(kind: str, theta: np.ndarray, jac: np.ndarray, residual: np.ndarra
     else:
         parameters["mass_start_offset_k"] = float(theta[4])
         std["mass_start_offset_k"] = float(spread[4])
+    start = _envelope_size(kind)
+    for i, g in enumerate(gains):
+        value = float(np.exp(theta[start + i]))
+        parameters[GAIN_PARAMETERS[g]] = value
+        std[GAIN_PARAMETERS[g]] = float(value * spread[start + i])
     return parameters, std
 
 
 def simulate_zone_log(zone: SingleZone | TwoNode, outdoor_temp_c: np.ndarray, heat_kw: np.ndarray, *,
                       step_h: float, start: pd.Timestamp, initial_state=None, noise_k: float = 0.0,
-                      rng: np.random.Generator | None = None) -> pd.DataFrame:
+                      rng: np.random.Generator | None = None, solar_w_m2=None, occupancy=None,
+                      internal_gain_kw: float = 0.0) -> pd.DataFrame:
     """A log of ``zone`` driven by given outdoor temperatures and heat, with measurement noise on the indoor reading.
 
+    ``solar_w_m2`` (irradiance on the zone's aperture) and ``occupancy`` (times ``internal_gain_kw`` [kW]) add
+    free heat, computed from the zone's own E columns (not the sol-air fold), and become the log's columns.
     Returns the CSV layout :func:`hvacil.data.read_zone_log` reads (heat in ``heat_kw``).
     """
     model = dataclasses.replace(zone, efficiency=1.0).discretise(step_h)  # driven by heat, not power
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
     heat = np.asarray(heat_kw, dtype=float)
     x0 = model.uniform_state(outdoor[0]) if initial_state is None else np.asarray(initial_state, dtype=float)
-    states = model.simulate(x0, outdoor[:-1], heat[:-1])
+    sun = np.zeros(outdoor.size) if solar_w_m2 is None else np.asarray(solar_w_m2, dtype=float)
+    people = np.zeros(outdoor.size) if occupancy is None else internal_gain_kw * np.asarray(occupancy, dtype=float)
+    states = np.empty((outdoor.size, model.n_states))
+    states[0] = x0
+    for k in range(outdoor.size - 1):  # x[k+1] = A x + B q + E d with d = (T_out, I_sol, Q_int)
+        states[k + 1] = model.a @ states[k] + model.b * heat[k] + model.e @ (outdoor[k], sun[k], people[k])
     indoor = states @ model.c
     if noise_k:
         indoor = indoor + (rng or np.random.default_rng(0)).normal(0.0, noise_k, indoor.size)
     times = pd.date_range(start, periods=outdoor.size, freq=pd.Timedelta(hours=step_h))
     return pd.DataFrame({"timestamp": times.strftime("%Y-%m-%dT%H:%M:%S%z").str.replace(r"(\d{2})(\d{2})$", r"\1:\2",
                                                                                         regex=True),
-                         "indoor_temp_c": indoor, "outdoor_temp_c": outdoor, "heat_kw": heat})
+                         "indoor_temp_c": indoor, "outdoor_temp_c": outdoor, "heat_kw": heat,
+                         **({} if solar_w_m2 is None else {"solar_w_m2": sun}),
+                         **({} if occupancy is None else {"occupancy": np.asarray(occupancy, dtype=float)})})

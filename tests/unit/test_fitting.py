@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -203,3 +205,62 @@ def test_an_implausibly_slow_building_is_refused_with_its_likely_cause(tmp_path,
                                         r"allowed: at most 5 h \(a heavy house is 100-300 h\)\. The likely cause is a "
                                         r"column in the wrong unit"):
         fit_zone(read_zone_log(path), "single")
+
+
+def _sunny_log(tmp_path, test_days, *, occupancy=True, sun=True, days=14, name="sunny.csv", seed=3):
+    """A log of a two-node house with sun through 4 m² of aperture and 0.5 kW of people, on cloudy and clear days;
+    the simulation uses the zone's own E columns, not the fitter's sol-air fold."""
+    from hvacil.data.gains import clear_sky_irradiance_w_m2
+    from hvacil.gains import Gains
+
+    rng = np.random.default_rng(seed)
+    chosen = test_days[:days]
+    step_h, per_hour = 0.25, 4
+    outdoor = hold_hourly(np.concatenate([d.outdoor_temp_c for d in chosen]), step_h)
+    clear = clear_sky_irradiance_w_m2(Gains(solar="clear-sky", surface_tilt_deg=90.0), [d.date for d in chosen])
+    irradiance = hold_hourly((clear * rng.uniform(0.1, 1.0, (days, 1))).ravel(), step_h)
+    home = np.r_[np.ones(7 * per_hour), np.zeros(10 * per_hour), np.ones(7 * per_hour)]
+    occupied = np.tile(home, days) * np.repeat(rng.uniform(0.5, 1.0, days), 24 * per_hour)
+    zone = dataclasses.replace(TRUE_TWO_NODE, solar_aperture_m2=4.0)
+    frame = simulate_zone_log(zone, outdoor, heating_blocks(outdoor.size, step_h, rng), step_h=step_h, start=START,
+                              noise_k=0.05, rng=rng, solar_w_m2=irradiance if sun else None,
+                              occupancy=occupied if occupancy else None, internal_gain_kw=0.5)
+    path = tmp_path / name
+    frame.to_csv(path, index=False)
+    return path
+
+
+def test_the_aperture_and_the_internal_gain_level_are_recovered_from_a_log_with_sun_and_people(tmp_path, test_days):
+    result = fit_zone(read_zone_log(_sunny_log(tmp_path, test_days)), "two-node", efficiency=2.5)
+    assert result.parameters["solar_aperture_m2"] == pytest.approx(4.0, rel=0.1)
+    assert result.parameters["internal_gain_kw"] == pytest.approx(0.5, rel=0.1)
+    assert result.zone.solar_aperture_m2 == result.parameters["solar_aperture_m2"]
+    assert result.parameters["air_outdoor_resistance_k_per_kw"] == pytest.approx(4.0, rel=0.05)
+    assert result.rmse_24h_c < 0.1
+    # Without the columns the same log is fitted worse: the sun's heat is an error the envelope cannot explain.
+    blind = read_zone_log(_sunny_log(tmp_path, test_days, name="blind.csv"))
+    blind = dataclasses.replace(blind, solar_w_m2=None, occupancy=None)
+    assert fit_zone(blind, "two-node").rmse_24h_c > 3 * result.rmse_24h_c
+
+
+def test_gain_columns_that_cannot_be_identified_are_refused(tmp_path, test_days):
+    log = read_zone_log(_sunny_log(tmp_path, test_days, occupancy=False))
+    constant = dataclasses.replace(log, occupancy=np.full(log.heat_kw.size, 0.7))
+    with pytest.raises(DataError, match=r"occupancy does not vary \(all 0.7\).*internal_gain_kw cannot be identified"):
+        fit_zone(constant, "two-node")
+    follows_heat = dataclasses.replace(log, occupancy=log.heat_kw / log.heat_kw.max())
+    with pytest.raises(DataError, match=r"occupancy moves with heat_kw"):
+        fit_zone(follows_heat, "two-node")
+    night = np.zeros(log.heat_kw.size)
+    night[5] = 1e-3  # one sunbeam of a thousandth of a W/m² in two weeks
+    with pytest.raises(DataError, match=r"the log does not identify solar_aperture_m2"):
+        fit_zone(dataclasses.replace(log, solar_w_m2=night), "two-node")
+
+
+def test_a_bad_gain_column_names_its_line(tmp_path, test_days):
+    path = _sunny_log(tmp_path, test_days, days=5)
+    frame = pd.read_csv(path)
+    frame.loc[3, "occupancy"] = 3.0
+    frame.to_csv(path, index=False)
+    with pytest.raises(DataError, match=r"line 5, field occupancy: implausible value '3.0'; allowed: 0 to 1"):
+        read_zone_log(path)

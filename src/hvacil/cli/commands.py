@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime as dt
 import json
 import logging
@@ -447,6 +448,9 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
                       max_power_kw=args.max_power_kw,
                       held_out_days=args.held_out_days)
     params = base.replace(zone=result.zone)
+    if "internal_gain_kw" in result.parameters:  # the level of full occupancy; the schedule is the user's [gains]
+        params = params.replace(gains=dataclasses.replace(params.gains,
+                                                          internal_gain_kw=result.parameters["internal_gain_kw"]))
     if args.sensor_noise_k is not None:  # the house measures its air temperature only: a Kalman filter for it
         params = params.replace(measurement=measurement_from_fit(
             result.zone.discretise(result.step_h), result.rmse_1step_c, args.sensor_noise_k, params.horizon.step_h))
@@ -472,5 +476,11 @@ def cmd_fit_zone(args: argparse.Namespace) -> int:
         print(f"[measurement]: the air temperature only, sensor noise {m.sensor_noise_k:g} K, process noise "
               f"{m.process_noise_k:g} K per {params.horizon.step_h:g} h step (the held-out 1-step RMSE less the "
               "sensor's share)")
+    if "internal_gain_kw" in result.parameters and not params.gains.occupancy:
+        print("[gains] internal_gain_kw written; give [gains] occupancy (the hours the zone is occupied) for the "
+              "controllers to expect the gains")
+    if result.zone.solar_aperture_m2 and not params.gains.has_solar:
+        print('[zone] solar_aperture_m2 written; set [gains] solar = "clear-sky" (and the site) for the controllers '
+              "to expect the sun")
     print(f"written: {out} (parameters for --params), {report}, {figure}")
     return 0

@@ -380,6 +380,10 @@ class ZoneLog:
     heat_kw : numpy.ndarray
         Heat delivered into the zone during each step [kW].
     source : str
+    solar_w_m2 : numpy.ndarray or None
+        Irradiance on the windows' plane during each step [W/m²], if the log has it.
+    occupancy : numpy.ndarray or None
+        Occupied fraction of the zone during each step (0-1), if the log has it.
     """
 
     timestamps: pd.DatetimeIndex
@@ -388,6 +392,8 @@ class ZoneLog:
     outdoor_temp_c: np.ndarray
     heat_kw: np.ndarray
     source: str
+    solar_w_m2: np.ndarray | None = None
+    occupancy: np.ndarray | None = None
 
     @property
     def n_days(self) -> float:
@@ -395,8 +401,13 @@ class ZoneLog:
         return self.indoor_temp_c.size * self.step_h / 24.0
 
     def to_pandas(self) -> pd.DataFrame:
+        extra = {name: getattr(self, name) for name in ZONE_LOG_GAINS if getattr(self, name) is not None}
         return pd.DataFrame({"indoor_temp_c": self.indoor_temp_c, "outdoor_temp_c": self.outdoor_temp_c,
-                             "heat_kw": self.heat_kw}, index=self.timestamps)
+                             "heat_kw": self.heat_kw, **extra}, index=self.timestamps)
+
+
+#: A zone log's optional columns of free heat, with the values they may hold: irradiance [W/m²], occupied share.
+ZONE_LOG_GAINS = {"solar_w_m2": ((0.0, 1400.0), "W/m²"), "occupancy": ((0.0, 1.0), "(occupied share)")}
 
 
 def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneLog:
@@ -407,7 +418,10 @@ def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneL
     path : str or Path
         CSV with ISO 8601 timestamps with UTC offsets at a regular step that divides
         an hour (1 h, 30 min, 15 min, ...), indoor and outdoor temperature [°C] and
-        either ``heat_kw`` (heat delivered [kW]) or ``power_kw`` (electric power [kW]).
+        either ``heat_kw`` (heat delivered [kW]) or ``power_kw`` (electric power [kW]);
+        optionally ``solar_w_m2`` (irradiance on the windows' plane [W/m²]) and
+        ``occupancy`` (the occupied share, 0-1), which :func:`hvacil.fitting.fit_zone`
+        turns into the zone's solar aperture and its internal-gain level.
     efficiency : float, optional
         Heat per unit of electric power [-]; required with ``power_kw`` (heat = efficiency x power),
         not used with ``heat_kw``.
@@ -453,4 +467,7 @@ def read_zone_log(path: str | Path, *, efficiency: float | None = None) -> ZoneL
                             f"electric power), got {efficiency!r}")
         heat = efficiency * _parse_values(path, table["power_kw"], "power_kw", allow_missing=False,
                                           valid=HEAT_KW_RANGE, unit="kW", hint="", fill_hint=fill)
-    return ZoneLog(index, step_h, indoor, outdoor, heat, str(path))
+    gains = {name: _parse_values(path, table[name], name, allow_missing=False, valid=valid, unit=unit, hint="",
+                                 fill_hint=fill)
+             for name, (valid, unit) in ZONE_LOG_GAINS.items() if name in table.columns}
+    return ZoneLog(index, step_h, indoor, outdoor, heat, str(path), **gains)
