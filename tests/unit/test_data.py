@@ -556,3 +556,20 @@ def test_an_unclosed_quote_names_its_line(tmp_path):
     with pytest.raises(DataError, match=r'^.*p\.csv line 3: not a readable CSV file: a quote \(\"\) opened there is '
                                         r'never closed$'):
         read_price_csv(path)
+
+
+def test_a_decimal_comma_and_a_capitalised_kaggle_header_are_named_to_the_end_of_the_message(tmp_path):
+    from hvacil.data import read_temperature_file
+
+    decimal = tmp_path / "decimal.csv"
+    decimal.write_text("timestamp,outdoor_temp_c\n2017-01-01T00:00:00-05:00,-3,5\n")
+    with pytest.raises(DataError, match=r"decimal.csv, line 2: 3 fields, the header has 2 "
+                                        r"\('2017-01-01T00:00:00-05:00,-3,5'\): a decimal comma\? hvacil reads "
+                                        r"comma-separated files with '\.' as the decimal point$"):
+        read_temperature_file(decimal)
+    upper = tmp_path / "upper.csv"
+    upper.write_text("Datetime,Detroit\n2017-01-01 00:00:00,270.1\n")
+    with pytest.raises(DataError, match=r"upper.csv, line 1: the first column is 'Datetime'; Kaggle's layout starts "
+                                        r"'datetime,<city>,\.\.\.' in lower case \(Kelvin, UTC\), the long layout is "
+                                        r"'timestamp,outdoor_temp_c' \(°C, UTC offsets\)$"):
+        read_temperature_file(upper)

@@ -45,3 +45,15 @@ def test_later_prices_are_hours_ahead_on_sub_hourly_steps():
     assert x[0, names.index("price_ahead_1h_cents_per_kwh")] == 3.0
     assert x[0, names.index("price_ahead_21h_cents_per_kwh")] == 23.0
     assert x[0, names.index("price_ahead_22h_cents_per_kwh")] == 23.0  # past the day: the last price repeated
+
+
+def test_hours_in_state_counts_steps_as_hours_up_to_the_cap():
+    from hvacil.policy.features import HOURS_IN_STATE_CAP, hours_in_state
+
+    np.testing.assert_allclose(hours_in_state([0, 2, 6, 10_000], 0.25), [0.0, 0.5, 1.5, HOURS_IN_STATE_CAP])
+    np.testing.assert_allclose(hours_in_state([3], 1.0), [3.0])
+
+
+def test_an_unknown_list_of_inputs_names_them_and_the_feature_sets():
+    with pytest.raises(ConfigError, match=r"^features \('hour', 'mystery'\) are not one of the feature sets paper, "):
+        feature_set_of(["hour", "mystery"])

@@ -222,3 +222,13 @@ def test_figures_name_what_they_need_when_matplotlib_is_missing(monkeypatch):
     monkeypatch.setattr(report, "require", missing)
     with pytest.raises(MissingDependencyError, match="^drawing figures needs matplotlib$"):
         report.pyplot().subplots()
+
+
+def test_the_extended_table_gives_each_estimated_node_its_rmse_column():
+    seen = _metrics(estimation_rmse_k={"indoor_temp_c": 0.0812, "mass_temp_c": 0.23456})
+    true_state = _metrics(estimation_rmse_k=None)
+    lines = format_extended_table({"estimated": seen, "true": true_state}).splitlines()
+    assert lines[0].endswith("| clipped steps | estimate RMSE indoor_temp_c [K] | estimate RMSE mass_temp_c [K] |")
+    assert lines[1] == "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    assert lines[2].endswith("| 0 | 0.081 | 0.235 |")
+    assert lines[3].endswith("| 0 | n/a | n/a |")
