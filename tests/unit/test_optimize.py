@@ -267,3 +267,34 @@ def test_optimizers_made_in_threads_print_no_banner_and_keep_standard_output(cap
     print("still here")
     out = capfd.readouterr().out
     assert "still here" in out and "HiGHS" not in out
+
+
+def test_a_long_chain_at_household_prices_that_breaks_the_simplex_is_solved_by_interior_point():
+    """150 validation days of the two-node house chained at household prices: HiGHS 1.x's dual simplex ends in
+    "Not Set" after postsolve here; the LP is solved again by interior point, to an optimum at least as good as
+    any schedule a rule would run."""
+    from hvacil.comfort import greedy_power
+    from hvacil.data import load_default_validation_days
+    from hvacil.data.days import episode_inputs
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.data.tariffs import apply_tariff
+    from hvacil.tariff import Tariff
+
+    base = packaged_scenarios()["two-node"].params
+    days = load_default_validation_days()
+    household = apply_tariff(days, Tariff(energy="file", network_cents_per_kwh=15.0, tax_percent=19.0))
+    params = base.replace(horizon=Horizon(mode="continuous", hours=24 * len(days)))
+    inputs = [episode_inputs(d, 24, 1.0) for d in household]
+    outdoor, price = (np.concatenate([i[j] for i in inputs]) for j in (0, 1))
+    optimizer = DayOptimizer(params)
+    schedule = optimizer.solve(outdoor, price, 4.3)
+    model = params.model
+    states = model.simulate(model.uniform_state(4.3), outdoor, schedule.power_kw)
+    achieved = compute_objective(schedule.power_kw, price, states @ model.c, params).objective_cents
+    assert float(achieved) == pytest.approx(schedule.objective_cents, rel=1e-7)
+    x, greedy = model.uniform_state(4.3), []
+    for t_out in outdoor:
+        greedy.append(greedy_power(params, x, t_out))
+        x = model.step_one(x, t_out, greedy[-1])
+    rule = model.simulate(model.uniform_state(4.3), outdoor, np.array(greedy)) @ model.c
+    assert schedule.objective_cents <= float(compute_objective(np.array(greedy), price, rule, params).objective_cents)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import sys
 import threading
@@ -18,6 +19,10 @@ from ..errors import ConfigError, SolverError
 from ..objective import compute_objective, compute_start_discomfort_kh, count_starts, counted_indices
 from ..params import Parameters
 from .schedule import Schedule, SolveStatus, map_highs_status
+
+_LOG = logging.getLogger(__name__)
+#: HiGHS outcomes of an LP that say the simplex lost its way, not that the problem has no optimum.
+NUMERICAL_FAILURES = (SolveStatus.UNKNOWN, SolveStatus.ERROR)
 
 Formulation = Literal["lp", "milp"]
 FORMULATIONS: tuple[str, ...] = ("lp", "milp")
@@ -134,6 +139,8 @@ class DayOptimizer:
         self._counted = counted_indices(self.steps, params)
         self._initial_counted = not params.horizon.penalises_terminal
         self._highs = new_highs()
+        #: LPs solved again by interior point after the simplex failed numerically (:meth:`_rerun_interior_point`).
+        self.numerical_reruns = 0
         if time_limit_s is not None:
             if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float)) or not time_limit_s > 0:
                 raise ConfigError(f"time_limit_s={time_limit_s!r} is out of range; allowed: a number > 0")
@@ -329,8 +336,10 @@ class DayOptimizer:
             self._set_on_off(limits, status0, fixed_on, date)
         start = time.perf_counter()
         h.run()
-        elapsed = time.perf_counter() - start
         status = map_highs_status(h.getModelStatus())
+        if status in NUMERICAL_FAILURES and not self.is_mip:
+            status = self._rerun_interior_point()
+        elapsed = time.perf_counter() - start
         gap = 0.0
         if status is SolveStatus.TIME_LIMIT and self.accept_time_limit and h.getInfo().primal_solution_status == 2:
             gap = float(h.getInfo().mip_gap)
@@ -391,6 +400,28 @@ class DayOptimizer:
                                   f"{status0.steps_in_state} steps)")
             low, high = fixed, fixed
         h.changeColsBounds(n, self._on_cols, low, high)
+
+    def _rerun_interior_point(self) -> SolveStatus:
+        """The LP again by HiGHS's interior-point method without presolve, after the dual simplex failed numerically.
+
+        Long chains of days under household price levels (weeks of a two-node house at
+        20 cents/kWh) can end HiGHS's simplex in a loss of feasibility after postsolve,
+        status "Not Set"; its interior-point method solves the same LP to the optimum a
+        simulation of the schedule confirms. Counted in ``self.numerical_reruns``.
+        """
+        h = self._highs
+        self.numerical_reruns += 1
+        _LOG.info("HiGHS's simplex failed numerically on a %d-step LP; solved again by interior point", self.steps)
+        h.setOptionValue("solver", "ipm")
+        h.setOptionValue("presolve", "off")
+        try:
+            h.clearSolver()
+            h.run()
+            return map_highs_status(h.getModelStatus())
+        finally:
+            h.setOptionValue("solver", "choose")
+            h.setOptionValue("presolve", "choose")
+            h.clearSolver()
 
     def solve_day(self, day: Day, initial_state=None, *, initial_status: OnOffStatus | None = None) -> Schedule:
         """Optimal schedule of the first ``hours`` of a Day, inputs held over each hour's steps.
