@@ -4,6 +4,7 @@ import pytest
 from hvacil.errors import ConfigError
 from hvacil.params import PAPER, to_toml
 from hvacil.experiments.scenario import packaged_scenarios, read_scenario
+from hvacil.gains import Gains
 from hvacil.tariff import Tariff, TariffPeriod
 
 
@@ -11,8 +12,15 @@ def test_packaged_scenarios_load():
     scenarios = packaged_scenarios()
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
-                               "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 3
+                               "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only",
+                               "site"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 4
+    site = scenarios["site"].params  # the air-only house with sun, people and a household tariff
+    plain = scenarios["two-node"].params
+    assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff) == \
+        scenarios["two-node, air temperature only"].params
+    assert site.zone.solar_aperture_m2 == 3.0 and site.gains.internal_gain_kw == 0.4
+    assert site.tariff.network_cents_per_kwh == 15.0 and site.tariff.tax_percent == 19.0
     air_only = scenarios["two-node, air temperature only"].params
     assert air_only.measurement.estimated and air_only.replace(measurement=two_node_measurement()) == \
         scenarios["two-node"].params
