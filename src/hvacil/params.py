@@ -20,6 +20,8 @@ from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
+#: What a plan values: the day, or the next day too (see :class:`Horizon`).
+LOOKAHEADS: tuple[str, ...] = ("day", "next-day")
 
 
 #: The paper's zone description; the name of earlier versions of hvacil.
@@ -65,11 +67,20 @@ class Horizon:
     step_h : float
         Control and model time step [h]; divides an hour (1, 0.5, 0.25, ...). Hourly
         prices and outdoor temperatures are held over their hour.
+    lookahead : {"day", "next-day"}
+        What a plan values: ``"day"``, the day itself (the paper); ``"next-day"`` (in
+        continuous operation), the next day too, as a site can once the next day's
+        day-ahead prices are published (14:00 EST the day before): each labelled day is
+        solved together with the next one and keeps its own part (the optimum of a
+        chain that does not run its building's stored heat down at midnight), and MPC
+        plans to the end of the next day from the publication hour on. Left out of files
+        when ``"day"``.
     """
 
     mode: HorizonMode = "paper"
     hours: int = 24
     step_h: float = 1.0
+    lookahead: str = "day"
 
     def __post_init__(self) -> None:
         if self.mode not in HORIZON_MODES:
@@ -77,6 +88,22 @@ class Horizon:
         if isinstance(self.hours, bool) or not isinstance(self.hours, int) or self.hours < 1:
             raise ConfigError(f"horizon.hours={self.hours!r} is out of range; allowed: an integer >= 1")
         object.__setattr__(self, "step_h", check_step_h(self.step_h))
+        if self.lookahead not in LOOKAHEADS:
+            raise ConfigError(f"horizon.lookahead={self.lookahead!r} is not allowed; allowed: {', '.join(LOOKAHEADS)}")
+        if self.lookahead == "next-day" and (self.mode != "continuous" or self.hours != 24):
+            raise ConfigError('horizon.lookahead = "next-day" needs mode = "continuous" and hours = 24 (days that '
+                              "chain into the next one)")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The [horizon] table; ``lookahead`` only where it is not the default (files of earlier versions)."""
+        values = dataclasses.asdict(self)
+        if values["lookahead"] == "day":
+            del values["lookahead"]
+        return values
+
+    @property
+    def looks_past_midnight(self) -> bool:
+        return self.lookahead == "next-day"
 
     @property
     def steps(self) -> int:
@@ -170,7 +197,7 @@ class Parameters:
             "zone": _zone_dict(self.zone),
             "comfort": dataclasses.asdict(self.comfort),
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
-            "horizon": dataclasses.asdict(self.horizon),
+            "horizon": self.horizon.to_dict(),
             # The ideal heater is written as no table: files and policies of earlier versions stay the same.
             **({} if self.equipment == IdealHeater() else {"equipment": self.equipment.to_dict()}),
             **({} if self.tariff.is_file_prices else {"tariff": self.tariff.to_dict()}),
@@ -220,7 +247,7 @@ def _zone_dict(zone: ZoneDescription) -> dict[str, Any]:
 
 _SECTIONS: dict[str, type] = {"comfort": ComfortBand, "horizon": Horizon}
 #: Keys that may be left out of a TOML file, with the value they then take (older files stay valid).
-_OPTIONAL = {"horizon": {"step_h": 1.0}}
+_OPTIONAL = {"horizon": {"step_h": 1.0, "lookahead": "day"}}
 
 
 def _check_keys(section: str, values: Any, allowed: list[str], where: str, optional: tuple[str, ...] = ()) -> None:

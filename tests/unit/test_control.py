@@ -254,6 +254,12 @@ def test_mpc_sees_the_next_days_prices_only_after_their_publication(test_days):
     assert not seen[1].any()  # the day after the last simulated one is unknown: plan to the end of today
     with pytest.raises(ConfigError, match="lookahead='week' is not allowed"):
         MPCController(params, PerfectForecast(), lookahead="week")
+    # The parameters' horizon.lookahead is every MPC's default (the roster builds them so).
+    from hvacil.experiments.controllers import build_controller
+
+    site = params.replace(horizon=Horizon(mode="continuous", lookahead="next-day"))
+    assert build_controller("mpc:perfect", site).lookahead == "next-day"
+    assert build_controller("mpc:perfect", params).lookahead == "day"
 
 
 def test_the_roster_builds_every_spec_with_its_layer_and_name(paper_policy):

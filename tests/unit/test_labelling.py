@@ -54,7 +54,7 @@ def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
 
     params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
     days = list(train_days[::60][:4])
-    items = [(d.date, *episode_inputs(d, 24, 1.0), 30.0 if i == 0 else float(d.outdoor_temp_c[0]))
+    items = [(d.date, *episode_inputs(d, 24, 1.0), 30.0 if i == 0 else float(d.outdoor_temp_c[0]), None)
              for i, d in enumerate(days)]
     work = relaxation_work(params, items)
     warm = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0),
@@ -68,7 +68,7 @@ def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
         return [labelling._label_chunk(c) for c in chunks]
     monkeypatch.setattr(labelling, "_run_chunks", spy)
     label_days(days, params, progress=False, workers=2, feature_set="on-off")
-    expected_work = relaxation_work(params, [(d.date, *episode_inputs(d, 24, 1.0), float(d.outdoor_temp_c[0]))
+    expected_work = relaxation_work(params, [(d.date, *episode_inputs(d, 24, 1.0), float(d.outdoor_temp_c[0]), None)
                                              for d in days])
     assert seen["order"] == sorted(range(4), key=lambda i: (-expected_work[i], i))
     label_days(days, params, progress=False, workers=1, feature_set="on-off")
@@ -173,3 +173,54 @@ def test_a_data_set_naming_an_unknown_feature_set_names_the_file(train_days, tmp
     with pytest.raises(DataError, match=r"d\.parquet: the data set's metadata names the feature set 'nope'; allowed: "
                                         r"paper, prices"):
         read_labelled_dataset(path)
+
+
+def test_labels_past_midnight_are_the_first_day_of_a_two_day_optimum(train_days):
+    from hvacil.data import episode_inputs
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.objective import compute_objective
+    from hvacil.optimize import DayOptimizer
+
+    base = packaged_scenarios()["two-node"].params
+    params = base.replace(horizon=dataclasses.replace(base.horizon, lookahead="next-day"))
+    days = list(train_days[:4])  # four consecutive days: three labelled with the next one, the last alone
+    ahead = label_days(days, params, progress=False, feature_set="physics")
+    inputs = [episode_inputs(d, 24, 1.0) for d in days]
+    two_days = DayOptimizer(params, steps=48)
+    state = params.model.uniform_state(days[0].outdoor_temp_c[0])
+    for i in range(3):
+        plan = two_days.solve(np.concatenate([inputs[i][0], inputs[i + 1][0]]),
+                              np.concatenate([inputs[i][1], inputs[i + 1][1]]), state)
+        np.testing.assert_allclose(ahead.labels[24 * i:24 * (i + 1)], plan.power_kw[:24], atol=1e-9)
+        state = plan.state[24]
+    last = DayOptimizer(params).solve(*inputs[3], state)
+    np.testing.assert_allclose(ahead.labels[72:], last.power_kw, atol=1e-9)
+    # The day-by-day chain runs the stored heat down at each midnight; the two-day labels do not, and their
+    # schedule over the days comes closer to the optimum of the whole chain at household prices.
+    household = [dataclasses.replace(d, price_cents_per_kwh=d.price_cents_per_kwh * 8 + 15) for d in days]
+    chain = DayOptimizer(params.replace(horizon=dataclasses.replace(params.horizon, lookahead="day", hours=96)))
+    outdoor = np.concatenate([d.outdoor_temp_c for d in household])
+    price = np.concatenate([d.price_cents_per_kwh for d in household])
+    start = params.model.uniform_state(days[0].outdoor_temp_c[0])
+    best = chain.solve(outdoor, price, start).objective_cents
+    regrets = {}
+    for lookahead in ("day", "next-day"):
+        labelled = label_days(household, params.replace(horizon=dataclasses.replace(params.horizon,
+                                                                                    lookahead=lookahead)),
+                              progress=False)
+        temps = params.model.simulate(start, outdoor, labelled.labels) @ params.model.c
+        run = compute_objective(labelled.labels, price, temps, chain.params).objective_cents
+        regrets[lookahead] = float(run) / best - 1.0
+    assert regrets["next-day"] < 0.5 * regrets["day"] and regrets["next-day"] < 0.01, regrets
+
+
+def test_planning_past_midnight_is_for_chained_days():
+    from hvacil.errors import ConfigError
+    from hvacil.params import Horizon
+
+    with pytest.raises(ConfigError, match=r'horizon.lookahead = "next-day" needs mode = "continuous" and hours = 24'):
+        Horizon(lookahead="next-day")
+    with pytest.raises(ConfigError, match=r"horizon.lookahead='week' is not allowed; allowed: day, next-day"):
+        Horizon(mode="continuous", lookahead="week")
+    assert "lookahead" not in Horizon().to_dict()
+    assert Horizon(mode="continuous", lookahead="next-day").to_dict()["lookahead"] == "next-day"

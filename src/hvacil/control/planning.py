@@ -9,11 +9,10 @@ from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
 from ..optimize import DayOptimizer, Formulation, SolveStatus, needs_mip
-from ..params import Parameters
+from ..params import LOOKAHEADS, Parameters
 from .base import Controller, DayContext, Observation
 
 
-LOOKAHEADS = ("day", "next-day")
 
 
 def initial_status(context: DayContext) -> OnOffStatus | None:
@@ -53,8 +52,9 @@ class MPCController:
     ``[measurement] state = "estimated"``; for a one-node zone it is the measured indoor
     temperature).
 
-    ``lookahead="next-day"``: from ``publication_hour`` (EST; MISO publishes the next
-    day's day-ahead prices in the early afternoon) the plan runs to the end of the next
+    ``lookahead="next-day"`` (by default the parameters' ``horizon.lookahead``): from
+    ``publication_hour`` (EST; MISO publishes the next day's day-ahead prices in the
+    early afternoon) the plan runs to the end of the next
     day, with its prices and a forecast of its temperatures; before that hour, or when
     the next day is unknown, to the end of today. Each decision's info says which
     (``mpc_next_day``). An on/off unit makes each re-plan a MILP; ``time_limit_s`` then
@@ -62,8 +62,9 @@ class MPCController:
     """
 
     def __init__(self, params: Parameters, forecast: ForecastModel, *, name: str | None = None,
-                 relax_on_off: bool = False, time_limit_s: float | None = None, lookahead: str = "day",
+                 relax_on_off: bool = False, time_limit_s: float | None = None, lookahead: str | None = None,
                  publication_hour: float = 14.0) -> None:
+        lookahead = params.horizon.lookahead if lookahead is None else lookahead
         if lookahead not in LOOKAHEADS:
             raise ConfigError(f"lookahead={lookahead!r} is not allowed; allowed: {', '.join(LOOKAHEADS)}")
         if not 0.0 <= publication_hour <= 24.0:

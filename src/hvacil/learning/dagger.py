@@ -21,7 +21,7 @@ from ..optimize import DayOptimizer, needs_mip
 from ..params import Parameters
 from ..progress import progress_bar
 from ..policy.features import needs_forecast
-from .labelling import LabelledDataset, build_day_table, label_days
+from .labelling import LabelledDataset, build_day_table, label_days, next_day_inputs
 from .network import MLPPolicy, TrainingSettings, train_policy
 
 _LOG = logging.getLogger(__name__)
@@ -55,13 +55,19 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
     if visited.ndim == 2:
         visited = model.uniform_state(visited)
     steps = params.horizon.steps
-    optimizers = [DayOptimizer(params, formulation="lp", steps=steps - k) for k in range(steps)]
+    optimizers: dict[int, DayOptimizer] = {}
     labels = np.empty((len(days), steps))
     with progress_bar(total=len(days), desc="labelling visited states", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, params.horizon.hours, params.horizon.step_h)
+            ahead = next_day_inputs(days, d, params)  # the expert plans past midnight where the parameters do
+            if ahead is not None:
+                outdoor, price = np.concatenate([outdoor, ahead[0]]), np.concatenate([price, ahead[1]])
             for k in range(steps):
-                plan = optimizers[k].solve(outdoor[k:], price[k:], visited[d, k], date=day.date)
+                length = outdoor.size - k
+                if length not in optimizers:
+                    optimizers[length] = DayOptimizer(params, formulation="lp", steps=length)
+                plan = optimizers[length].solve(outdoor[k:], price[k:], visited[d, k], date=day.date)
                 labels[d, k] = plan.power_kw[0]
             bar.update(1)
     table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,

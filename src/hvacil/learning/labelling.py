@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import datetime as dt
 import hashlib
 import logging
 import json
@@ -160,24 +161,49 @@ def _label_chunk(args) -> list[dict]:
     return _solve_items(optimizer, chunk, chained)
 
 
+def next_day_inputs(days: Sequence[Day], index: int, params: Parameters) -> tuple[np.ndarray, np.ndarray] | None:
+    """The outdoor temperatures and prices per step of the day after ``days[index]`` where the parameters plan past
+    midnight (``horizon.lookahead = "next-day"``) and that day follows in ``days``; None otherwise."""
+    if not params.horizon.looks_past_midnight or index + 1 >= len(days):
+        return None
+    day, after = days[index], days[index + 1]
+    if after.date != day.date + dt.timedelta(days=1):
+        return None
+    return episode_inputs(after, params.horizon.hours, params.horizon.step_h)
+
+
 def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
-    """Labels of consecutive days on one model (carrying the state, and an on/off unit's status, when chained)."""
+    """Labels of consecutive days on one model (carrying the state, and an on/off unit's status, when chained).
+
+    An item with the next day's inputs is solved together with that day, and keeps its own steps (the state it
+    hands on is the two-day plan's at midnight)."""
     out = []
     carried, status = None, OnOffStatus()
-    for date, outdoor, price, start in items:
+    longer: dict[int, DayOptimizer] = {}
+    for date, outdoor, price, start, ahead in items:
         if not chained:
             status = OnOffStatus()
-        schedule = optimizer.solve(outdoor, price, start if carried is None else carried, date=date,
-                                   initial_status=status)
-        row = {"power_kw": schedule.power_kw, "indoor_temp_c": schedule.indoor_temp_c[:-1],
-               "mass_temp_c": schedule.state[:-1, -1], "state": schedule.state[:-1]}
+        steps = outdoor.size
+        solver = optimizer
+        if ahead is not None:
+            outdoor_all, price_all = np.concatenate([outdoor, ahead[0]]), np.concatenate([price, ahead[1]])
+            if outdoor_all.size not in longer:
+                longer[outdoor_all.size] = DayOptimizer(optimizer.params, formulation=optimizer.formulation,
+                                                        steps=outdoor_all.size)
+            solver = longer[outdoor_all.size]
+        else:
+            outdoor_all, price_all = outdoor, price
+        schedule = solver.solve(outdoor_all, price_all, start if carried is None else carried, date=date,
+                                initial_status=status)
+        state = schedule.state[:steps + 1]
+        row = {"power_kw": schedule.power_kw[:steps], "indoor_temp_c": schedule.indoor_temp_c[:steps],
+               "mass_temp_c": state[:-1, -1], "state": state[:-1]}
         if schedule.on is not None:
-            row["on"], row["steps_in_state"], end = trace_on_off(schedule.on, status)
+            row["on"], row["steps_in_state"], end = trace_on_off(schedule.on[:steps], status)
             status = end
-            row["greedy_power_kw"], row["max_power_kw"] = greedy_power_kw(optimizer.params, schedule.state[:-1],
-                                                                        outdoor)
+            row["greedy_power_kw"], row["max_power_kw"] = greedy_power_kw(optimizer.params, state[:-1], outdoor)
         if chained:
-            carried = schedule.state[-1]
+            carried = state[-1]
         out.append(row)
     return out
 
@@ -218,7 +244,7 @@ def relaxation_work(params: Parameters, items) -> list[int]:
     the end."""
     optimizer = DayOptimizer(params, relax_on_off=True)
     work = []
-    for date, outdoor, price, start in items:
+    for date, outdoor, price, start, _ in items:
         on = np.asarray(optimizer.solve(outdoor, price, start, date=date, initial_status=OnOffStatus()).on)
         work.append(int(np.sum((on > 1e-6) & (on < 1.0 - 1e-6))))
     return work
@@ -381,7 +407,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         raise DataError(f"workers={workers!r} is out of range; allowed: an integer >= 1")
     chained = params.horizon.mode == "continuous"
     horizon = params.horizon
-    items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s) for d, s in zip(days, starts)]
+    items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s, next_day_inputs(days, i, params))
+             for i, (d, s) in enumerate(zip(days, starts))]
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
     mip = needs_mip(params)
     size = 1 if mip else CHUNK_DAYS
