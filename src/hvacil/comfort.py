@@ -12,6 +12,7 @@ from typing import Sequence
 import numpy as np
 
 from .equipment import OnOffStatus
+from .errors import ConfigError
 from .model import ZoneModel
 from .params import Parameters
 
@@ -19,16 +20,61 @@ from .params import Parameters
 ACT_TOLERANCE_KW = 1e-3
 
 
-def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float) -> float:
-    """The ideal heater's power moved so that next step's model temperature stays in the comfort band.
+def band_next(params: Parameters, band=None) -> tuple[float, float]:
+    """The comfort band at the end of the step [°C]: ``band`` (its lower and upper bound, or sequences of the
+    bounds of the coming steps, the first of which is the next), or the parameters' one band. Where the band
+    follows a schedule the caller must give it (:meth:`hvacil.params.ComfortBand.bounds`)."""
+    if band is None:
+        if params.comfort.scheduled:
+            raise ConfigError("the comfort band follows a schedule (comfort.periods): a comfort rule needs the band "
+                              "in force at the end of the step")
+        return params.comfort.lower_c, params.comfort.upper_c
+    lower, upper = band
+    return float(np.ravel(lower)[0]), float(np.ravel(upper)[0])
+
+
+def rule_band(params: Parameters, date, steps: int | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """The comfort band at the end of every step of the day from 00:00 and of as many steps past its end as the
+    comfort guard looks ahead, two arrays: index ``k`` is the band at the end of step ``k`` [°C]; None where the
+    band does not follow a schedule (the rules then take the parameters' one band)."""
+    comfort = params.comfort
+    if not comfort.scheduled:
+        return None
+    step_h = params.horizon.step_h
+    steps = params.horizon.steps if steps is None else steps
+    ahead = max(params.equipment.min_steps(step_h)[1], 1)
+    lower, upper = comfort.bounds(date, steps + ahead, step_h)
+    return lower[1:], upper[1:]
+
+
+def step_lower(params: Parameters, dates, steps: int) -> np.ndarray | None:
+    """Tmin at the end of each step of each date, shape (days, steps) [°C], where the comfort band follows a
+    schedule; None otherwise (the rules take the parameters' one band)."""
+    if not params.comfort.scheduled:
+        return None
+    return np.stack([rule_band(params, d)[0][:steps] for d in dates])
+
+
+def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int, ahead: int = 1):
+    """The bounds of ``ahead`` steps from the end of ``step`` out of :func:`rule_band`'s arrays (None for None)."""
+    if band is None:
+        return None
+    return band[0][step:step + ahead], band[1][step:step + ahead]
+
+
+def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
+                       band=None) -> float:
+    """The ideal heater's power moved so that next step's model temperature stays in the comfort band (``band``:
+    see :func:`band_next`).
 
     The band after one step is reachable within [0, Pmax] when the power needed for
     Tmin is at most Pmax and the power that would reach Tmax is at least 0; the power
     is moved into that interval, or to its closest feasible end.
     """
-    model, comfort = params.model, params.comfort
-    need = model.power_to_reach_one(comfort.lower_c, state, outdoor_temp_c)
-    most = model.power_to_reach_one(comfort.upper_c, state, outdoor_temp_c)
+    model = params.model
+    lower, upper = band_next(params, band)
+    need = model.power_to_reach_one(lower, state, outdoor_temp_c)
+    most = model.power_to_reach_one(upper, state, outdoor_temp_c)
     lo = min(max(need, 0.0), model.max_power_kw)
     hi = min(max(most, 0.0), model.max_power_kw)
     return min(max(power_kw, lo), max(lo, hi))
@@ -48,13 +94,14 @@ class ComfortProjection:
     def __init__(self, params: Parameters) -> None:
         self.params = params
 
-    def decide(self, state, outdoor_temp_c: float, power_kw: float, status=None, counted: bool = True
-               ) -> tuple[float, dict]:
+    def decide(self, state, outdoor_temp_c: float, power_kw: float, status=None, counted: bool = True,
+               band=None) -> tuple[float, dict]:
         """The projected power [kW] and its telemetry: ``safety_change_kw`` (from the request) and
-        ``safety_acted`` (moved by more than :data:`ACT_TOLERANCE_KW`)."""
+        ``safety_acted`` (moved by more than :data:`ACT_TOLERANCE_KW`). ``band``: the comfort band of the coming
+        steps (:func:`band_next`)."""
         if not counted:
             return power_kw, {"safety_change_kw": 0.0, "safety_acted": False}
-        safe = comfort_projection(self.params, state, outdoor_temp_c, power_kw)
+        safe = comfort_projection(self.params, state, outdoor_temp_c, power_kw, band)
         change = abs(safe - power_kw)
         return safe, {"safety_change_kw": change, "safety_acted": change > ACT_TOLERANCE_KW}
 
@@ -86,7 +133,6 @@ class OnOffComfortGuard:
         self.params = params
         equipment, model = params.equipment, params.model
         self.min_on, self.min_off = equipment.min_steps(params.horizon.step_h)
-        self._lower, self._upper = params.comfort.lower_c, params.comfort.upper_c
         # Indoor temperature k steps ahead, unit off: (C A^k) x + (C sum_{j<k} A^j e) T_out, for k = 1..min_off.
         rows, gains = [], []
         a_k, gain = np.eye(model.n_states), np.zeros(model.n_states)
@@ -98,17 +144,18 @@ class OnOffComfortGuard:
         self._coast = list(zip(rows, gains))
         self._heat_gain = float(model.c @ model.b_power) / model.efficiency  # next-step indoor rise per kW of heat
 
-    def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> float:
+    def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, band=None) -> float:
         """The command [kW] for one state (n,), the measured outdoor temperature [°C], the requested power [kW]."""
-        return self.apply(state, outdoor_temp_c, power_kw, status)[1]
+        return self.apply(state, outdoor_temp_c, power_kw, status, band)[1]
 
-    def decide(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, counted: bool = True
-               ) -> tuple[float, dict]:
+    def decide(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, counted: bool = True,
+               band=None) -> tuple[float, dict]:
         """The guarded command [kW] and its telemetry: ``feasibility_change_kw`` (from the request),
         ``guard_change_kw`` (from the plant's own command) and ``guard_acted``. A step the objective does not
-        count (the paper convention's last) gets the plant's rule alone."""
+        count (the paper convention's last) gets the plant's rule alone. ``band``: the bounds of the coming steps
+        (the guard looks as many ahead as the unit's minimum off time; see :func:`band_next`)."""
         if counted:
-            command, guarded = self.apply(state, outdoor_temp_c, power_kw, status)
+            command, guarded = self.apply(state, outdoor_temp_c, power_kw, status, band)
         else:
             _, pmin, pmax = self.params.equipment.limits_one(self.params.model, outdoor_temp_c)
             command, _ = self.params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
@@ -117,7 +164,8 @@ class OnOffComfortGuard:
         return guarded, {"feasibility_change_kw": abs(guarded - power_kw), "guard_change_kw": change,
                          "guard_acted": change > ACT_TOLERANCE_KW}
 
-    def apply(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus) -> tuple[float, float]:
+    def apply(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, band=None
+              ) -> tuple[float, float]:
         """The plant's own command and the guarded one [kW] (the first tells whether the guard acted)."""
         params = self.params
         model = params.model
@@ -125,40 +173,50 @@ class OnOffComfortGuard:
         command, _ = params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
         if not status.on and status.steps_in_state < self.min_off:
             return command, 0.0  # resting: the plant has refused a start
-        need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw)
+        lower_next, upper_next = band_next(params, band)
+        lowers = [lower_next] * len(self._coast) if band is None else list(np.ravel(band[0]))
+        need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower_next)
         if command > 0.0:
             return command, min(max(command, need), pmax)
         x = np.asarray(state, dtype=float).tolist()
-        for row, gain in self._coast[:self.min_off if status.on else 1]:
-            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < self._lower:
+        for j, (row, gain) in enumerate(self._coast[:self.min_off if status.on else 1]):
+            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < lowers[min(j, len(lowers) - 1)]:
                 run = min(max(pmin, need), pmax)
                 # The next step at that power: Tmin plus what it adds above the need (heat per kW at the COP).
-                warm = self._lower + (run - need) * heat_per_kw * self._heat_gain
-                return command, (run if warm <= self._upper else 0.0)
+                warm = lower_next + (run - need) * heat_per_kw * self._heat_gain
+                return command, (run if warm <= upper_next else 0.0)
         return command, 0.0
 
 
-def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> float:
-    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]."""
-    return greedy_power_and_max(params, state, outdoor_temp_c)[0]
+def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float, lower_c: float | None = None
+                 ) -> float:
+    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW].
+
+    ``lower_c``: Tmin at the end of the step [°C] (needed where the band follows a schedule; by default the
+    parameters' one band)."""
+    return greedy_power_and_max(params, state, outdoor_temp_c, lower_c)[0]
 
 
-def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
+                         lower_c: float | None = None) -> tuple[float, float]:
     """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
-    need, pmax = need_power_and_max(params, state, outdoor_temp_c)
+    need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c)
     return (0.0 if need < 0.0 else pmax if need > pmax else need), pmax
 
 
-def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float) -> tuple[float, float]:
+def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
+                       lower_c: float | None = None) -> tuple[float, float]:
     """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW]."""
     heat_per_kw, _, pmax = params.equipment.limits_one(params.model, outdoor_temp_c)
-    return _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw), pmax
+    lower = band_next(params)[0] if lower_c is None else lower_c
+    return _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower), pmax
 
 
-def _electric_power_to_tmin(params: Parameters, state, outdoor_temp_c: float, heat_per_kw: float) -> float:
+def _electric_power_to_tmin(params: Parameters, state, outdoor_temp_c: float, heat_per_kw: float,
+                            lower_c: float) -> float:
     """The zone model's power to Tmin next step as electric power at ``heat_per_kw`` (COP) [kW], unclipped."""
     model = params.model
-    return model.power_to_reach_one(params.comfort.lower_c, state, outdoor_temp_c) * model.efficiency / heat_per_kw
+    return model.power_to_reach_one(lower_c, state, outdoor_temp_c) * model.efficiency / heat_per_kw
 
 
 def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
@@ -174,25 +232,27 @@ def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
     return need_kw >= pmax_kw
 
 
-def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
+def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None) -> np.ndarray:
     """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
 
     The electric power that brings the indoor temperature to Tmin at the end of the
     step by the zone model, at the equipment's COP; unclipped (negative when the zone
     stays warm enough without heat). The greedy rule runs it within [0, Pmax].
+    ``lower_c``: Tmin at the end of each row's step (rows,) [°C], needed where the band
+    follows a schedule.
     """
     model = params.model
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
-    ideal = model.power_to_reach(params.comfort.lower_c, np.asarray(states, dtype=float), outdoor)
+    lower = band_next(params)[0] if lower_c is None else np.asarray(lower_c, dtype=float)
+    ideal = model.power_to_reach(lower, np.asarray(states, dtype=float), outdoor)
     return ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
 
 
-
-def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray
+def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The greedy rule's power (within [0, Pmax]) and Pmax of many states (rows, n) [kW] (:func:`need_power_kw`)."""
     pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
-    return np.clip(need_power_kw(params, states, outdoor_temp_c), 0.0, pmax), pmax
+    return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c), 0.0, pmax), pmax
 
 
 class PowerToTmin:

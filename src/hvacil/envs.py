@@ -54,6 +54,7 @@ import numpy as np
 from ._lazy import require
 from .data import DaySet, episode_inputs, hold_hourly, load_default_test_days
 from .errors import ConfigError
+from .comfort import band_next, band_of_step, rule_band
 from .estimation import SiteView
 from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model, make_forecast
@@ -138,6 +139,7 @@ class HvacilEnv(gym.Env):
         if self.features == "on-off" and not switched:
             raise ConfigError("features='on-off' needs an on/off heat pump in the parameters")
         self._rows = InputRows(self.features, params)
+        self._band = None
         if isinstance(forecast, str) or forecast is None:
             forecast = forecast_model(forecast or "gaussian")
         self.forecast = forecast if needs_forecast(self.features) else None
@@ -202,7 +204,8 @@ class HvacilEnv(gym.Env):
         indoor = model.indoor_one(self._state)
         counted = params.horizon.penalises_terminal or k < self._steps - 1
         cost = power * price * self._dt
-        discomfort = float(compute_discomfort_k(indoor, params.comfort)) * self._dt if counted else 0.0
+        lower, upper = band_next(params, band_of_step(self._band, k))
+        discomfort = float(compute_discomfort_k(indoor, lower, upper)) * self._dt if counted else 0.0
         reward = -(cost + params.alpha_cents_per_kh * discomfort + params.equipment.start_cost_cents * start)
         self._k += 1
         terminated = False
@@ -261,7 +264,8 @@ class HvacilEnv(gym.Env):
             made = make_forecast(self.forecast, day.outdoor_temp_c, self.np_random, day.solar_gain_k,
                                  params.gains.solar_forecast_sd)[:params.horizon.hours]
             forecast = hold_hourly(made, self._dt)
-        self._rows.begin_day(self._price, self._dt, forecast)
+        self._band = rule_band(params, day.date)
+        self._rows.begin_day(self._price, self._dt, forecast, self._band)
         self._plant.begin_day(self._outdoor)
         self._k = 0
         self._date = day.date

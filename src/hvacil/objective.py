@@ -24,10 +24,21 @@ import pandas as pd
 from .params import ComfortBand, Parameters
 
 
-def compute_discomfort_k(indoor_temp_c, comfort: ComfortBand) -> np.ndarray:
-    """Thermal discomfort TDC (the paper's discomfort equation): distance outside the band [K], element-wise."""
+def compute_discomfort_k(indoor_temp_c, lower_c, upper_c) -> np.ndarray:
+    """Thermal discomfort TDC (the paper's discomfort equation): distance outside the band [K], element-wise (the
+    band's bounds [°C] broadcast against the temperatures: one band, or the band in force at each one)."""
     temp = np.asarray(indoor_temp_c, dtype=float)
-    return np.maximum(np.maximum(comfort.lower_c - temp, 0.0), temp - comfort.upper_c)
+    return np.maximum(np.maximum(np.asarray(lower_c, dtype=float) - temp, 0.0), temp - np.asarray(upper_c, dtype=float))
+
+
+def day_bounds(comfort: ComfortBand, dates, steps: int, step_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The band at ``T[1..N+1]`` of each day, shape (days, N + 1) (or (N + 1,) for one date or None) [°C]."""
+    if dates is None or not comfort.scheduled:
+        return comfort.bounds(None if not comfort.scheduled else dates, steps, step_h)
+    if isinstance(dates, (list, tuple, np.ndarray)):
+        pairs = [comfort.bounds(d, steps, step_h) for d in dates]
+        return np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
+    return comfort.bounds(dates, steps, step_h)
 
 
 def counted_indices(steps: int, params: Parameters) -> np.ndarray:
@@ -66,7 +77,7 @@ def compute_cost_cents(power_kw, price_cents_per_kwh, step_h: float) -> np.ndarr
 
 
 def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Parameters,
-                      starts=0.0) -> ObjectiveBreakdown:
+                      starts=0.0, dates=None, bounds=None) -> ObjectiveBreakdown:
     """The objective hvacil optimises and compares (MOF_2 over the counted slots).
 
     Parameters
@@ -79,10 +90,19 @@ def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Para
         Comfort band, alpha, horizon convention and step; the equipment's start-up penalty.
     starts : array_like, shape (days,) or scalar
         Starts of an on/off unit in each day (see :func:`count_starts`).
+    dates : datetime.date or sequence of them, optional
+        The days' dates: a comfort schedule's band depends on the hour and the day type (needed then).
+    bounds : pair of array_like, shape (days, N + 1) or (N + 1,), optional
+        The band at each temperature [°C], instead of the one the dates give (e.g. a horizon that starts mid-day).
     """
     step_h = params.horizon.step_h
     cost = compute_cost_cents(power_kw, price_cents_per_kwh, step_h)
-    discomfort = compute_discomfort_k(controlled_temps(indoor_temp_c, params), params.comfort).sum(axis=-1) * step_h
+    if bounds is None:
+        bounds = day_bounds(params.comfort, dates, np.shape(indoor_temp_c)[-1] - 1, step_h)
+    shape = np.shape(indoor_temp_c)
+    lower, upper = (controlled_temps(np.broadcast_to(np.reshape(b, shape) if np.size(b) == np.prod(shape) else b,
+                                                     shape), params) for b in bounds)
+    discomfort = compute_discomfort_k(controlled_temps(indoor_temp_c, params), lower, upper).sum(axis=-1) * step_h
     start_cents = params.equipment.start_cost_cents * np.asarray(starts, dtype=float)
     if not start_cents.ndim:
         start_cents = float(start_cents)
@@ -102,18 +122,21 @@ def count_starts(on, initially_on=False) -> np.ndarray:
     return np.maximum(np.diff(np.concatenate([before, on], axis=-1), axis=-1), 0.0).sum(axis=-1)
 
 
-def compute_start_discomfort_kh(initial_temp_c, params: Parameters) -> np.ndarray:
-    """TDC of the given start ``T[1]`` times one step [K·h]: the constant the paper's MOF_2 adds.
+def compute_start_discomfort_kh(initial_temp_c, params: Parameters, lower_c=None, upper_c=None) -> np.ndarray:
+    """TDC of the given start ``T[1]`` times one step [K·h]: the constant the paper's MOF_2 adds (against the band
+    at 00:00, by default the parameters' band without a schedule).
 
     Only in the paper's convention (slots 1..N); zero in continuous operation.
     """
     if params.horizon.penalises_terminal:
         return np.zeros_like(np.asarray(initial_temp_c, dtype=float))
-    return compute_discomfort_k(initial_temp_c, params.comfort) * params.horizon.step_h
+    if lower_c is None:
+        lower_c, upper_c = (b[0] for b in params.comfort.bounds(None, 0, params.horizon.step_h))
+    return compute_discomfort_k(initial_temp_c, lower_c, upper_c) * params.horizon.step_h
 
 
-def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_state, params: Parameters
-                       ) -> ObjectiveBreakdown:
+def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_state, params: Parameters,
+                       dates=None) -> ObjectiveBreakdown:
     """Simulate given power through the zone model from ``initial_state`` and evaluate the objective.
 
     ``initial_state`` is a state, shape (n,) for one day or (days, n), or a start
@@ -124,4 +147,4 @@ def evaluate_objective(power_kw, outdoor_temp_c, price_cents_per_kwh, initial_st
     if initial.ndim < np.asarray(power_kw).ndim:
         initial = model.uniform_state(initial)
     states = model.simulate(initial, outdoor_temp_c, power_kw)
-    return compute_objective(power_kw, price_cents_per_kwh, model.indoor_temp_c(states), params)
+    return compute_objective(power_kw, price_cents_per_kwh, model.indoor_temp_c(states), params, dates=dates)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import datetime as dt
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import functools
+
+import numpy as np
 
 from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from_dict
 from .errors import ConfigError
@@ -17,6 +20,7 @@ from .estimation import Measurement, measurement_from_dict
 from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
+from .windows import applies, check_window, coverage, is_weekend, table_items, window_to_dict
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
@@ -32,23 +36,106 @@ Zone = SingleZone
 COMFORT_RANGE_C = (-100.0, 200.0)
 
 
+def _check_band(where: str, lower_c: Any, upper_c: Any) -> None:
+    lower = _check_number(where, "lower_c", lower_c)
+    upper = _check_number(where, "upper_c", upper_c)
+    for name, value in (("lower_c", lower), ("upper_c", upper)):
+        if not COMFORT_RANGE_C[0] <= value <= COMFORT_RANGE_C[1]:
+            raise ConfigError(f"{where}.{name}={value!r} is out of range; allowed: {COMFORT_RANGE_C[0]:g} to "
+                              f"{COMFORT_RANGE_C[1]:g} (an indoor temperature: °C, or °F in a °F model)")
+    if not lower < upper:
+        raise ConfigError(f"{where}.lower_c={lower_c!r} must be below {where}.upper_c={upper_c!r}")
+
+
+@dataclass(frozen=True, kw_only=True, slots=True)
+class ComfortPeriod:
+    """Hours ``[start_hour, end_hour)`` on ``days`` with their own comfort band [°C] (:mod:`hvacil.windows`)."""
+
+    start_hour: int
+    end_hour: int
+    lower_c: float
+    upper_c: float
+    days: str = "all"
+
+    def check(self, where: str) -> None:
+        check_window(where, self.start_hour, self.end_hour, self.days)
+        _check_band(where, self.lower_c, self.upper_c)
+
+    def to_dict(self) -> dict[str, Any]:
+        return window_to_dict(self, lower_c=self.lower_c, upper_c=self.upper_c)
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
 class ComfortBand:
-    """Indoor temperatures the occupants accept [°C]."""
+    """Indoor temperatures the occupants accept [°C]: one band all day, or a schedule.
+
+    ``periods`` are hour windows (weekdays, weekends or all days) with their own band,
+    e.g. the occupied hours; every other hour has ``lower_c``..``upper_c`` (e.g. the
+    night or away setback). The band of an hour holds for the indoor temperatures
+    from its start to its end: the temperature at 07:00 counts against the band of
+    07:00-08:00, so a 21 °C band from 07:00 asks for the heat before it.
+    """
 
     lower_c: float = 19.0
     upper_c: float = 24.0
+    periods: tuple[ComfortPeriod, ...] = ()
 
     def __post_init__(self) -> None:
-        lower = _check_number("comfort", "lower_c", self.lower_c)
-        upper = _check_number("comfort", "upper_c", self.upper_c)
-        for name, value in (("lower_c", lower), ("upper_c", upper)):
-            if not COMFORT_RANGE_C[0] <= value <= COMFORT_RANGE_C[1]:
-                raise ConfigError(f"comfort.{name}={value!r} is out of range; allowed: {COMFORT_RANGE_C[0]:g} to "
-                                  f"{COMFORT_RANGE_C[1]:g} (an indoor temperature: °C, or °F in a °F model)")
-        if not lower < upper:
-            raise ConfigError(
-                f"comfort.lower_c={self.lower_c!r} must be below comfort.upper_c={self.upper_c!r}")
+        _check_band("comfort", self.lower_c, self.upper_c)
+        periods = tuple(table_items(self.periods, "comfort.periods", ("start_hour", "end_hour", "lower_c", "upper_c"),
+                                    ("days",), ComfortPeriod, ComfortPeriod))
+        object.__setattr__(self, "periods", periods)
+        for weekend in (False, True):
+            covered = coverage(periods, weekend)
+            if covered.max(initial=0) > 1:
+                hour = int(np.argmax(covered > 1))
+                kind = "weekend" if weekend else "weekday"
+                raise ConfigError(f"comfort.periods: hour {hour} of a {kind} is in {int(covered[hour])} periods; "
+                                  "allowed: at most one (hours outside every period have comfort.lower_c..upper_c)")
+
+    @property
+    def scheduled(self) -> bool:
+        """Whether the band changes with the hour (``periods``)."""
+        return bool(self.periods)
+
+    def hourly(self, date: dt.date | None) -> tuple[np.ndarray, np.ndarray]:
+        """The band of each hour of ``date`` from 00:00 EST [°C], two arrays of shape (24,)."""
+        lower, upper = np.full(24, float(self.lower_c)), np.full(24, float(self.upper_c))
+        if not self.periods:
+            return lower, upper
+        if date is None:
+            raise ConfigError("the comfort band follows a schedule (comfort.periods): its bounds need the date")
+        weekend = is_weekend(date)
+        for p in self.periods:
+            if applies(p.days, weekend):
+                lower[p.start_hour:p.end_hour] = p.lower_c
+                upper[p.start_hour:p.end_hour] = p.upper_c
+        return lower, upper
+
+    def bounds(self, date: dt.date | None, steps: int, step_h: float, start_step: int = 0
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """The band in force at the indoor temperatures ``T`` at ``(start_step + j) * step_h`` hours after 00:00 of
+        ``date``, ``j = 0..steps`` (``T[1..N+1]`` of a day from ``start_step``) [°C], two arrays of shape
+        (steps + 1,); past midnight the next days' bands. ``date`` may be None for a band without a schedule."""
+        if not self.periods:
+            return np.full(steps + 1, float(self.lower_c)), np.full(steps + 1, float(self.upper_c))
+        if date is None:
+            self.hourly(None)  # the schedule's own error
+        hours = np.floor((start_step + np.arange(steps + 1)) * step_h + 1e-9).astype(int)
+        lower, upper = np.empty(steps + 1), np.empty(steps + 1)
+        for offset in range(int(hours[-1]) // 24 + 1):
+            here = hours // 24 == offset
+            if here.any():
+                day_lower, day_upper = self.hourly(date + dt.timedelta(days=offset))
+                lower[here], upper[here] = day_lower[hours[here] % 24], day_upper[hours[here] % 24]
+        return lower, upper
+
+    def to_dict(self) -> dict[str, Any]:
+        """The [comfort] table; ``periods`` only where there is a schedule (files of earlier versions)."""
+        out: dict[str, Any] = {"lower_c": self.lower_c, "upper_c": self.upper_c}
+        if self.periods:
+            out["periods"] = [p.to_dict() for p in self.periods]
+        return out
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -195,7 +282,7 @@ class Parameters:
         """The TOML layout as nested dicts (the inverse of :func:`parameters_from_dict`)."""
         return {
             "zone": _zone_dict(self.zone),
-            "comfort": dataclasses.asdict(self.comfort),
+            "comfort": self.comfort.to_dict(),
             "objective": {"alpha_cents_per_kh": self.alpha_cents_per_kh},
             "horizon": self.horizon.to_dict(),
             # The ideal heater is written as no table: files and policies of earlier versions stay the same.
@@ -247,7 +334,7 @@ def _zone_dict(zone: ZoneDescription) -> dict[str, Any]:
 
 _SECTIONS: dict[str, type] = {"comfort": ComfortBand, "horizon": Horizon}
 #: Keys that may be left out of a TOML file, with the value they then take (older files stay valid).
-_OPTIONAL = {"horizon": {"step_h": 1.0, "lookahead": "day"}}
+_OPTIONAL = {"horizon": {"step_h": 1.0, "lookahead": "day"}, "comfort": {"periods": ()}}
 
 
 def _check_keys(section: str, values: Any, allowed: list[str], where: str, optional: tuple[str, ...] = ()) -> None:

@@ -97,6 +97,9 @@ class FleetPlant:
             if b.equipment.reports_heat or b.equipment.new_status() is not None:
                 raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
                                   "the ideal heater only (use simulate_controller for heat pumps)")
+            if b.comfort.scheduled:
+                raise ConfigError(f"{who}: building {i} has a comfort schedule (comfort.periods); the batched loop "
+                                  "takes one band per building (use simulate_controller)")
         models = [b.model for b in buildings]
         self.a = np.stack([m.a for m in models])
         self.e0 = np.stack([m.e[:, 0] for m in models])

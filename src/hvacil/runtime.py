@@ -26,6 +26,7 @@ serve``, the gym environment's policies and the fleet run this same code.
 
 from __future__ import annotations
 
+import datetime as dt
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +35,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._version import __version__
-from .comfort import comfort_rule, greedy_power, tmin_out_of_reach
+from .comfort import band_of_step, comfort_rule, greedy_power, rule_band, tmin_out_of_reach
 from .equipment import OnOffStatus
 from .estimation import StateTracker
 from .errors import DataError, ModelMismatchError
@@ -161,6 +162,10 @@ class Runtime:
         self._greedy = fallback == "greedy" and self.params is not None
         self._full_power = self._greedy and needs_need_power(self.feature_set)
         self._counted = self.params.horizon.counts_end_of if self.params is not None else None
+        #: The comfort band at the end of each step of the day begun last, where it follows a schedule (else None).
+        self.band: tuple[np.ndarray, np.ndarray] | None = None
+        self._guard_ahead = (max(self.params.equipment.min_steps(self.params.horizon.step_h)[1], 1)
+                             if self.params is not None else 1)
         ranges = network.trained_range()
         #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
         self.trained_low, self.trained_high = network.input_min, network.input_max
@@ -192,11 +197,14 @@ class Runtime:
         return self.params.horizon.steps
 
     # ------------------------------------------------------------------ the core, step by step
-    def begin_day(self, price_cents_per_kwh, step_h: float | None = None, outdoor_forecast_c=None) -> None:
-        """The day's prices per step (and forecast) [cents/kWh], [°C]: what every step's inputs take from them."""
+    def begin_day(self, price_cents_per_kwh, step_h: float | None = None, outdoor_forecast_c=None,
+                  date: dt.date | None = None) -> None:
+        """The day's prices per step (and forecast) [cents/kWh], [°C]: what every step's inputs take from them.
+        ``date``: the day's date, needed where the comfort band follows a schedule (its band per step)."""
         if step_h is None:
             step_h = self.params.horizon.step_h
-        self.rows.begin_day(price_cents_per_kwh, step_h, outdoor_forecast_c)
+        self.band = None if self.params is None else rule_band(self.params, date)
+        self.rows.begin_day(price_cents_per_kwh, step_h, outdoor_forecast_c, self.band)
         self.day_outside = None if self.regime is None else self.regime.outside(price_cents_per_kwh)
         self._day_key = None
 
@@ -218,7 +226,8 @@ class Runtime:
         if self.day_outside is not None or (self.input_low is not None and (
                 (x < self.input_low).any() or (x > self.input_high).any())):
             if self._greedy:
-                power = greedy_power(self.params, state, outdoor_temp_c)
+                power = greedy_power(self.params, state, outdoor_temp_c,
+                                     None if self.band is None else float(self.band[0][step]))
                 info = {"ood_steps": 1.0, "ood_fallback": 1.0}
             else:
                 power = self.network_kw = self.network.decide(x)
@@ -231,7 +240,8 @@ class Runtime:
             power = self.network_kw = self.network.decide(x)
         if self.rule is not None:
             status = OnOffStatus(bool(on), int(steps_in_state)) if self.rule.needs_status else None
-            power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step))
+            power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step),
+                                            band_of_step(self.band, step, self._guard_ahead))
             info = extra if info is None else {**info, **extra}
         return power, info
 
@@ -275,7 +285,7 @@ class Runtime:
         at the indoor temperature.
         """
         x = self._checked(step, outdoor_temp_c, indoor_temp_c, prices_cents_per_kwh, outdoor_forecast_c, state, on,
-                          steps_in_state)
+                          steps_in_state, day)
         params, model = self.params, self.params.model
         outdoor = float(outdoor_temp_c)
         tracked = self.tracker is not None and state is None
@@ -308,8 +318,8 @@ class Runtime:
                                estimated_state=tuple(float(v) for v in x) if tracked else None,
                                estimate_restarted=restarted)
 
-    def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state
-                 ) -> np.ndarray:
+    def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state,
+                 day: str | None = None) -> np.ndarray:
         """Check one call's measurements, begin its day where the prices (or forecast) changed; the state."""
         if self.params is None:
             raise ModelMismatchError("the policy records no parameters; give the building's parameters "
@@ -329,9 +339,12 @@ class Runtime:
             forecast = None
         if self.feature_set == "on-off" and (on is None or steps_in_state is None):
             raise DataError("this policy drives an on/off unit: give on and steps_in_state")
-        key = prices.tobytes() + (b"" if forecast is None else forecast.tobytes())
+        date = None
+        if self.params.comfort.scheduled:
+            date = _schedule_date(day)
+        key = prices.tobytes() + (b"" if forecast is None else forecast.tobytes()) + str(date).encode()
         if key != self._day_key:
-            self.begin_day(prices, outdoor_forecast_c=forecast)
+            self.begin_day(prices, outdoor_forecast_c=forecast, date=date)
             self._day_key = key
         model = self.params.model
         if state is None:
@@ -350,6 +363,17 @@ class Runtime:
                 "params": self.params.to_dict(), "trained_ranges": meta.get("input_range"),
                 "price_regime": None if self.regime is None else self.regime.to_dict(),
                 "runtime_hvacil_version": __version__}
+
+
+def _schedule_date(day: str | None) -> dt.date:
+    """The date of ``day`` (ISO), which a comfort schedule needs to know the band of each step."""
+    if day is None:
+        raise DataError("the comfort band follows a schedule (comfort.periods): give day, the ISO date of the step "
+                        "(e.g. '2017-01-05'), for its band")
+    try:
+        return dt.date.fromisoformat(str(day))
+    except ValueError:
+        raise DataError(f"day={day!r}; allowed: an ISO date such as '2017-01-05'") from None
 
 
 def _day_series(name: str, values: Sequence[float], steps: int) -> np.ndarray:

@@ -165,6 +165,7 @@ def test_an_air_temperature_only_env_observes_the_estimate_and_rewards_the_truth
     assert not np.allclose(truth, seen) and np.abs(truth - seen).max() < 0.3
     assert observation[1] == pytest.approx(model.indoor_one(seen))
     assert abs(info["measured_temp_c"] - model.indoor_one(truth)) < 1.0
+    band = env.params.comfort
     expected = -(info["cost_cents"] + env.params.alpha_cents_per_kh * float(
-        compute_discomfort_k(model.indoor_one(truth), env.params.comfort)) * env.params.horizon.step_h)
+        compute_discomfort_k(model.indoor_one(truth), band.lower_c, band.upper_c)) * env.params.horizon.step_h)
     assert reward == pytest.approx(expected)

@@ -347,7 +347,7 @@ def test_a_physics_policy_needs_more_heat_when_colder(train_days):
     days = augment_days(train_days[::6], ["cold"])
     policy = train_policy(label_days(days, PAPER, feature_set="physics"), TrainingSettings(max_epochs=60))
     controller = ImitationController(policy, fallback="none")
-    context = type("C", (), {"price_cents_per_kwh": np.full(24, 2.5), "step_h": 1.0, "outdoor_forecast_c": None})
+    context = DayContext(date=None, price_cents_per_kwh=np.full(24, 2.5), initial_indoor_temp_c=19.0)
     controller.reset(context)
     outdoor = np.linspace(10.0, -45.0, 56)
     power = np.array([_power(controller.decide(_observation(t, indoor=19.0))) for t in outdoor])
@@ -437,7 +437,7 @@ def test_where_tmin_is_out_of_reach_a_guarded_physics_policy_runs_full_power(phy
     assert abs(network_says["cold"] - 15.0) > 1e-3  # a briefly trained network: the rule has something to change
     for fallback in ("greedy", "none"):
         controller = ImitationController(wide, params=PAPER, fallback=fallback)
-        controller.reset(type("C", (), {"price_cents_per_kwh": prices, "step_h": 1.0, "outdoor_forecast_c": None}))
+        controller.reset(DayContext(date=None, price_cents_per_kwh=prices, initial_indoor_temp_c=19.0))
         runtime = Runtime(read_policy_file(path), safety=False, fallback=fallback)
         for name, obs in (("cold", cold), ("warm", warm)):
             decision = controller.decide(obs)

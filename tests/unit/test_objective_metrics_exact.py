@@ -27,7 +27,8 @@ def test_cost_discomfort_and_objective_by_hand():
     power = np.array([[1.0, 2.0, 0.0, 4.0]])
     price = np.array([[3.0, 1.0, 5.0, 2.0]])
     assert compute_cost_cents(power, price, 0.5)[0] == pytest.approx((3 + 2 + 0 + 8) * 0.5)
-    np.testing.assert_allclose(compute_discomfort_k([17.5, 19.0, 24.0, 26.0, 21.0], PAPER.comfort), [1.5, 0, 0, 2, 0])
+    np.testing.assert_allclose(compute_discomfort_k([17.5, 19.0, 24.0, 26.0, 21.0], PAPER.comfort.lower_c,
+                                                    PAPER.comfort.upper_c), [1.5, 0, 0, 2, 0])
     hours = PAPER.replace(horizon=Horizon(hours=4))
     temps = np.array([[10.0, 18.0, 25.0, 20.0, 30.0]])  # the start (10) and the last (30) do not count
     parts = compute_objective(power, price, temps, hours)

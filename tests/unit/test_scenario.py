@@ -17,8 +17,9 @@ def test_packaged_scenarios_load():
     assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 4
     site = scenarios["site"].params  # the air-only house with sun, people and a household tariff
     plain = scenarios["two-node"].params
-    assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff) == \
+    assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff, horizon=plain.horizon) == \
         scenarios["two-node, air temperature only"].params
+    assert site.horizon.lookahead == "next-day"  # day-ahead prices are known from 14:00 the day before
     assert site.zone.solar_aperture_m2 == 3.0 and site.gains.internal_gain_kw == 0.4
     assert site.tariff.network_cents_per_kwh == 15.0 and site.tariff.tax_percent == 19.0
     air_only = scenarios["two-node, air temperature only"].params

@@ -70,7 +70,8 @@ class ImitationController:
         self.full_power_steps = 0
 
     def reset(self, context: DayContext) -> None:
-        self.runtime.begin_day(context.price_cents_per_kwh, context.step_h, context.outdoor_forecast_c)
+        self.runtime.begin_day(context.price_cents_per_kwh, context.step_h, context.outdoor_forecast_c,
+                               date=context.date)
 
     def decide(self, observation: Observation):
         state = observation.state

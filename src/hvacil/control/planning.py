@@ -108,7 +108,8 @@ class MPCController:
             price = np.concatenate([price, context.next_price_cents_per_kwh])
         start = observation.indoor_temp_c if observation.state is None else observation.state
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
-        plan = self._optimizer(price.size).solve(outdoor, price, start, initial_status=status)
+        plan = self._optimizer(price.size).solve(outdoor, price, start, initial_status=status, date=context.date,
+                                                 start_step=k)
         # A relaxation's first step may run part-on: the feasibility rule of the plant rounds it
         # (at least half the least power runs the unit), respecting the minimum run times.
         info = {}
@@ -159,6 +160,16 @@ def optimum_controller(params: Parameters, formulation: Formulation = "lp") -> P
     return PlanController(params, PerfectForecast(), formulation=formulation, name="optimum")
 
 
+def period_band(params: Parameters, days) -> tuple[np.ndarray, np.ndarray] | None:
+    """The comfort band at every temperature of ``days`` run one after the other (each day's own, whether or not
+    the days are consecutive), shape (steps x days + 1,) each; None without a schedule."""
+    comfort, steps = params.comfort, params.horizon.steps
+    if not comfort.scheduled:
+        return None
+    pairs = [comfort.bounds(d.date, steps, params.horizon.step_h) for d in days]
+    return tuple(np.concatenate([p[j][:-1] for p in pairs] + [pairs[-1][j][-1:]]) for j in (0, 1))
+
+
 class PeriodOptimumController:
     """The perfect-information optimum of a whole period in continuous operation.
 
@@ -179,7 +190,7 @@ class PeriodOptimumController:
         inputs = [episode_inputs(d, params.horizon.hours, params.horizon.step_h) for d in days]
         start = float(days[0].outdoor_temp_c[0]) if initial_state is None else initial_state
         schedule = optimizer.solve(np.concatenate([i[0] for i in inputs]), np.concatenate([i[1] for i in inputs]),
-                                   start)
+                                   start, band=period_band(params, days))
         self.schedule = schedule
         self._plans = {d.date: schedule.power_kw[i * steps:(i + 1) * steps] for i, d in enumerate(days)}
         self._plan = None

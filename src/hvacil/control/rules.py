@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..comfort import greedy_power
+from ..comfort import greedy_power, rule_band
 from ..model import ZoneModel
 from ..params import Parameters
 from .base import DayContext, Observation
@@ -31,13 +31,15 @@ class GreedyController:
         self.params = params
         self.model = params.model
         self.name = name
+        self._band = None
 
     def reset(self, context: DayContext) -> None:
-        pass
+        self._band = rule_band(self.params, context.date)
 
     def decide(self, observation: Observation) -> float:
         # The heat that reaches Tmin at the equipment's COP, within its Pmax (an on/off unit's plant rounds it).
-        return greedy_power(self.params, observed_state(self.model, observation), observation.outdoor_temp_c)
+        lower = None if self._band is None else float(self._band[0][observation.step])
+        return greedy_power(self.params, observed_state(self.model, observation), observation.outdoor_temp_c, lower)
 
 
 class HysteresisThermostat:
@@ -53,7 +55,8 @@ class HysteresisThermostat:
     ----------
     params : Parameters
     setpoint_c : float, optional
-        Default: lower comfort bound + hysteresis, so it switches on at the bound [°C].
+        Default: lower comfort bound + hysteresis, so it switches on at the bound [°C]; where the band follows a
+        schedule, the bound in force at the end of each step.
     hysteresis_k : float
         Half-width of the dead band [K].
     substeps : int
@@ -66,7 +69,9 @@ class HysteresisThermostat:
                  substeps: int = 12, name: str = "thermostat (hysteresis)") -> None:
         self.params = params
         self.hysteresis_k = float(hysteresis_k)
+        self._follows_band = setpoint_c is None and params.comfort.scheduled
         self.setpoint_c = params.comfort.lower_c + self.hysteresis_k if setpoint_c is None else float(setpoint_c)
+        self._band = None
         self.substeps = int(substeps)
         self.name = name
         self.model = params.model
@@ -76,8 +81,11 @@ class HysteresisThermostat:
 
     def reset(self, context: DayContext) -> None:
         self._on = False
+        self._band = rule_band(self.params, context.date) if self._follows_band else None
 
     def decide(self, observation: Observation) -> float:
+        if self._band is not None:  # the setpoint follows the comfort schedule
+            self.setpoint_c = float(self._band[0][observation.step]) + self.hysteresis_k
         if self._once_per_step:
             return self._decide_on_off(observation)
         fine = self._fine

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from ..comfort import ACT_TOLERANCE_KW, comfort_rule
+from ..comfort import ACT_TOLERANCE_KW, band_of_step, comfort_rule, rule_band
 from ..equipment import OnOffStatus
 from ..errors import ConfigError
 from ..params import Parameters
-from .base import Controller, ControllerWrapper, Observation
+from .base import Controller, ControllerWrapper, DayContext, Observation
 from .rules import observed_state
 
 
@@ -39,13 +39,20 @@ class SafetyLayer(ControllerWrapper):
         self.params = params
         self.model = params.model
         self.rule = rule
+        self._band = None
+        self._ahead = max(params.equipment.min_steps(params.horizon.step_h)[1], 1)
+
+    def reset(self, context: DayContext) -> None:
+        super().reset(context)
+        self._band = rule_band(self.params, context.date)
 
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
         status = (OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self.rule.needs_status
                   else None)
         power, extra = self.rule.decide(observed_state(self.model, observation), observation.outdoor_temp_c,
-                                        power_kw, status, self.params.horizon.counts_end_of(observation.step))
+                                        power_kw, status, self.params.horizon.counts_end_of(observation.step),
+                                        band_of_step(self._band, observation.step, self._ahead))
         return power, {**info, **extra}
 
 

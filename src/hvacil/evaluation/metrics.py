@@ -114,12 +114,12 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
     cost_error, cost_mape, positive = compute_daily_cost_errors(result, optimum)
     temps = controlled_temps(result.indoor_temp_c, params)
     parts = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
-                              0.0 if result.starts is None else result.starts)
+                              0.0 if result.starts is None else result.starts, dates=result.dates)
     discomfort = float(parts.discomfort_kh.sum())
     objective = float(parts.objective_cents.sum())
     objective_opt = float(compute_objective(optimum.power_kw, optimum.price_cents_per_kwh, optimum.indoor_temp_c,
-                                            params, 0.0 if optimum.starts is None else optimum.starts
-                                            ).objective_cents.sum())
+                                            params, 0.0 if optimum.starts is None else optimum.starts,
+                                            dates=optimum.dates).objective_cents.sum())
     return Metrics(
         hourly_power_mae_kw=float(mae.mean()),
         hourly_power_mape_pct=float(np.nanmean(mape)) if np.isfinite(mape).any() else float("nan"),
@@ -198,7 +198,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     fallback). Returns None when the policy records no ranges or its inputs cannot be
     rebuilt (forecasts, an on/off unit's state).
     """
-    from ..comfort import need_power_kw
+    from ..comfort import need_power_kw, step_lower
     from ..policy.features import build_features, feature_set_of, needs_need_power
     from ..policy.inference import OOD_MARGIN, widened_range
 
@@ -214,7 +214,9 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
         if policy.params is None or result.state is None:
             return None
         states = result.state[:, :-1]
-        need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel())
+        lower = step_lower(policy.params, result.dates, steps)
+        need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel(),
+                             None if lower is None else lower.ravel())
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),
                           np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h,
                           need_power_kw=need)

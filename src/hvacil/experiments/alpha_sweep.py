@@ -65,7 +65,8 @@ def run_alpha_sweep(days: DaySet, params: Parameters,
         temps = np.stack([s.indoor_temp_c for s in schedules])
         controlled = controlled_temps(temps, params)
         parts = compute_objective(np.stack([s.power_kw for s in schedules]),
-                                  np.stack([s.price_cents_per_kwh for s in schedules]), temps, params)
+                                  np.stack([s.price_cents_per_kwh for s in schedules]), temps, params,
+                                  dates=[s.date for s in schedules])
         paper = PAPER_ALPHA_TABLE.get(float(alpha_f), (np.nan, np.nan, np.nan)) if comparable else (np.nan,) * 3
         rows.append({
             "alpha_cents_per_f_h": float(alpha_f),

@@ -67,7 +67,7 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
                 length = outdoor.size - k
                 if length not in optimizers:
                     optimizers[length] = DayOptimizer(params, formulation="lp", steps=length)
-                plan = optimizers[length].solve(outdoor[k:], price[k:], visited[d, k], date=day.date)
+                plan = optimizers[length].solve(outdoor[k:], price[k:], visited[d, k], date=day.date, start_step=k)
                 labels[d, k] = plan.power_kw[0]
             bar.update(1)
     table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,

@@ -141,6 +141,7 @@ class DayOptimizer:
         self._highs = new_highs()
         #: LPs solved again by interior point after the simplex failed numerically (:meth:`_rerun_interior_point`).
         self.numerical_reruns = 0
+        self._band_custom = False
         if time_limit_s is not None:
             if isinstance(time_limit_s, bool) or not isinstance(time_limit_s, (int, float)) or not time_limit_s > 0:
                 raise ConfigError(f"time_limit_s={time_limit_s!r} is out of range; allowed: a number > 0")
@@ -200,9 +201,12 @@ class DayOptimizer:
             upper.append(np.full(2 * m, np.inf))
             cost.append(np.full(2 * m, alpha * dt))
             integrality.append(np.zeros(2 * m, dtype=int))
+            band_rows = []
             for j, k in enumerate(self._counted):
-                add_row(indoor(k) + [(u[j], 1.0)], comfort.lower_c, np.inf)   # u >= Tmin - T
-                add_row(indoor(k) + [(v[j], -1.0)], -np.inf, comfort.upper_c)  # v >= T - Tmax
+                band_rows.append((add_row(indoor(k) + [(u[j], 1.0)], comfort.lower_c, np.inf),    # u >= Tmin - T
+                                  add_row(indoor(k) + [(v[j], -1.0)], -np.inf, comfort.upper_c)))  # v >= T - Tmax
+            self._band_rows = np.array(band_rows, dtype=np.int32).reshape(-1, 2)
+            self._band_slots = self._counted
         else:
             counted = np.concatenate([[0], self._counted]) if self._initial_counted else self._counted
             m = counted.size
@@ -215,15 +219,19 @@ class DayOptimizer:
             cost.append(per)
             integrality.append(np.tile([1, 1, 1, 0, 0, 0], m))
             mu, big = -self.big_m, self.big_m
+            band_rows = []
             for j, k in enumerate(counted):
                 add_row([(w1[j], 1), (w2[j], 1), (w3[j], 1)], 1.0, 1.0)                            # w_sum
                 add_row([(x1[j], 1), (x2[j], 1), (x3[j], 1)] + [(c, -v) for c, v in indoor(k)], 0.0, 0.0)  # x_sum
                 add_row([(x1[j], 1), (w1[j], -mu)], 0.0, np.inf)                                   # cons_x_1
-                add_row([(x1[j], 1), (w1[j], -comfort.lower_c)], -np.inf, 0.0)
-                add_row([(x2[j], 1), (w2[j], -comfort.lower_c)], 0.0, np.inf)                      # cons_x_2
-                add_row([(x2[j], 1), (w2[j], -comfort.upper_c)], -np.inf, 0.0)
-                add_row([(x3[j], 1), (w3[j], -comfort.upper_c)], 0.0, np.inf)                      # cons_x_3
+                band_rows.append((add_row([(x1[j], 1), (w1[j], -comfort.lower_c)], -np.inf, 0.0),
+                                  add_row([(x2[j], 1), (w2[j], -comfort.lower_c)], 0.0, np.inf),   # cons_x_2
+                                  add_row([(x2[j], 1), (w2[j], -comfort.upper_c)], -np.inf, 0.0),
+                                  add_row([(x3[j], 1), (w3[j], -comfort.upper_c)], 0.0, np.inf)))  # cons_x_3
                 add_row([(x3[j], 1), (w3[j], -big)], -np.inf, 0.0)
+            self._band_rows = np.array(band_rows, dtype=np.int32).reshape(-1, 4)
+            self._band_slots = counted
+            self._band_cols = (w1, w2, w3)
         if self._on_off:
             next_col = sum(len(c) for c in cost)
             on, start, stop = (next_col + i * n + np.arange(n) for i in range(3))
@@ -280,7 +288,8 @@ class DayOptimizer:
         self.num_integer = int(np.concatenate(integrality).sum())
 
     def solve(self, outdoor_temp_c: Sequence[float], price_cents_per_kwh: Sequence[float], initial_state,
-              *, date=None, initial_status: OnOffStatus | None = None, fixed_on=None) -> Schedule:
+              *, date=None, initial_status: OnOffStatus | None = None, fixed_on=None, start_step: int = 0,
+              band=None) -> Schedule:
         """Optimal schedule of one horizon.
 
         Parameters
@@ -292,14 +301,21 @@ class DayOptimizer:
         initial_state : float or array_like of shape (n,)
             x[1], the node temperatures at the start [°C]; a single number puts every
             node at that temperature.
-        date : optional
-            Label carried into the Schedule and into errors.
+        date : datetime.date, optional
+            The day the horizon starts on: a comfort schedule's band depends on it (needed
+            then); also the label carried into the Schedule and into errors.
         initial_status : OnOffStatus, optional
             An on/off unit's state before the horizon and how many steps it has been in
             it; default: off long enough to start at once.
         fixed_on : sequence of {0, 1}, optional
             An on/off unit's state per step, fixed (the LP for given switching, as in
             the feasibility repair of a relaxation).
+        start_step : int
+            The step of ``date`` the horizon starts at (MPC's re-plans start mid-day): where the comfort band follows
+            a schedule, the band of each temperature is that of its time of day.
+        band : pair of array_like, shape (steps + 1,), optional
+            The band at ``T[1..N+1]`` [°C], instead of the one ``date`` and ``start_step`` give (a period of days
+            that are not consecutive).
 
         Raises
         ------
@@ -334,6 +350,18 @@ class DayOptimizer:
         if self._on_off:
             status0 = OnOffStatus() if initial_status is None else initial_status
             self._set_on_off(limits, status0, fixed_on, date)
+        comfort = self.params.comfort
+        if band is None and comfort.scheduled:
+            band = comfort.bounds(date, n, model.step_h, start_step)
+        if band is None and self._band_custom:  # a band given to an earlier solve: back to the parameters' own
+            band = comfort.bounds(None, n, model.step_h)
+        self._band_custom = band is not None and not comfort.scheduled
+        if band is not None:
+            band = tuple(np.asarray(b, dtype=float) for b in band)
+            if band[0].shape != (n + 1,) or band[1].shape != (n + 1,):
+                raise ConfigError(f"day {date}: the comfort band needs {n + 1} values per bound (T[1..N+1]), got "
+                                  f"shapes {band[0].shape} and {band[1].shape}")
+            self._set_band(*band)
         start = time.perf_counter()
         h.run()
         status = map_highs_status(h.getModelStatus())
@@ -364,8 +392,10 @@ class DayOptimizer:
             if not self.relax_on_off:
                 on = np.round(on)
             starts = float(count_starts(on, status0.on))
-        parts = compute_objective(power, price, temps, self.params, starts)
-        start_kh = float(compute_start_discomfort_kh(temps[0], self.params))
+        parts = compute_objective(power, price, temps, self.params, starts,
+                                  bounds=band if band is not None else comfort.bounds(None, n, model.step_h))
+        start_kh = float(compute_start_discomfort_kh(temps[0], self.params, *(
+            (band[0][0], band[1][0]) if band is not None else (None, None))))
         solver_objective = float(h.getInfo().objective_function_value)
         if self.formulation == "milp" and self._initial_counted:  # the paper's MILP holds slot 1's constant TDC
             solver_objective -= self.params.alpha_cents_per_kh * start_kh
@@ -377,6 +407,27 @@ class DayOptimizer:
             alpha_cents_per_kh=self.params.alpha_cents_per_kh, date=date, price_cents_per_kwh=price,
             outdoor_temp_c=outdoor, state_names=model.state_names, on=on, starts=starts,
             start_cents=float(parts.start_cents), heat_kw=power * heat_per_kw, mip_gap=gap)
+
+    def _set_band(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        """The comfort band of each counted temperature into the model: the LP's row bounds, or the MILP's
+        coefficients and costs of the band's ends."""
+        h = self._highs
+        slots = self._band_slots
+        lo, hi = lower[slots], upper[slots]
+        rows = self._band_rows
+        if self.formulation == "lp":
+            h.changeRowsBounds(len(slots), rows[:, 0], lo, np.full(len(slots), np.inf))
+            h.changeRowsBounds(len(slots), rows[:, 1], np.full(len(slots), -np.inf), hi)
+            return
+        w1, w2, w3 = self._band_cols
+        for j in range(len(slots)):
+            h.changeCoeff(int(rows[j, 0]), int(w1[j]), -float(lo[j]))
+            h.changeCoeff(int(rows[j, 1]), int(w2[j]), -float(lo[j]))
+            h.changeCoeff(int(rows[j, 2]), int(w2[j]), -float(hi[j]))
+            h.changeCoeff(int(rows[j, 3]), int(w3[j]), -float(hi[j]))
+        alpha, dt = self.params.alpha_cents_per_kh, self.model.step_h
+        h.changeColsCost(len(slots), np.asarray(w1, dtype=np.int32), alpha * lo * dt)
+        h.changeColsCost(len(slots), np.asarray(w3, dtype=np.int32), -alpha * hi * dt)
 
     def _set_on_off(self, limits, status0: OnOffStatus, fixed_on, date) -> None:
         """The day's on/off coefficients and the steps the state before the horizon fixes."""

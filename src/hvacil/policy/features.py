@@ -244,13 +244,17 @@ class InputRows:
         #: The row :meth:`fill` last wrote.
         self.last: np.ndarray | None = None
         self._step_h = 1.0
+        self._lower: np.ndarray | None = None
         self.need_kw = self.max_power_kw = float("nan")
 
-    def begin_day(self, price_cents_per_kwh, step_h: float = 1.0, outdoor_forecast_c=None) -> None:
-        """The day's prices (and forecast) per step [cents/kWh], [°C]; the measurements are filled per step."""
+    def begin_day(self, price_cents_per_kwh, step_h: float = 1.0, outdoor_forecast_c=None, band=None) -> None:
+        """The day's prices (and forecast) per step [cents/kWh], [°C]; the measurements are filled per step.
+        ``band``: where the comfort band follows a schedule, the band at the end of each step
+        (:func:`hvacil.comfort.rule_band`), which the zone-model inputs aim at."""
         self._rows = day_rows(self.feature_set, price_cents_per_kwh, step_h,
                               None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c)[None, :])[0]
         self._step_h = step_h
+        self._lower = None if band is None else band[0]
 
     def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
              steps_in_state: int = 0) -> np.ndarray:
@@ -259,8 +263,9 @@ class InputRows:
         x = self.last = self._rows[step]
         x[OUTDOOR] = outdoor_temp_c
         x[INDOOR] = indoor_temp_c
+        lower = None if self._lower is None else float(self._lower[step])
         if self._need:
-            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c)
+            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c, lower)
             x[NEED] = self.need_kw
         elif self._on_off:
             if on is None:
@@ -269,7 +274,7 @@ class InputRows:
             x[base] = float(state[-1])
             x[base + 1] = float(on)
             x[base + 2] = min(steps_in_state * self._step_h, HOURS_IN_STATE_CAP)
-            greedy, self.max_power_kw = greedy_power_and_max(self.params, state, outdoor_temp_c)
+            greedy, self.max_power_kw = greedy_power_and_max(self.params, state, outdoor_temp_c, lower)
             x[base + 3] = greedy
             x[base + 4] = self.max_power_kw
         return x
