@@ -34,15 +34,16 @@ def band_next(params: Parameters, band=None) -> tuple[float, float]:
 
 
 def rule_band(params: Parameters, date, steps: int | None = None) -> tuple[np.ndarray, np.ndarray] | None:
-    """The comfort band at the end of every step of the day from 00:00 and of as many steps past its end as the
-    comfort guard looks ahead, two arrays: index ``k`` is the band at the end of step ``k`` [°C]; None where the
-    band does not follow a schedule (the rules then take the parameters' one band)."""
+    """The comfort band at the end of every step of the day from 00:00 and of the next day (or of as many
+    steps past its end as the comfort guard looks ahead, if more), two arrays: index ``k`` is the band at the end
+    of step ``k`` [°C]; None where the band does not follow a schedule (the rules then take the parameters' one
+    band)."""
     comfort = params.comfort
     if not comfort.scheduled:
         return None
     step_h = params.horizon.step_h
     steps = params.horizon.steps if steps is None else steps
-    ahead = max(params.equipment.min_steps(step_h)[1], 1)
+    ahead = max(params.equipment.min_steps(step_h)[1], steps)  # the guard's look ahead, and a day for the inputs
     lower, upper = comfort.bounds(date, steps + ahead, step_h)
     return lower[1:], upper[1:]
 

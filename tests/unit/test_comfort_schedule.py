@@ -185,3 +185,40 @@ def test_the_period_optimum_takes_each_days_band_across_a_gap():
     one = SCHEDULE.bounds(FRIDAY, 24, 1.0)[0]
     np.testing.assert_array_equal(lower, np.r_[one[:-1], one])  # two Fridays, a week apart
     assert period_band(PAPER.replace(horizon=Horizon(mode="continuous")), days) is None
+
+
+def test_the_schedule_inputs_say_the_band_the_hours_to_its_change_and_the_change():
+    from hvacil.policy.features import SCHEDULE_HORIZON_H, day_schedules, schedule_columns
+
+    lower = np.r_[[15.0] * 6, [21.0] * 13, [15.0] * 29]  # the end of steps 0..47: 21 °C from 07:00 to 19:00
+    columns = schedule_columns(lower, 24, 1.0)
+    np.testing.assert_allclose(columns[0], [15.0, 6.0, 6.0])  # at 01:00, 6 h until the band rises by 6 K
+    np.testing.assert_allclose(columns[5], [15.0, 1.0, 6.0])
+    np.testing.assert_allclose(columns[6], [21.0, 13.0, -6.0])  # from 07:00, 13 h until it falls back
+    np.testing.assert_allclose(columns[20], [15.0, SCHEDULE_HORIZON_H, 0.0])  # no change within a day
+    params = scheduled()
+    friday = day_schedules(params, [FRIDAY], 24, 1.0)[0]
+    np.testing.assert_allclose(friday[6], [21.0, 13.0, -6.0])
+    np.testing.assert_allclose(friday[19], [15.0, 13.0, 6.0])  # from Friday 20:00 to Saturday 09:00
+    plain = day_schedules(PAPER, [None], 24, 1.0)[0]
+    assert (plain[:, 0] == PAPER.comfort.lower_c).all() and (plain[:, 1] == SCHEDULE_HORIZON_H).all()
+
+
+def test_a_schedule_policy_labels_and_runs_with_the_same_inputs(test_days):
+    from hvacil.learning.labelling import label_days
+    from hvacil.policy.features import InputRows, feature_names
+
+    params = scheduled(mode="continuous")
+    days = list(test_days)[3:6]
+    data = label_days(days, params, feature_set="physics+schedule", progress=False)
+    names = feature_names("physics+schedule")
+    table = data.table
+    rows = InputRows("physics+schedule", params)
+    day = days[1]
+    rows.begin_day(np.repeat(day.price_cents_per_kwh, 1), 1.0, band=rule_band(params, day.date))
+    ours = table[table["date"] == day.date]
+    for k in (0, 6, 19):
+        state = np.array([ours["indoor_temp_c"].iloc[k], 18.0])
+        x = rows.fill(k, float(ours["outdoor_temp_c"].iloc[k]), float(ours["indoor_temp_c"].iloc[k]), state)
+        for name in ("band_lower_c", "hours_to_band_change", "band_change_k"):
+            assert x[names.index(name)] == pytest.approx(ours[name].iloc[k]), (k, name)

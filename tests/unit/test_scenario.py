@@ -1,3 +1,5 @@
+import datetime as dt
+
 import numpy as np
 import pytest
 
@@ -13,12 +15,15 @@ def test_packaged_scenarios_load():
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
                                "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only",
-                               "site"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 4
+                               "site", "two-node + comfort schedule"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 5
     site = scenarios["site"].params  # the air-only house with sun, people and a household tariff
     plain = scenarios["two-node"].params
-    assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff, horizon=plain.horizon) == \
-        scenarios["two-node, air temperature only"].params
+    assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff, horizon=plain.horizon,
+                        comfort=plain.comfort) == scenarios["two-node, air temperature only"].params
+    assert site.comfort.scheduled and site.comfort.hourly(dt.date(2017, 1, 7))[0][12] == 21.0  # a Saturday noon
+    scheduled = scenarios["two-node + comfort schedule"].params
+    assert scheduled.replace(comfort=plain.comfort, horizon=plain.horizon) == plain
     assert site.horizon.lookahead == "next-day"  # day-ahead prices are known from 14:00 the day before
     assert site.zone.solar_aperture_m2 == 3.0 and site.gains.internal_gain_kw == 0.4
     assert site.tariff.network_cents_per_kwh == 15.0 and site.tariff.tax_percent == 19.0

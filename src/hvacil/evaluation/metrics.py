@@ -199,13 +199,14 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     rebuilt (forecasts, an on/off unit's state).
     """
     from ..comfort import need_power_kw, step_lower
-    from ..policy.features import build_features, feature_set_of, needs_need_power
+    from ..policy.features import build_features, day_schedules, feature_set_of, needs_need_power, needs_schedule
     from ..policy.inference import OOD_MARGIN, widened_range
 
     margin = OOD_MARGIN if margin is None else margin
 
     feature_set = feature_set_of(policy.feature_names)
-    if policy.input_min_ is None or feature_set not in ("paper", "prices", "physics", "physics+prices"):
+    if policy.input_min_ is None or feature_set not in ("paper", "prices", "physics", "physics+prices",
+                                                         "physics+schedule"):
         return None
     days, steps = result.power_kw.shape
     step = np.tile(np.arange(steps), days)
@@ -217,9 +218,11 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
         lower = step_lower(policy.params, result.dates, steps)
         need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel(),
                              None if lower is None else lower.ravel())
+    schedule = (day_schedules(policy.params, result.dates, steps, result.step_h).reshape(-1, 3)
+                if needs_schedule(feature_set) else None)
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),
                           np.repeat(result.price_cents_per_kwh, steps, axis=0), step_h=result.step_h,
-                          need_power_kw=need)
+                          need_power_kw=need, schedule=schedule)
     low, high = widened_range(policy.input_min_, policy.input_max_, margin)
     outside = (rows < low) | (rows > high)
     inputs = {}

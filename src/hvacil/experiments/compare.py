@@ -33,6 +33,7 @@ IMITATION_DAGGER = "imitation (+prices, DAgger)"
 IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 IMITATION_PHYSICS = "imitation (physics, augmented)"
 IMITATION_PHYSICS_PRICES = "imitation (physics+prices, augmented+noise)"
+IMITATION_PHYSICS_SCHEDULE = "imitation (physics+schedule, augmented+noise)"
 #: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
 PHYSICS_AUGMENT = ("cold", "prices")
 #: The variant that holds up on real-time-like prices: the next six hours' prices as inputs, noisy price days too.
@@ -96,8 +97,10 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                         warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
     physics_policy = train_policy(label_days(augment_days(train, PHYSICS_AUGMENT), params, progress=False,
                                              feature_set="physics", cache_dir=cache_dir), settings)
+    # Where the band follows a schedule the richest variant also sees it (physics+schedule).
+    richest = "physics+schedule" if params.comfort.scheduled else "physics+prices"
     physics_prices_policy = train_policy(label_days(augment_days(train, PHYSICS_PRICES_AUGMENT), params, progress=False,
-                                                    feature_set="physics+prices", cache_dir=cache_dir), settings)
+                                                    feature_set=richest, cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration
     controllers: dict[str, Controller] = {}
@@ -105,7 +108,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                ("imitation", dagger.policies[best], IMITATION_DAGGER),
                                ("imitation+safety", dagger.policies[best], IMITATION_SAFE),
                                ("imitation", physics_policy, IMITATION_PHYSICS),
-                               ("imitation", physics_prices_policy, IMITATION_PHYSICS_PRICES)):
+                               ("imitation", physics_prices_policy,
+                                IMITATION_PHYSICS_SCHEDULE if params.comfort.scheduled else IMITATION_PHYSICS_PRICES)):
         controllers[name] = build_controller(spec, params, policy, name=name)
     controllers.update(build_baselines(params))
     for spec in user_controllers:

@@ -29,7 +29,8 @@ from ..optimize import DayOptimizer, Formulation, needs_mip
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
 from ..comfort import greedy_power_kw, need_power_kw, step_lower
-from ..policy.features import (FEATURE_SETS, FEATURE_UNITS, build_features, feature_names, needs_forecast,
+from ..policy.features import (FEATURE_SETS, FEATURE_UNITS, build_features, day_schedules, feature_names,
+                               needs_forecast, needs_schedule,
                                needs_need_power)
 
 LABEL = "power_kw"
@@ -478,7 +479,9 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
         day_price_cents_per_kwh=np.stack([i[1] for i in inputs]), day_forecast_c=forecasts,
         power_kw=np.asarray(power_kw), step_h=horizon.step_h, mass_temp_c=mass_temp_c, on=on,
         steps_in_state=steps_in_state, greedy_power_kw=greedy_power_kw, max_power_kw=max_power_kw,
-        need_power_kw=need)
+        need_power_kw=need,
+        schedule=(day_schedules(params, [d.date for d in days], steps, horizon.step_h)
+                  if needs_schedule(feature_set) else None))
 
 
 def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_temp_c: np.ndarray,
@@ -486,8 +489,8 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
                         day_forecast_c: np.ndarray | None, power_kw: np.ndarray, step_h: float = 1.0,
                         mass_temp_c: np.ndarray | None = None, on: np.ndarray | None = None,
                         steps_in_state: np.ndarray | None = None, greedy_power_kw: np.ndarray | None = None,
-                        max_power_kw: np.ndarray | None = None, need_power_kw: np.ndarray | None = None
-                        ) -> pd.DataFrame:
+                        max_power_kw: np.ndarray | None = None, need_power_kw: np.ndarray | None = None,
+                        schedule: np.ndarray | None = None) -> pd.DataFrame:
     """Rows ``date, <features...>, power_kw`` from per-day arrays of shape (days, slots).
 
     ``steps`` gives the step of the day of each slot (slots may be fewer than a day's steps).
@@ -499,6 +502,7 @@ def build_feature_table(feature_set: str, *, dates, steps: np.ndarray, outdoor_t
                        day_price_cents_per_kwh[row_day],
                        None if day_forecast_c is None else day_forecast_c[row_day], step_h=step_h,
                        need_power_kw=None if need_power_kw is None else need_power_kw.ravel(),
+                       schedule=None if schedule is None else schedule[row_day, step],
                        **({} if on is None else {"mass_temp_c": mass_temp_c.ravel(), "on": on.ravel(),
                                                  "steps_in_state": steps_in_state.ravel(),
                                                  "greedy_power_kw": greedy_power_kw.ravel(),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..comfort import greedy_power_and_max, need_power_and_max
+from ..comfort import greedy_power_and_max, need_power_and_max, rule_band
 from ..errors import ConfigError
 
 #: The paper's four inputs (Algorithm 1, step 2), in order.
@@ -33,6 +33,11 @@ PRICE_RISE_HOURS = 3
 #: price jumps or turns negative, when it does matters, not only how far.
 PRICE_NEXT_HOURS = 6
 PRICE_NEXT = tuple(f"price_in_{k}h_minus_now_cents_per_kwh" for k in range(1, PRICE_NEXT_HOURS + 1))
+#: The ``physics+schedule`` set adds the comfort schedule: Tmin at the end of the step, the hours from then until Tmin
+#: next changes (at most a day) and by how much it changes then [K], so that the network can heat ahead of an
+#: occupied period and let the zone cool ahead of a setback.
+SCHEDULE_EXTRA = ("band_lower_c", "hours_to_band_change", "band_change_k")
+SCHEDULE_HORIZON_H = 24.0
 FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "paper": PAPER_FEATURES,
     "prices": PAPER_FEATURES + PRICE_AHEAD,
@@ -40,6 +45,7 @@ FEATURE_SETS: dict[str, tuple[str, ...]] = {
     "on-off": PAPER_FEATURES + PRICE_AHEAD + ON_OFF_EXTRA,
     "physics": PAPER_FEATURES + PHYSICS_EXTRA,
     "physics+prices": PAPER_FEATURES + PHYSICS_EXTRA + PRICE_NEXT,
+    "physics+schedule": PAPER_FEATURES + PHYSICS_EXTRA + PRICE_NEXT + SCHEDULE_EXTRA,
 }
 #: Where the measurements sit in every set's row (the paper's four come first in each), where the zone model's power
 #: to Tmin sits in the ``physics`` sets, and where an on/off unit's state starts in ``on-off``: the one place
@@ -63,7 +69,11 @@ FEATURE_UNITS = {"outdoor_temp_c": "°C", "indoor_temp_c": "°C", "price_cents_p
                  "price_above_later_min_cents_per_kwh": "cents/kWh (price now minus the lowest later price of the day)",
                  "price_above_later_mean_cents_per_kwh": "cents/kWh (price now minus the mean later price of the day)",
                  **{n: f"cents/kWh (the price {k} h later minus the price now; the day's last price past its end)"
-                    for k, n in enumerate(PRICE_NEXT, start=1)}}
+                    for k, n in enumerate(PRICE_NEXT, start=1)},
+                 "band_lower_c": "°C (Tmin at the end of the step)",
+                 "hours_to_band_change": f"h from the end of the step until Tmin changes, at most "
+                                         f"{SCHEDULE_HORIZON_H:g}",
+                 "band_change_k": "K (the change of Tmin then; 0 if none within the horizon)"}
 
 
 def feature_names(feature_set: str) -> tuple[str, ...]:
@@ -83,14 +93,46 @@ def feature_set_of(names) -> str:
 
 def needs_need_power(feature_set: str) -> bool:
     """Whether the feature set includes ``need_power_kw`` (its caller computes it from the zone model)."""
-    return feature_set in ("physics", "physics+prices")
+    return feature_set in ("physics", "physics+prices", "physics+schedule")
+
+
+def day_schedules(params, dates, steps: int, step_h: float) -> np.ndarray:
+    """:func:`schedule_columns` of every step of each date, shape (days, steps, 3), from the parameters' comfort
+    band (its schedule's band of the day and the next, or the one band)."""
+    horizon = steps + int(round(SCHEDULE_HORIZON_H / step_h))
+    out = []
+    for date in dates:
+        band = rule_band(params, date, steps)
+        lower = np.full(horizon, float(params.comfort.lower_c)) if band is None else band[0]
+        out.append(schedule_columns(lower, steps, step_h))
+    return np.stack(out) if out else np.empty((0, steps, len(SCHEDULE_EXTRA)))
+
+
+def needs_schedule(feature_set: str) -> bool:
+    """Whether the feature set includes the comfort schedule's inputs (:func:`schedule_columns`)."""
+    return feature_set == "physics+schedule"
+
+
+def schedule_columns(lower_c, steps: int, step_h: float) -> np.ndarray:
+    """The ``physics+schedule`` inputs of each of ``steps`` steps from Tmin at the end of each step [°C], given
+    for at least ``steps`` steps and as many after as the horizon looks (:data:`SCHEDULE_HORIZON_H`): shape
+    (steps, 3): Tmin, hours until it changes (capped), the change [K]."""
+    lower = np.asarray(lower_c, dtype=float)
+    window = int(round(SCHEDULE_HORIZON_H / step_h))
+    out = np.empty((steps, 3))
+    for k in range(steps):
+        ahead = lower[k + 1:k + 1 + window]
+        changed = np.flatnonzero(ahead != lower[k])
+        out[k] = ((lower[k], (changed[0] + 1) * step_h, ahead[changed[0]] - lower[k]) if changed.size else
+                  (lower[k], SCHEDULE_HORIZON_H, 0.0))
+    return out
 
 
 def price_position(ahead: np.ndarray, price: np.ndarray, feature_set: str = "physics") -> np.ndarray:
     """The price inputs of ``physics`` (or ``physics+prices``) from the later prices (rows x AHEAD_HOURS) and the
     price now [cents/kWh]."""
     columns = [ahead[:, :PRICE_RISE_HOURS].max(axis=1) - price, price - ahead.min(axis=1), price - ahead.mean(axis=1)]
-    if feature_set == "physics+prices":
+    if feature_set in ("physics+prices", "physics+schedule"):
         columns.extend((ahead[:, :PRICE_NEXT_HOURS] - np.asarray(price)[..., None]).T)
     return np.column_stack(columns)
 
@@ -122,7 +164,8 @@ def ahead_prices(day_price_cents_per_kwh, step_h: float) -> np.ndarray:
 
 def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
                    day_forecast_c=None, *, step_h: float = 1.0, mass_temp_c=None, on=None,
-                   steps_in_state=None, greedy_power_kw=None, max_power_kw=None, need_power_kw=None) -> np.ndarray:
+                   steps_in_state=None, greedy_power_kw=None, max_power_kw=None, need_power_kw=None,
+                   schedule=None) -> np.ndarray:
     """Input rows of ``feature_set``.
 
     Parameters
@@ -146,6 +189,8 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
     need_power_kw : array_like, shape (rows,), optional
         Needed by ``physics``: the power that reaches Tmin next step, unclipped [kW]
         (:func:`hvacil.comfort.need_power_kw`).
+    schedule : array_like, shape (rows, 3), optional
+        Needed by ``physics+schedule``: :func:`schedule_columns` of each row's step.
 
     Returns
     -------
@@ -165,8 +210,12 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
         if need_power_kw is None:
             raise ConfigError(f"feature set {feature_set!r} needs the power that reaches Tmin next step "
                               "(need_power_kw)")
-        return np.column_stack([out, np.asarray(need_power_kw, dtype=float),
-                                price_position(ahead, columns[2], feature_set)])
+        parts = [out, np.asarray(need_power_kw, dtype=float), price_position(ahead, columns[2], feature_set)]
+        if needs_schedule(feature_set):
+            if schedule is None:
+                raise ConfigError(f"feature set {feature_set!r} needs the comfort schedule's inputs (schedule)")
+            parts.append(np.asarray(schedule, dtype=float).reshape(step.size, len(SCHEDULE_EXTRA)))
+        return np.column_stack(parts)
     parts = [out, ahead]
     if needs_forecast(feature_set):
         if day_forecast_c is None:
@@ -186,7 +235,7 @@ def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_pr
 
 
 def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: float = 1.0,
-             day_forecast_c: np.ndarray | None = None) -> np.ndarray:
+             day_forecast_c: np.ndarray | None = None, day_schedule=None) -> np.ndarray:
     """The inputs of every step of each day, shape (days, steps, features), with the measurements at zero.
 
     What the days' prices (and forecasts, shape (days, steps) [°C]) say, computed once: a
@@ -201,6 +250,10 @@ def day_rows(feature_set: str, day_price_cents_per_kwh: np.ndarray, step_h: floa
     extra = {}
     if needs_need_power(feature_set):
         extra = dict(need_power_kw=zeros)
+        if needs_schedule(feature_set):
+            if day_schedule is None:
+                raise ConfigError(f"feature set {feature_set!r} needs the comfort schedule's inputs of the day")
+            extra["schedule"] = np.asarray(day_schedule, dtype=float).reshape(days * steps, -1)
     elif feature_set == "on-off":
         extra = dict(mass_temp_c=zeros, on=zeros, steps_in_state=zeros, greedy_power_kw=zeros, max_power_kw=zeros)
     forecast = (None if day_forecast_c is None else
@@ -251,8 +304,14 @@ class InputRows:
         """The day's prices (and forecast) per step [cents/kWh], [°C]; the measurements are filled per step.
         ``band``: where the comfort band follows a schedule, the band at the end of each step
         (:func:`hvacil.comfort.rule_band`), which the zone-model inputs aim at."""
+        steps = np.asarray(price_cents_per_kwh).shape[-1]
+        schedule = None
+        if needs_schedule(self.feature_set):
+            schedule = (day_schedules(self.params, [None], steps, step_h)[0] if band is None
+                        else schedule_columns(band[0], steps, step_h))
         self._rows = day_rows(self.feature_set, price_cents_per_kwh, step_h,
-                              None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c)[None, :])[0]
+                              None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c)[None, :],
+                              schedule)[0]
         self._step_h = step_h
         self._lower = None if band is None else band[0]
 
