@@ -242,6 +242,11 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
         on: bool | None = Field(default=None, description="on/off unit: ran in the previous step")
         steps_in_state: int | None = Field(default=None, ge=0, le=10 ** 9,
                                            description="on/off unit: steps since it switched")
+        solar_w_m2: number(0.0, 1400.0) | None = Field(
+            default=None, description="irradiance on the windows' plane now [W/m²]: folded with the zone's aperture "
+                                      "into the sol-air temperature the policy takes")
+        internal_gains_kw: number(0.0, 100.0) | None = Field(
+            default=None, description="heat of people and appliances now [kW], folded in the same way")
 
     app = FastAPI(title="hvacil controller service", version=runtime.version, docs_url=None, redoc_url=None,
                   description="A trained hvacil policy: push day-ahead prices, ask for decisions.")
@@ -348,7 +353,11 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
                 raise HTTPException(409, f"no prices pushed for {day} (EST): PUT /prices/{day} first")
             before = None if state.tracker is None else state.tracker.to_dict()
             try:
-                made = runtime.decide(step=step, outdoor_temp_c=body.outdoor_temp_c,
+                outdoor = body.outdoor_temp_c
+                if body.solar_w_m2 is not None or body.internal_gains_kw is not None:
+                    outdoor = float(runtime.params.model.sol_air_c(outdoor, body.solar_w_m2 or 0.0,
+                                                                   body.internal_gains_kw or 0.0))
+                made = runtime.decide(step=step, outdoor_temp_c=outdoor,
                                       indoor_temp_c=body.indoor_temp_c,
                                       prices_cents_per_kwh=entry["prices_cents_per_kwh"],
                                       outdoor_forecast_c=entry.get("outdoor_forecast_c"), state=body.state,

@@ -40,6 +40,17 @@ def test_decisions_over_http_are_the_runtimes(server, paper_policy_file, test_da
         cold = client.post("/decision", json={"time": "2017-01-15T07:30:00-05:00", "indoor_temp_c": 19.3,
                                               "outdoor_temp_c": -50.0}).json()
         assert cold["ood_fallback"] is True and cold["out_of_range"][0].startswith("outdoor_temp_c=-50")
+        # Sun and people folded into the sol-air temperature the policy takes (the paper's zone has no aperture).
+        warm = client.post("/decision", json={"time": "2017-01-15T12:00:00Z", "indoor_temp_c": 19.3,
+                                              "outdoor_temp_c": -6.5, "solar_w_m2": 500.0,
+                                              "internal_gains_kw": 0.5}).json()
+        runtime = Runtime.load(paper_policy_file)
+        sol_air = float(runtime.params.model.sol_air_c(-6.5, 500.0, 0.5))
+        assert sol_air == pytest.approx(-6.5 + 0.5 / runtime.params.zone.conductance_kw_per_k)
+        assert warm["power_kw"] == pytest.approx(runtime.decide(step=7, outdoor_temp_c=sol_air, indoor_temp_c=19.3,
+                                                                prices_cents_per_kwh=prices).power_kw, abs=1e-12)
+        assert client.post("/decision", json={"time": "2017-01-15T12:00:00Z", "indoor_temp_c": 19.3,
+                                              "outdoor_temp_c": -6.5, "solar_w_m2": 5000.0}).status_code == 422
     assert httpx.get(server.url + "/healthz").json()["status"] == "ok"
 
 
