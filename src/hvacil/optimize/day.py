@@ -21,6 +21,8 @@ from ..params import Parameters
 from .schedule import Schedule, SolveStatus, map_highs_status
 
 _LOG = logging.getLogger(__name__)
+#: The MILP's relative gap at which HiGHS stops: far below any difference a result shows.
+MIP_REL_GAP = 1e-10
 #: HiGHS outcomes of an LP that say the simplex lost its way, not that the problem has no optimum.
 NUMERICAL_FAILURES = (SolveStatus.UNKNOWN, SolveStatus.ERROR)
 
@@ -148,8 +150,9 @@ class DayOptimizer:
             self._highs.setOptionValue("time_limit", float(time_limit_s))
         self.time_limit_s = time_limit_s
         if self.is_mip:
-            # Default MIP gaps (1e-4 relative) would stop short of the optimum the LP proves.
-            for option, value in (("mip_rel_gap", 0.0), ("mip_abs_gap", 1e-9),
+            # Default MIP gaps (1e-4 relative) would stop short of the optimum the LP proves; a relative gap of 0
+            # can keep HiGHS proving the last 1e-12 for minutes (a comfort schedule's day), so 1e-10.
+            for option, value in (("mip_rel_gap", MIP_REL_GAP), ("mip_abs_gap", 1e-9),
                                   ("mip_feasibility_tolerance", 1e-9), ("primal_feasibility_tolerance", 1e-9)):
                 self._highs.setOptionValue(option, value)
         self._build()
