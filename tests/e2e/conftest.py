@@ -1,6 +1,13 @@
 """The end-to-end tests' shared pieces: a real service per test (see serving.py)."""
 
+import sys
+from pathlib import Path
+
 import pytest
+
+# The CLI tests build their logs with the unit tests' log makers (tests/unit/test_fitting.py): importable whether
+# or not the unit tests were collected in the same run.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "unit"))
 
 
 @pytest.fixture()

@@ -244,6 +244,22 @@ def test_fit_zone_with_a_sensor_noise_writes_an_air_temperature_only_site(tmp_pa
     assert "--sensor-noise-k: '0'" in capsys.readouterr().err
 
 
+def test_fit_zone_on_a_log_with_sun_and_people_writes_the_aperture_and_the_gain_level(tmp_path, test_days, capsys):
+    from test_fitting import _sunny_log
+
+    from hvacil.params import read_parameters
+
+    log = _sunny_log(tmp_path, test_days, days=10)
+    toml = tmp_path / "sunny.toml"
+    assert main(["fit-zone", "--log", str(log), "--efficiency", "2.5", "--out", str(toml)]) == 0
+    printed = capsys.readouterr().out
+    assert "| solar_aperture_m2 |" in printed and "| internal_gain_kw |" in printed
+    assert "give [gains] occupancy" in printed and 'set [gains] solar = "clear-sky"' in printed
+    params = read_parameters(toml)
+    assert params.zone.solar_aperture_m2 == pytest.approx(4.0, rel=0.1)
+    assert params.gains.internal_gain_kw == pytest.approx(0.5, rel=0.1)
+
+
 def _rk4_step(zone, state, outdoor, power, substeps=2000):
     """The 2R2C equations integrated numerically: a reference independent of hvacil's exact discretisation."""
     ca, cm = zone["air_capacity_kwh_per_k"], zone["mass_capacity_kwh_per_k"]
