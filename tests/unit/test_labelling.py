@@ -183,7 +183,7 @@ def test_labels_past_midnight_are_the_first_day_of_a_two_day_optimum(train_days)
 
     base = packaged_scenarios()["two-node"].params
     params = base.replace(horizon=dataclasses.replace(base.horizon, lookahead="next-day"))
-    days = list(train_days[:4])  # four consecutive days: three labelled with the next one, the last alone
+    days = list(train_days[:4])  # four consecutive days: three labelled with the next one, the last with itself
     ahead = label_days(days, params, progress=False, feature_set="physics")
     inputs = [episode_inputs(d, 24, 1.0) for d in days]
     two_days = DayOptimizer(params, steps=48)
@@ -193,8 +193,13 @@ def test_labels_past_midnight_are_the_first_day_of_a_two_day_optimum(train_days)
                               np.concatenate([inputs[i][1], inputs[i + 1][1]]), state)
         np.testing.assert_allclose(ahead.labels[24 * i:24 * (i + 1)], plan.power_kw[:24], atol=1e-9)
         state = plan.state[24]
-    last = DayOptimizer(params).solve(*inputs[3], state)
-    np.testing.assert_allclose(ahead.labels[72:], last.power_kw, atol=1e-9)
+    last = two_days.solve(np.tile(inputs[3][0], 2), np.tile(inputs[3][1], 2), state)
+    np.testing.assert_allclose(ahead.labels[72:], last.power_kw[:24], atol=1e-9)
+    # An augmented copy (its next calendar day is not in the set) is labelled with itself as its next day too.
+    copy = label_days([days[0], days[2]], params, progress=False)
+    first = two_days.solve(np.tile(inputs[0][0], 2), np.tile(inputs[0][1], 2),
+                           params.model.uniform_state(days[0].outdoor_temp_c[0]))
+    np.testing.assert_allclose(copy.labels[:24], first.power_kw[:24], atol=1e-9)
     # The day-by-day chain runs the stored heat down at each midnight; the two-day labels do not, and their
     # schedule over the days comes closer to the optimum of the whole chain at household prices.
     household = [dataclasses.replace(d, price_cents_per_kwh=d.price_cents_per_kwh * 8 + 15) for d in days]

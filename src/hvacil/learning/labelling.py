@@ -164,12 +164,17 @@ def _label_chunk(args) -> list[dict]:
 
 def next_day_inputs(days: Sequence[Day], index: int, params: Parameters) -> tuple[np.ndarray, np.ndarray] | None:
     """The outdoor temperatures and prices per step of the day after ``days[index]`` where the parameters plan past
-    midnight (``horizon.lookahead = "next-day"``) and that day follows in ``days``; None otherwise."""
-    if not params.horizon.looks_past_midnight or index + 1 >= len(days):
+    midnight (``horizon.lookahead = "next-day"``); None otherwise.
+
+    Where the next calendar day does not follow in ``days`` (the last day, an augmented copy, a gap), the day
+    itself stands in for it: a plan that ends at midnight would run the building's stored heat down, the fault the
+    lookahead is there to remove."""
+    if not params.horizon.looks_past_midnight:
         return None
-    day, after = days[index], days[index + 1]
-    if after.date != day.date + dt.timedelta(days=1):
-        return None
+    day = days[index]
+    after = days[index + 1] if index + 1 < len(days) else None
+    if after is None or after.date != day.date + dt.timedelta(days=1):
+        after = day
     return episode_inputs(after, params.horizon.hours, params.horizon.step_h)
 
 
