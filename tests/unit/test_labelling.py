@@ -201,21 +201,27 @@ def test_labels_past_midnight_are_the_first_day_of_a_two_day_optimum(train_days)
                            params.model.uniform_state(days[0].outdoor_temp_c[0]))
     np.testing.assert_allclose(copy.labels[:24], first.power_kw[:24], atol=1e-9)
     # The day-by-day chain runs the stored heat down at each midnight; the two-day labels do not, and their
-    # schedule over the days comes closer to the optimum of the whole chain at household prices.
-    household = [dataclasses.replace(d, price_cents_per_kwh=d.price_cents_per_kwh * 8 + 15) for d in days]
-    chain = DayOptimizer(params.replace(horizon=dataclasses.replace(params.horizon, lookahead="day", hours=96)))
+    # schedule over the first four of five days comes closer to the optimum of the whole chain at household prices
+    # (compared over those four days: the chain's plan there does not end the period).
+    five = list(train_days[:5])
+    household = [dataclasses.replace(d, price_cents_per_kwh=d.price_cents_per_kwh * 8 + 15) for d in five]
+    chain = DayOptimizer(params.replace(horizon=dataclasses.replace(params.horizon, lookahead="day", hours=120)))
     outdoor = np.concatenate([d.outdoor_temp_c for d in household])
     price = np.concatenate([d.price_cents_per_kwh for d in household])
-    start = params.model.uniform_state(days[0].outdoor_temp_c[0])
-    best = chain.solve(outdoor, price, start).objective_cents
+    start = params.model.uniform_state(five[0].outdoor_temp_c[0])
+    four = params.replace(horizon=dataclasses.replace(params.horizon, lookahead="day", hours=96))
+
+    def objective(power):
+        temps = params.model.simulate(start, outdoor[:96], power[:96]) @ params.model.c
+        return float(compute_objective(power[:96], price[:96], temps, four).objective_cents)
+
+    best = objective(chain.solve(outdoor, price, start).power_kw)
     regrets = {}
     for lookahead in ("day", "next-day"):
         labelled = label_days(household, params.replace(horizon=dataclasses.replace(params.horizon,
                                                                                     lookahead=lookahead)),
                               progress=False)
-        temps = params.model.simulate(start, outdoor, labelled.labels) @ params.model.c
-        run = compute_objective(labelled.labels, price, temps, chain.params).objective_cents
-        regrets[lookahead] = float(run) / best - 1.0
+        regrets[lookahead] = objective(labelled.labels) / best - 1.0
     assert regrets["next-day"] < 0.5 * regrets["day"] and regrets["next-day"] < 0.01, regrets
 
 
