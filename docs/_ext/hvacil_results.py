@@ -1,7 +1,7 @@
 """Sphinx directive ``hvacil-results``: render the ``results.json`` files hvacil's commands write as tables.
 
 Usage (reST): ``.. hvacil-results:: reproduce`` with the argument one of ``reproduce``, ``compare``,
-``stress`` or ``benchmarks``; the file is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the
+``site`` (a compare run of the real-site scenarios), ``stress`` or ``benchmarks``; the file is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the
 benchmarks). Every figure on a generated page is read from the file: no table is typed by hand.
 """
 
@@ -17,6 +17,7 @@ from docutils import nodes
 
 HERE = Path(__file__).resolve().parent.parent
 FILES = {"reproduce": HERE / "results" / "reproduce.json", "compare": HERE / "results" / "compare.json",
+         "site": HERE / "results" / "site.json",
          "stress": HERE / "results" / "stress.json", "benchmarks": HERE.parent / "benchmarks" / "results.json"}
 
 
@@ -115,7 +116,8 @@ def _benchmarks(data: dict) -> list[str]:
     return out
 
 
-RENDER = {"reproduce": _reproduce, "compare": _compare, "stress": _stress, "benchmarks": _benchmarks}
+RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "stress": _stress,
+          "benchmarks": _benchmarks}
 
 
 class ResultsDirective(Directive):
