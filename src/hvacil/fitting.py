@@ -124,7 +124,8 @@ def _envelope_size(kind: str) -> int:
 def _gain_values(kind: str, theta: np.ndarray, gains: tuple[str, ...]) -> dict[str, float]:
     """The fitted aperture [m²] and internal-gain level [kW] of ``theta`` (log-parameters after the envelope's)."""
     start = _envelope_size(kind)
-    return {GAIN_PARAMETERS[g]: float(np.exp(theta[start + i])) for i, g in enumerate(gains)}
+    with np.errstate(over="ignore"):  # a trial point far out: an infinite aperture, refused by the zone's check
+        return {GAIN_PARAMETERS[g]: float(np.exp(theta[start + i])) for i, g in enumerate(gains)}
 
 
 def _zone_of(kind: str, theta: np.ndarray, efficiency: float = 1.0, max_power_kw: float = 1.0,
