@@ -33,7 +33,8 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
-from .windows import applies, check_window, coverage, describe_window, is_weekend, table_items, window_to_dict
+from .windows import (applies, check_window, describe_window, first_badly_covered, is_weekend, table_items,
+                      window_to_dict)
 
 SOLAR_SOURCES: tuple[str, ...] = ("none", "clear-sky")
 #: The most internal heat a zone's occupants and appliances may give off [kW] (beyond: a unit error, W for kW).
@@ -83,13 +84,11 @@ class Gains:
         periods = tuple(table_items(self.occupancy, "gains.occupancy", ("start_hour", "end_hour"),
                                     ("fraction", "days"), OccupancyPeriod, OccupancyPeriod))
         object.__setattr__(self, "occupancy", periods)
-        for weekend in (False, True):
-            covered = coverage(periods, weekend)
-            if covered.max(initial=0) > 1:
-                hour = int(np.argmax(covered > 1))
-                kind = "weekend" if weekend else "weekday"
-                raise ConfigError(f"gains.occupancy: hour {hour} of a {kind} is in {int(covered[hour])} windows; "
-                                  "allowed: at most one (hours outside every window are unoccupied)")
+        overlap = first_badly_covered(periods, lambda n: n > 1)
+        if overlap is not None:
+            kind, hour, count = overlap
+            raise ConfigError(f"gains.occupancy: hour {hour} of a {kind} is in {count} windows; "
+                              "allowed: at most one (hours outside every window are unoccupied)")
         if periods and self.internal_gain_kw == 0.0:
             raise ConfigError("gains.occupancy is given but gains.internal_gain_kw is 0: set the heat of full "
                               "occupancy [kW] (about 0.1 kW a person plus appliances)")

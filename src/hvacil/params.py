@@ -20,7 +20,7 @@ from .estimation import Measurement, measurement_from_dict
 from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
-from .windows import applies, check_window, coverage, is_weekend, table_items, window_to_dict
+from .windows import applies, check_window, first_badly_covered, is_weekend, table_items, window_to_dict
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
@@ -85,13 +85,11 @@ class ComfortBand:
         periods = tuple(table_items(self.periods, "comfort.periods", ("start_hour", "end_hour", "lower_c", "upper_c"),
                                     ("days",), ComfortPeriod, ComfortPeriod))
         object.__setattr__(self, "periods", periods)
-        for weekend in (False, True):
-            covered = coverage(periods, weekend)
-            if covered.max(initial=0) > 1:
-                hour = int(np.argmax(covered > 1))
-                kind = "weekend" if weekend else "weekday"
-                raise ConfigError(f"comfort.periods: hour {hour} of a {kind} is in {int(covered[hour])} periods; "
-                                  "allowed: at most one (hours outside every period have comfort.lower_c..upper_c)")
+        overlap = first_badly_covered(periods, lambda n: n > 1)
+        if overlap is not None:
+            kind, hour, count = overlap
+            raise ConfigError(f"comfort.periods: hour {hour} of a {kind} is in {count} periods; "
+                              "allowed: at most one (hours outside every period have comfort.lower_c..upper_c)")
 
     @property
     def scheduled(self) -> bool:

@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
-from .windows import applies, check_window, coverage, describe_window, table_items, window_to_dict
+from .windows import applies, check_window, describe_window, first_badly_covered, table_items, window_to_dict
 
 TARIFF_ENERGY: tuple[str, ...] = ("file", "flat", "time-of-use")
 #: Prices a household tariff's hour can be given [cents/kWh]: no household pays $2/kWh; beyond is a unit error.
@@ -97,14 +97,11 @@ class Tariff:
             raise ConfigError(f"tariff.flat_cents_per_kwh={self.flat_cents_per_kwh!r} is only for energy = \"flat\" "
                               f"(this tariff's energy is {self.energy!r})")
         if self.energy == "time-of-use":
-            for weekend in (False, True):
-                covered = coverage(self.periods, weekend)
-                bad = np.flatnonzero(covered != 1)
-                if bad.size:
-                    kind = "weekend" if weekend else "weekday"
-                    hour = int(bad[0])
-                    raise ConfigError(f"tariff.periods: hour {hour} of a {kind} is covered by {int(covered[hour])} "
-                                      "periods; allowed: every hour of a weekday and of a weekend day exactly once")
+            gap = first_badly_covered(self.periods, lambda n: n != 1)
+            if gap is not None:
+                kind, hour, count = gap
+                raise ConfigError(f"tariff.periods: hour {hour} of a {kind} is covered by {count} periods; "
+                                  "allowed: every hour of a weekday and of a weekend day exactly once")
         elif self.periods:
             raise ConfigError(f"tariff.periods are the prices of energy = \"time-of-use\" (this tariff's energy is "
                               f"{self.energy!r}); a surcharge on some hours is tariff.adders")

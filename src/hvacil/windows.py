@@ -78,6 +78,19 @@ def coverage(windows: Sequence[Any], weekend: bool) -> np.ndarray:
     return covered
 
 
+def first_badly_covered(windows: Sequence[Any], bad: Callable[[np.ndarray], np.ndarray]
+                        ) -> tuple[str, int, int] | None:
+    """The first hour whose :func:`coverage` count ``bad`` flags (e.g. ``lambda n: n > 1``), on a weekday and then
+    on a weekend day: ``("weekday" or "weekend", hour, count)``, or None."""
+    for weekend in (False, True):
+        covered = coverage(windows, weekend)
+        flagged = np.flatnonzero(bad(covered))
+        if flagged.size:
+            hour = int(flagged[0])
+            return ("weekend" if weekend else "weekday"), hour, int(covered[hour])
+    return None
+
+
 def window_to_dict(w: Any, **values: Any) -> dict[str, Any]:
     """A window's TOML table: its hours, ``values``, and ``days`` unless it is ``"all"``."""
     out = {"start_hour": w.start_hour, "end_hour": w.end_hour, **values}
