@@ -222,3 +222,20 @@ def test_a_schedule_policy_labels_and_runs_with_the_same_inputs(test_days):
         x = rows.fill(k, float(ours["outdoor_temp_c"].iloc[k]), float(ours["indoor_temp_c"].iloc[k]), state)
         for name in ("band_lower_c", "hours_to_band_change", "band_change_k"):
             assert x[names.index(name)] == pytest.approx(ours[name].iloc[k]), (k, name)
+
+
+def test_the_schedule_inputs_count_hours_at_quarter_hours_and_look_exactly_one_day_ahead():
+    from hvacil.policy.features import SCHEDULE_HORIZON_H, day_schedules, schedule_columns
+
+    quarter = np.r_[[15.0] * 7, [18.0] * 4, [21.0] * 300]  # 15 °C to 02:00, 18 °C for an hour, then 21 °C
+    columns = schedule_columns(quarter, 96, 0.25)
+    np.testing.assert_allclose(columns[0], [15.0, 1.75, 3.0])  # the first change, not the second, 1.75 h on
+    np.testing.assert_allclose(columns[7], [18.0, 1.0, 3.0])
+    edge = np.r_[15.0, [15.0] * 23, 21.0, [21.0] * 30]  # a change exactly 24 h after the end of step 0
+    assert schedule_columns(edge, 1, 1.0)[0].tolist() == [15.0, 24.0, 6.0]
+    beyond = np.r_[15.0, [15.0] * 24, 21.0, [21.0] * 30]  # 25 h: beyond the horizon
+    assert schedule_columns(beyond, 1, 1.0)[0].tolist() == [15.0, SCHEDULE_HORIZON_H, 0.0]
+    params = scheduled(step_h=0.25)
+    friday = day_schedules(params, [FRIDAY], 96, 0.25)[0]
+    np.testing.assert_allclose(friday[26], [15.0, 0.25, 6.0])  # step 26 ends at 06:45, a quarter hour before 07:00
+    assert day_schedules(params, [], 96, 0.25).shape == (0, 96, 3)

@@ -155,13 +155,6 @@ def hours_in_state(steps_in_state, step_h: float):
     return np.minimum(np.asarray(steps_in_state, dtype=float) * step_h, HOURS_IN_STATE_CAP)
 
 
-def ahead_prices(day_price_cents_per_kwh, step_h: float) -> np.ndarray:
-    """The ``price_ahead_*`` inputs of every step of one day, shape (steps, AHEAD_HOURS) [cents/kWh]."""
-    prices = np.atleast_2d(np.asarray(day_price_cents_per_kwh, dtype=float))
-    steps = prices.shape[1]
-    return _ahead(np.repeat(prices, steps, axis=0), np.arange(steps), int(round(1.0 / step_h)))
-
-
 def build_features(feature_set: str, step, outdoor_temp_c, indoor_temp_c, day_price_cents_per_kwh,
                    day_forecast_c=None, *, step_h: float = 1.0, mass_temp_c=None, on=None,
                    steps_in_state=None, greedy_power_kw=None, max_power_kw=None, need_power_kw=None,
