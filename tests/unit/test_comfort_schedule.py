@@ -239,3 +239,25 @@ def test_the_schedule_inputs_count_hours_at_quarter_hours_and_look_exactly_one_d
     friday = day_schedules(params, [FRIDAY], 96, 0.25)[0]
     np.testing.assert_allclose(friday[26], [15.0, 0.25, 6.0])  # step 26 ends at 06:45, a quarter hour before 07:00
     assert day_schedules(params, [], 96, 0.25).shape == (0, 96, 3)
+
+
+def test_the_learned_controller_and_the_gym_env_follow_the_schedule(paper_policy, test_days):
+    pytest.importorskip("gymnasium")
+    from hvacil.envs import HvacilEnv
+    from hvacil.evaluation.simulation import simulate_controller
+    from hvacil.experiments.controllers import build_controller
+
+    params = scheduled(mode="continuous")
+    days = list(test_days)[3:5]
+    weekday = [i for i, d in enumerate(days) if d.date.weekday() < 5][0]
+    guarded = simulate_controller(build_controller("imitation+safety", params, paper_policy), days, params)
+    assert guarded.indoor_temp_c[weekday, 7:20].min() > 20.99  # the runtime's rule holds the occupied band
+    env = HvacilEnv(params, days=type(test_days)(tuple(days[weekday:weekday + 1])), episode_days=1)
+    env.reset(seed=0)
+    rewards = []
+    for k in range(24):
+        _, reward, *_ = env.step([0.0])  # no heat: the discomfort is the schedule's band at the end of each step
+        rewards.append(reward)
+    lower = SCHEDULE.bounds(days[weekday].date, 24, 1.0)[0]
+    assert rewards[6] < rewards[5]  # the 21 °C band from 07:00 costs more than the 15 °C setback before it
+    assert lower[7] == 21.0 and lower[6] == 15.0
