@@ -255,7 +255,7 @@ def test_the_learned_controller_and_the_gym_env_follow_the_schedule(paper_policy
     env = HvacilEnv(params, days=type(test_days)(tuple(days[weekday:weekday + 1])), episode_days=1)
     env.reset(seed=0)
     rewards = []
-    for k in range(24):
+    for _ in range(24):
         _, reward, *_ = env.step([0.0])  # no heat: the discomfort is the schedule's band at the end of each step
         rewards.append(reward)
     lower = SCHEDULE.bounds(days[weekday].date, 24, 1.0)[0]
