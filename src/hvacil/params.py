@@ -245,6 +245,7 @@ class Parameters:
     tariff: Tariff = field(default_factory=Tariff)
     measurement: Measurement = field(default_factory=Measurement)
     gains: Gains = field(default_factory=Gains)
+    _model: ZoneModel = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, kind in (("zone", tuple(ZONE_KINDS.values())), ("comfort", ComfortBand),
@@ -256,8 +257,9 @@ class Parameters:
         alpha = _check_number("objective", "alpha_cents_per_kh", self.alpha_cents_per_kh)
         if alpha < 0.0:
             raise ConfigError(f"objective.alpha_cents_per_kh={alpha!r} is out of range; allowed: >= 0")
-        if isinstance(self.zone, LinearZone):
-            _ = self.model  # a user's matrices must be resampleable to the horizon's step
+        # The zone model on the horizon's step, built once per zone and step (a user's matrices must be
+        # resampleable to it); kept on the parameters, as every decision asks for it.
+        object.__setattr__(self, "_model", _zone_model(self.zone, self.horizon.step_h))
         self.equipment.min_steps(self.horizon.step_h)  # an on/off unit's run times must be whole steps
         w_sol, w_int = self.model.gain_weights
         if self.gains.has_solar and w_sol == 0.0:
@@ -270,7 +272,7 @@ class Parameters:
     @property
     def model(self) -> ZoneModel:
         """The zone's :class:`~hvacil.model.ZoneModel` on the horizon's step (built once per zone and step)."""
-        return _zone_model(self.zone, self.horizon.step_h)
+        return self._model
 
     def replace(self, **changes: Any) -> "Parameters":
         """A copy with some fields changed (validated again)."""
