@@ -29,6 +29,7 @@ def test_every_packaged_scenario_is_registered():
     ("paper", {}), ("heat-pump-on-off", {}), ("two-node", {"features": "prices"}),
     ("continuous", {"episode_days": 2}), ("paper", {"features": "prices+forecast"}),
     ("two-node", {"features": "physics"}), ("two-node, air temperature only", {"features": "physics"}),
+    ("site", {"features": "physics+schedule", "episode_days": 2}),  # sun, people, a schedule, the filter
 ])
 def test_gymnasiums_checker_passes(scenario, kwargs):
     with warnings.catch_warnings():
