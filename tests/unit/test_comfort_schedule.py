@@ -222,6 +222,32 @@ def test_a_schedule_policy_labels_and_runs_with_the_same_inputs(test_days):
         x = rows.fill(k, float(ours["outdoor_temp_c"].iloc[k]), float(ours["indoor_temp_c"].iloc[k]), state)
         for name in ("band_lower_c", "hours_to_band_change", "band_change_k"):
             assert x[names.index(name)] == pytest.approx(ours[name].iloc[k]), (k, name)
+        lower = rule_band(params, day.date)[0][k]  # the power to reach the band at the end of the step, not its top
+        assert x[names.index("need_power_kw")] == pytest.approx(
+            params.model.power_to_reach_one(lower, state, float(ours["outdoor_temp_c"].iloc[k]))
+            * params.model.efficiency / params.equipment.limits_one(params.model, 0.0)[0])
+    # A building without a schedule: the band never changes within the day's look.
+    plain = InputRows("physics+schedule", PAPER)
+    plain.begin_day(day.price_cents_per_kwh, 1.0)
+    x = plain.fill(3, -2.0, 19.5, np.array([19.5]))
+    assert [x[names.index(n)] for n in ("band_lower_c", "hours_to_band_change", "band_change_k")] == \
+        [PAPER.comfort.lower_c, 24.0, 0.0]
+    from hvacil.policy.features import day_rows
+    with pytest.raises(ConfigError, match=r"feature set 'physics\+schedule' needs the comfort schedule's inputs "
+                                          r"of the day"):
+        day_rows("physics+schedule", day.price_cents_per_kwh[None, :])
+
+
+def test_an_on_off_units_inputs_aim_at_the_scheduled_band(test_days):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.policy.features import FEATURE_SETS, InputRows
+
+    params = scheduled().replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
+    rows = InputRows("on-off", params)
+    rows.begin_day(test_days[0].price_cents_per_kwh, 1.0, band=rule_band(params, FRIDAY))
+    x = rows.fill(6, -5.0, 17.0, np.array([17.0]), on=False, steps_in_state=3)
+    greedy = x[FEATURE_SETS["on-off"].index("greedy_power_kw")]
+    assert greedy == pytest.approx(greedy_power(params, np.array([17.0]), -5.0, 21.0)) and greedy > 0.0
 
 
 def test_the_schedule_inputs_count_hours_at_quarter_hours_and_look_exactly_one_day_ahead():
