@@ -57,3 +57,36 @@ def test_hours_in_state_counts_steps_as_hours_up_to_the_cap():
 def test_an_unknown_list_of_inputs_names_them_and_the_feature_sets():
     with pytest.raises(ConfigError, match=r"^features \('hour', 'mystery'\) are not one of the feature sets paper, "):
         feature_set_of(["hour", "mystery"])
+
+
+def test_every_missing_input_of_the_builders_is_named_to_the_end_of_its_message():
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.params import PAPER, Horizon
+    from hvacil.policy.features import FEATURE_SETS, InputRows, day_rows
+
+    one = dict(step=[0], outdoor_temp_c=[0.0], indoor_temp_c=[19.0], day_price_cents_per_kwh=np.ones((1, 24)))
+    cases = [("physics", {}, r"^feature set 'physics' needs the power that reaches Tmin next step \(need_power_kw\)$"),
+             ("physics+schedule", {"need_power_kw": [0.0]},
+              r"^feature set 'physics\+schedule' needs the comfort schedule's inputs \(schedule\)$"),
+             ("on-off", {}, r"^feature set 'on-off' needs the mass temperature, the unit's on/off state, the greedy "
+                            r"power and Pmax$")]
+    for feature_set, extra, message in cases:
+        with pytest.raises(ConfigError, match=message):
+            build_features(feature_set, **one, **extra)
+    with pytest.raises(ConfigError, match=r"^unknown feature set 'mystery'; allowed: paper, prices, prices\+forecast, "
+                                          r"on-off, physics, physics\+prices, physics\+schedule$"):
+        feature_names("mystery")
+    with pytest.raises(ConfigError, match=r"^feature set 'prices\+forecast' needs a forecast$"):
+        day_rows("prices+forecast", np.ones((1, 24)))
+    for feature_set in ("physics", "on-off"):
+        with pytest.raises(ConfigError, match=rf"^feature set '{feature_set}' needs the parameters of its zone model$"):
+            InputRows(feature_set)
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=1.0, min_off_h=1.0),
+                           horizon=Horizon(step_h=0.25))
+    rows = InputRows("on-off", params)
+    rows.begin_day(np.ones(96), 0.25)
+    with pytest.raises(ConfigError, match=r"^feature set 'on-off' needs an on/off unit's state; the observation has "
+                                          r"none$"):
+        rows.fill(0, 0.0, 19.0, np.array([19.0]))
+    x = rows.fill(5, 0.0, 19.0, np.array([19.0]), on=True, steps_in_state=6)  # six quarter hours on: 1.5 h
+    assert x[FEATURE_SETS["on-off"].index("hours_in_state")] == 1.5
