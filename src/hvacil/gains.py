@@ -33,8 +33,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
-from .windows import (applies, check_window, describe_window, first_badly_covered, is_weekend, table_items,
-                      window_to_dict)
+from .windows import applies, check_window, describe_window, is_weekend, separate_windows, window_to_dict
 
 SOLAR_SOURCES: tuple[str, ...] = ("none", "clear-sky")
 #: The most internal heat a zone's occupants and appliances may give off [kW] (beyond: a unit error, W for kW).
@@ -81,14 +80,9 @@ class Gains:
                                       ("internal_gain_kw", 0.0, MAX_INTERNAL_GAIN_KW, " [kW]"),
                                       ("solar_forecast_sd", 0.0, 2.0, " (relative, of the log of the sun's heat)")):
             object.__setattr__(self, name, check_range("gains", name, getattr(self, name), low, high, unit=unit))
-        periods = tuple(table_items(self.occupancy, "gains.occupancy", ("start_hour", "end_hour"),
-                                    ("fraction", "days"), OccupancyPeriod, OccupancyPeriod))
+        periods = separate_windows(self.occupancy, "gains.occupancy", ("start_hour", "end_hour"), ("fraction", "days"),
+                                   OccupancyPeriod, "windows", "hours outside every window are unoccupied")
         object.__setattr__(self, "occupancy", periods)
-        overlap = first_badly_covered(periods, lambda n: n > 1)
-        if overlap is not None:
-            kind, hour, count = overlap
-            raise ConfigError(f"gains.occupancy: hour {hour} of a {kind} is in {count} windows; "
-                              "allowed: at most one (hours outside every window are unoccupied)")
         if periods and self.internal_gain_kw == 0.0:
             raise ConfigError("gains.occupancy is given but gains.internal_gain_kw is 0: set the heat of full "
                               "occupancy [kW] (about 0.1 kW a person plus appliances)")

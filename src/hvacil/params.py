@@ -20,7 +20,7 @@ from .estimation import Measurement, measurement_from_dict
 from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
-from .windows import applies, check_window, first_badly_covered, is_weekend, table_items, window_to_dict
+from .windows import applies, check_window, is_weekend, separate_windows, window_to_dict
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
@@ -82,14 +82,10 @@ class ComfortBand:
 
     def __post_init__(self) -> None:
         _check_band("comfort", self.lower_c, self.upper_c)
-        periods = tuple(table_items(self.periods, "comfort.periods", ("start_hour", "end_hour", "lower_c", "upper_c"),
-                                    ("days",), ComfortPeriod, ComfortPeriod))
+        periods = separate_windows(self.periods, "comfort.periods", ("start_hour", "end_hour", "lower_c", "upper_c"),
+                                   ("days",), ComfortPeriod, "periods",
+                                   "hours outside every period have comfort.lower_c..upper_c")
         object.__setattr__(self, "periods", periods)
-        overlap = first_badly_covered(periods, lambda n: n > 1)
-        if overlap is not None:
-            kind, hour, count = overlap
-            raise ConfigError(f"comfort.periods: hour {hour} of a {kind} is in {count} periods; "
-                              "allowed: at most one (hours outside every period have comfort.lower_c..upper_c)")
 
     @property
     def scheduled(self) -> bool:

@@ -91,6 +91,19 @@ def first_badly_covered(windows: Sequence[Any], bad: Callable[[np.ndarray], np.n
     return None
 
 
+def separate_windows(value: Any, where: str, required: Sequence[str], optional: Sequence[str], kind: type,
+                     noun: str, outside: str) -> tuple:
+    """:func:`table_items` of ``kind`` that may not overlap: a :class:`ConfigError` names the first hour two of them
+    (``noun``, e.g. "windows") cover, and says what the hours outside every window have (``outside``)."""
+    items = tuple(table_items(value, where, required, optional, kind, kind))
+    overlap = first_badly_covered(items, lambda n: n > 1)
+    if overlap is not None:
+        day_type, hour, count = overlap
+        raise ConfigError(f"{where}: hour {hour} of a {day_type} is in {count} {noun}; allowed: at most one "
+                          f"({outside})")
+    return items
+
+
 def window_to_dict(w: Any, **values: Any) -> dict[str, Any]:
     """A window's TOML table: its hours, ``values``, and ``days`` unless it is ``"all"``."""
     out = {"start_hour": w.start_hour, "end_hour": w.end_hour, **values}
