@@ -141,6 +141,30 @@ def test_evaluate_refuses_a_model_for_other_parameters(tmp_path, capsys):
     assert "zone.inertia: model 0.7, given 0.9" in capsys.readouterr().err
 
 
+def test_evaluate_runs_a_packaged_scenario_with_its_tariff(tmp_path, capsys):
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.params import parameters_from_dict
+
+    out = tmp_path / "tou"
+    assert main(["evaluate", "--scenario", "time-of-use", "--controllers", "greedy", "--start", "2017-01-02",
+                 "--end", "2017-01-03", "--out", str(out), "--quiet"]) == 0
+    results = json.loads((out / "results.json").read_text())
+    scenario = packaged_scenarios()["time-of-use"]
+    assert parameters_from_dict(results["params"]) == scenario.params
+    plain = tmp_path / "plain"
+    assert main(["evaluate", "--controllers", "greedy", "--start", "2017-01-02", "--end", "2017-01-03",
+                 "--out", str(plain), "--quiet"]) == 0
+    paid = json.loads((plain / "results.json").read_text())["methods"]["greedy one-step"]["cost_cents"]
+    assert results["methods"]["greedy one-step"]["cost_cents"] > paid  # the peak surcharge is paid
+    capsys.readouterr()
+    assert main(["evaluate", "--scenario", "time-of-use", "--params", str(tmp_path / "x.toml"), "--controllers",
+                 "greedy", "--out", str(tmp_path / "both"), "--quiet"]) == 2
+    assert "--scenario 'time-of-use' brings its own parameters: give --scenario or --params, not both" in \
+        capsys.readouterr().err
+    assert main(["evaluate", "--scenario", "nowhere", "--out", str(tmp_path / "n"), "--quiet"]) == 2
+    assert "argument --scenario: invalid choice: 'nowhere'" in capsys.readouterr().err
+
+
 def test_reproduce_writes_every_output(tmp_path, capsys):
     out = tmp_path / "rep"
     assert main(["reproduce", "--out", str(out), "--epochs", "2", "--quiet"]) == 0

@@ -318,7 +318,11 @@ def _run_inputs(args: argparse.Namespace, days: DaySet | None, params: Parameter
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    params = _params(args)
+    if args.scenario is not None:
+        if args.params:
+            raise ConfigError(f"--scenario {args.scenario!r} brings its own parameters: give --scenario or --params, "
+                              "not both")
+    params = packaged_scenarios()[args.scenario].params if args.scenario is not None else _params(args)
     specs = args.controllers
     if needs_policy(specs) and args.model is None:
         raise ConfigError(f"--controllers {','.join(specs)}: the imitation controllers need a trained policy: give "

@@ -330,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
                           help="use a model trained for other parameters anyway")
     evaluate.add_argument("--forecast", choices=FORECAST_NAMES,
                           help="forecast the network is given, if it was trained on prices+forecast")
+    evaluate.add_argument("--scenario", metavar="NAME", choices=list(packaged_scenarios()),
+                          help="run a packaged scenario's building, tariff, sun and people instead of --params: "
+                               + ", ".join(packaged_scenarios()))
     evaluate.add_argument("--quiet", **quiet)
     _add_period_options(evaluate)
     _add_data_options(evaluate)
