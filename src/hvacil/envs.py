@@ -84,9 +84,26 @@ class EnvResetNeeded(ConfigError, gym.error.ResetNeeded):
 
 
 def env_id(scenario_name: str) -> str:
-    """The gymnasium id of a scenario: ``hvacil/<name, spaces and '+' as dashes>-v0``."""
+    """The gymnasium id of a scenario: ``hvacil/<name, spaces and '+' as dashes, dots dropped>-v0``
+    (``hvacil/heavy-095-time-of-use-v0``: a dot would read as a file extension to tools that save agents under
+    their environment's id, stable-baselines3 among them)."""
+    slug = re.sub(r"[^\w]+", "-", scenario_name.strip().replace(".", "")).strip("-").lower()
+    return f"hvacil/{slug}-v0"
+
+
+def _dotted_id(scenario_name: str) -> str:
+    """The id of hvacil 0.3's first releases, dots kept (``hvacil/heavy-0.95-time-of-use-v0``): an alias."""
     slug = re.sub(r"[^\w.]+", "-", scenario_name.strip()).strip("-").lower()
     return f"hvacil/{slug}-v0"
+
+
+def _deprecated_env(*, scenario: str, old_id: str, **kwargs: Any) -> "HvacilEnv":
+    """An environment made under a dotted id: the same environment, with a deprecation warning."""
+    import warnings
+
+    warnings.warn(f"{old_id} is deprecated: use {env_id(scenario)} (ids without dots; the dotted ones will be "
+                  "removed in hvacil 0.4)", DeprecationWarning, stacklevel=3)
+    return HvacilEnv(scenario, **kwargs)
 
 
 class HvacilEnv(gym.Env):
@@ -312,11 +329,20 @@ def _make_registrations() -> dict[str, str]:
 ENV_IDS: dict[str, str] = _make_registrations()
 
 
+#: The dotted ids of earlier releases, still registered (with a DeprecationWarning), and the id each one became.
+DEPRECATED_ENV_IDS: dict[str, str] = {_dotted_id(name): eid for eid, name in ENV_IDS.items()
+                                      if _dotted_id(name) != eid}
+
+
 def register_envs() -> None:
     """Register every packaged scenario with gymnasium (done on import; safe to call again)."""
     for eid, name in ENV_IDS.items():
         if eid not in gym.registry:
             gym.register(id=eid, entry_point="hvacil.envs:HvacilEnv", kwargs={"scenario": name})
+    for old, eid in DEPRECATED_ENV_IDS.items():
+        if old not in gym.registry:
+            gym.register(id=old, entry_point="hvacil.envs:_deprecated_env",
+                         kwargs={"scenario": ENV_IDS[eid], "old_id": old})
 
 
 register_envs()

@@ -19,7 +19,12 @@ from hvacil.objective import compute_objective  # noqa: E402
 
 def test_every_packaged_scenario_is_registered():
     assert set(ENV_IDS.values()) == set(packaged_scenarios())
-    assert env_id("heavy-0.95 + time-of-use") == "hvacil/heavy-0.95-time-of-use-v0"
+    assert env_id("heavy-0.95 + time-of-use") == "hvacil/heavy-095-time-of-use-v0"  # no dot: a save path keeps it
+    with pytest.warns(DeprecationWarning, match=r"hvacil/heavy-0.95-time-of-use-v0 is deprecated: use "
+                                                 r"hvacil/heavy-095-time-of-use-v0"):
+        old = gym.make("hvacil/heavy-0.95-time-of-use-v0")
+    assert old.unwrapped.params == packaged_scenarios()["heavy-0.95 + time-of-use"].params
+    assert all("." not in eid for eid in ENV_IDS)
     env = gym.make("hvacil/paper-v0")
     assert env.unwrapped.params == packaged_scenarios()["paper"].params
     env.close()
