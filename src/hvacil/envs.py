@@ -15,7 +15,9 @@ gymnasium's seeded generator from the packaged test days (Jan-Mar 2017 Detroit
 temperatures, 2020 Michigan prices) or the days you give. The zone starts each
 episode at the first day's outdoor temperature at 00:00, as in the paper; in a
 continuous-operation scenario the state carries over from day to day inside the
-episode.
+episode. A paper-convention episode ends ``terminated`` (nothing values the state
+after its day); a continuous one ends ``truncated``: the building goes on, so a
+value estimate should bootstrap from the last state.
 
 Observation: the inputs of one of hvacil's feature sets (default ``paper`` for a
 modulating unit, ``on-off`` for an on/off unit; ``prices`` and
@@ -225,17 +227,23 @@ class HvacilEnv(gym.Env):
         discomfort = float(compute_discomfort_k(indoor, lower, upper)) * self._dt if counted else 0.0
         reward = -(cost + params.alpha_cents_per_kh * discomfort + params.equipment.start_cost_cents * start)
         self._k += 1
-        terminated = False
+        terminated = truncated = False
         if self._k == self._steps:
             self._d += 1
             if self._d == self.episode_days:
-                terminated = self._ended = True
+                # A paper-convention day ends the task (nothing values the state after it); in continuous operation
+                # the building goes on: the episode is cut, so a value estimate should bootstrap from here.
+                self._ended = True
+                if params.horizon.mode == "continuous":
+                    truncated = True
+                else:
+                    terminated = True
                 self._k = self._steps - 1  # the observation after the end repeats the last step's inputs
             else:
                 self._begin_day(reset_state=not params.horizon.mode == "continuous")
         info = self._info(clipped=bool(clipped), power=power)
         info.update(cost_cents=cost, discomfort_kh=discomfort, starts=start)
-        return self._observation(), float(reward), terminated, False, info
+        return self._observation(), float(reward), terminated, truncated, info
 
     # ------------------------------------------------------------------ hvacil controllers in the loop
     def run_controller(self, controller, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -262,9 +270,9 @@ class HvacilEnv(gym.Env):
                                       outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
                                       state=self._seen, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
             power, _ = split_decision(controller.decide(observation))
-            _, reward, terminated, _, _ = self.step([power])
+            _, reward, terminated, truncated, _ = self.step([power])
             rewards.append(reward)
-            if terminated:
+            if terminated or truncated:
                 return float(sum(rewards)), rewards
 
     # ------------------------------------------------------------------ inside

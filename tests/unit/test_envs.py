@@ -80,7 +80,9 @@ def test_an_episodes_return_is_minus_the_objective(scenario, rule, test_days):
             assert info["power_kw"] == pytest.approx(result.power_kw[d, k], abs=1e-12)
             total += reward
             steps += 1
-    assert terminated and not truncated and steps == 3 * params.horizon.steps
+    # A paper-convention day ends the task; continuous operation goes on, so its episode is truncated.
+    continuous = params.horizon.mode == "continuous"
+    assert (terminated, truncated) == (not continuous, continuous) and steps == 3 * params.horizon.steps
     assert total == pytest.approx(-objective.sum(), abs=1e-6)
 
 
