@@ -11,8 +11,9 @@ One environment per packaged scenario, registered on import as
     observation, info = env.reset(seed=0)
 
 An episode is ``episode_days`` consecutive real days (one by default), drawn with
-gymnasium's seeded generator from the packaged test days (Jan-Mar 2017 Detroit
-temperatures, 2020 Michigan prices) or the days you give. The zone starts each
+gymnasium's seeded generator from a packaged split (``split="train"`` by default: the
+306 training days; ``"validation"``, ``"test"``: Jan-Mar 2017 Detroit temperatures with
+2020 Michigan prices) or the days you give. The zone starts each
 episode at the first day's outdoor temperature at 00:00, as in the paper; in a
 continuous-operation scenario the state carries over from day to day inside the
 episode. A paper-convention episode ends ``terminated`` (nothing values the state
@@ -54,7 +55,8 @@ from typing import Any
 import numpy as np
 
 from ._lazy import require
-from .data import DaySet, episode_inputs, hold_hourly, load_default_test_days
+from .data import DaySet, episode_inputs, hold_hourly, load_split
+from .data.gains import apply_site
 from .errors import ConfigError
 from .comfort import band_next, band_of_step, rule_band
 from .estimation import SiteView
@@ -116,8 +118,11 @@ class HvacilEnv(gym.Env):
     scenario : str or Scenario or Parameters
         A packaged scenario's name, a :class:`Scenario`, or bare parameters (real prices).
     days : DaySet, optional
-        The days episodes are drawn from (default: the packaged test days, with the
-        scenario's prices).
+        The days episodes are drawn from, with the scenario's prices (default: the packaged
+        days of ``split``).
+    split : {"train", "validation", "test"}, optional
+        Which packaged days (:func:`hvacil.data.load_split`): ``"train"`` by default, so an
+        agent does not train on the days it is judged on; not with ``days``.
     features : str, optional
         Observation feature set (default ``on-off`` for an on/off unit, else ``paper``).
     forecast : str or ForecastModel, optional
@@ -131,7 +136,11 @@ class HvacilEnv(gym.Env):
 
     def __init__(self, scenario: str | Scenario | Parameters = "paper", days: DaySet | None = None,
                  features: str | None = None, forecast: str | ForecastModel | None = None,
-                 episode_days: int = 1) -> None:
+                 episode_days: int = 1, split: str | None = None) -> None:
+        if days is not None and split is not None:
+            raise ConfigError(f"give days or split={split!r}, not both (split chooses the packaged days)")
+        if days is None:
+            days = load_split("train" if split is None else split)
         if isinstance(scenario, str):
             available = packaged_scenarios()
             if scenario not in available:
@@ -139,10 +148,10 @@ class HvacilEnv(gym.Env):
             scenario = available[scenario]
         if isinstance(scenario, Scenario):
             params = scenario.params
-            days = scenario.apply(load_default_test_days() if days is None else days)
+            days = scenario.apply(days)
         else:
             params = scenario
-            days = load_default_test_days() if days is None else days
+            days = apply_site(days, params)
         if isinstance(episode_days, bool) or not isinstance(episode_days, int) or episode_days < 1:
             raise ConfigError(f"episode_days={episode_days!r}; allowed: an integer >= 1")
         self.days = list(days)

@@ -10,6 +10,7 @@ gym = pytest.importorskip("gymnasium")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from hvacil.control.rules import GreedyController, HysteresisThermostat  # noqa: E402
+from hvacil.data import load_default_test_days  # noqa: E402
 from hvacil.envs import ENV_IDS, HvacilEnv, env_id  # noqa: E402
 from hvacil.errors import ConfigError  # noqa: E402
 from hvacil.evaluation.simulation import simulate_controller  # noqa: E402
@@ -116,12 +117,28 @@ def test_vector_environment():
     envs.close()
 
 
+def test_the_splits_are_the_packaged_ones_and_training_is_the_default():
+    from hvacil.data import load_default_train_days, load_default_validation_days
+
+    assert [d.date for d in HvacilEnv("paper").days] == load_default_train_days().dates
+    assert [d.date for d in HvacilEnv("paper", split="validation").days] == load_default_validation_days().dates
+    assert [d.date for d in HvacilEnv("paper", split="test").days] == load_default_test_days().dates
+    tou = HvacilEnv(packaged_scenarios()["time-of-use"].params, split="test")  # bare parameters: their tariff too
+    assert tou.days[1].price_cents_per_kwh.max() > load_default_test_days()[1].price_cents_per_kwh.max()
+
+
 def test_bad_options_are_refused():
     with pytest.raises(ConfigError, match=r"unknown scenario 'nope'; allowed: paper"):
         HvacilEnv("nope")
-    env = HvacilEnv("paper")
-    with pytest.raises(ConfigError, match=r"options\['day'\]=999; allowed: an integer 0..89"):
+    env = HvacilEnv("paper")  # the 306 training days by default
+    with pytest.raises(ConfigError, match=r"options\['day'\]=999; allowed: an integer 0..305"):
         env.reset(options={"day": 999})
+    with pytest.raises(ConfigError, match=r"options\['day'\]=90; allowed: an integer 0..89"):
+        HvacilEnv("paper", split="test").reset(options={"day": 90})
+    with pytest.raises(ConfigError, match=r"split='holdout' is not allowed; allowed: train, validation, test"):
+        HvacilEnv("paper", split="holdout")
+    with pytest.raises(ConfigError, match=r"give days or split='test', not both"):
+        HvacilEnv("paper", days=load_default_test_days(), split="test")
     with pytest.raises(ConfigError, match=r"features='on-off' needs an on/off heat pump"):
         HvacilEnv("paper", features="on-off")
     with pytest.raises(ConfigError, match=r"episode_days=0; allowed: an integer >= 1"):

@@ -375,6 +375,20 @@ def load_default_test_days() -> DaySet:
                       start=dt.date(2017, 1, 1), end=dt.date(2017, 3, 31))
 
 
+#: The packaged splits: the days a model is trained on, selected on, and judged on.
+SPLITS: tuple[str, ...] = ("train", "validation", "test")
+
+
+def load_split(split: str) -> DaySet:
+    """The packaged days of ``split``: ``"train"`` (:func:`load_default_train_days`), ``"validation"``
+    (:func:`load_default_validation_days`) or ``"test"`` (:func:`load_default_test_days`)."""
+    loaders = {"train": load_default_train_days, "validation": load_default_validation_days,
+               "test": load_default_test_days}
+    if split not in loaders:
+        raise ConfigError(f"split={split!r} is not allowed; allowed: {', '.join(SPLITS)}")
+    return loaders[split]()
+
+
 def load_kaggle_city_days(city: str, start: dt.date | str, end: dt.date | str, price_year: int = 2020) -> DaySet:
     """Days of another city of the packaged Kaggle file (Chicago, Toronto; Detroit too) with ``price_year`` prices."""
     temperature = read_kaggle_temperature(packaged_path("kaggle"), city)
