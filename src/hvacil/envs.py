@@ -123,6 +123,11 @@ class HvacilEnv(gym.Env):
     split : {"train", "validation", "test"}, optional
         Which packaged days (:func:`hvacil.data.load_split`): ``"train"`` by default, so an
         agent does not train on the days it is judged on; not with ``days``.
+    warm_up_days : int
+        Continuous operation: start each episode in the state the greedy rule leaves after
+        this many preceding days (cold-started at the first of them; fewer where the list
+        has fewer consecutive days before the episode), as a building in operation is;
+        0 (the default) starts every node at the first day's outdoor temperature.
     features : str, optional
         Observation feature set (default ``on-off`` for an on/off unit, else ``paper``).
     forecast : str or ForecastModel, optional
@@ -136,7 +141,7 @@ class HvacilEnv(gym.Env):
 
     def __init__(self, scenario: str | Scenario | Parameters = "paper", days: DaySet | None = None,
                  features: str | None = None, forecast: str | ForecastModel | None = None,
-                 episode_days: int = 1, split: str | None = None) -> None:
+                 episode_days: int = 1, split: str | None = None, warm_up_days: int = 0) -> None:
         if days is not None and split is not None:
             raise ConfigError(f"give days or split={split!r}, not both (split chooses the packaged days)")
         if days is None:
@@ -154,6 +159,12 @@ class HvacilEnv(gym.Env):
             days = apply_site(days, params)
         if isinstance(episode_days, bool) or not isinstance(episode_days, int) or episode_days < 1:
             raise ConfigError(f"episode_days={episode_days!r}; allowed: an integer >= 1")
+        if isinstance(warm_up_days, bool) or not isinstance(warm_up_days, int) or warm_up_days < 0:
+            raise ConfigError(f"warm_up_days={warm_up_days!r}; allowed: an integer >= 0")
+        if warm_up_days and params.horizon.mode != "continuous":
+            raise ConfigError("warm_up_days is for continuous operation: a paper-convention day starts at its "
+                              "outdoor temperature")
+        self.warm_up_days = warm_up_days
         self.days = list(days)
         if len(self.days) < episode_days:
             raise ConfigError(f"{len(self.days)} days given; an episode needs {episode_days} consecutive days")
@@ -210,13 +221,30 @@ class HvacilEnv(gym.Env):
         self._first = int(first)
         self._d = 0
         self._ended = False
+        warm = self._warm_state(self._first) if start is None else None
         start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
-        self._state = self.params.model.uniform_state(start)
+        self._state = self.params.model.uniform_state(start) if warm is None else warm
         self._view.new_sensor(self.np_random)  # sensor noise (where estimated) from the episode's generator
         self._seen = self._view.start(self._state)
         self._plant.new_episode()
         self._begin_day(reset_state=False)
         return self._observation(), self._info(clipped=False, power=0.0)
+
+    def _warm_state(self, first: int) -> np.ndarray | None:
+        """The state the building is in at the start of day ``first`` after ``warm_up_days`` days of the greedy rule
+        (cold-started at the first of them), where those days precede it in the day list; None for a cold start."""
+        if not self.warm_up_days:
+            return None
+        from .control.rules import GreedyController
+        from .evaluation.simulation import simulate_controller
+
+        before = self.days[max(first - self.warm_up_days, 0):first]
+        consecutive = [d for i, d in enumerate(before)
+                       if (self.days[first].date - d.date).days == len(before) - i]
+        if not consecutive:
+            return None
+        run = simulate_controller(GreedyController(self.params), consecutive, self.params)
+        return np.array(run.state[-1, -1], dtype=float)
 
     def step(self, action):
         """Run the power ``action`` [kW] for one step: (observation, reward, terminated, truncated, info)."""

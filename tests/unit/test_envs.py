@@ -194,3 +194,22 @@ def test_an_air_temperature_only_env_observes_the_estimate_and_rewards_the_truth
     expected = -(info["cost_cents"] + env.params.alpha_cents_per_kh * float(
         compute_discomfort_k(model.indoor_one(truth), band.lower_c, band.upper_c)) * env.params.horizon.step_h)
     assert reward == pytest.approx(expected)
+
+
+def test_a_continuous_episode_can_start_warm_from_the_greedy_rules_preceding_days(test_days):
+    from hvacil.control.rules import GreedyController
+
+    params = packaged_scenarios()["two-node"].params
+    env = HvacilEnv("two-node", split="test", warm_up_days=3)
+    observation, _ = env.reset(seed=0, options={"day": 10})
+    run = simulate_controller(GreedyController(params), list(env.days)[7:10], params)
+    np.testing.assert_allclose(env._state, run.state[-1, -1])
+    assert observation[1] == pytest.approx(params.comfort.lower_c, abs=0.05)  # a heated house, not a cold one
+    cold, _ = HvacilEnv("two-node", split="test").reset(seed=0, options={"day": 10})
+    assert cold[1] == pytest.approx(env.days[10].outdoor_temp_c[0])
+    first, _ = env.reset(seed=0, options={"day": 0})  # nothing before the first day: a cold start
+    assert first[1] == pytest.approx(env.days[0].outdoor_temp_c[0])
+    with pytest.raises(ConfigError, match=r"warm_up_days is for continuous operation"):
+        HvacilEnv("paper", warm_up_days=2)
+    with pytest.raises(ConfigError, match=r"warm_up_days=-1; allowed: an integer >= 0"):
+        HvacilEnv("two-node", warm_up_days=-1)
