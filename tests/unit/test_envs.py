@@ -213,3 +213,35 @@ def test_a_continuous_episode_can_start_warm_from_the_greedy_rules_preceding_day
         HvacilEnv("paper", warm_up_days=2)
     with pytest.raises(ConfigError, match=r"warm_up_days=-1; allowed: an integer >= 0"):
         HvacilEnv("two-node", warm_up_days=-1)
+
+
+@pytest.mark.parametrize("scenario, features", [("paper", None), ("two-node", "physics"),
+                                                ("heat-pump-on-off", None), ("two-node + comfort schedule",
+                                                                            "physics+schedule")])
+def test_an_agent_is_judged_in_the_simulator_as_it_was_trained_in_the_env(scenario, features):
+    """A deterministic agent replayed in the env and run through PolicyController in hvacil's closed loop: the
+    same powers, and the env's return is minus the simulator's objective. (Where the state is estimated from a
+    noisy sensor the two draw their noise from different generators, so the powers differ by the noise.)"""
+    from hvacil.control.agents import PolicyController
+
+    class Agent:  # an SB3-like model: predict(obs, deterministic) -> (action, state)
+        def predict(self, observation, deterministic=True):
+            return np.array([max(0.0, 0.8 * (21.0 - observation[1]) + 0.05 * observation[3])]), None
+
+    env = HvacilEnv(scenario, split="test", features=features, episode_days=2)
+    params = env.params
+    observation, _ = env.reset(seed=0, options={"day": 20})
+    total, powers = 0.0, []
+    for _ in range(2 * params.horizon.steps):
+        action, _ = Agent().predict(observation)
+        observation, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        powers.append(info["power_kw"])
+    days = list(env.days)[20:22]
+    result = simulate_controller(PolicyController(Agent(), params, features), days, params)
+    np.testing.assert_allclose(result.power_kw.ravel(), powers, atol=1e-9)
+    objective = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
+                                  dates=result.dates).objective_cents.sum()
+    assert total == pytest.approx(-objective, rel=1e-4)  # 0.01 %
+    with pytest.raises(ConfigError, match="the agent has no predict"):
+        PolicyController(object(), params)

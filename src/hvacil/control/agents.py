@@ -1,0 +1,75 @@
+"""Agents trained on hvacil's gym environments, run as hvacil controllers.
+
+:class:`PolicyController` takes anything that maps an observation to an action, a
+stable-baselines3 model (its ``predict``), an ONNX session wrapped in a function, or a plain
+callable, and runs it in hvacil's closed loop, ``hvacil evaluate`` and ``hvacil compare``
+with the observation the environment gave it: the same feature set's inputs, built by the
+same row builder (:class:`hvacil.policy.features.InputRows`) from the same measurements.
+So an agent is judged as it was trained.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..comfort import rule_band
+from ..errors import ConfigError, DataError
+from ..forecasts import forecast_model
+from ..params import Parameters
+from ..policy.features import FEATURE_SETS, InputRows, needs_forecast
+from .base import DayContext, Observation
+
+
+class PolicyController:
+    """An agent with ``predict(observation) -> action`` (or a callable) as an hvacil controller.
+
+    Parameters
+    ----------
+    agent : object
+        ``agent.predict(observation)`` (stable-baselines3: ``(action, state)``, called with
+        ``deterministic=True``) or ``agent(observation)``; the action is the electric power
+        [kW] (the environment's action), one number.
+    params : Parameters
+        The building the agent was trained on.
+    features : str, optional
+        The environment's observation set (default: ``on-off`` for an on/off unit, else
+        ``paper``, as :class:`hvacil.envs.HvacilEnv`).
+    name : str
+    """
+
+    def __init__(self, agent: Any, params: Parameters, features: str | None = None, name: str = "agent") -> None:
+        if not (hasattr(agent, "predict") or callable(agent)):
+            raise ConfigError(f"{name}: the agent has no predict(observation) and is not callable")
+        switched = params.equipment.new_status() is not None
+        self.features = features or ("on-off" if switched else "paper")
+        if self.features not in FEATURE_SETS:
+            raise ConfigError(f"features={self.features!r}; allowed: {', '.join(FEATURE_SETS)}")
+        self.agent, self.params, self.name = agent, params, name
+        self.forecast = forecast_model("gaussian") if needs_forecast(self.features) else None
+        self._rows = InputRows(self.features, params)
+        self._model = params.model
+
+    def reset(self, context: DayContext) -> None:
+        self._rows.begin_day(context.price_cents_per_kwh, context.step_h, context.outdoor_forecast_c,
+                             rule_band(self.params, context.date))
+
+    def decide(self, observation: Observation) -> float:
+        state = (self._model.uniform_state(observation.indoor_temp_c) if observation.state is None
+                 else observation.state)
+        x = self._rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c, state,
+                            observation.on, observation.steps_in_state).copy()
+        if hasattr(self.agent, "predict"):
+            try:
+                action = self.agent.predict(x, deterministic=True)
+            except TypeError:  # a predict without the keyword
+                action = self.agent.predict(x)
+        else:
+            action = self.agent(x)
+        if isinstance(action, tuple):  # stable-baselines3: (action, recurrent state)
+            action = action[0]
+        values = np.asarray(action, dtype=float).reshape(-1)
+        if values.size != 1 or not np.isfinite(values[0]):
+            raise DataError(f"{self.name}: the agent's action {action!r} is not one finite power [kW]")
+        return float(values[0])
