@@ -56,11 +56,12 @@ def step_lower(params: Parameters, dates, steps: int) -> np.ndarray | None:
     return np.stack([rule_band(params, d)[0][:steps] for d in dates])
 
 
-def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int, ahead: int = 1):
-    """The bounds of ``ahead`` steps from the end of ``step`` out of :func:`rule_band`'s arrays (None for None)."""
+def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):
+    """The bounds from the end of ``step`` on, out of :func:`rule_band`'s arrays (views; None for None): the rules
+    read the first, the on/off guard as many as its minimum off time."""
     if band is None:
         return None
-    return band[0][step:step + ahead], band[1][step:step + ahead]
+    return band[0][step:], band[1][step:]
 
 
 def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
@@ -175,13 +176,13 @@ class OnOffComfortGuard:
         if not status.on and status.steps_in_state < self.min_off:
             return command, 0.0  # resting: the plant has refused a start
         lower_next, upper_next = band_next(params, band)
-        lowers = [lower_next] * len(self._coast) if band is None else list(np.ravel(band[0]))
         need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower_next)
         if command > 0.0:
             return command, min(max(command, need), pmax)
         x = np.asarray(state, dtype=float).tolist()
         for j, (row, gain) in enumerate(self._coast[:self.min_off if status.on else 1]):
-            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < lowers[min(j, len(lowers) - 1)]:
+            lower = lower_next if band is None else float(band[0][min(j, len(band[0]) - 1)])
+            if sum(r * v for r, v in zip(row, x)) + gain * outdoor_temp_c < lower:
                 run = min(max(pmin, need), pmax)
                 # The next step at that power: Tmin plus what it adds above the need (heat per kW at the COP).
                 warm = lower_next + (run - need) * heat_per_kw * self._heat_gain

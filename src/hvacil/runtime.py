@@ -164,8 +164,6 @@ class Runtime:
         self._counted = self.params.horizon.counts_end_of if self.params is not None else None
         #: The comfort band at the end of each step of the day begun last, where it follows a schedule (else None).
         self.band: tuple[np.ndarray, np.ndarray] | None = None
-        self._guard_ahead = (max(self.params.equipment.min_steps(self.params.horizon.step_h)[1], 1)
-                             if self.params is not None else 1)
         ranges = network.trained_range()
         #: The range of each input over the training rows, and the same widened by ``OOD_MARGIN``.
         self.trained_low, self.trained_high = network.input_min, network.input_max
@@ -241,7 +239,7 @@ class Runtime:
         if self.rule is not None:
             status = OnOffStatus(bool(on), int(steps_in_state)) if self.rule.needs_status else None
             power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step),
-                                            band_of_step(self.band, step, self._guard_ahead))
+                                            band_of_step(self.band, step))
             info = extra if info is None else {**info, **extra}
         return power, info
 

@@ -40,7 +40,6 @@ class SafetyLayer(ControllerWrapper):
         self.model = params.model
         self.rule = rule
         self._band = None
-        self._ahead = max(params.equipment.min_steps(params.horizon.step_h)[1], 1)
 
     def reset(self, context: DayContext) -> None:
         super().reset(context)
@@ -52,7 +51,7 @@ class SafetyLayer(ControllerWrapper):
                   else None)
         power, extra = self.rule.decide(observed_state(self.model, observation), observation.outdoor_temp_c,
                                         power_kw, status, self.params.horizon.counts_end_of(observation.step),
-                                        band_of_step(self._band, observation.step, self._ahead))
+                                        band_of_step(self._band, observation.step))
         return power, {**info, **extra}
 
 
