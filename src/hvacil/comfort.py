@@ -14,6 +14,7 @@ import numpy as np
 from .equipment import OnOffStatus
 from .errors import ConfigError
 from .model import ZoneModel
+from .objective import day_bounds
 from .params import Parameters
 
 #: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
@@ -53,7 +54,7 @@ def step_lower(params: Parameters, dates, steps: int) -> np.ndarray | None:
     schedule; None otherwise (the rules take the parameters' one band)."""
     if not params.comfort.scheduled:
         return None
-    return np.stack([rule_band(params, d)[0][:steps] for d in dates])
+    return day_bounds(params.comfort, list(dates), steps, params.horizon.step_h)[0][:, 1:]
 
 
 def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):

@@ -9,6 +9,7 @@ from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
 from ..optimize import DayOptimizer, Formulation, SolveStatus, needs_mip
+from ..objective import day_bounds
 from ..params import LOOKAHEADS, Parameters
 from .base import Controller, DayContext, Observation
 
@@ -163,11 +164,10 @@ def optimum_controller(params: Parameters, formulation: Formulation = "lp") -> P
 def period_band(params: Parameters, days) -> tuple[np.ndarray, np.ndarray] | None:
     """The comfort band at every temperature of ``days`` run one after the other (each day's own, whether or not
     the days are consecutive), shape (steps x days + 1,) each; None without a schedule."""
-    comfort, steps = params.comfort, params.horizon.steps
-    if not comfort.scheduled:
+    if not params.comfort.scheduled:
         return None
-    pairs = [comfort.bounds(d.date, steps, params.horizon.step_h) for d in days]
-    return tuple(np.concatenate([p[j][:-1] for p in pairs] + [pairs[-1][j][-1:]]) for j in (0, 1))
+    bounds = day_bounds(params.comfort, [d.date for d in days], params.horizon.steps, params.horizon.step_h)
+    return tuple(np.concatenate([b[:, :-1].ravel(), b[-1, -1:]]) for b in bounds)
 
 
 class PeriodOptimumController:

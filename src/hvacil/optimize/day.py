@@ -354,17 +354,17 @@ class DayOptimizer:
             status0 = OnOffStatus() if initial_status is None else initial_status
             self._set_on_off(limits, status0, fixed_on, date)
         comfort = self.params.comfort
-        if band is None and comfort.scheduled:
-            band = comfort.bounds(date, n, model.step_h, start_step)
-        if band is None and self._band_custom:  # a band given to an earlier solve: back to the parameters' own
-            band = comfort.bounds(None, n, model.step_h)
-        self._band_custom = band is not None and not comfort.scheduled
-        if band is not None:
-            band = tuple(np.asarray(b, dtype=float) for b in band)
-            if band[0].shape != (n + 1,) or band[1].shape != (n + 1,):
-                raise ConfigError(f"day {date}: the comfort band needs {n + 1} values per bound (T[1..N+1]), got "
-                                  f"shapes {band[0].shape} and {band[1].shape}")
+        given = band is not None
+        band = tuple(np.asarray(b, dtype=float) for b in (band if given else
+                                                         comfort.bounds(date, n, model.step_h, start_step)))
+        if band[0].shape != (n + 1,) or band[1].shape != (n + 1,):
+            raise ConfigError(f"day {date}: the comfort band needs {n + 1} values per bound (T[1..N+1]), got "
+                              f"shapes {band[0].shape} and {band[1].shape}")
+        # The model holds the parameters' own band from its build: it changes where a schedule or a caller says so,
+        # and goes back after a caller's band.
+        if given or comfort.scheduled or self._band_custom:
             self._set_band(*band)
+        self._band_custom = given and not comfort.scheduled
         start = time.perf_counter()
         h.run()
         status = map_highs_status(h.getModelStatus())
@@ -395,10 +395,8 @@ class DayOptimizer:
             if not self.relax_on_off:
                 on = np.round(on)
             starts = float(count_starts(on, status0.on))
-        parts = compute_objective(power, price, temps, self.params, starts,
-                                  bounds=band if band is not None else comfort.bounds(None, n, model.step_h))
-        start_kh = float(compute_start_discomfort_kh(temps[0], self.params, *(
-            (band[0][0], band[1][0]) if band is not None else (None, None))))
+        parts = compute_objective(power, price, temps, self.params, starts, bounds=band)
+        start_kh = float(compute_start_discomfort_kh(temps[0], self.params, band[0][0], band[1][0]))
         solver_objective = float(h.getInfo().objective_function_value)
         if self.formulation == "milp" and self._initial_counted:  # the paper's MILP holds slot 1's constant TDC
             solver_objective -= self.params.alpha_cents_per_kh * start_kh
