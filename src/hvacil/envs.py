@@ -91,8 +91,7 @@ def env_id(scenario_name: str) -> str:
     """The gymnasium id of a scenario: ``hvacil/<name, spaces and '+' as dashes, dots dropped>-v0``
     (``hvacil/heavy-095-time-of-use-v0``: a dot would read as a file extension to tools that save agents under
     their environment's id, stable-baselines3 among them)."""
-    slug = re.sub(r"[^\w]+", "-", scenario_name.strip().replace(".", "")).strip("-").lower()
-    return f"hvacil/{slug}-v0"
+    return _dotted_id(scenario_name.replace(".", ""))
 
 
 def _dotted_id(scenario_name: str) -> str:

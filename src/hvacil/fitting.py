@@ -370,7 +370,8 @@ def simulate_zone_log(zone: SingleZone | TwoNode, outdoor_temp_c: np.ndarray, he
     """A log of ``zone`` driven by given outdoor temperatures and heat, with measurement noise on the indoor reading.
 
     ``solar_w_m2`` (irradiance on the zone's aperture) and ``occupancy`` (times ``internal_gain_kw`` [kW]) add
-    free heat, computed from the zone's own E columns (not the sol-air fold), and become the log's columns.
+    free heat through the zone's E columns (:meth:`hvacil.model.ZoneModel.sol_air_c`, exact for them: a test checks
+    it against the ODEs) and become the log's columns.
     Returns the CSV layout :func:`hvacil.data.read_zone_log` reads (heat in ``heat_kw``).
     """
     model = dataclasses.replace(zone, efficiency=1.0).discretise(step_h)  # driven by heat, not power
@@ -379,10 +380,7 @@ def simulate_zone_log(zone: SingleZone | TwoNode, outdoor_temp_c: np.ndarray, he
     x0 = model.uniform_state(outdoor[0]) if initial_state is None else np.asarray(initial_state, dtype=float)
     sun = np.zeros(outdoor.size) if solar_w_m2 is None else np.asarray(solar_w_m2, dtype=float)
     people = np.zeros(outdoor.size) if occupancy is None else internal_gain_kw * np.asarray(occupancy, dtype=float)
-    states = np.empty((outdoor.size, model.n_states))
-    states[0] = x0
-    for k in range(outdoor.size - 1):  # x[k+1] = A x + B q + E d with d = (T_out, I_sol, Q_int)
-        states[k + 1] = model.a @ states[k] + model.b * heat[k] + model.e @ (outdoor[k], sun[k], people[k])
+    states = model.simulate(x0, model.sol_air_c(outdoor, sun, people)[:-1], heat[:-1])
     indoor = states @ model.c
     if noise_k:
         indoor = indoor + (rng or np.random.default_rng(0)).normal(0.0, noise_k, indoor.size)

@@ -208,8 +208,8 @@ def test_an_implausibly_slow_building_is_refused_with_its_likely_cause(tmp_path,
 
 
 def _sunny_log(tmp_path, test_days, *, occupancy=True, sun=True, days=14, name="sunny.csv", seed=3):
-    """A log of a two-node house with sun through 4 m² of aperture and 0.5 kW of people, on cloudy and clear days;
-    the simulation uses the zone's own E columns, not the fitter's sol-air fold."""
+    """A log of a two-node house with sun through 4 m² of aperture and 0.5 kW of people, on cloudy and clear days
+    (the fold into the sol-air temperature is checked against the ODEs in test_gains)."""
     from hvacil.data.gains import clear_sky_irradiance_w_m2
     from hvacil.gains import Gains
 

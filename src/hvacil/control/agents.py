@@ -20,6 +20,7 @@ from ..forecasts import forecast_model
 from ..params import Parameters
 from ..policy.features import FEATURE_SETS, InputRows, needs_forecast
 from .base import DayContext, Observation
+from .rules import observed_state
 
 
 class PolicyController:
@@ -56,10 +57,9 @@ class PolicyController:
                              rule_band(self.params, context.date))
 
     def decide(self, observation: Observation) -> float:
-        state = (self._model.uniform_state(observation.indoor_temp_c) if observation.state is None
-                 else observation.state)
-        x = self._rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c, state,
-                            observation.on, observation.steps_in_state).copy()
+        x = self._rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c,
+                            observed_state(self._model, observation), observation.on,
+                            observation.steps_in_state).copy()
         if hasattr(self.agent, "predict"):
             try:
                 action = self.agent.predict(x, deterministic=True)
