@@ -33,7 +33,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
-from .windows import applies, check_window, describe_window, is_weekend, separate_windows, window_to_dict
+from .windows import check_window, describe_window, in_force, is_weekend, separate_windows, window_to_dict
 
 SOLAR_SOURCES: tuple[str, ...] = ("none", "clear-sky")
 #: The most internal heat a zone's occupants and appliances may give off [kW] (beyond: a unit error, W for kW).
@@ -94,10 +94,8 @@ class Gains:
     def occupied_fraction(self, date: dt.date) -> np.ndarray:
         """The occupied fraction of each hour of ``date`` from 00:00 EST, shape (24,)."""
         out = np.zeros(24)
-        weekend = is_weekend(date)
-        for p in self.occupancy:
-            if applies(p.days, weekend):
-                out[p.start_hour:p.end_hour] = p.fraction
+        for p in in_force(self.occupancy, is_weekend(date)):
+            out[p.start_hour:p.end_hour] = p.fraction
         return out
 
     def internal_gains_kw(self, date: dt.date) -> np.ndarray:

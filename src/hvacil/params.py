@@ -20,7 +20,7 @@ from .estimation import Measurement, measurement_from_dict
 from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
-from .windows import applies, check_window, is_weekend, separate_windows, window_to_dict
+from .windows import check_window, in_force, is_weekend, separate_windows, window_to_dict
 
 HorizonMode = Literal["paper", "continuous"]
 HORIZON_MODES: tuple[str, ...] = ("paper", "continuous")
@@ -99,11 +99,9 @@ class ComfortBand:
             return lower, upper
         if date is None:
             raise ConfigError("the comfort band follows a schedule (comfort.periods): its bounds need the date")
-        weekend = is_weekend(date)
-        for p in self.periods:
-            if applies(p.days, weekend):
-                lower[p.start_hour:p.end_hour] = p.lower_c
-                upper[p.start_hour:p.end_hour] = p.upper_c
+        for p in in_force(self.periods, is_weekend(date)):
+            lower[p.start_hour:p.end_hour] = p.lower_c
+            upper[p.start_hour:p.end_hour] = p.upper_c
         return lower, upper
 
     def bounds(self, date: dt.date | None, steps: int, step_h: float, start_step: int = 0

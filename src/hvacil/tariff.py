@@ -32,7 +32,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import check_range
-from .windows import applies, check_window, describe_window, first_badly_covered, table_items, window_to_dict
+from .windows import check_window, describe_window, first_badly_covered, in_force, table_items, window_to_dict
 
 TARIFF_ENERGY: tuple[str, ...] = ("file", "flat", "time-of-use")
 #: Prices a household tariff's hour can be given [cents/kWh]: no household pays $2/kWh; beyond is a unit error.
@@ -57,9 +57,6 @@ class TariffPeriod:
     def check(self, where: str) -> None:
         check_window(where, self.start_hour, self.end_hour, self.days)
         _number(f"{where}.cents_per_kwh", self.cents_per_kwh, *TARIFF_PRICE_RANGE, "cents/kWh")
-
-    def applies(self, weekend: bool) -> bool:
-        return applies(self.days, weekend)
 
     def to_dict(self) -> dict[str, Any]:
         return window_to_dict(self, cents_per_kwh=self.cents_per_kwh)
@@ -136,9 +133,8 @@ class Tariff:
     @staticmethod
     def _windows(periods: tuple[TariffPeriod, ...], weekend: bool) -> np.ndarray:
         out = np.zeros(HOURS_PER_DAY)
-        for p in periods:
-            if p.applies(weekend):
-                out[p.start_hour:p.end_hour] += p.cents_per_kwh
+        for p in in_force(periods, weekend):
+            out[p.start_hour:p.end_hour] += p.cents_per_kwh
         return out
 
     def describe(self) -> str:

@@ -38,6 +38,11 @@ def applies(days: str, weekend: bool) -> bool:
     return days == "all" or (days == "weekends") == weekend
 
 
+def in_force(windows: Sequence[Any], weekend: bool) -> list:
+    """The ``windows`` (objects with ``days``) in force on a weekend day (``weekend``) or a weekday, in order."""
+    return [w for w in windows if applies(w.days, weekend)]
+
+
 def is_weekend(date: dt.date) -> bool:
     """Saturday or Sunday."""
     return date.weekday() >= 5
@@ -72,9 +77,8 @@ def coverage(windows: Sequence[Any], weekend: bool) -> np.ndarray:
     """How many of ``windows`` (objects with ``start_hour``, ``end_hour``, ``days``) cover each hour of a weekday or
     a weekend day, shape (24,)."""
     covered = np.zeros(HOURS_PER_DAY, dtype=int)
-    for w in windows:
-        if applies(w.days, weekend):
-            covered[w.start_hour:w.end_hour] += 1
+    for w in in_force(windows, weekend):
+        covered[w.start_hour:w.end_hour] += 1
     return covered
 
 
