@@ -14,7 +14,6 @@ import numpy as np
 from .equipment import OnOffStatus
 from .errors import ConfigError
 from .model import ZoneModel
-from .objective import day_bounds
 from .params import Parameters
 
 #: Corrections up to 1 W are counted as not acting: they only undo the network's round-off.
@@ -54,7 +53,7 @@ def step_lower(params: Parameters, dates, steps: int) -> np.ndarray | None:
     schedule; None otherwise (the rules take the parameters' one band)."""
     if not params.comfort.scheduled:
         return None
-    return day_bounds(params.comfort, list(dates), steps, params.horizon.step_h)[0][:, 1:]
+    return params.comfort.day_bounds(list(dates), steps, params.horizon.step_h)[0][:, 1:]
 
 
 def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):

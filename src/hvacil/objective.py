@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .params import ComfortBand, Parameters
+from .params import Parameters
 
 
 def compute_discomfort_k(indoor_temp_c, lower_c, upper_c) -> np.ndarray:
@@ -29,16 +29,6 @@ def compute_discomfort_k(indoor_temp_c, lower_c, upper_c) -> np.ndarray:
     band's bounds [°C] broadcast against the temperatures: one band, or the band in force at each one)."""
     temp = np.asarray(indoor_temp_c, dtype=float)
     return np.maximum(np.maximum(np.asarray(lower_c, dtype=float) - temp, 0.0), temp - np.asarray(upper_c, dtype=float))
-
-
-def day_bounds(comfort: ComfortBand, dates, steps: int, step_h: float) -> tuple[np.ndarray, np.ndarray]:
-    """The band at ``T[1..N+1]`` of each day, shape (days, N + 1) (or (N + 1,) for one date or None) [°C]."""
-    if dates is None or not comfort.scheduled:
-        return comfort.bounds(None if not comfort.scheduled else dates, steps, step_h)
-    if isinstance(dates, (list, tuple, np.ndarray)):
-        pairs = [comfort.bounds(d, steps, step_h) for d in dates]
-        return np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
-    return comfort.bounds(dates, steps, step_h)
 
 
 def counted_indices(steps: int, params: Parameters) -> np.ndarray:
@@ -98,7 +88,7 @@ def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Para
     step_h = params.horizon.step_h
     cost = compute_cost_cents(power_kw, price_cents_per_kwh, step_h)
     if bounds is None:
-        bounds = day_bounds(params.comfort, dates, np.shape(indoor_temp_c)[-1] - 1, step_h)
+        bounds = params.comfort.day_bounds(dates, np.shape(indoor_temp_c)[-1] - 1, step_h)
     shape = np.shape(indoor_temp_c)
     lower, upper = (controlled_temps(np.broadcast_to(np.reshape(b, shape) if np.size(b) == np.prod(shape) else b,
                                                      shape), params) for b in bounds)

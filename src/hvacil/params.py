@@ -122,6 +122,16 @@ class ComfortBand:
                 lower[here], upper[here] = day_lower[hours[here] % 24], day_upper[hours[here] % 24]
         return lower, upper
 
+    def day_bounds(self, dates, steps: int, step_h: float) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`bounds` of ``T[1..N+1]`` of each of ``dates``, shape (days, N + 1) (or (N + 1,) for one date, or
+        for None or any dates without a schedule) [°C]."""
+        if dates is None or not self.scheduled:
+            return self.bounds(None if not self.scheduled else dates, steps, step_h)
+        if isinstance(dates, (list, tuple, np.ndarray)):
+            pairs = [self.bounds(d, steps, step_h) for d in dates]
+            return np.stack([p[0] for p in pairs]), np.stack([p[1] for p in pairs])
+        return self.bounds(dates, steps, step_h)
+
     def to_dict(self) -> dict[str, Any]:
         """The [comfort] table; ``periods`` only where there is a schedule (files of earlier versions)."""
         out: dict[str, Any] = {"lower_c": self.lower_c, "upper_c": self.upper_c}

@@ -9,7 +9,6 @@ from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
 from ..optimize import DayOptimizer, Formulation, SolveStatus, needs_mip
-from ..objective import day_bounds
 from ..params import LOOKAHEADS, Parameters
 from .base import Controller, DayContext, Observation
 
@@ -166,7 +165,7 @@ def period_band(params: Parameters, days) -> tuple[np.ndarray, np.ndarray] | Non
     the days are consecutive), shape (steps x days + 1,) each; None without a schedule."""
     if not params.comfort.scheduled:
         return None
-    bounds = day_bounds(params.comfort, [d.date for d in days], params.horizon.steps, params.horizon.step_h)
+    bounds = params.comfort.day_bounds([d.date for d in days], params.horizon.steps, params.horizon.step_h)
     return tuple(np.concatenate([b[:, :-1].ravel(), b[-1, -1:]]) for b in bounds)
 
 
