@@ -29,6 +29,14 @@ for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what th
 equipment can do at this outdoor temperature (and an on/off unit's minimum run and
 rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
 
+With ``normalize=True`` (what deep-RL libraries expect; stable-baselines3's and
+gymnasium's checkers pass without a warning) the action is one float32 in ``[-1, 1]``,
+the power ``(a + 1) / 2 * Pmax``, and the observation is float32, each input scaled by
+the constants of :mod:`hvacil.policy.scaling` (temperatures ``(x - 10) / 20``, prices
+``x / 10``, ...). :class:`hvacil.control.agents.PolicyController` with
+``normalize=True`` undoes both, so an agent trained here runs in ``hvacil evaluate``.
+``info["power_kw"]`` is always the power in kW.
+
 Where the scenario's ``[measurement]`` says ``state = "estimated"``
 (``hvacil/two-node-air-temperature-only-v0``), the observation is built from what a
 site sees: a Kalman filter's estimate from the noisy air temperature
@@ -64,6 +72,7 @@ from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model, make_forecast
 from .plant import Plant
 from .policy.features import FEATURE_SETS, InputRows, feature_names, needs_forecast
+from .policy.scaling import OBSERVATION_BOUND, AgentScaling, max_power_kw
 from .objective import compute_discomfort_k
 from .params import Parameters
 
@@ -127,6 +136,14 @@ class HvacilEnv(gym.Env):
         this many preceding days (cold-started at the first of them; fewer where the list
         has fewer consecutive days before the episode), as a building in operation is;
         0 (the default) starts every node at the first day's outdoor temperature.
+    carry_state : bool
+        Continuous operation: start each episode after the first in the state (and the
+        unit's on/off status) the previous episode ended in, however it ended (a wrapper's
+        time limit too), whatever day it starts on; the first episode starts as
+        ``warm_up_days`` says. A ``reset`` with ``initial_temp_c`` starts there instead.
+    normalize : bool
+        A float32 action in ``[-1, 1]`` and float32 observations scaled by documented
+        constants (see the module docstring); False (the default): kW and physical units.
     features : str, optional
         Observation feature set (default ``on-off`` for an on/off unit, else ``paper``).
     forecast : str or ForecastModel, optional
@@ -140,7 +157,8 @@ class HvacilEnv(gym.Env):
 
     def __init__(self, scenario: str | Scenario | Parameters = "paper", days: DaySet | None = None,
                  features: str | None = None, forecast: str | ForecastModel | None = None,
-                 episode_days: int = 1, split: str | None = None, warm_up_days: int = 0) -> None:
+                 episode_days: int = 1, split: str | None = None, warm_up_days: int = 0,
+                 carry_state: bool = False, normalize: bool = False) -> None:
         if days is not None and split is not None:
             raise ConfigError(f"give days or split={split!r}, not both (split chooses the packaged days)")
         if days is None:
@@ -160,10 +178,14 @@ class HvacilEnv(gym.Env):
             raise ConfigError(f"episode_days={episode_days!r}; allowed: an integer >= 1")
         if isinstance(warm_up_days, bool) or not isinstance(warm_up_days, int) or warm_up_days < 0:
             raise ConfigError(f"warm_up_days={warm_up_days!r}; allowed: an integer >= 0")
-        if warm_up_days and params.horizon.mode != "continuous":
-            raise ConfigError("warm_up_days is for continuous operation: a paper-convention day starts at its "
-                              "outdoor temperature")
-        self.warm_up_days = warm_up_days
+        for name, value in (("warm_up_days", warm_up_days), ("carry_state", carry_state)):
+            if value and params.horizon.mode != "continuous":
+                raise ConfigError(f"{name} is for continuous operation: a paper-convention day starts at its "
+                                  "outdoor temperature")
+        for name, value in (("carry_state", carry_state), ("normalize", normalize)):
+            if not isinstance(value, (bool, np.bool_)):
+                raise ConfigError(f"{name}={value!r}; allowed: True or False")
+        self.warm_up_days, self.carry_state, self.normalize = warm_up_days, bool(carry_state), bool(normalize)
         self.days = list(days)
         if len(self.days) < episode_days:
             raise ConfigError(f"{len(self.days)} days given; an episode needs {episode_days} consecutive days")
@@ -184,11 +206,17 @@ class HvacilEnv(gym.Env):
         self.feature_names = feature_names(self.features)
         model = params.model
         self._steps, self._dt = params.horizon.steps, params.horizon.step_h
-        grid = np.linspace(-40.0, 40.0, 161)
-        top = float(np.max(params.equipment.limits(model, grid).max_power_kw))
-        self.max_power_kw = top
-        self.action_space = spaces.Box(0.0, top, shape=(1,), dtype=np.float64)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(len(self.feature_names),), dtype=np.float64)
+        self.max_power_kw = max_power_kw(params)
+        #: The observation and action scaling where ``normalize`` (None otherwise).
+        self.scaling = AgentScaling(self.features, params) if self.normalize else None
+        width = len(self.feature_names)
+        if self.normalize:
+            self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+            self.observation_space = spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(width,),
+                                                dtype=np.float32)
+        else:
+            self.action_space = spaces.Box(0.0, self.max_power_kw, shape=(1,), dtype=np.float64)
+            self.observation_space = spaces.Box(-np.inf, np.inf, shape=(width,), dtype=np.float64)
         self._day_index = 0
         self._state = None
         #: What the policy sees of the state: the state itself, or the Kalman filter's estimate ([measurement]).
@@ -220,12 +248,18 @@ class HvacilEnv(gym.Env):
         self._first = int(first)
         self._d = 0
         self._ended = False
-        warm = self._warm_state(self._first) if start is None else None
+        carried = None  # carry_state: the state and unit status the last episode ended in (however it ended)
+        if self.carry_state and start is None and self._state is not None:
+            carried = (self._state.copy(), self._plant.copy_status())
+        warm = self._warm_state(self._first) if start is None and carried is None else None
         start = float(self.days[self._first].outdoor_temp_c[0]) if start is None else float(start)
         self._state = self.params.model.uniform_state(start) if warm is None else warm
+        self._plant.new_episode()
+        if carried is not None:
+            self._state = carried[0].copy()
+            self._plant.status = carried[1]
         self._view.new_sensor(self.np_random)  # sensor noise (where estimated) from the episode's generator
         self._seen = self._view.start(self._state)
-        self._plant.new_episode()
         self._begin_day(reset_state=False)
         return self._observation(), self._info(clipped=False, power=0.0)
 
@@ -246,11 +280,15 @@ class HvacilEnv(gym.Env):
         return np.array(run.state[-1, -1], dtype=float)
 
     def step(self, action):
-        """Run the power ``action`` [kW] for one step: (observation, reward, terminated, truncated, info)."""
+        """Run the power ``action`` [kW] (with ``normalize``: ``(a + 1) / 2 * Pmax``) for one step:
+        (observation, reward, terminated, truncated, info)."""
         if self._state is None or self._ended:
             raise EnvResetNeeded("call reset() before step()" if self._state is None else
                                  "the episode has ended: call reset() before step()")
         requested = _power(action)
+        return self._step_kw(requested if self.scaling is None else self.scaling.power_kw(requested))
+
+    def _step_kw(self, requested: float):
         params, model, k = self.params, self.params.model, self._k
         outdoor, price = float(self._outdoor[k]), float(self._price[k])
         self._state, power, clipped = self._plant.step(self._state, k, outdoor, requested)
@@ -306,7 +344,7 @@ class HvacilEnv(gym.Env):
                                       outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
                                       state=self._seen, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
             power, _ = split_decision(controller.decide(observation))
-            _, reward, terminated, truncated, _ = self.step([power])
+            _, reward, terminated, truncated, _ = self._step_kw(_power([power]))
             rewards.append(reward)
             if terminated or truncated:
                 return float(sum(rewards)), rewards
@@ -334,8 +372,9 @@ class HvacilEnv(gym.Env):
     def _observation(self) -> np.ndarray:
         """The policy's inputs from what it sees of the zone (the state, or its estimate)."""
         model, k = self.params.model, self._k
-        return self._rows.fill(k, float(self._outdoor[k]), model.indoor_one(self._seen), self._seen, self._plant.on,
-                               self._plant.steps_in_state).copy()
+        row = self._rows.fill(k, float(self._outdoor[k]), model.indoor_one(self._seen), self._seen, self._plant.on,
+                              self._plant.steps_in_state)
+        return row.copy() if self.scaling is None else self.scaling.observation(row)
 
     def _info(self, clipped: bool, power: float) -> dict[str, Any]:
         info = {"date": str(self._date), "step": self._k, "state": self._state.copy(), "power_kw": power,

@@ -245,3 +245,99 @@ def test_an_agent_is_judged_in_the_simulator_as_it_was_trained_in_the_env(scenar
     assert total == pytest.approx(-objective, rel=1e-4)  # 0.01 %
     with pytest.raises(ConfigError, match="the agent has no predict"):
         PolicyController(object(), params)
+
+
+@pytest.mark.parametrize("scenario, kwargs", [("paper", {}), ("heat-pump-on-off", {}),
+                                              ("heavy-0.95 + time-of-use", {"features": "physics+prices"}),
+                                              ("site", {"features": "physics+schedule"})])
+def test_normalised_envs_pass_both_checkers_without_a_warning(scenario, kwargs):
+    """normalize=True: float32, a [-1, 1] action; gymnasium's checker and stable-baselines3's warn about nothing."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning fails
+        check_env(HvacilEnv(scenario, normalize=True, **kwargs), skip_render_check=True)
+        sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
+        sb3_checker.check_env(HvacilEnv(scenario, normalize=True, **kwargs), warn=True)
+    env = HvacilEnv(scenario, normalize=True, **kwargs)
+    assert env.action_space.dtype == np.float32 and env.observation_space.dtype == np.float32
+    assert (env.action_space.low[0], env.action_space.high[0]) == (-1.0, 1.0)
+
+
+def test_the_scaling_is_the_documented_one_and_inverts():
+    from hvacil.policy.scaling import AgentScaling
+
+    params = packaged_scenarios()["paper"].params
+    scaling = AgentScaling("paper", params)
+    assert scaling.max_power_kw == pytest.approx(params.model.max_power_kw)
+    # outdoor -10 °C, indoor 20 °C, 3 cents/kWh at 18:00 -> (T - 10) / 20, price / 10, (h - 12) / 12
+    np.testing.assert_allclose(scaling.observation([-10.0, 20.0, 3.0, 18.0]), [-1.0, 0.5, 0.3, 0.5], rtol=1e-6)
+    assert scaling.observation([0.0, 0.0, 0.0, 0.0]).dtype == np.float32
+    assert (scaling.power_kw(-1.0), scaling.power_kw(1.0)) == (0.0, pytest.approx(params.model.max_power_kw))
+    rng = np.random.default_rng(0)
+    for feature_set, name in (("on-off", "heat-pump-on-off"), ("physics+schedule", "site")):
+        scaling = AgentScaling(feature_set, packaged_scenarios()[name].params)
+        x = rng.normal(10.0, 8.0, len(scaling.names))
+        np.testing.assert_allclose(scaling.inputs(scaling.observation(x)), x, rtol=1e-6, atol=1e-5)
+        power = rng.uniform(0.0, scaling.max_power_kw)
+        assert scaling.power_kw(scaling.action(power)) == pytest.approx(power)
+    with_pmax = AgentScaling("on-off", packaged_scenarios()["heat-pump-on-off"].params)
+    pmax_column = with_pmax.names.index("max_power_kw")
+    assert with_pmax.scale[pmax_column] == with_pmax.max_power_kw  # powers by Pmax
+
+
+def test_a_normalised_episode_is_the_raw_one_with_scaled_inputs_and_actions():
+    raw, scaled = HvacilEnv("two-node", split="test"), HvacilEnv("two-node", split="test", normalize=True)
+    x, _ = raw.reset(seed=0, options={"day": 3})
+    z, _ = scaled.reset(seed=0, options={"day": 3})
+    for k in range(24):
+        np.testing.assert_allclose(scaled.scaling.inputs(z), x, rtol=1e-5, atol=1e-4)
+        action = np.float32(np.sin(k))  # -1..1
+        x, r1, *_ , i1 = raw.step([scaled.scaling.power_kw(action)])
+        z, r2, *_ , i2 = scaled.step(np.array([action], dtype=np.float32))
+        assert r2 == pytest.approx(r1) and i2["power_kw"] == pytest.approx(i1["power_kw"])
+
+
+def test_carry_state_starts_an_episode_where_the_last_one_ended():
+    env = HvacilEnv("heat-pump-on-off", split="test", carry_state=True)
+    env.reset(seed=0, options={"day": 4})
+    for _ in range(env.params.horizon.steps - 5):  # cut by hand (as a TimeLimit wrapper would), unit running
+        *_, info = env.step([env.max_power_kw])
+    end, status = info["state"], env._plant.copy_status()
+    _, info = env.reset(options={"day": 40})
+    np.testing.assert_allclose(info["state"], end)
+    assert (env._plant.on, env._plant.steps_in_state) == (status.on, status.steps_in_state) == (True, 91)
+    _, info = env.reset(options={"day": 40, "initial_temp_c": 12.0})  # an explicit start wins
+    np.testing.assert_allclose(info["state"], 12.0)
+    with pytest.raises(ConfigError, match=r"carry_state is for continuous operation"):
+        HvacilEnv("paper", carry_state=True)
+    with pytest.raises(ConfigError, match=r"normalize='yes'; allowed: True or False"):
+        HvacilEnv("paper", normalize="yes")
+
+
+def test_a_trained_sb3_agent_scores_the_same_in_evaluate_as_in_its_env(tmp_path):
+    """The documented recipe in small: PPO on the normalised env for a few hundred steps, saved and loaded; its
+    deterministic return on two test days equals minus hvacil's objective of PolicyController(normalize=True) in
+    the closed loop, to 0.01 %."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    from hvacil.control.agents import PolicyController
+
+    env = HvacilEnv("heavy-0.95 + time-of-use", normalize=True, features="physics+prices", episode_days=1)
+    agent = sb3.PPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=2, seed=0, device="cpu")
+    agent.learn(total_timesteps=256)
+    agent.save(tmp_path / "ppo")
+    agent = sb3.PPO.load(tmp_path / "ppo", device="cpu")
+    params = env.params
+    test = HvacilEnv("heavy-0.95 + time-of-use", split="test", normalize=True, features="physics+prices",
+                     episode_days=2)
+    observation, _ = test.reset(seed=0, options={"day": 30})
+    total = 0.0
+    for _ in range(2 * params.horizon.steps):
+        action, _ = agent.predict(observation, deterministic=True)
+        observation, reward, terminated, truncated, _ = test.step(action)
+        total += reward
+    assert truncated and not terminated
+    controller = PolicyController(agent, params, "physics+prices", normalize=True)
+    result = simulate_controller(controller, list(test.days)[30:32], params)
+    objective = compute_objective(result.power_kw, result.price_cents_per_kwh, result.indoor_temp_c, params,
+                                  dates=result.dates).objective_cents.sum()
+    assert total == pytest.approx(-objective, rel=1e-4)
+    assert result.power_kw.std() > 0  # it does something other than a constant

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import datetime as dt
 import json
 import logging
@@ -25,7 +26,7 @@ from ..evaluation.metrics import out_of_range_reports
 from ..evaluation.report import format_alpha_table, format_extended_table, format_mape_notes, format_paper_table
 from ..experiments.alpha_sweep import run_alpha_sweep
 from ..experiments.compare import format_compare_table, format_regret_matrix, run_compare, write_compare
-from ..experiments.controllers import build_controllers, needs_policy
+from ..experiments.controllers import build_controllers, needs_policy, user_specs
 from ..experiments.provenance import run_inputs
 from ..experiments.reproduce import evaluate_controllers, run_reproduce, write_report
 from ..experiments.scenario import packaged_scenarios, read_scenario
@@ -337,8 +338,16 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if policy is None and args.forecast:
         raise ConfigError("--forecast sets what a trained policy sees; without --model there is none (MPC takes its "
                           "forecast in its name: mpc:FORECAST)")
+    options = {}
+    if args.controller_options:
+        yours = user_specs(specs)
+        if len(yours) != 1:
+            raise ConfigError(f"--controller-option {', '.join(sorted(args.controller_options))}: --controllers "
+                              f"names {len(yours)} controllers of your own ({', '.join(yours) or 'none'}); the "
+                              "options are for exactly one (hvacil compare takes options per --controller)")
+        options = {yours[0]: args.controller_options}
     controllers = build_controllers(specs, params, policy, forecast,
-                                    decision_time_limit_s=args.decision_time_limit)
+                                    decision_time_limit_s=args.decision_time_limit, options=options)
     evaluation = evaluate_controllers(controllers, days, params, seed=args.seed, progress=not args.quiet)
     evaluation.phase_times_s["evaluation"] = time.perf_counter() - start
     reports = out_of_range_reports(controllers, evaluation.results, policy)
@@ -374,12 +383,21 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"(Apr-May, Sep-Nov 2017) and {len(test)} test days ({where}, {test.dates[0]} to {test.dates[-1]})")
     start = time.perf_counter()
     specs = args.controller or []
-    for spec in specs:  # refuse a bad controller before minutes of training (run_compare then tries one decision)
+    for spec, _ in specs:  # refuse a bad controller before minutes of training (run_compare then tries one decision)
         load_controller_factory(spec)
+    agents = None
+    if args.drl:
+        from ..rl import DEFAULT_STEPS, compare_agents
+
+        require("stable_baselines3", "hvacil compare --drl")
+        steps = {a: args.drl_steps or DEFAULT_STEPS[a] for a in args.drl}
+        agents = functools.partial(compare_agents, args.drl, steps, args.seed)
+    elif args.drl_steps:
+        raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
-                         cache_dir=args.cache_dir, decision_time_limit_s=args.decision_time_limit)
+                         cache_dir=args.cache_dir, decision_time_limit_s=args.decision_time_limit, agents=agents)
     with replaced_folder(Path(args.out)) as stage:
         written = [Path(args.out) / Path(p).relative_to(stage)
                    for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2,
@@ -388,6 +406,38 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(format_regret_matrix(result))
     print("\n" + format_compare_table(result))
     print(f"\nwall time {time.perf_counter() - start:.0f} s; written to {args.out}/: "
+          + ", ".join(str(Path(p).relative_to(args.out)) for p in written))
+    return 0
+
+
+def cmd_learning_curve(args: argparse.Namespace) -> int:
+    from ..experiments.learning_curve import write_curves, format_curve_tables
+    from ..rl import run_learning_curves
+
+    log = _log(args)
+    available = packaged_scenarios()
+    chosen = [available[name] for name in dict.fromkeys(args.scenario or ["paper"])]
+    for scenario in chosen:
+        if scenario.equipment_study:
+            raise ConfigError(f"--scenario {scenario.name!r}: the learning curve runs on ideal-heater scenarios")
+    if args.drl:
+        require("stable_baselines3", "hvacil learning-curve --drl")
+    elif args.drl_steps:
+        raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
+    train, validation, test = load_default_train_days(), load_default_validation_days(), load_default_test_days()
+    start = time.perf_counter()
+    log(f"{len(chosen)} scenario(s), day counts {','.join(args.days)}, seeds {','.join(map(str, args.seeds))}"
+        + (f", agents {','.join(args.drl)}" if args.drl else ""))
+    results = run_learning_curves(chosen, train, validation, test, day_counts=args.days, seeds=args.seeds,
+                                  algorithms=args.drl, steps={a: args.drl_steps for a in args.drl if args.drl_steps},
+                                  evaluations=args.checkpoints, cache_dir=args.cache_dir, workers=args.workers,
+                                  log=log)
+    results["wall_time_s"] = time.perf_counter() - start
+    results["inputs"] = _run_inputs(args, test, None)
+    with replaced_folder(Path(args.out)) as stage:
+        written = [Path(args.out) / Path(p).relative_to(stage) for p in write_curves(stage, results)]
+    print(format_curve_tables(results))
+    print(f"\nwall time {results['wall_time_s']:.0f} s; written to {args.out}/: "
           + ", ".join(str(Path(p).relative_to(args.out)) for p in written))
     return 0
 

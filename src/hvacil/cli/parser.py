@@ -13,6 +13,7 @@ from typing import Callable
 from .._version import __version__
 from ..data import parse_months
 from ..data.augment import AUGMENTATIONS
+from ..control.plugins import PluginSpec, parse_option
 from ..errors import ConfigError, DataError
 from ..experiments.controllers import CONTROLLER_SPECS, DEFAULT_CONTROLLERS, parse_controller_list
 from ..export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS
@@ -124,6 +125,63 @@ def _controllers(text: str) -> tuple[str, ...]:
         return parse_controller_list(text)
     except ConfigError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _algorithms(text: str) -> tuple[str, ...]:
+    """An argparse type for ``--drl``: the checked list of algorithms."""
+    from ..rl import parse_algorithms
+
+    try:
+        return parse_algorithms(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+class _ControllerAction(argparse.Action):
+    """``--controller SPEC``: a user's controller, with no options yet."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        items = list(getattr(namespace, self.dest) or [])
+        items.append(PluginSpec(values, {}))
+        setattr(namespace, self.dest, items)
+
+
+class _ControllerOptionAction(argparse.Action):
+    """``--controller-option KEY=VALUE``: an option of the ``--controller`` before it (compare) or of the user's
+    controller in ``--controllers`` (evaluate)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            key, value = parse_option(values)
+        except ConfigError as exc:
+            parser.error(str(exc))
+        if self.dest == "controller":  # compare: the option belongs to the last --controller
+            items = getattr(namespace, "controller", None)
+            if not items:
+                parser.error(f"--controller-option {values}: give it after the --controller it is for")
+            items[-1].options[key] = value
+        else:
+            options = dict(getattr(namespace, self.dest) or {})
+            options[key] = value
+            setattr(namespace, self.dest, options)
+
+
+def _day_counts(text: str) -> tuple[str, ...]:
+    """An argparse type for ``learning-curve --days``."""
+    from ..experiments.learning_curve import parse_day_counts
+
+    try:
+        return parse_day_counts(text)
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    """An argparse type for ``--seeds``: distinct integers 0..2**32-1, comma-separated."""
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items or any(not t.isdigit() or int(t) >= 2 ** 32 for t in items) or len(set(items)) != len(items):
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: distinct seeds 0..4294967295, comma-separated")
+    return tuple(int(t) for t in items)
 
 
 POSITIVE_INT = _number(int, 1)
@@ -323,6 +381,11 @@ def build_parser() -> argparse.ArgumentParser:
                                "file.py:Name for your own"
                                % (",".join(DEFAULT_CONTROLLERS), "; ".join(f"{k} ({v})"
                                                                          for k, v in CONTROLLER_SPECS.items())))
+    evaluate.add_argument("--controller-option", action=_ControllerOptionAction, dest="controller_options",
+                          metavar="KEY=VALUE",
+                          help="a keyword argument for the factory of your own controller in --controllers "
+                               "(repeatable; the value read as TOML where it is a number, true/false, a quoted "
+                               "string or a list, else as text): --controller-option model=sac.zip")
     evaluate.add_argument("--out", default=DEFAULT_OUT, type=_path, metavar="DIR",
                           help=f"output folder (default {DEFAULT_OUT})")
     evaluate.add_argument("--seed", type=SEED, default=0, help="seeds the forecast errors (default 0)")
@@ -441,10 +504,21 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a scenario file of your own (repeatable)")
     compare.add_argument("--decision-time-limit", type=POSITIVE, metavar="SECONDS",
                          help="refuse a decision of your own controller that takes longer (default: no limit)")
-    compare.add_argument("--controller", action="append", metavar="SPEC",
+    compare.add_argument("--controller", action=_ControllerAction, metavar="SPEC",
                          help="your own controller, evaluated beside hvacil's (repeatable): 'package.module:Name' "
                               "or 'path/to/file.py:Name' (called with the scenario's Parameters), or an entry point "
                               "of the group 'hvacil.controllers'")
+    compare.add_argument("--controller-option", action=_ControllerOptionAction, dest="controller",
+                         metavar="KEY=VALUE",
+                         help="a keyword argument for the factory of the --controller before it (repeatable; the "
+                              "value read as TOML where it is a number, true/false, a quoted string or a list, else "
+                              "as text): --controller agent.py:Agent --controller-option model=sac.zip")
+    compare.add_argument("--drl", type=_algorithms, metavar="LIST",
+                         help="also train deep-RL agents (stable-baselines3, the [rl] extra) on each scenario's "
+                              "training days and add their rows: a comma-separated list of sac, ppo (slow: minutes "
+                              "per agent; not in the default comparison)")
+    compare.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
+                         help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
     compare.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
@@ -463,6 +537,35 @@ def build_parser() -> argparse.ArgumentParser:
     _add_floor_area_option(compare)
     compare.set_defaults(func=commands.cmd_compare, out_kind="folder", writes=("results.json", "tables.md", "figures"),
                          needs=("torch", "matplotlib"))
+    curve = sub.add_parser(
+        "learning-curve", help="imitation's regret against labelled days, deep RL's against environment steps",
+        description="For each scenario: the richest imitation variant trained on N of the training days (drawn "
+                    "as whole weeks with each seed) and run on the test days, for every N of --days; with --drl, "
+                    "stable-baselines3 agents trained on the training days with checkpoints chosen on the "
+                    "validation days, their test regret at every checkpoint. Writes results.json, tables.md and "
+                    "figures/learning_curve.png.")
+    curve.add_argument("--scenario", action="append", metavar="NAME", choices=list(packaged_scenarios()),
+                       help="a packaged scenario with an ideal heater (repeatable; default paper)")
+    curve.add_argument("--days", type=_day_counts, default=("14", "28", "56", "112", "all"), metavar="LIST",
+                       help="training-day counts (default 14,28,56,112,all)")
+    curve.add_argument("--seeds", type=_seeds, default=(0,), metavar="LIST",
+                       help="seeds of the day draws, the networks and the agents (default 0)")
+    curve.add_argument("--drl", type=_algorithms, metavar="LIST", default=(),
+                       help="deep-RL agents to train as well (the [rl] extra): a comma-separated list of sac, ppo")
+    curve.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
+                       help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
+    curve.add_argument("--checkpoints", type=POSITIVE_INT, default=10, metavar="N",
+                       help="checkpoints per agent, evenly spaced (default %(default)s)")
+    curve.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
+                       help="processes that run the curves' jobs side by side (default: the cores available, "
+                            "%(default)s here); the results do not depend on it")
+    curve.add_argument("--cache-dir", type=_path, metavar="DIR",
+                       help="keep the labelled expert data sets here by content hash and reuse them in later runs")
+    curve.add_argument("--out", default=DEFAULT_OUT + "/learning-curve", type=_path, metavar="DIR",
+                       help=f"output folder (default {DEFAULT_OUT}/learning-curve)")
+    curve.add_argument("--quiet", **quiet)
+    curve.set_defaults(func=commands.cmd_learning_curve, out_kind="folder",
+                       writes=("results.json", "tables.md", "figures"), needs=("torch", "matplotlib"))
     for name, command in sub.choices.items():
         if name != "serve":  # serve has its own, for its JSON logs
             command.add_argument("--log-level", choices=("debug", "info", "warning", "error"),

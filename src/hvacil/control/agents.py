@@ -19,6 +19,7 @@ from ..errors import ConfigError, DataError
 from ..forecasts import forecast_model
 from ..params import Parameters
 from ..policy.features import FEATURE_SETS, InputRows, needs_forecast
+from ..policy.scaling import AgentScaling
 from .base import DayContext, Observation
 from .rules import observed_state
 
@@ -37,10 +38,15 @@ class PolicyController:
     features : str, optional
         The environment's observation set (default: ``on-off`` for an on/off unit, else
         ``paper``, as :class:`hvacil.envs.HvacilEnv`).
+    normalize : bool
+        The agent was trained on ``HvacilEnv(normalize=True)``: it sees the scaled
+        observation and its action ``a`` in ``[-1, 1]`` is the power ``(a + 1) / 2 * Pmax``
+        (:class:`hvacil.policy.scaling.AgentScaling`, the environment's own).
     name : str
     """
 
-    def __init__(self, agent: Any, params: Parameters, features: str | None = None, name: str = "agent") -> None:
+    def __init__(self, agent: Any, params: Parameters, features: str | None = None, name: str = "agent",
+                 normalize: bool = False) -> None:
         if not (hasattr(agent, "predict") or callable(agent)):
             raise ConfigError(f"{name}: the agent has no predict(observation) and is not callable")
         switched = params.equipment.new_status() is not None
@@ -51,6 +57,7 @@ class PolicyController:
         self.forecast = forecast_model("gaussian") if needs_forecast(self.features) else None
         self._rows = InputRows(self.features, params)
         self._model = params.model
+        self.scaling = AgentScaling(self.features, params) if normalize else None
 
     def reset(self, context: DayContext) -> None:
         self._rows.begin_day(context.price_cents_per_kwh, context.step_h, context.outdoor_forecast_c,
@@ -59,7 +66,8 @@ class PolicyController:
     def decide(self, observation: Observation) -> float:
         x = self._rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c,
                             observed_state(self._model, observation), observation.on,
-                            observation.steps_in_state).copy()
+                            observation.steps_in_state)
+        x = x.copy() if self.scaling is None else self.scaling.observation(x)
         if hasattr(self.agent, "predict"):
             try:
                 action = self.agent.predict(x, deterministic=True)
@@ -72,4 +80,4 @@ class PolicyController:
         values = np.asarray(action, dtype=float).reshape(-1)
         if values.size != 1 or not np.isfinite(values[0]):
             raise DataError(f"{self.name}: the agent's action {action!r} is not one finite power [kW]")
-        return float(values[0])
+        return float(values[0]) if self.scaling is None else self.scaling.power_kw(values[0])

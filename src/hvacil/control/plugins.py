@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import inspect
 import math
 import numbers
 import sys
 import time
+import tomllib
 from importlib import metadata
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, NamedTuple
 
 import numpy as np
 
@@ -22,6 +24,33 @@ from .base import Controller, DayContext, Observation
 
 #: Entry-point group under which packages offer controllers to ``hvacil compare --controller NAME``.
 ENTRY_POINT_GROUP = "hvacil.controllers"
+
+
+class PluginSpec(NamedTuple):
+    """A user's controller as the command line names it: the spec and the options its factory is called with
+    (``--controller file.py:Agent --controller-option model=agent.zip``)."""
+
+    spec: str
+    options: Mapping[str, Any] = {}
+
+
+def plugin_spec(spec: "str | PluginSpec") -> PluginSpec:
+    """A spec with its options (none for a bare spec)."""
+    return spec if isinstance(spec, PluginSpec) else PluginSpec(spec, {})
+
+
+def parse_option(text: str) -> tuple[str, Any]:
+    """``key=value`` of ``--controller-option``: the value read as a TOML value where it is one (``3``, ``0.5``,
+    ``true``, ``"text"``, ``[1, 2]``), else kept as the text (a path, a name)."""
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key.isidentifier():
+        raise ConfigError(f"--controller-option {text!r}: allowed: KEY=VALUE with KEY a Python identifier (the "
+                          "factory's keyword argument)")
+    try:
+        return key, tomllib.loads(f"v = {value.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        return key, value.strip()
 
 
 def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:
@@ -68,12 +97,28 @@ def load_controller_factory(spec: str) -> Callable[[Parameters], Controller]:
     return getattr(module, attr)
 
 
-def make_controller(factory: Callable[[Parameters], Controller], params: Parameters, spec: str = "",
-                    time_limit_s: float | None = None) -> "GuardedController":
-    """Call a factory from :func:`load_controller_factory`, check that it made a Controller, and guard it
-    (:class:`GuardedController`, with ``time_limit_s`` per decision [s] if given)."""
+def make_controller(factory: Callable[..., Controller], params: Parameters, spec: str = "",
+                    time_limit_s: float | None = None, options: Mapping[str, Any] | None = None
+                    ) -> "GuardedController":
+    """Call a factory from :func:`load_controller_factory` with the parameters and ``options`` as keyword
+    arguments, check that it made a Controller, and guard it (:class:`GuardedController`, with ``time_limit_s``
+    per decision [s] if given). Options the factory does not take are refused before it is called."""
+    options = dict(options or {})
+    if options:
+        try:
+            signature = inspect.signature(factory)
+        except (TypeError, ValueError):  # a builtin without a signature: let the call say
+            signature = None
+        if signature is not None:
+            try:
+                signature.bind(params, **options)
+            except TypeError as exc:
+                takes = [n for n in list(signature.parameters)[1:]]
+                raise ConfigError(f"controller {spec or factory!r}: --controller-option "
+                                  f"{', '.join(sorted(options))}: {exc}; it takes: "
+                                  f"{', '.join(takes) or 'no options'}") from None
     try:
-        controller = factory(params)
+        controller = factory(params, **options)
     except (Exception, SystemExit) as exc:
         raise ConfigError(f"controller {spec or factory!r}: making it with the scenario's parameters failed: "
                           f"{type(exc).__name__}: {exc}") from None

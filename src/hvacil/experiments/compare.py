@@ -7,12 +7,13 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
 from .._version import __version__
 from ..control.base import Controller
+from ..control.plugins import PluginSpec, plugin_spec
 from ..data import DaySet
 from ..data.augment import augment_days
 from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
@@ -65,6 +66,23 @@ BASELINES = {"forecast-milp:gaussian": "forecast-based MILP (gaussian)",
              "mpc:gaussian": "MPC (gaussian)", "thermostat": "thermostat (hysteresis)", "greedy": "greedy one-step"}
 
 
+#: What trains more controllers for a scenario: ``(scenario, raw training days, validation days, log)`` -> name ->
+#: (controller, summary for results.json); :func:`hvacil.rl.compare_agents` with its options bound.
+AgentTrainer = Callable[[Scenario, DaySet, DaySet, Callable[[str], None]], Mapping[str, tuple[Controller, dict]]]
+
+
+def format_agent_notes(o: ScenarioOutcome) -> list[str]:
+    """One line per trained agent: its budget, training time, seed and the checkpoint chosen on validation days."""
+    lines = []
+    for name, a in o.extra.get("agents", {}).items():
+        chosen = next(c for c in a["curve"] if c["steps"] == a["chosen_checkpoint_steps"])
+        lines.append(f"{name}: seed {a['seed']}, {a['environment_steps']:,} environment steps on the training days "
+                     f"in {a['train_wall_time_s']:.0f} s of training (one thread), inputs {a['features']}; the "
+                     f"checkpoint at {a['chosen_checkpoint_steps']:,} steps chosen on the validation days (regret "
+                     f"there {_pct(chosen['validation_regret_pct'])} %).")
+    return lines
+
+
 def build_baselines(params) -> dict[str, Controller]:
     """Controllers that need no training: forecast-based MILP, MPC at every forecast level, rules."""
     return build_controllers(list(BASELINES), params, names=BASELINES)
@@ -72,24 +90,30 @@ def build_baselines(params) -> dict[str, Controller]:
 
 def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: DaySet, *,
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
-                 log: Callable[[str], None], user_controllers: Sequence[str] = (),
+                 log: Callable[[str], None], user_controllers: Sequence[str | PluginSpec] = (),
                  dagger_warm_epochs: int = 50, cache_dir=None, labelling_workers: int = 1,
-                 decision_time_limit_s: float | None = None) -> ScenarioOutcome:
+                 decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
-    ``user_controllers`` are specs for :func:`hvacil.control.plugins.load_controller_factory`;
+    ``user_controllers`` are specs for :func:`hvacil.control.plugins.load_controller_factory`
+    (or :class:`~hvacil.control.plugins.PluginSpec` s with the options for the factory);
     the controllers their factories make with the scenario's parameters are evaluated
-    beside hvacil's own.
+    beside hvacil's own. ``agents``, if given, trains more controllers (deep-RL agents,
+    :func:`hvacil.rl.compare_agents`): ``agents(scenario, train, validation, log)`` with the
+    raw training days and the scenario's validation days returns name -> (controller,
+    summary); each summary goes to results.json.
     """
     if scenario.equipment_study:
-        if user_controllers:
-            raise ConfigError(f"[{scenario.name}]: --controller is supported on ideal-heater scenarios only")
+        if user_controllers or agents is not None:
+            what = "--controller" if user_controllers else "--drl"
+            raise ConfigError(f"[{scenario.name}]: {what} is supported on ideal-heater scenarios only")
         return run_equipment_scenario(scenario, train, test, validation, settings=settings,
                                       dagger_iterations=dagger_iterations, seed=seed, progress=progress, log=log,
                                       dagger_warm_epochs=dagger_warm_epochs, cache_dir=cache_dir,
                                       labelling_workers=labelling_workers)
     start = time.perf_counter()
     params = scenario.params
+    raw_train = train
     train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
     paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir), settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
@@ -112,11 +136,19 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                 IMITATION_PHYSICS_SCHEDULE if params.comfort.scheduled else IMITATION_PHYSICS_PRICES)):
         controllers[name] = build_controller(spec, params, policy, name=name)
     controllers.update(build_baselines(params))
-    for spec in user_controllers:
-        controller = build_controller(spec, params, decision_time_limit_s=decision_time_limit_s)
+    for spec, options in map(plugin_spec, user_controllers):
+        controller = build_controller(spec, params, decision_time_limit_s=decision_time_limit_s, options=options)
         if controller.name in controllers or controller.name == "optimum":
             raise ConfigError(f"controller {spec!r}: its name {controller.name!r} is taken by a built-in controller")
         controllers[controller.name] = controller
+    extra = {}
+    if agents is not None:
+        trained = agents(scenario, raw_train, validation, log)
+        for name, (controller, _) in trained.items():
+            if name in controllers:
+                raise ConfigError(f"[{scenario.name}]: the agent's name {name!r} is taken")
+            controllers[name] = controller
+        extra["agents"] = {name: summary for name, (_, summary) in trained.items()}
     evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
     greedy = evaluation.results["greedy one-step"].power_kw
     optimum = evaluation.results["optimum"].power_kw
@@ -125,14 +157,15 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     log(f"[{scenario.name}] done in {wall:.0f} s")
     acted = evaluation.results[IMITATION_SAFE].info["safety_acted"]
     return ScenarioOutcome(scenario, evaluation, dagger.history, best, int(np.nansum(acted)), int(acted.size), share,
-                           wall)
+                           wall, extra=extra)
 
 
 def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, validation: DaySet, *,
                 settings: TrainingSettings = COMPARE_SETTINGS, dagger_iterations: int = 2, seed: int = 0,
-                progress: bool = True, log: Callable[[str], None] | None = None, user_controllers: Sequence[str] = (),
+                progress: bool = True, log: Callable[[str], None] | None = None,
+                user_controllers: Sequence[str | PluginSpec] = (),
                 workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None,
-                decision_time_limit_s: float | None = None) -> CompareResult:
+                decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration.
 
     ``cache_dir`` keeps the expert data sets by content hash (see
@@ -145,12 +178,13 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
     for scenario in scenarios:  # a user's controller that cannot decide says so before any training
         if user_controllers and not scenario.equipment_study:
             first = scenario.select(test)
-            for spec in user_controllers:
-                dry_run(build_controller(spec, scenario.params, decision_time_limit_s=decision_time_limit_s),
+            for spec, options in map(plugin_spec, user_controllers):
+                dry_run(build_controller(spec, scenario.params, decision_time_limit_s=decision_time_limit_s,
+                                         options=options),
                         first[0] if len(first) else test[0], scenario.params)
     kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
-                  user_controllers=tuple(user_controllers), dagger_warm_epochs=dagger_warm_epochs,
-                  cache_dir=cache_dir, decision_time_limit_s=decision_time_limit_s)
+                  user_controllers=tuple(map(plugin_spec, user_controllers)), dagger_warm_epochs=dagger_warm_epochs,
+                  cache_dir=cache_dir, decision_time_limit_s=decision_time_limit_s, agents=agents)
     if workers <= 1 or len(scenarios) <= 1:
         outcomes = []
         for scenario in scenarios:  # one scenario at a time: its labelling may use the workers (Dask)
@@ -233,6 +267,8 @@ def format_compare_table(result: CompareResult) -> str:
                       f"({share:.1f} %). "
                       f"The optimum's power equals the greedy rule's in {100 * o.optimum_equals_greedy_share:.1f} % "
                       f"of hours. DAgger iteration used: {o.dagger_best_iteration} (best validation regret).", ""]
+        notes = format_agent_notes(o)
+        lines += [*notes, ""] if notes else []
         lines += ["| DAgger iteration | rows | validation power MAE [kW] | validation regret [%] |",
                   "|---:|---:|---:|---:|"]
         lines += [f"| {h['iteration']} | {h['rows']} | {h['hourly_power_mae_kw']:.4f} | "

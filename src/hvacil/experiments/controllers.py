@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
@@ -93,6 +93,11 @@ def _is_entry_point(name: str) -> bool:
     return True
 
 
+def user_specs(specs: Sequence[str]) -> list[str]:
+    """The specs of ``specs`` that name a user's controller (module:Name, file.py:Name, an entry point)."""
+    return [s for s in specs if _split(s)[0] not in _KINDS]
+
+
 def needs_policy(specs: Sequence[str]) -> bool:
     """Whether any of ``specs`` runs the trained network."""
     return any(_split(s)[0] in _IMITATION_KINDS for s in specs)
@@ -101,7 +106,8 @@ def needs_policy(specs: Sequence[str]) -> bool:
 def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolicy | None = None,
                       policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
                       names: Mapping[str, str] | None = None, mpc_time_limit_s: float | None = None,
-                      decision_time_limit_s: float | None = None) -> dict[str, Controller]:
+                      decision_time_limit_s: float | None = None,
+                      options: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Controller]:
     """The controllers ``specs`` name, keyed by the name their tables show: the one roster of hvacil.
 
     ``evaluate``, ``compare``, ``stress``, ``reproduce`` and the equipment comparison all
@@ -110,13 +116,14 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
     several policies apart in the names (``imitation learning [physics]``); ``names``
     gives a spec another name (a comparison's own row labels); ``mpc_time_limit_s`` caps
     each MPC solve (an on/off unit's MILP); ``decision_time_limit_s`` caps each decision
-    of a user's controller (which runs behind :class:`~hvacil.control.plugins.GuardedController`).
+    of a user's controller (which runs behind :class:`~hvacil.control.plugins.GuardedController`);
+    ``options`` the keyword arguments of a user's controller's factory, by spec.
     """
     out: dict[str, Controller] = {}
     for spec in specs:
         controller = build_controller(spec, params, policy, policy_forecast, policy_label,
                                       name=(names or {}).get(spec), mpc_time_limit_s=mpc_time_limit_s,
-                                      decision_time_limit_s=decision_time_limit_s)
+                                      decision_time_limit_s=decision_time_limit_s, options=(options or {}).get(spec))
         if controller.name in out or controller.name == "optimum":
             raise ConfigError(f"--controllers: {spec!r} makes a controller named {controller.name!r}, a name "
                               "already taken")
@@ -127,9 +134,14 @@ def build_controllers(specs: Sequence[str], params: Parameters, policy: MLPPolic
 def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = None,
                      policy_forecast: ForecastModel | None = None, policy_label: str | None = None, *,
                      name: str | None = None, mpc_time_limit_s: float | None = None,
-                     decision_time_limit_s: float | None = None) -> Controller:
-    """The controller one spec names (see :func:`build_controllers`), called ``name`` if given."""
+                     decision_time_limit_s: float | None = None, options: Mapping[str, Any] | None = None
+                     ) -> Controller:
+    """The controller one spec names (see :func:`build_controllers`), called ``name`` if given; ``options`` are
+    passed to a user's controller's factory (hvacil's own take none)."""
     kind, forecast, layer = _split(spec)
+    if options and (kind in _KINDS or kind in _WITH_FORECAST):
+        raise ConfigError(f"--controller-option {', '.join(sorted(options))}: {spec!r} is hvacil's own controller, "
+                          "which takes no options; they are for your own (module:Name, file.py:Name)")
     if kind in _IMITATION_KINDS:
         if policy is None:
             raise ConfigError(f"--controllers {spec}: needs a trained policy (--model FILE)")
@@ -157,7 +169,7 @@ def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = N
                  PlanController(params, forecast_model(forecast), formulation="milp",
                                 name=f"{FORECAST_MILP} ({forecast})"))
     else:
-        inner = make_controller(load_controller_factory(spec), params, spec, decision_time_limit_s)
+        inner = make_controller(load_controller_factory(spec), params, spec, decision_time_limit_s, options)
         if name:
             inner.name = name
         return inner

@@ -1,0 +1,178 @@
+"""How much data a learned controller needs: imitation's test regret against the number of labelled training days
+(and, from :mod:`hvacil.rl`, a deep-RL agent's against environment steps), written by ``hvacil learning-curve``.
+
+A point of the imitation curve is ``n`` training days drawn as ``n / 7`` whole weeks (7
+consecutive days; the last, short week where ``n`` is not a multiple of 7) at random with
+the seed, labelled by the optimiser, augmented and trained as compare's richest variant
+(``physics+prices`` inputs, cold spells, noisy prices and measurement noise;
+``physics+schedule`` under a comfort schedule) with that seed, and run on the scenario's
+test days. ``all`` is every training day. In continuous operation the labels chain from
+one drawn week to the next (the state at the end of one is the start of the next), as
+they chain over the year when every day is used.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .._version import __version__
+from ..control.planning import reference_controller
+from ..data import DaySet
+from ..data.augment import augment_days
+from ..errors import ConfigError
+from ..evaluation.metrics import compute_metrics
+from ..evaluation.report import pyplot, save_figure
+from ..evaluation.simulation import simulate_controller
+from ..files import write_json_atomic, write_text_atomic
+from ..learning.labelling import label_days
+from ..learning.network import TrainingSettings, train_policy
+from .compare import COMPARE_SETTINGS, PHYSICS_PRICES_AUGMENT
+from .controllers import build_controller
+from .scenario import Scenario
+
+#: Training-day counts of the default curve ("all": every training day of the scenario).
+DEFAULT_DAY_COUNTS = ("14", "28", "56", "112", "all")
+WEEK = 7
+
+
+def parse_day_counts(text: str) -> tuple[str, ...]:
+    """``"14,28,all"``: positive day counts in increasing order, ``all`` last."""
+    items = tuple(t.strip() for t in text.split(",") if t.strip())
+    numbers = [t for t in items if t != "all"]
+    if not items or any(not t.isdigit() or int(t) < 1 for t in numbers) or items.count("all") > 1 or (
+            "all" in items and items[-1] != "all") or [int(t) for t in numbers] != sorted({int(t) for t in numbers}):
+        raise ConfigError(f"--days {text!r}; allowed: increasing positive day counts, comma-separated, optionally "
+                          "ending with 'all' (such as 14,28,56,112,all)")
+    return items
+
+
+def richest_features(params) -> str:
+    """The inputs of compare's richest imitation variant for these parameters."""
+    return "physics+schedule" if params.comfort.scheduled else "physics+prices"
+
+
+def draw_weeks(days: DaySet, n: int, seed: int) -> DaySet:
+    """``n`` of ``days`` as whole weeks drawn at random with ``seed`` (in date order; all of them if ``n`` covers
+    them)."""
+    if n >= len(days):
+        return days
+    weeks = [list(range(i, min(i + WEEK, len(days)))) for i in range(0, len(days), WEEK)]
+    order = np.random.default_rng(seed).permutation(len(weeks))
+    chosen: list[int] = []
+    for w in order:
+        chosen += weeks[w][:n - len(chosen)]
+        if len(chosen) == n:
+            break
+    return DaySet(tuple(days[i] for i in sorted(chosen)), days.report)
+
+
+def imitation_curve(scenario: Scenario, train: DaySet, test: DaySet, *, day_counts: Sequence[str] = DEFAULT_DAY_COUNTS,
+                    seeds: Sequence[int] = (0,), settings: TrainingSettings = COMPARE_SETTINGS, cache_dir=None,
+                    log: Callable[[str], None] | None = None) -> list[dict]:
+    """One row per (day count, seed): days, seed, rows, labelling and training time [s], test regret [%]."""
+    log = log or (lambda message: None)
+    params = scenario.params
+    if scenario.equipment_study:
+        raise ConfigError(f"[{scenario.name}]: the learning curve runs on ideal-heater scenarios")
+    train, test = scenario.select_training(train), scenario.select(test)
+    features = richest_features(params)
+    reference = simulate_controller(reference_controller(params, test), test, params, seed=0)
+    rows = []
+    for count in day_counts:
+        n = len(train) if count == "all" else int(count)
+        if n > len(train):
+            raise ConfigError(f"--days {count}: the scenario has {len(train)} training days")
+        for seed in seeds:
+            subset = draw_weeks(train, n, seed)
+            start = time.perf_counter()
+            dataset = label_days(augment_days(subset, PHYSICS_PRICES_AUGMENT, seed=seed), params, progress=False,
+                                 feature_set=features, cache_dir=cache_dir)
+            labelled = time.perf_counter()
+            policy = train_policy(dataset, dataclasses.replace(settings, seed=seed))
+            trained = time.perf_counter()
+            controller = build_controller("imitation", params, policy, name="imitation")
+            run = simulate_controller(controller, test, params, seed=0)
+            regret = float(compute_metrics(run, reference, params).objective_regret_pct)
+            rows.append({"days": n, "seed": seed, "rows": len(dataset.table), "features": features,
+                         "labelling_s": labelled - start, "train_wall_time_s": trained - labelled,
+                         "test_regret_pct": regret})
+            log(f"[{scenario.name}] imitation, {n} days, seed {seed}: regret {regret:.3f} % "
+                f"({trained - start:.0f} s)")
+    return rows
+
+
+def _stats(values: list[float]) -> str:
+    return f"{np.mean(values):.2f} ({np.min(values):.2f}-{np.max(values):.2f})"
+
+
+def format_curve_tables(results: dict) -> str:
+    """Markdown: per scenario, imitation's regret per day count and each agent's per checkpoint and chosen one."""
+    blocks = []
+    for name, block in results["scenarios"].items():
+        lines = [f"### {name}", "", "| training days | seeds | imitation test regret [%], mean (min-max) | "
+                                    "labelling + training [s], mean |", "|---:|---:|---:|---:|"]
+        by_days: dict[int, list[dict]] = {}
+        for row in block["imitation"]:
+            by_days.setdefault(row["days"], []).append(row)
+        for days, rows in by_days.items():
+            lines.append(f"| {days} | {len(rows)} | {_stats([r['test_regret_pct'] for r in rows])} | "
+                         f"{np.mean([r['labelling_s'] + r['train_wall_time_s'] for r in rows]):.0f} |")
+        if block.get("agents"):
+            lines += ["", "| agent | seed | environment steps | training [s] | checkpoint chosen on validation "
+                          "[steps] | its test regret [%] | best test regret of any checkpoint [%] |",
+                      "|---|---:|---:|---:|---:|---:|---:|"]
+            for a in block["agents"]:
+                chosen = next(c for c in a["curve"] if c["steps"] == a["chosen_checkpoint_steps"])
+                best = min(c["test_regret_pct"] for c in a["curve"])
+                lines.append(f"| {a['algorithm'].upper()} | {a['seed']} | {a['environment_steps']:,} | "
+                             f"{a['train_wall_time_s']:.0f} | {a['chosen_checkpoint_steps']:,} | "
+                             f"{chosen['test_regret_pct']:.2f} | {best:.2f} |")
+        blocks.append("\n".join(lines))
+    return "\n\n".join(blocks)
+
+
+def plot_curves(results: dict, path: Path) -> Path:
+    """Test regret (log) against labelled days (imitation) and against environment steps (agents), per scenario."""
+    plt = pyplot()
+    names = list(results["scenarios"])
+    fig, axes = plt.subplots(len(names), 2, figsize=(9.0, 3.4 * len(names)), squeeze=False)
+    for (left, right), name in zip(axes, names):
+        block = results["scenarios"][name]
+        by_seed: dict[int, list[dict]] = {}
+        for row in block["imitation"]:
+            by_seed.setdefault(row["seed"], []).append(row)
+        for seed, rows in by_seed.items():
+            left.plot([r["days"] for r in rows], [max(r["test_regret_pct"], 1e-3) for r in rows], "o-",
+                      label=f"seed {seed}")
+        left.set_xscale("log")
+        left.set_yscale("log")
+        left.set_xlabel("labelled training days")
+        left.set_ylabel("test regret [%]")
+        left.set_title(f"{name}: imitation", fontsize=9)
+        left.legend(fontsize=7)
+        for a in block.get("agents", []):
+            right.plot([c["steps"] for c in a["curve"]], [max(c["test_regret_pct"], 1e-3) for c in a["curve"]],
+                       label=f"{a['algorithm'].upper()} seed {a['seed']}")
+        right.set_yscale("log")
+        right.set_xlabel("environment steps (1 step = 1 h)")
+        right.set_title(f"{name}: deep RL", fontsize=9)
+        if block.get("agents"):
+            right.legend(fontsize=7)
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def write_curves(out: Path, results: dict) -> list[Path]:
+    """results.json, tables.md and figures/learning_curve.png."""
+    out = Path(out)
+    payload = {"hvacil_version": __version__, **results}
+    written = [write_json_atomic(out / "results.json", payload)]
+    written.append(write_text_atomic(out / "tables.md", "# hvacil learning-curve\n\n" + format_curve_tables(results)
+                                     + "\n"))
+    written.append(plot_curves(results, out / "figures" / "learning_curve.png"))
+    return written
