@@ -54,10 +54,10 @@ def parse_algorithms(text: str) -> tuple[str, ...]:
     names = tuple(n.strip().lower() for n in text.split(",") if n.strip())
     unknown = [n for n in names if n not in ALGORITHMS]
     if not names or unknown:
-        raise ConfigError(f"--drl {text!r}: unknown algorithm {', '.join(map(repr, unknown)) or '(none)'}; allowed: "
+        raise ConfigError(f"{text!r}: unknown algorithm {', '.join(map(repr, unknown)) or '(none)'}; allowed: "
                           f"a comma-separated list of {', '.join(ALGORITHMS)}")
     if len(set(names)) != len(names):
-        raise ConfigError(f"--drl {text!r}: an algorithm named twice")
+        raise ConfigError(f"{text!r}: an algorithm named twice")
     return names
 
 
@@ -70,8 +70,9 @@ def agent_features(params) -> str:
 
 
 def row_name(algorithm: str, steps: int) -> str:
-    """The name of an agent's row in the tables: ``SAC (40k steps)``."""
-    return f"{ALGORITHMS[algorithm]} ({steps / 1000:g}k steps)"
+    """The name of an agent's row in the tables: ``SAC (40k steps)``, ``PPO (2,048 steps)``."""
+    budget = f"{steps // 1000}k" if steps % 1000 == 0 else f"{steps:,}"
+    return f"{ALGORITHMS[algorithm]} ({budget} steps)"
 
 
 @dataclass
@@ -159,14 +160,58 @@ def train_agent(algorithm: str, scenario: Scenario, train: DaySet, validation: D
     return run
 
 
-def compare_agents(algorithms: Sequence[str], steps: dict[str, int], seed: int, scenario: Scenario, train: DaySet,
-                   validation: DaySet, log: Callable[[str], None]) -> dict[str, tuple[PolicyController, dict]]:
+def compare_agents(algorithms: Sequence[str], steps: dict[str, int], seed: int, evaluations: int, scenario: Scenario,
+                   train: DaySet, validation: DaySet, log: Callable[[str], None]
+                   ) -> dict[str, tuple[PolicyController, dict]]:
     """The agents ``hvacil compare --drl`` adds to a scenario's table: name -> (controller, summary)."""
     out = {}
     for algorithm in algorithms:
-        run = train_agent(algorithm, scenario, train, validation, steps=steps[algorithm], seed=seed, log=log)
+        run = train_agent(algorithm, scenario, train, validation, steps=steps[algorithm], seed=seed,
+                          evaluations=evaluations, log=log)
         out[run.controller.name] = (run.controller, run.summary())
     return out
+
+
+def sb3_controller(params, model: str, algorithm: str | None = None, features: str | None = None,
+                   name: str | None = None) -> PolicyController:
+    """A saved stable-baselines3 agent (trained on ``HvacilEnv(normalize=True)``) as a controller: the plug-in
+    ``sb3`` of ``hvacil evaluate``/``compare`` (``--controllers greedy,sb3 --controller-option model=agent.zip``).
+
+    ``algorithm`` (sac, ppo) is found by trying each where not given; ``features`` are the
+    environment's (default :func:`agent_features`, the recipe's); ``name`` defaults to the
+    algorithm and the file's name.
+    """
+    from pathlib import Path
+
+    sb3 = require("stable_baselines3", "the sb3 controller")
+    path = Path(model)
+    if not path.is_file():
+        raise ConfigError(f"model={model!r}: no such file (a stable-baselines3 agent saved with agent.save)")
+    tried = [algorithm] if algorithm is not None else list(ALGORITHMS)
+    for a in tried:
+        if a not in ALGORITHMS:
+            raise ConfigError(f"algorithm={a!r}; allowed: {', '.join(ALGORITHMS)}")
+    agent, errors = None, []
+    for a in tried:
+        try:
+            agent = getattr(sb3, ALGORITHMS[a]).load(path, device="cpu")
+            algorithm = a
+            break
+        except Exception as exc:  # the file of another algorithm, or not an agent's file at all
+            errors.append(f"{ALGORITHMS[a]}: {type(exc).__name__}: {exc}")
+    if agent is None:
+        raise ConfigError(f"{path}: not a stable-baselines3 agent of {', '.join(ALGORITHMS[a] for a in tried)} "
+                          f"({'; '.join(errors)})")
+    features = features or agent_features(params)
+    from .policy.features import feature_names
+
+    width = len(feature_names(features))
+    shape = tuple(getattr(agent.observation_space, "shape", ()) or ())
+    if shape != (width,):
+        raise ConfigError(f"{path}: the agent observes {shape}, the {features!r} inputs are ({width},): give the "
+                          "features it was trained on (features=...)")
+    return PolicyController(agent, params, features, name=name or f"{ALGORITHMS[algorithm]} ({path.stem})",
+                            normalize=True)
 
 
 def _agent_task(algorithm: str, scenario: Scenario, train: DaySet, validation: DaySet, test: DaySet, steps: int,

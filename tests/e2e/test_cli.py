@@ -186,8 +186,12 @@ def test_reproduce_writes_every_output(tmp_path, capsys):
 def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
     out = tmp_path / "cmp"
     example = Path(__file__).resolve().parents[2] / "examples" / "custom_controller.py"
+    pytest.importorskip("stable_baselines3")
+    # the same plug-in twice, the second with an option; two deep-RL agents in a smoke-sized budget
     assert main(["compare", "--scenario", "paper", "--epochs", "2", "--dagger-iterations", "1", "--out", str(out),
-                 "--controller", f"{example}:FixedSetpoint", "--quiet"]) == 0
+                 "--controller", f"{example}:FixedSetpoint", "--controller", f"{example}:FixedSetpoint",
+                 "--controller-option", "setpoint_c=20.5", "--drl", "sac,ppo", "--drl-steps", "200",
+                 "--drl-checkpoints", "2", "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "Objective regret [%] against the perfect-information optimum" in printed
     results = json.loads((out / "results.json").read_text())
@@ -196,8 +200,15 @@ def test_compare_runs_a_scenario_through_the_cli(tmp_path, capsys):
             "imitation (physics, augmented)", "imitation (physics+prices, augmented+noise)", "MPC (ar1-daily-high)",
             "MPC (boptest-high)", "thermostat (hysteresis)",
             "greedy one-step", "optimum",
-            "setpoint 19.5 °C (example)"} <= set(methods)
+            "setpoint 19.5 °C (example)", "setpoint 20.5 °C (example)", "SAC (200 steps)", "PPO (200 steps)"
+            } <= set(methods)
+    assert methods["setpoint 20.5 °C (example)"]["energy_kwh"] > methods["setpoint 19.5 °C (example)"]["energy_kwh"]
     assert all(m["objective_regret_pct"] >= -1e-9 for m in methods.values())
+    agents = results["scenarios"]["paper"]["run"]["agents"]
+    assert agents["SAC (200 steps)"]["environment_steps"] == 200
+    assert agents["PPO (200 steps)"]["environment_steps"] == 2048  # PPO collects whole rollouts: counted as run
+    assert [c["steps"] for c in agents["SAC (200 steps)"]["curve"]] == [100, 200]
+    assert "SAC (200 steps): seed 0, 200 environment steps on the training days" in printed
     assert (out / "figures" / "regret.png").exists()
     assert main(["compare", "--scenario", "nowhere", "--out", str(out)]) == 2
     assert "unknown scenario 'nowhere'" in capsys.readouterr().err

@@ -391,7 +391,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         require("stable_baselines3", "hvacil compare --drl")
         steps = {a: args.drl_steps or DEFAULT_STEPS[a] for a in args.drl}
-        agents = functools.partial(compare_agents, args.drl, steps, args.seed)
+        agents = functools.partial(compare_agents, args.drl, steps, args.seed, args.drl_checkpoints)
     elif args.drl_steps:
         raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
@@ -425,12 +425,17 @@ def cmd_learning_curve(args: argparse.Namespace) -> int:
     elif args.drl_steps:
         raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
     train, validation, test = load_default_train_days(), load_default_validation_days(), load_default_test_days()
+    for scenario in chosen:  # before any work: a count beyond the training days
+        have = len(scenario.select_training(train))
+        too_many = [c for c in args.days if c != "all" and int(c) > have]
+        if too_many:
+            raise ConfigError(f"--days {too_many[0]}: the scenario {scenario.name!r} has {have} training days")
     start = time.perf_counter()
     log(f"{len(chosen)} scenario(s), day counts {','.join(args.days)}, seeds {','.join(map(str, args.seeds))}"
         + (f", agents {','.join(args.drl)}" if args.drl else ""))
     results = run_learning_curves(chosen, train, validation, test, day_counts=args.days, seeds=args.seeds,
                                   algorithms=args.drl, steps={a: args.drl_steps for a in args.drl if args.drl_steps},
-                                  evaluations=args.checkpoints, cache_dir=args.cache_dir, workers=args.workers,
+                                  evaluations=args.drl_checkpoints, cache_dir=args.cache_dir, workers=args.workers,
                                   log=log)
     results["wall_time_s"] = time.perf_counter() - start
     results["inputs"] = _run_inputs(args, test, None)

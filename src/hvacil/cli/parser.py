@@ -519,6 +519,9 @@ def build_parser() -> argparse.ArgumentParser:
                               "per agent; not in the default comparison)")
     compare.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
                          help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
+    compare.add_argument("--drl-checkpoints", type=POSITIVE_INT, default=10, metavar="N",
+                         help="checkpoints per agent, evenly spaced; the one with the lowest regret on the "
+                              "validation days is the agent's row (default %(default)s)")
     compare.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
@@ -554,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="deep-RL agents to train as well (the [rl] extra): a comma-separated list of sac, ppo")
     curve.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
                        help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
-    curve.add_argument("--checkpoints", type=POSITIVE_INT, default=10, metavar="N",
+    curve.add_argument("--drl-checkpoints", type=POSITIVE_INT, default=10, metavar="N",
                        help="checkpoints per agent, evenly spaced (default %(default)s)")
     curve.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                        help="processes that run the curves' jobs side by side (default: the cores available, "

@@ -110,13 +110,19 @@ def make_controller(factory: Callable[..., Controller], params: Parameters, spec
         except (TypeError, ValueError):  # a builtin without a signature: let the call say
             signature = None
         if signature is not None:
+            takes = list(signature.parameters.values())[1:]
+            named = [p.name for p in takes if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+            unknown = sorted(set(options) - set(named))
+            if any(p.kind == p.VAR_KEYWORD for p in takes):
+                unknown = []
             try:
+                if unknown:
+                    raise TypeError(f"{', '.join(map(repr, unknown))} not among its options")
                 signature.bind(params, **options)
             except TypeError as exc:
-                takes = [n for n in list(signature.parameters)[1:]]
                 raise ConfigError(f"controller {spec or factory!r}: --controller-option "
                                   f"{', '.join(sorted(options))}: {exc}; it takes: "
-                                  f"{', '.join(takes) or 'no options'}") from None
+                                  f"{', '.join(named) or 'no options'}") from None
     try:
         controller = factory(params, **options)
     except (Exception, SystemExit) as exc:

@@ -46,7 +46,7 @@ def parse_day_counts(text: str) -> tuple[str, ...]:
     numbers = [t for t in items if t != "all"]
     if not items or any(not t.isdigit() or int(t) < 1 for t in numbers) or items.count("all") > 1 or (
             "all" in items and items[-1] != "all") or [int(t) for t in numbers] != sorted({int(t) for t in numbers}):
-        raise ConfigError(f"--days {text!r}; allowed: increasing positive day counts, comma-separated, optionally "
+        raise ConfigError(f"{text!r}; allowed: increasing positive day counts, comma-separated, optionally "
                           "ending with 'all' (such as 14,28,56,112,all)")
     return items
 
