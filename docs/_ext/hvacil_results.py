@@ -1,8 +1,9 @@
 """Sphinx directive ``hvacil-results``: render the ``results.json`` files hvacil's commands write as tables.
 
 Usage (reST): ``.. hvacil-results:: reproduce`` with the argument one of ``reproduce``, ``compare``,
-``site`` (a compare run of the real-site scenarios), ``stress`` or ``benchmarks``; the file is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the
-benchmarks). Every figure on a generated page is read from the file: no table is typed by hand.
+``site`` (a compare run of the real-site scenarios), ``learning_curve``, ``stress`` or ``benchmarks``; the file
+is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the benchmarks). Every figure on a generated
+page is read from the file: no table is typed by hand.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from docutils import nodes
 
 HERE = Path(__file__).resolve().parent.parent
 FILES = {"reproduce": HERE / "results" / "reproduce.json", "compare": HERE / "results" / "compare.json",
-         "site": HERE / "results" / "site.json",
+         "site": HERE / "results" / "site.json", "learning_curve": HERE / "results" / "learning_curve.json",
          "stress": HERE / "results" / "stress.json", "benchmarks": HERE.parent / "benchmarks" / "results.json"}
 
 
@@ -116,8 +117,45 @@ def _benchmarks(data: dict) -> list[str]:
     return out
 
 
+def _learning_curve(data: dict) -> list[str]:
+    """Imitation's test regret per training-day count (over the seeds) and each agent's, chosen and per checkpoint."""
+    steps = ", ".join(f"{a.upper()} {n:,}" for a, n in data.get("environment_steps", {}).items())
+    out = _provenance(data) + [f"Seeds {', '.join(map(str, data['seeds']))}; agents' budgets: {steps or 'none'} "
+                               f"environment steps, {data.get('evaluations', '?')} checkpoints each; "
+                               f"{data.get('wall_time_s', float('nan')):.0f} s in all.", ""]
+    for name, block in data["scenarios"].items():
+        out += [f".. rubric:: {name}", "", str(block.get("description", "")), ""]
+        by_days: dict = {}
+        for row in block["imitation"]:
+            by_days.setdefault(row["days"], []).append(row)
+        rows = [[days, len(rs), sum(r["test_regret_pct"] for r in rs) / len(rs),
+                 min(r["test_regret_pct"] for r in rs), max(r["test_regret_pct"] for r in rs),
+                 sum(r["labelling_s"] + r["train_wall_time_s"] for r in rs) / len(rs)] for days, rs in by_days.items()]
+        out += ["Imitation (the richest variant's inputs), test regret [%] by labelled training days:", "",
+                *_table(["training days", "seeds", "mean", "min", "max", "labelling + training [s], mean"], rows)]
+        agents = block.get("agents", [])
+        if agents:
+            rows = []
+            for a in agents:
+                chosen = next(c for c in a["curve"] if c["steps"] == a["chosen_checkpoint_steps"])
+                rows.append([a["algorithm"].upper(), a["seed"], a["environment_steps"], a["train_wall_time_s"],
+                             a["chosen_checkpoint_steps"], chosen["test_regret_pct"],
+                             min(c["test_regret_pct"] for c in a["curve"])])
+            out += ["Deep RL (stable-baselines3; the checkpoint chosen on the validation days):", "",
+                    *_table(["agent", "seed", "environment steps", "training [s]", "chosen checkpoint [steps]",
+                             "its test regret [%]", "best checkpoint's test regret [%]"], rows)]
+            for algorithm in dict.fromkeys(a["algorithm"] for a in agents):
+                runs = [a for a in agents if a["algorithm"] == algorithm]
+                marks = sorted({c["steps"] for a in runs for c in a["curve"]})
+                table = [[m, *[next((c["test_regret_pct"] for c in a["curve"] if c["steps"] == m), float("nan"))
+                               for a in runs]] for m in marks]
+                out += [f"{algorithm.upper()}: test regret [%] of every checkpoint (the learning curve; not used to "
+                        "choose):", "", *_table(["steps", *[f"seed {a['seed']}" for a in runs]], table)]
+    return out
+
+
 RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "stress": _stress,
-          "benchmarks": _benchmarks}
+          "benchmarks": _benchmarks, "learning_curve": _learning_curve}
 
 
 class ResultsDirective(Directive):

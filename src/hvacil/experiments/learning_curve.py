@@ -150,6 +150,9 @@ def plot_curves(results: dict, path: Path) -> Path:
             left.plot([r["days"] for r in rows], [max(r["test_regret_pct"], 1e-3) for r in rows], "o-",
                       label=f"seed {seed}")
         left.set_xscale("log")
+        counts = sorted({r["days"] for r in block["imitation"]})
+        left.set_xticks(counts, [str(c) for c in counts])
+        left.minorticks_off()
         left.set_yscale("log")
         left.set_xlabel("labelled training days")
         left.set_ylabel("test regret [%]")
