@@ -75,11 +75,26 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     """
     model = params.model
     lower, upper = band_next(params, band)
-    need = model.power_to_reach_one(lower, state, outdoor_temp_c)
-    most = model.power_to_reach_one(upper, state, outdoor_temp_c)
-    lo = min(max(need, 0.0), model.max_power_kw)
-    hi = min(max(most, 0.0), model.max_power_kw)
+    eer, cmax = cooling_one(params, outdoor_temp_c)
+    need = _electric(model.power_to_reach_one(lower, state, outdoor_temp_c), model.efficiency, eer)
+    most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer)
+    lo = min(max(need, -cmax), model.max_power_kw)
+    hi = min(max(most, -cmax), model.max_power_kw)
     return min(max(power_kw, lo), max(lo, hi))
+
+
+def cooling_one(params: Parameters, outdoor_temp_c: float) -> tuple[float, float]:
+    """Heat removed per kW and the largest cooling power [kW] at one outdoor temperature (0 if it cannot cool)."""
+    if not params.equipment.cools:
+        return 1.0, 0.0
+    eer, cmax = params.equipment.cooling_limits(params.model, outdoor_temp_c)
+    return float(eer), float(cmax)
+
+
+def _electric(model_power: float, efficiency: float, eer: float) -> float:
+    """An ideal unit's signed electric power of a zone-model input (heat / efficiency): heating at the zone's
+    efficiency, cooling (negative) at ``eer``."""
+    return model_power if model_power >= 0.0 else model_power * efficiency / eer
 
 
 class ComfortProjection:
@@ -190,20 +205,30 @@ class OnOffComfortGuard:
         return command, 0.0
 
 
-def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float, lower_c: float | None = None
-                 ) -> float:
-    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW].
+def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float, lower_c: float | None = None,
+                 upper_c: float | None = None) -> float:
+    """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]
+    (or, for a unit that can cool, the least cooling that reaches Tmax: see :func:`greedy_power_and_max`).
 
-    ``lower_c``: Tmin at the end of the step [°C] (needed where the band follows a schedule; by default the
-    parameters' one band)."""
-    return greedy_power_and_max(params, state, outdoor_temp_c, lower_c)[0]
+    ``lower_c``, ``upper_c``: Tmin and Tmax at the end of the step [°C] (needed where the band follows a schedule; by
+    default the parameters' one band)."""
+    return greedy_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c)[0]
 
 
 def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
-                         lower_c: float | None = None) -> tuple[float, float]:
-    """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits."""
+                         lower_c: float | None = None, upper_c: float | None = None) -> tuple[float, float]:
+    """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits.
+
+    A unit that can cool cools (a negative power) when the zone would end the step above Tmax without it: the least
+    cooling that reaches Tmax, within its largest cooling power."""
     need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c)
-    return (0.0 if need < 0.0 else pmax if need > pmax else need), pmax
+    if need >= 0.0 or not params.equipment.cools:
+        return (0.0 if need < 0.0 else pmax if need > pmax else need), pmax
+    model = params.model
+    eer, cmax = cooling_one(params, outdoor_temp_c)
+    upper = band_next(params)[1] if upper_c is None else upper_c
+    most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer)
+    return (0.0 if most >= 0.0 else max(most, -cmax)), pmax
 
 
 def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,

@@ -25,7 +25,8 @@ modulating unit, ``on-off`` for an on/off unit; ``prices`` and
 ``prices+forecast`` see the day's later prices and an outdoor forecast drawn with
 the environment's generator), in the units of
 :data:`hvacil.policy.features.FEATURE_UNITS`. Action: the electric power to run
-for the step [kW], one float in ``[0, Pmax]``; the plant holds it within what the
+for the step [kW], one float in ``[0, Pmax]`` (``[-Cmax, Pmax]`` for a unit that also cools: a
+negative power cools, at ``|power|`` electric); the plant holds it within what the
 equipment can do at this outdoor temperature (and an on/off unit's minimum run and
 rest times) exactly as hvacil's simulator does, and ``info["clipped"]`` says when.
 
@@ -72,7 +73,7 @@ from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model, make_forecast
 from .plant import Plant
 from .policy.features import FEATURE_SETS, InputRows, feature_names, needs_forecast
-from .policy.scaling import OBSERVATION_BOUND, AgentScaling, max_power_kw
+from .policy.scaling import OBSERVATION_BOUND, AgentScaling, max_power_kw, min_power_kw
 from .objective import compute_discomfort_k
 from .params import Parameters
 
@@ -161,13 +162,14 @@ class HvacilEnv(gym.Env):
                  carry_state: bool = False, normalize: bool = False) -> None:
         if days is not None and split is not None:
             raise ConfigError(f"give days or split={split!r}, not both (split chooses the packaged days)")
-        if days is None:
-            days = load_split("train" if split is None else split)
         if isinstance(scenario, str):
             available = packaged_scenarios()
             if scenario not in available:
                 raise ConfigError(f"unknown scenario {scenario!r}; allowed: {', '.join(available)}")
             scenario = available[scenario]
+        if days is None:  # a scenario's own season's days (the summer for a unit that cools)
+            days = load_split("train" if split is None else split,
+                              scenario.season if isinstance(scenario, Scenario) else "heating")
         if isinstance(scenario, Scenario):
             params = scenario.params
             days = scenario.apply(days)
@@ -215,7 +217,7 @@ class HvacilEnv(gym.Env):
             self.observation_space = spaces.Box(-OBSERVATION_BOUND, OBSERVATION_BOUND, shape=(width,),
                                                 dtype=np.float32)
         else:
-            self.action_space = spaces.Box(0.0, self.max_power_kw, shape=(1,), dtype=np.float64)
+            self.action_space = spaces.Box(min_power_kw(params), self.max_power_kw, shape=(1,), dtype=np.float64)
             self.observation_space = spaces.Box(-np.inf, np.inf, shape=(width,), dtype=np.float64)
         self._day_index = 0
         self._state = None
@@ -296,7 +298,7 @@ class HvacilEnv(gym.Env):
         start = float(self._plant.started) if self._plant.status is not None else 0.0
         indoor = model.indoor_one(self._state)
         counted = params.horizon.penalises_terminal or k < self._steps - 1
-        cost = power * price * self._dt
+        cost = abs(power) * price * self._dt  # a negative power cools; it draws |power|
         lower, upper = band_next(params, band_of_step(self._band, k))
         discomfort = float(compute_discomfort_k(indoor, lower, upper)) * self._dt if counted else 0.0
         reward = -(cost + params.alpha_cents_per_kh * discomfort + params.equipment.start_cost_cents * start)

@@ -1,9 +1,16 @@
-"""Heating equipment: electric power drawn [kW] -> heat into the zone [kW], and what the plant allows per step.
+"""Heating (and cooling) equipment: electric power drawn [kW] -> heat into the zone [kW], and what the plant allows
+per step.
+
+Power is signed: a positive power heats, a negative one cools (its electric power is
+``|power|``; it pays ``|power| x price``); a unit that cannot cool has a largest cooling
+power of 0 (:meth:`cooling_limits`).
 
 Three kinds, chosen per scenario or TOML file (``[equipment] kind = ...``):
 
 - :class:`IdealHeater`, the paper's: heat = ``efficiency`` x power for power in
-  [0, ``max_power_kw``], both taken from the zone description.
+  [0, ``max_power_kw``], both taken from the zone description; with
+  ``cooling_max_power_kw`` > 0 it is also the paper's heater mirrored, an ideal cooler:
+  heat removed = ``cooling_efficiency`` x electric power up to that power.
 - :class:`HeatPump`: heat = COP(T_out) x power with heat at most Qmax(T_out), both
   fitted to manufacturer data (by default the Carrier 30AW015 air-to-water heat pump
   packaged with hvacil, at a chosen water temperature). With the outdoor temperature
@@ -221,9 +228,29 @@ def _no_status() -> None:
     return None
 
 
+def _no_cooling(self, model: ZoneModel, outdoor_temp_c) -> tuple[np.ndarray, np.ndarray]:
+    """A unit that only heats: heat removed per kW 1 (unused) and a largest cooling power of 0."""
+    n = np.asarray(outdoor_temp_c).shape
+    return np.ones(n), np.zeros(n)
+
+
 @dataclass(frozen=True, kw_only=True, slots=True)
 class IdealHeater:
-    """The paper's heater: heat = the zone's ``efficiency`` x power, power in [0, the zone's ``max_power_kw``]."""
+    """The paper's heater: heat = the zone's ``efficiency`` x power, power in [0, the zone's ``max_power_kw``].
+
+    Parameters
+    ----------
+    cooling_max_power_kw : float
+        The largest electric power it cools with [kW]; 0 (the default, the paper's) for a
+        heater that cannot cool. With it > 0 a negative power ``-P`` removes
+        ``cooling_efficiency x P`` of heat (the paper's heater mirrored: an ideal cooler).
+    cooling_efficiency : float, optional
+        Heat removed per kW of electric power when cooling (an EER) [-]; default the zone's
+        ``efficiency``.
+    """
+
+    cooling_max_power_kw: float = 0.0
+    cooling_efficiency: float | None = None
 
     kind = "ideal"
     on_off = False
@@ -238,6 +265,16 @@ class IdealHeater:
     min_steps = staticmethod(_no_min_steps)
     new_status = staticmethod(_no_status)
 
+    def __post_init__(self) -> None:
+        check_range("equipment", "cooling_max_power_kw", self.cooling_max_power_kw, 0.0, unit=" [kW]")
+        if self.cooling_efficiency is not None:
+            check_range("equipment", "cooling_efficiency", self.cooling_efficiency, 0.0, low_open=True, unit=" [-]")
+
+    @property
+    def cools(self) -> bool:
+        """Whether the unit can cool."""
+        return self.cooling_max_power_kw > 0.0
+
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
         n = np.asarray(outdoor_temp_c).shape
         return StepLimits(np.full(n, model.efficiency), np.full(n, model.max_power_kw), np.zeros(n))
@@ -246,8 +283,20 @@ class IdealHeater:
         """Heat per kW [-], least power when on and Pmax [kW] at one outdoor temperature."""
         return model.efficiency, 0.0, model.max_power_kw
 
+    def cooling_limits(self, model: ZoneModel, outdoor_temp_c) -> tuple[np.ndarray, np.ndarray]:
+        """Heat removed per kW of electric power [-] and the largest cooling power [kW] at each outdoor temperature
+        (0 where the unit cannot cool)."""
+        n = np.asarray(outdoor_temp_c).shape
+        eer = model.efficiency if self.cooling_efficiency is None else self.cooling_efficiency
+        return np.full(n, float(eer)), np.full(n, float(self.cooling_max_power_kw))
+
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind}
+        out: dict[str, Any] = {"kind": self.kind}
+        if self.cools:  # a heater's file stays as it was
+            out["cooling_max_power_kw"] = self.cooling_max_power_kw
+            if self.cooling_efficiency is not None:
+                out["cooling_efficiency"] = self.cooling_efficiency
+        return out
 
 
 class _FittedCurves:
@@ -295,6 +344,8 @@ class HeatPump(_FittedCurves):
     performance_file: str | None = None
 
     kind = "heat-pump"
+    cools = False
+    cooling_limits = _no_cooling
     on_off = False
     start_cost_cents = 0.0
     comfort_rule = None  # its power is held within its limits; no comfort rule of its own
@@ -349,6 +400,8 @@ class OnOffHeatPump(_FittedCurves):
     start_cost_cents: float = 0.0
 
     kind = "on-off-heat-pump"
+    cools = False
+    cooling_limits = _no_cooling
     on_off = True
     comfort_rule = "guard"
     reports_heat = True

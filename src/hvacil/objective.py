@@ -62,8 +62,10 @@ class ObjectiveBreakdown:
 
 
 def compute_cost_cents(power_kw, price_cents_per_kwh, step_h: float) -> np.ndarray:
-    """Energy cost per day, ``sum p*price*dt`` over the last axis [cents]."""
-    return (np.asarray(power_kw, dtype=float) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1) * step_h
+    """Energy cost per day, ``sum |p|*price*dt`` over the last axis [cents] (a negative power cools: its electric
+    power is ``|p|``)."""
+    return (np.abs(np.asarray(power_kw, dtype=float)) * np.asarray(price_cents_per_kwh, dtype=float)).sum(axis=-1) \
+        * step_h
 
 
 def compute_objective(power_kw, price_cents_per_kwh, indoor_temp_c, params: Parameters,

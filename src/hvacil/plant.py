@@ -33,7 +33,8 @@ class Plant:
     """
 
     __slots__ = ("params", "model", "equipment", "status", "started", "heat_kw", "reports_heat", "_min_on",
-                 "_min_off", "_command", "_step", "_efficiency", "_scale", "_pmin", "_pmax")
+                 "_min_off", "_command", "_step", "_efficiency", "_scale", "_pmin", "_pmax", "_cools", "_cool_scale",
+                 "_cmax")
 
     def __init__(self, params: Parameters) -> None:
         self.params = params
@@ -47,6 +48,7 @@ class Plant:
         self.status = self.equipment.new_status()
         self.started = False
         self.heat_kw = 0.0
+        self._cools = bool(self.equipment.cools)
 
     def new_episode(self) -> None:
         """An independent episode: the unit off and free to start."""
@@ -71,11 +73,20 @@ class Plant:
         limits = self.equipment.limits(self.model, outdoor_temp_c)
         self._scale = (limits.heat_per_kw / self.model.efficiency).tolist()  # power -> the zone model's input
         self._pmax, self._pmin = limits.max_power_kw.tolist(), limits.min_power_kw.tolist()
+        if self._cools:
+            eer, cmax = self.equipment.cooling_limits(self.model, outdoor_temp_c)
+            self._cool_scale, self._cmax = (eer / self.model.efficiency).tolist(), cmax.tolist()
 
     def step(self, state: np.ndarray, k: int, outdoor_temp_c: float, power_kw: float
              ) -> tuple[np.ndarray, float, bool]:
         """Run the requested ``power_kw`` in step ``k``: the next state, the power applied [kW], and whether the
-        plant had to change the request."""
+        plant had to change the request. A negative power cools, where the unit can (held at its largest cooling
+        power); a unit that cannot cool runs 0 instead."""
+        if power_kw < 0.0 and self._cools:
+            power = max(power_kw, -self._cmax[k])
+            scaled = power * self._cool_scale[k]
+            self.heat_kw = scaled * self._efficiency
+            return self._step(state, outdoor_temp_c, scaled), power, power != power_kw
         status = self.status
         power, changed = self._command(power_kw, status, self._pmin[k], self._pmax[k], self._min_on, self._min_off)
         if status is not None:

@@ -35,7 +35,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ._version import __version__
-from .comfort import band_of_step, comfort_rule, greedy_power, rule_band, tmin_out_of_reach
+from .comfort import band_of_step, comfort_rule, cooling_one, greedy_power, rule_band, tmin_out_of_reach
 from .equipment import OnOffStatus
 from .estimation import StateTracker
 from .errors import DataError, ModelMismatchError
@@ -225,7 +225,8 @@ class Runtime:
                 (x < self.input_low).any() or (x > self.input_high).any())):
             if self._greedy:
                 power = greedy_power(self.params, state, outdoor_temp_c,
-                                     None if self.band is None else float(self.band[0][step]))
+                                     None if self.band is None else float(self.band[0][step]),
+                                     None if self.band is None else float(self.band[1][step]))
                 info = {"ood_steps": 1.0, "ood_fallback": 1.0}
             else:
                 power = self.network_kw = self.network.decide(x)
@@ -302,8 +303,10 @@ class Runtime:
         far = self.out_of_range(row) if "ood_steps" in info else ()
         network = self.network_kw if self.network_kw is not None else self.network.decide(row)
         heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor)
-        power = min(max(request, 0.0), pmax)
-        ideal_power = power * heat_per_kw / model.efficiency  # the zone model's input: heat / efficiency
+        eer, cmax = cooling_one(params, outdoor)  # a negative power cools, where the unit can
+        power = min(max(request, -cmax), pmax)
+        # the zone model's input: heat / efficiency
+        ideal_power = power * (heat_per_kw if power >= 0.0 else eer) / model.efficiency
         setpoint = model.indoor_one(model.step_one(x, outdoor, ideal_power))
         if tracked:
             self.tracker.decided(outdoor, ideal_power)

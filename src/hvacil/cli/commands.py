@@ -397,7 +397,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
-                         cache_dir=args.cache_dir, decision_time_limit_s=args.decision_time_limit, agents=agents)
+                         cache_dir=args.cache_dir, decision_time_limit_s=args.decision_time_limit, agents=agents,
+                         seasonal=where == "packaged")
     with replaced_folder(Path(args.out)) as stage:
         written = [Path(args.out) / Path(p).relative_to(stage)
                    for p in write_compare(stage, result, floor_area_m2=args.floor_area_m2,

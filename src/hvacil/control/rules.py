@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..comfort import greedy_power, rule_band
+from ..comfort import band_of_step, cooling_one, greedy_power, rule_band
 from ..model import ZoneModel
 from ..params import Parameters
 from .base import DayContext, Observation
@@ -38,8 +38,10 @@ class GreedyController:
 
     def decide(self, observation: Observation) -> float:
         # The heat that reaches Tmin at the equipment's COP, within its Pmax (an on/off unit's plant rounds it).
-        lower = None if self._band is None else float(self._band[0][observation.step])
-        return greedy_power(self.params, observed_state(self.model, observation), observation.outdoor_temp_c, lower)
+        band = None if self._band is None else band_of_step(self._band, observation.step)
+        lower, upper = (None, None) if band is None else (float(band[0][0]), float(band[1][0]))
+        return greedy_power(self.params, observed_state(self.model, observation), observation.outdoor_temp_c, lower,
+                            upper)
 
 
 class HysteresisThermostat:
@@ -49,7 +51,9 @@ class HysteresisThermostat:
     ``setpoint - hysteresis`` and off above ``setpoint + hysteresis``, checked
     ``substeps`` times per step on the zone model discretised for that sub-step,
     starting from the measured state. The step's power is its duty cycle times Pmax,
-    which is what an energy meter would see.
+    which is what an energy meter would see. A unit that can cool also cools at its full
+    cooling power above the upper comfort bound until ``2 * hysteresis`` below it (a
+    negative power: the cooling duty cycle times its largest cooling power).
 
     Parameters
     ----------
@@ -77,10 +81,12 @@ class HysteresisThermostat:
         self.model = params.model
         self._fine = params.zone.discretise(params.horizon.step_h / self.substeps)
         self._on = False
+        self._cooling = False
+        self._cools = bool(params.equipment.cools)
         self._once_per_step = not params.equipment.cycles_within_step
 
     def reset(self, context: DayContext) -> None:
-        self._on = False
+        self._on = self._cooling = False
         self._band = rule_band(self.params, context.date) if self._follows_band else None
 
     def decide(self, observation: Observation) -> float:
@@ -92,18 +98,32 @@ class HysteresisThermostat:
         # The unit cycles at its full output: Pmax(T_out) at its COP (the ideal heater's heat per kW is the zone's).
         cop, _, pmax = self.params.equipment.limits_one(self.model, observation.outdoor_temp_c)
         heat_scale = cop / fine.efficiency
+        eer, cmax = cooling_one(self.params, observation.outdoor_temp_c)
+        cool_kw = cmax * eer / fine.efficiency  # the zone model's input when cooling at full power
         state = observed_state(self.model, observation)
-        on_steps = 0
+        on_steps = cool_steps = 0
         lo, hi = self.setpoint_c - self.hysteresis_k, self.setpoint_c + self.hysteresis_k
+        if self._cools:
+            upper = (float(self._band[1][observation.step]) if self._band is not None else
+                     self.params.comfort.upper_c)
+            cool_off = upper - 2.0 * self.hysteresis_k
         for _ in range(self.substeps):
             temp = fine.indoor_one(state)
             if temp < lo:
                 self._on = True
             elif temp > hi:
                 self._on = False
+            if self._cools:
+                if temp > upper:
+                    self._cooling = True
+                elif temp < cool_off:
+                    self._cooling = False
+                self._cooling = self._cooling and not self._on
             on_steps += self._on
-            state = fine.step_one(state, observation.outdoor_temp_c, pmax * heat_scale * self._on)
-        return pmax * on_steps / self.substeps
+            cool_steps += self._cooling
+            state = fine.step_one(state, observation.outdoor_temp_c,
+                                  pmax * heat_scale * self._on - cool_kw * self._cooling)
+        return (pmax * on_steps - cmax * cool_steps) / self.substeps
 
     def _decide_on_off(self, observation: Observation) -> float:
         # A unit that cannot switch within a control step (an on/off unit) is switched once per step:

@@ -377,15 +377,28 @@ def load_default_test_days() -> DaySet:
 
 #: The packaged splits: the days a model is trained on, selected on, and judged on.
 SPLITS: tuple[str, ...] = ("train", "validation", "test")
+#: The seasons the packaged splits cover: the paper's heating months, and the summer a unit that cools runs in.
+SEASONS: tuple[str, ...] = ("heating", "summer")
+#: The summer splits [first, last] (June-August): Detroit 2010 with 2019 prices to train; 2017 with 2020 prices,
+#: June's second half to select on and July-August to judge on.
+SUMMER_PERIODS = {"train": (dt.date(2010, 6, 1), dt.date(2010, 8, 31)),
+                  "validation": (dt.date(2017, 6, 1), dt.date(2017, 6, 30)),
+                  "test": (dt.date(2017, 7, 1), dt.date(2017, 8, 31))}
 
 
-def load_split(split: str) -> DaySet:
+def load_split(split: str, season: str = "heating") -> DaySet:
     """The packaged days of ``split``: ``"train"`` (:func:`load_default_train_days`), ``"validation"``
-    (:func:`load_default_validation_days`) or ``"test"`` (:func:`load_default_test_days`)."""
+    (:func:`load_default_validation_days`) or ``"test"`` (:func:`load_default_test_days`); with
+    ``season="summer"`` the June-August days of :data:`SUMMER_PERIODS` (92 training, 30 validation, 62 test
+    days)."""
     loaders = {"train": load_default_train_days, "validation": load_default_validation_days,
                "test": load_default_test_days}
     if split not in loaders:
         raise ConfigError(f"split={split!r} is not allowed; allowed: {', '.join(SPLITS)}")
+    if season not in SEASONS:
+        raise ConfigError(f"season={season!r} is not allowed; allowed: {', '.join(SEASONS)}")
+    if season == "summer":
+        return load_packaged_days(*SUMMER_PERIODS[split], exclude_months=())
     return loaders[split]()
 
 

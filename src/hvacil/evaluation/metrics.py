@@ -132,7 +132,7 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
         indoor_temp_mean_c=float(temps.mean()),
         indoor_temp_std_c=float(temps.std()),  # eq. deviation: population standard deviation
         discomfort_kh=discomfort,
-        energy_kwh=float(result.power_kw.sum() * result.step_h),
+        energy_kwh=float(np.abs(result.power_kw).sum() * result.step_h),
         cost_cents=float(compute_daily_costs(result).sum()),
         objective_cents=objective,
         objective_regret_pct=regret_pct(objective, objective_opt),

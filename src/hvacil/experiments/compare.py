@@ -92,7 +92,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                  settings: TrainingSettings, dagger_iterations: int, seed: int, progress: bool,
                  log: Callable[[str], None], user_controllers: Sequence[str | PluginSpec] = (),
                  dagger_warm_epochs: int = 50, cache_dir=None, labelling_workers: int = 1,
-                 decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None) -> ScenarioOutcome:
+                 decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None,
+                 seasonal: bool = False) -> ScenarioOutcome:
     """Train the imitation variants for one scenario and evaluate every controller on its test days.
 
     ``user_controllers`` are specs for :func:`hvacil.control.plugins.load_controller_factory`
@@ -101,8 +102,11 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     beside hvacil's own. ``agents``, if given, trains more controllers (deep-RL agents,
     :func:`hvacil.rl.compare_agents`): ``agents(scenario, train, validation, log)`` with the
     raw training days and the scenario's validation days returns name -> (controller,
-    summary); each summary goes to results.json.
+    summary); each summary goes to results.json. ``seasonal``: the days given are the packaged heating-season
+    ones, so a scenario of another season (``season = "summer"``) runs on its own packaged days instead.
     """
+    if seasonal and scenario.season != "heating":
+        train, test, validation = (scenario.packaged_days(s) for s in ("train", "test", "validation"))
     if scenario.equipment_study:
         if user_controllers or agents is not None:
             what = "--controller" if user_controllers else "--drl"
@@ -165,7 +169,8 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
                 progress: bool = True, log: Callable[[str], None] | None = None,
                 user_controllers: Sequence[str | PluginSpec] = (),
                 workers: int = 1, dagger_warm_epochs: int = 50, cache_dir=None,
-                decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None) -> CompareResult:
+                decision_time_limit_s: float | None = None, agents: AgentTrainer | None = None,
+                seasonal: bool = False) -> CompareResult:
     """Every controller × scenario. ``validation`` days choose the DAgger iteration.
 
     ``cache_dir`` keeps the expert data sets by content hash (see
@@ -184,7 +189,7 @@ def run_compare(scenarios: Sequence[Scenario], train: DaySet, test: DaySet, vali
                         first[0] if len(first) else test[0], scenario.params)
     kwargs = dict(settings=settings, dagger_iterations=dagger_iterations, seed=seed,
                   user_controllers=tuple(map(plugin_spec, user_controllers)), dagger_warm_epochs=dagger_warm_epochs,
-                  cache_dir=cache_dir, decision_time_limit_s=decision_time_limit_s, agents=agents)
+                  cache_dir=cache_dir, decision_time_limit_s=decision_time_limit_s, agents=agents, seasonal=seasonal)
     if workers <= 1 or len(scenarios) <= 1:
         outcomes = []
         for scenario in scenarios:  # one scenario at a time: its labelling may use the workers (Dask)

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 
-from ..data import DaySet
+from ..data import SEASONS, DaySet, load_split
 from ..data.gains import apply_site
 from ..equipment import IdealHeater
 from ..errors import ConfigError
@@ -40,6 +40,9 @@ class Scenario:
         The training days' own stride (one week in ``train_week_stride``); by default
         ``week_stride``. A learned controller on an on/off unit needs more days than the
         test needs (labelling them is the run's cost).
+    season : {"heating", "summer"}
+        Which packaged days the scenario runs on (:func:`hvacil.data.load_split`): the
+        paper's heating months (the default), or June-August (a unit that cools).
     """
 
     name: str
@@ -49,11 +52,21 @@ class Scenario:
     in_default_set: bool = True
     mpc_time_limit_s: float | None = None
     train_week_stride: int | None = None
+    season: str = "heating"
+
+    def __post_init__(self) -> None:
+        if self.season not in SEASONS:
+            raise ConfigError(f"scenario {self.name!r}: season={self.season!r}; allowed: {', '.join(SEASONS)}")
 
     @property
     def equipment_study(self) -> bool:
-        """Whether the scenario studies a unit other than the zone's own ideal heater (the equipment comparison)."""
-        return self.params.equipment != IdealHeater()
+        """Whether the scenario studies a unit other than the zone's own ideal heater (or cooler): the equipment
+        comparison."""
+        return not isinstance(self.params.equipment, IdealHeater)
+
+    def packaged_days(self, split: str) -> DaySet:
+        """The packaged days of ``split`` for the scenario's season (before its tariff and gains)."""
+        return load_split(split, self.season)
 
     def apply(self, days: DaySet) -> DaySet:
         """The days with the prices of the scenario's tariff and its sun and people (:func:`apply_site`)."""
@@ -77,7 +90,7 @@ def _every_week(days: DaySet, stride: int) -> DaySet:
 
 
 _SCENARIO_KEYS = ("name", "description", "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride",
-                  "price", *_LEGACY_PEAK_KEYS)
+                  "season", "price", *_LEGACY_PEAK_KEYS)
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -109,8 +122,12 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     limit = head.get("mpc_time_limit_s")
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float)) or not limit > 0):
         raise ConfigError(f"{where}: scenario.mpc_time_limit_s={limit!r} is out of range; allowed: a number > 0")
+    season = head.get("season", "heating")
+    if season not in SEASONS:
+        raise ConfigError(f"{where}: scenario.season={season!r} is not allowed; allowed: {', '.join(SEASONS)}")
     return Scenario(str(head["name"]), str(head["description"]), params, week_stride=stride, in_default_set=default,
-                    mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride)
+                    mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride,
+                    season=season)
 
 
 def _legacy_tariff(head: dict, where: str) -> Tariff | None:

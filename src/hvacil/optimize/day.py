@@ -259,6 +259,27 @@ class DayOptimizer:
                 if self._min_off > 1:
                     add_row([(stop[j], 1.0) for j in range(max(0, k - self._min_off + 1), k + 1)] + [(on[k], 1.0)],
                             -np.inf, 1.0)
+        self._cools = bool(self.equipment.cools)
+        if self._cools:
+            # Cooling: c[k] >= 0 removes B eer c[k] of heat; heating and cooling share the unit's capacity,
+            # p[k] / Pmax + c[k] / Cmax <= 1 (a reversible unit runs one mode at a time; paying for both, the
+            # optimum never runs both in a step at a positive price).
+            next_col = sum(len(c) for c in cost)
+            cool = next_col + np.arange(n)
+            self._c = cool
+            eer, cmax = self.equipment.cooling_limits(model, np.zeros(n))
+            lower.append(np.zeros(n))
+            upper.append(cmax.astype(float))
+            cost.append(np.zeros(n))
+            integrality.append(np.zeros(n, dtype=int))
+            for k in range(n):
+                for s in range(ns):
+                    if model.b[s] != 0.0:
+                        rows.append(int(self._dyn_rows[k * ns + s]))
+                        cols.append(int(cool[k]))
+                        vals.append(float(model.b[s] * eer[k]))
+            self._share_rows = np.array([add_row([(self._p[k], 1.0 / model.max_power_kw), (cool[k], 1.0 / cmax[k])],
+                                                 -np.inf, 1.0) for k in range(n)])
         lp = highspy.HighsLp()
         col_lower = np.concatenate(lower)
         lp.num_col_ = col_lower.size
@@ -286,6 +307,8 @@ class DayOptimizer:
                               for k in range(n) for s in nonzero]
         if self._on_off:
             self._on_cols = self._on.astype(np.int32)
+        if self._cools:
+            self._c_cols = self._c.astype(np.int32)
         self.num_cols = lp.num_col_
         self.num_rows = lp.num_row_
         self.num_integer = int(np.concatenate(integrality).sum())
@@ -341,6 +364,8 @@ class DayOptimizer:
         h = self._highs
         rhs = (outdoor[:, None] * model.e[:, 0][None, :]).ravel()
         h.changeColsCost(n, self._p_cols, price * model.step_h)
+        if self._cools:
+            h.changeColsCost(n, self._c_cols, price * model.step_h)
         h.changeRowsBounds(self._dyn_rows.size, self._dyn_rows, rhs, rhs)
         h.changeColsBounds(model.n_states, self._x0_cols, x0, x0)
         heat_per_kw = np.full(n, model.efficiency)
@@ -387,6 +412,12 @@ class DayOptimizer:
                               f"({h.modelStatusToString(h.getModelStatus())}) for {what}{hint}")
         values = np.asarray(h.getSolution().col_value)
         power = values[:n].copy()
+        heat = power * heat_per_kw
+        if self._cools:  # signed: a negative power cools
+            cooling = values[self._c]
+            eer = self.equipment.cooling_limits(model, outdoor)[0]
+            power = power - cooling
+            heat = heat - cooling * eer
         state = values[self._x].copy()
         temps = model.indoor_temp_c(state)
         on, starts = None, 0.0
@@ -407,7 +438,7 @@ class DayOptimizer:
             solve_time_s=elapsed, formulation=self.formulation, step_h=model.step_h,
             alpha_cents_per_kh=self.params.alpha_cents_per_kh, date=date, price_cents_per_kwh=price,
             outdoor_temp_c=outdoor, state_names=model.state_names, on=on, starts=starts,
-            start_cents=float(parts.start_cents), heat_kw=power * heat_per_kw, mip_gap=gap)
+            start_cents=float(parts.start_cents), heat_kw=heat, mip_gap=gap)
 
     def _set_band(self, lower: np.ndarray, upper: np.ndarray) -> None:
         """The comfort band of each counted temperature into the model: the LP's row bounds, or the MILP's

@@ -24,7 +24,8 @@ about 250). It bounds nothing: an input is scaled, never clipped.
 
 ``Pmax`` is the most the equipment can draw at any outdoor temperature from -40 to 40 °C
 (:func:`max_power_kw`). The action ``a`` is the electric power ``(a + 1) / 2 * Pmax``: -1 is
-off, 1 full power.
+off, 1 full power. For a unit that also cools (up to ``Cmax``, :func:`min_power_kw`) the action
+spans both modes: ``-Cmax + (a + 1) / 2 * (Pmax + Cmax)``, -1 full cooling.
 """
 
 from __future__ import annotations
@@ -50,6 +51,12 @@ def max_power_kw(params) -> float:
     """The most the equipment of ``params`` draws [kW] at any outdoor temperature from -40 to 40 °C: the top of the
     environment's action."""
     return float(np.max(params.equipment.limits(params.model, PMAX_GRID_C).max_power_kw))
+
+
+def min_power_kw(params) -> float:
+    """The bottom of the environment's action [kW]: minus the most the equipment cools with at any outdoor
+    temperature from -40 to 40 °C (0 for a unit that only heats)."""
+    return -float(np.max(params.equipment.cooling_limits(params.model, PMAX_GRID_C)[1]))
 
 
 def _offset_scale(name: str, pmax_kw: float) -> tuple[float, float]:
@@ -85,6 +92,7 @@ class AgentScaling:
         self.feature_set = feature_set
         self.names = feature_names(feature_set)
         self.max_power_kw = max_power_kw(params)
+        self.min_power_kw = min_power_kw(params)
         if not self.max_power_kw > 0.0:
             raise ConfigError(f"the equipment's largest power is {self.max_power_kw!r} kW: nothing to scale by")
         pairs = np.array([_offset_scale(n, self.max_power_kw) for n in self.names], dtype=float)
@@ -100,9 +108,10 @@ class AgentScaling:
 
     def power_kw(self, action: float) -> float:
         """The electric power [kW] of a scaled action: ``(a + 1) / 2 * Pmax`` (outside [-1, 1] it leaves [0, Pmax]
-        and the plant holds it, as it holds any command)."""
-        return (float(action) + 1.0) / 2.0 * self.max_power_kw
+        and the plant holds it, as it holds any command); for a unit that cools, ``-Cmax + (a + 1) / 2 * (Pmax +
+        Cmax)``, -1 full cooling."""
+        return self.min_power_kw + (float(action) + 1.0) / 2.0 * (self.max_power_kw - self.min_power_kw)
 
     def action(self, power_kw: float) -> float:
         """The scaled action of a power [kW] (the inverse of :meth:`power_kw`)."""
-        return 2.0 * float(power_kw) / self.max_power_kw - 1.0
+        return 2.0 * (float(power_kw) - self.min_power_kw) / (self.max_power_kw - self.min_power_kw) - 1.0

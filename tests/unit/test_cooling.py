@@ -1,0 +1,141 @@
+"""Cooling: the ideal cooler (the paper's heater mirrored), signed power, the LP and MILP with both modes, the rules
+both ways, on the packaged summer days."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from hvacil.comfort import comfort_projection, greedy_power
+from hvacil.control.rules import HysteresisThermostat
+from hvacil.data import load_split
+from hvacil.equipment import IdealHeater, equipment_from_dict
+from hvacil.errors import ConfigError
+from hvacil.evaluation.simulation import simulate_controller
+from hvacil.experiments.scenario import packaged_scenarios
+from hvacil.objective import compute_cost_cents, compute_objective
+from hvacil.optimize import DayOptimizer
+from hvacil.params import PAPER
+from hvacil.plant import Plant
+
+SUMMER = packaged_scenarios()["summer"]
+PARAMS = SUMMER.params
+
+
+@pytest.fixture(scope="module")
+def summer_days():
+    return [d for split in ("train", "validation", "test") for d in SUMMER.apply(load_split(split, "summer"))]
+
+
+def test_the_summer_splits_are_june_to_august():
+    sizes = {s: len(load_split(s, "summer")) for s in ("train", "validation", "test")}
+    assert sizes == {"train": 92, "validation": 30, "test": 62}
+    assert {d.date.month for s in sizes for d in load_split(s, "summer")} == {6, 7, 8}
+    with pytest.raises(ConfigError, match=r"season='winter' is not allowed; allowed: heating, summer"):
+        load_split("train", "winter")
+
+
+def test_every_summer_days_lp_is_what_its_powers_do_and_equals_the_milp(summer_days):
+    """Bar: each packaged summer day's LP optimum, its powers run through the plant and scored by the objective,
+    gives the LP's states and objective; the paper's MILP gives the same optimum to 1e-6; heating and cooling never
+    in one step."""
+    lp, milp = DayOptimizer(PARAMS), DayOptimizer(PARAMS, formulation="milp")
+    plant, model = Plant(PARAMS), PARAMS.model
+    cooled = 0
+    for day in summer_days:
+        start = float(day.outdoor_temp_c[0])
+        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
+        values = np.asarray(lp._highs.getSolution().col_value)
+        assert np.minimum(values[lp._p], values[lp._c]).max() < 1e-9  # one mode per step
+        plant.begin_day(day.outdoor_temp_c)
+        state = model.uniform_state(start)
+        temps = [model.indoor_one(state)]
+        for k, power in enumerate(s.power_kw):
+            state, applied, changed = plant.step(state, k, float(day.outdoor_temp_c[k]), float(power))
+            assert not changed or abs(applied - power) < 1e-7
+            temps.append(model.indoor_one(state))
+        np.testing.assert_allclose(temps, s.indoor_temp_c, atol=1e-6)
+        check = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), PARAMS).objective_cents
+        assert check == pytest.approx(s.objective_cents, abs=1e-6)
+        assert s.solver_objective_cents == pytest.approx(s.objective_cents, abs=1e-6)
+        m = milp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
+        assert m.objective_cents == pytest.approx(s.objective_cents, abs=1e-6)
+        cooled += int((s.power_kw < -1e-6).any())
+    assert cooled > 0.5 * len(summer_days)  # a summer that needs cooling, on most days
+
+
+def test_cooling_costs_its_electric_power():
+    assert compute_cost_cents([2.0, -3.0], [1.0, 2.0], 1.0) == pytest.approx(8.0)
+    heater = dataclasses.replace(PARAMS, equipment=IdealHeater())
+    plant = Plant(heater)
+    plant.begin_day(np.array([30.0]))
+    _, applied, changed = plant.step(np.array([26.0]), 0, 30.0, -4.0)
+    assert (applied, changed) == (0.0, True)  # a heater cannot cool: held at 0
+    plant = Plant(PARAMS)
+    plant.begin_day(np.array([30.0]))
+    state, applied, changed = plant.step(np.array([26.0]), 0, 30.0, -40.0)
+    assert (applied, changed) == (-15.0, True)  # held at the largest cooling power
+    assert plant.heat_kw == pytest.approx(-15.0 * 2.5)
+    assert state[0] < 26.0
+
+
+def test_the_rules_cool_above_the_band_and_heat_below_it():
+    model, (lower, upper) = PARAMS.model, (PARAMS.comfort.lower_c, PARAMS.comfort.upper_c)
+    hot, cold, fine = np.array([27.0]), np.array([17.0]), np.array([21.0])
+    cooling = greedy_power(PARAMS, hot, 30.0)
+    assert cooling < 0.0
+    assert model.indoor_one(model.step_one(hot, 30.0, cooling)) == pytest.approx(upper)  # the least cooling to Tmax
+    assert greedy_power(PARAMS, cold, 10.0) > 0.0 and greedy_power(PARAMS, fine, 22.0) == 0.0
+    assert greedy_power(dataclasses.replace(PARAMS, equipment=IdealHeater()), hot, 30.0) == 0.0  # a heater rests
+    safe = comfort_projection(PARAMS, hot, 30.0, 0.0)
+    assert safe == pytest.approx(cooling)  # the projection moves 0 kW to the least cooling
+    for state, outdoor in ((hot, 30.0), (fine, 22.0), (cold, 10.0)):
+        for request in np.linspace(-15.0, 15.0, 31):
+            safe = comfort_projection(PARAMS, state, outdoor, float(request))
+            after = model.indoor_one(model.step_one(state, outdoor, safe))
+            assert lower - 1e-9 <= after <= upper + 1e-9  # the band is reachable here: always inside it
+            if lower <= model.indoor_one(model.step_one(state, outdoor, float(request))) <= upper:
+                assert safe == request  # a request that stays inside is left alone
+
+
+def test_the_thermostat_cools_a_hot_day(summer_days):
+    hottest = max(summer_days, key=lambda d: d.outdoor_temp_c.max())
+    run = simulate_controller(HysteresisThermostat(PARAMS), [hottest], PARAMS)
+    assert run.power_kw.min() < 0.0
+    assert run.indoor_temp_c[:, 1:].max() < PARAMS.comfort.upper_c + 0.5  # (the start is the outdoor temperature)
+
+
+def test_the_cooler_in_files():
+    unit = equipment_from_dict({"kind": "ideal", "cooling_max_power_kw": 10.0, "cooling_efficiency": 3.0})
+    assert unit.cools and unit.to_dict() == {"kind": "ideal", "cooling_max_power_kw": 10.0, "cooling_efficiency": 3.0}
+    assert IdealHeater().to_dict() == {"kind": "ideal"} and not IdealHeater().cools  # a heater's file as before
+    assert PAPER.to_dict() == dataclasses.replace(PAPER, equipment=IdealHeater()).to_dict()
+    for table, message in (({"cooling_max_power_kw": -1.0}, r"equipment.cooling_max_power_kw=-1.0 is out of range"),
+                           ({"cooling_max_power_kw": 5.0, "cooling_efficiency": 0.0},
+                            r"equipment.cooling_efficiency=0.0 is out of range; allowed: > 0")):
+        with pytest.raises(ConfigError, match=message):
+            equipment_from_dict({"kind": "ideal", **table})
+
+
+def test_the_summer_env_spans_both_modes_and_passes_the_checker():
+    gym = pytest.importorskip("gymnasium")
+    import warnings
+
+    from gymnasium.utils.env_checker import check_env
+
+    from hvacil.envs import HvacilEnv
+
+    env = HvacilEnv("summer")
+    assert (env.action_space.low[0], env.action_space.high[0]) == (-15.0, 15.0)
+    assert {d.date.month for d in env.days} == {6, 7, 8}  # the scenario's own season's training days
+    scaled = HvacilEnv("summer", normalize=True)
+    assert (scaled.scaling.power_kw(-1.0), scaled.scaling.power_kw(0.0), scaled.scaling.power_kw(1.0)) == (
+        -15.0, 0.0, 15.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(scaled, skip_render_check=True)
+    _, info = scaled.reset(seed=0, options={"day": 30, "initial_temp_c": 27.0})
+    _, reward, *_, info = scaled.step(np.array([-0.5], dtype=np.float32))
+    assert info["power_kw"] == pytest.approx(-7.5)
+    assert info["cost_cents"] == pytest.approx(7.5 * float(scaled.days[30].price_cents_per_kwh[0]))
+    assert gym is not None
