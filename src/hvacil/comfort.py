@@ -221,22 +221,27 @@ def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: 
 
     A unit that can cool cools (a negative power) when the zone would end the step above Tmax without it: the least
     cooling that reaches Tmax, within its largest cooling power."""
-    need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c)
-    if need >= 0.0 or not params.equipment.cools:
-        return (0.0 if need < 0.0 else pmax if need > pmax else need), pmax
-    model = params.model
-    eer, cmax = cooling_one(params, outdoor_temp_c)
-    upper = band_next(params)[1] if upper_c is None else upper_c
-    most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer)
-    return (0.0 if most >= 0.0 else max(most, -cmax)), pmax
+    need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c)
+    if need >= 0.0:
+        return (pmax if need > pmax else need), pmax
+    return max(need, -cooling_one(params, outdoor_temp_c)[1]), pmax  # 0 for a unit that cannot cool
 
 
 def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
-                       lower_c: float | None = None) -> tuple[float, float]:
-    """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW]."""
+                       lower_c: float | None = None, upper_c: float | None = None) -> tuple[float, float]:
+    """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW].
+
+    For a unit that can cool, where no heat is needed: the cooling (negative) that brings it to Tmax, or 0 where
+    the zone stays inside the band without either (see :func:`need_power_kw`)."""
     heat_per_kw, _, pmax = params.equipment.limits_one(params.model, outdoor_temp_c)
     lower = band_next(params)[0] if lower_c is None else lower_c
-    return _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower), pmax
+    need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower)
+    if need < 0.0 and params.equipment.cools:
+        model = params.model
+        upper = band_next(params)[1] if upper_c is None else upper_c
+        eer = cooling_one(params, outdoor_temp_c)[0]
+        need = min(_electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer), 0.0)
+    return need, pmax
 
 
 def _electric_power_to_tmin(params: Parameters, state, outdoor_temp_c: float, heat_per_kw: float,
@@ -264,15 +269,25 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
 
     The electric power that brings the indoor temperature to Tmin at the end of the
     step by the zone model, at the equipment's COP; unclipped (negative when the zone
-    stays warm enough without heat). The greedy rule runs it within [0, Pmax].
+    stays warm enough without heat). The greedy rule runs it within [0, Pmax]. For a
+    unit that can cool it is the greedy rule's signed need: where no heat is needed, the
+    cooling power (negative, at its EER) that brings the zone to Tmax, or 0 where the
+    zone stays inside the band (the band's one Tmax: cooling under a comfort schedule
+    is not supported here yet).
     ``lower_c``: Tmin at the end of each row's step (rows,) [°C], needed where the band
     follows a schedule.
     """
     model = params.model
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
+    states = np.asarray(states, dtype=float)
     lower = band_next(params)[0] if lower_c is None else np.asarray(lower_c, dtype=float)
-    ideal = model.power_to_reach(lower, np.asarray(states, dtype=float), outdoor)
-    return ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
+    ideal = model.power_to_reach(lower, states, outdoor)
+    need = ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
+    if params.equipment.cools:  # no heat needed: the cooling to Tmax, or 0 inside the band
+        eer = params.equipment.cooling_limits(model, outdoor)[0]
+        cool = np.minimum(model.power_to_reach(band_next(params)[1], states, outdoor) * model.efficiency / eer, 0.0)
+        need = np.where(need < 0.0, cool, need)
+    return need
 
 
 def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None

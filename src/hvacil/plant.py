@@ -108,6 +108,9 @@ class FleetPlant:
             if b.equipment.reports_heat or b.equipment.new_status() is not None:
                 raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
                                   "the ideal heater only (use simulate_controller for heat pumps)")
+            if b.equipment.cools:
+                raise ConfigError(f"{who}: building {i} can cool; the batched loop models heating only (use "
+                                  "simulate_controller for a unit that cools)")
             if b.comfort.scheduled:
                 raise ConfigError(f"{who}: building {i} has a comfort schedule (comfort.periods); the batched loop "
                                   "takes one band per building (use simulate_controller)")

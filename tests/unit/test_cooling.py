@@ -139,3 +139,18 @@ def test_the_summer_env_spans_both_modes_and_passes_the_checker():
     assert info["power_kw"] == pytest.approx(-7.5)
     assert info["cost_cents"] == pytest.approx(7.5 * float(scaled.days[30].price_cents_per_kwh[0]))
     assert gym is not None
+
+
+def test_the_need_input_of_a_unit_that_cools_is_the_greedy_rules_signed_need():
+    from hvacil.comfort import need_power_and_max, need_power_kw
+
+    rng = np.random.default_rng(0)
+    states, outdoor = rng.uniform(14.0, 30.0, (200, 1)), rng.uniform(10.0, 34.0, 200)
+    vector = need_power_kw(PARAMS, states, outdoor)
+    scalar = [need_power_and_max(PARAMS, s, float(t))[0] for s, t in zip(states, outdoor)]
+    np.testing.assert_allclose(vector, scalar, atol=1e-12)
+    greedy = [greedy_power(PARAMS, s, float(t)) for s, t in zip(states, outdoor)]
+    np.testing.assert_allclose(np.clip(vector, -15.0, 15.0), greedy, atol=1e-12)
+    assert (vector < 0).any() and (vector > 0).any() and (vector == 0).any()  # both modes and the band between
+    heater = dataclasses.replace(PARAMS, equipment=IdealHeater())  # a heater's input as before: unclipped to Tmin
+    assert (need_power_kw(heater, states, outdoor) < -1.0).any()

@@ -15,7 +15,7 @@ from typing import Callable
 
 from .._lazy import require
 from ..data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
-                    load_default_validation_days, load_packaged_days, packaged_coverage, read_price_csv,
+                    load_default_validation_days, load_packaged_days, load_split, packaged_coverage, read_price_csv,
                     read_temperature_file, read_zone_log)
 from ..data.augment import augment_days
 from ..data.checks import check_heating_climate, count_negative_last_prices, report_days
@@ -61,11 +61,12 @@ def _params(args: argparse.Namespace) -> Parameters:
     return read_parameters(args.params) if args.params else PAPER
 
 
-def _excluded_months(args: argparse.Namespace, default=(6, 7, 8)) -> tuple[int, ...]:
-    """Months left out: the complement of ``--months``, or June-August (the paper's choice) by default."""
+def _excluded_months(args: argparse.Namespace, params: Parameters | None = None) -> tuple[int, ...]:
+    """Months left out: the complement of ``--months``; by default June-August (the paper's heating months), none
+    where the parameters' unit can cool (the whole year)."""
     months = getattr(args, "months", None)
     if months is None:
-        return tuple(default)
+        return () if params is not None and params.equipment.cools else (6, 7, 8)
     return tuple(m for m in range(1, 13) if m not in months)
 
 
@@ -77,7 +78,7 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
         return None
     if args.temperature is None or args.prices is None:
         raise DataError("give both --temperature FILE and --prices FILE (or neither, for the packaged data)")
-    exclude = _excluded_months(args) if exclude_months is None else exclude_months
+    exclude = _excluded_months(args, params) if exclude_months is None else exclude_months
     policy = "drop" if args.drop_incomplete else "raise"
     check = not args.skip_plausibility_checks
     temperature = read_temperature_file(args.temperature, args.city, on_incomplete=policy, check_units=check)
@@ -95,7 +96,7 @@ def _user_days(args: argparse.Namespace, start=None, end=None, exclude_months=No
                            "says otherwise"))
     if params is not None:
         count_negative_last_prices(days, params)
-        if check:
+        if check and not params.equipment.cools:  # a unit that cools has something to do in any climate
             check_heating_climate(days, params, str(args.temperature))
     return days
 
@@ -109,11 +110,13 @@ def _household(days: DaySet, params: Parameters, args: argparse.Namespace) -> Da
     return site
 
 
-def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet]) -> DaySet:
-    """The packaged days a command runs on: ``default()`` unless --start, --end or --months choose a period."""
+def _packaged_days(args: argparse.Namespace, default: Callable[[], DaySet], params: Parameters | None = None
+                   ) -> DaySet:
+    """The packaged days a command runs on: ``default()`` unless --start, --end or --months choose a period (the
+    whole year by default where the parameters' unit can cool)."""
     if args.start is None and args.end is None and args.months is None:
         return default()
-    return _packaged_period(args.start, args.end, _excluded_months(args))
+    return _packaged_period(args.start, args.end, _excluded_months(args, params))
 
 
 def _packaged_period(start, end, exclude_months=(6, 7, 8)) -> DaySet:
@@ -246,7 +249,7 @@ def cmd_label(args: argparse.Namespace) -> int:
     params = _params(args)
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = _packaged_days(args, load_default_train_days)
+        days = _packaged_days(args, load_default_train_days, params)
     days = _household(days, params, args)
     if args.scheduler is not None and args.engine == "processes":
         raise ConfigError(f"--scheduler {args.scheduler} sends the days to a Dask scheduler; --engine processes runs "
@@ -331,7 +334,8 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch) if args.model else None
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        days = _packaged_days(args, load_default_test_days)
+        season = packaged_scenarios()[args.scenario].season if args.scenario is not None else "heating"
+        days = _packaged_days(args, lambda: load_split("test", season), params)
     days = _household(days, params, args)
     start = time.perf_counter()
     forecast = _policy_forecast(policy, args) if policy is not None else None

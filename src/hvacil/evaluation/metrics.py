@@ -75,13 +75,15 @@ def compute_daily_power_errors(power_kw: np.ndarray, optimal_power_kw: np.ndarra
                                ) -> tuple[np.ndarray, np.ndarray, int]:
     """Per-day MAE [kW] and MAPE [%] of power per step (eqs. MAE, MAPE; hourly with hourly steps).
 
-    MAPE skips hours whose optimal power is zero; a day with no such hour has MAPE NaN.
+    MAPE skips hours whose optimal power is zero; a day with no such hour has MAPE NaN. Power is signed (a negative
+    one cools): the error is relative to the optimum's ``|p*|``.
     Returns (mae per day, mape per day, number of hours skipped).
     """
     error = np.abs(power_kw - optimal_power_kw)
     mae = error.mean(axis=1)
-    positive = optimal_power_kw > ZERO_POWER_KW
-    ratio = np.where(positive, error / np.where(positive, optimal_power_kw, 1.0), 0.0)
+    size = np.abs(optimal_power_kw)
+    positive = size > ZERO_POWER_KW
+    ratio = np.where(positive, error / np.where(positive, size, 1.0), 0.0)
     counts = positive.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         mape = np.where(counts > 0, 100.0 * ratio.sum(axis=1) / counts, np.nan)

@@ -35,6 +35,9 @@ IMITATION_SAFE = "imitation (+prices, DAgger) + safety"
 IMITATION_PHYSICS = "imitation (physics, augmented)"
 IMITATION_PHYSICS_PRICES = "imitation (physics+prices, augmented+noise)"
 IMITATION_PHYSICS_SCHEDULE = "imitation (physics+schedule, augmented+noise)"
+#: Where the unit also cools, the richest variant again, behind the comfort projection (both ways): the summer's
+#: optimum rides Tmax, where a network's small errors are discomfort.
+IMITATION_PHYSICS_PRICES_SAFE = f"{IMITATION_PHYSICS_PRICES} + safety"
 #: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
 PHYSICS_AUGMENT = ("cold", "prices")
 #: The variant that holds up on real-time-like prices: the next six hours' prices as inputs, noisy price days too.
@@ -139,6 +142,9 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                ("imitation", physics_prices_policy,
                                 IMITATION_PHYSICS_SCHEDULE if params.comfort.scheduled else IMITATION_PHYSICS_PRICES)):
         controllers[name] = build_controller(spec, params, policy, name=name)
+    if params.equipment.cools and not params.comfort.scheduled:
+        controllers[IMITATION_PHYSICS_PRICES_SAFE] = build_controller("imitation+safety", params, physics_prices_policy,
+                                                                      name=IMITATION_PHYSICS_PRICES_SAFE)
     controllers.update(build_baselines(params))
     for spec, options in map(plugin_spec, user_controllers):
         controller = build_controller(spec, params, decision_time_limit_s=decision_time_limit_s, options=options)

@@ -216,6 +216,12 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
     return out
 
 
+#: What the labels and the inputs mean, as a number in the cache key: raised when a change of the code changes
+#: them without changing the version (2: a unit that cools, its signed power and its ``need_power_kw``), so that a
+#: cache made by the earlier code is not read as the current one's.
+LABELS_REVISION = 2
+
+
 def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, feature_set: str,
                 forecast: ForecastModel | None, seed: int, initial_temp_c: Sequence[float] | None) -> str:
     """A content hash of everything a labelled data set depends on (inputs, parameters, options, version)."""
@@ -227,7 +233,8 @@ def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, featu
     if initial_temp_c is not None:
         digest.update(np.asarray(initial_temp_c, dtype=np.float64).tobytes())
     digest.update(json.dumps({"params": params.to_dict(), "formulation": formulation, "feature_set": feature_set,
-                              "forecast": repr(forecast), "seed": seed, "version": __version__},
+                              "forecast": repr(forecast), "seed": seed, "version": __version__,
+                              "labels_revision": LABELS_REVISION},
                              sort_keys=True).encode())
     return digest.hexdigest()[:32]
 
