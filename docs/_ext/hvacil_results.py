@@ -1,7 +1,7 @@
 """Sphinx directive ``hvacil-results``: render the ``results.json`` files hvacil's commands write as tables.
 
 Usage (reST): ``.. hvacil-results:: reproduce`` with the argument one of ``reproduce``, ``compare``,
-``site`` (a compare run of the real-site scenarios), ``learning_curve``, ``stress`` or ``benchmarks``; the file
+``site`` (a compare run of the real-site scenarios), ``summer``, ``learning_curve``, ``stress`` or ``benchmarks``; the file
 is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the benchmarks). Every figure on a generated
 page is read from the file: no table is typed by hand.
 """
@@ -19,6 +19,7 @@ from docutils import nodes
 HERE = Path(__file__).resolve().parent.parent
 FILES = {"reproduce": HERE / "results" / "reproduce.json", "compare": HERE / "results" / "compare.json",
          "site": HERE / "results" / "site.json", "learning_curve": HERE / "results" / "learning_curve.json",
+         "summer": HERE / "results" / "summer.json",
          "stress": HERE / "results" / "stress.json", "benchmarks": HERE.parent / "benchmarks" / "results.json"}
 
 
@@ -154,7 +155,7 @@ def _learning_curve(data: dict) -> list[str]:
     return out
 
 
-RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "stress": _stress,
+RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "summer": _compare, "stress": _stress,
           "benchmarks": _benchmarks, "learning_curve": _learning_curve}
 
 

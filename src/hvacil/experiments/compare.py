@@ -326,7 +326,43 @@ def write_compare(out: Path, result: CompareResult, floor_area_m2: float | None 
     text += "\n\n## Per scenario\n\n" + format_compare_table(result) + "\n"
     written.append(write_text_atomic(out / "tables.md", text))
     written.append(plot_regret(result, out / "figures" / "regret.png"))
+    for o in result.outcomes:
+        if o.scenario.params.equipment.cools:
+            slug = "".join(ch if ch.isalnum() else "_" for ch in o.scenario.name)
+            written.append(plot_hottest_day(o, out / "figures" / f"{slug}_hottest_day.png"))
     return written
+
+
+def plot_hottest_day(o: ScenarioOutcome, path: Path) -> Path:
+    """The test day on which the optimum cools most: indoor temperature, power and price of the optimum, greedy
+    and the best imitation variant, hour by hour (a pre-cooled afternoon shows as cooling ahead of the peak)."""
+    plt = pyplot()
+    results = o.evaluation.results
+    optimum = results["optimum"]
+    day = int(np.argmax(np.clip(-optimum.power_kw, 0.0, None).sum(axis=1)))
+    imitation = min((n for n in o.evaluation.metrics if n.startswith("imitation")),
+                    key=lambda n: o.evaluation.metrics[n].objective_regret_pct)
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(7.0, 7.5), sharex=True)
+    steps = np.arange(optimum.power_kw.shape[1]) * optimum.step_h
+    band = o.scenario.params.comfort
+    for name in ("optimum", "greedy one-step", imitation):
+        r = results[name]
+        top.plot(np.append(steps, steps[-1] + r.step_h), r.indoor_temp_c[day], label=name)
+        middle.step(steps, r.power_kw[day], where="post", label=name)
+    top.plot(np.append(steps, steps[-1] + optimum.step_h), np.append(optimum.outdoor_temp_c[day],
+             optimum.outdoor_temp_c[day][-1]), "k:", label="outdoor")
+    top.axhline(band.upper_c, color="grey", lw=0.8)
+    top.axhline(band.lower_c, color="grey", lw=0.8)
+    top.set_ylabel("°C")
+    top.set_title(f"{o.scenario.name}: {optimum.dates[day]}, the test day the optimum cools most", fontsize=9)
+    top.legend(fontsize=7)
+    middle.axhline(0.0, color="grey", lw=0.8)
+    middle.set_ylabel("power [kW] (< 0 cools)")
+    bottom.step(steps, optimum.price_cents_per_kwh[day], where="post", color="k")
+    bottom.set_ylabel("price [cents/kWh]")
+    bottom.set_xlabel("hour (EST)")
+    fig.tight_layout()
+    return save_figure(fig, path)
 
 
 def plot_regret(result: CompareResult, path: Path) -> Path:
