@@ -16,6 +16,8 @@ from ..data.augment import AUGMENTATIONS
 from ..control.plugins import PluginSpec, parse_option
 from ..errors import ConfigError, DataError
 from ..experiments.controllers import CONTROLLER_SPECS, DEFAULT_CONTROLLERS, parse_controller_list
+from ..experiments.learning_curve import parse_day_counts
+from ..rl import parse_algorithms
 from ..export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS
 from ..fitting import FIT_MODELS
 from ..forecasts import FORECAST_NAMES
@@ -119,22 +121,23 @@ def _host_port(text: str) -> str:
     return text.strip()
 
 
-def _controllers(text: str) -> tuple[str, ...]:
-    """An argparse type for ``--controllers``: the checked list of specs."""
-    try:
-        return parse_controller_list(text)
-    except ConfigError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+def _checked_by(parse: Callable[[str], object]) -> Callable[[str], object]:
+    """An argparse type from a library parser: its ConfigError becomes argparse's one-line refusal."""
+
+    def argument_type(text: str):
+        try:
+            return parse(text)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    argument_type.__doc__ = parse.__doc__
+    return argument_type
 
 
-def _algorithms(text: str) -> tuple[str, ...]:
-    """An argparse type for ``--drl``: the checked list of algorithms."""
-    from ..rl import parse_algorithms
-
-    try:
-        return parse_algorithms(text)
-    except ConfigError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+#: ``--controllers``: the checked list of specs; ``--drl``: of algorithms; ``learning-curve --days``: day counts.
+_controllers = _checked_by(parse_controller_list)
+_algorithms = _checked_by(parse_algorithms)
+_day_counts = _checked_by(parse_day_counts)
 
 
 class _ControllerAction(argparse.Action):
@@ -164,16 +167,6 @@ class _ControllerOptionAction(argparse.Action):
             options = dict(getattr(namespace, self.dest) or {})
             options[key] = value
             setattr(namespace, self.dest, options)
-
-
-def _day_counts(text: str) -> tuple[str, ...]:
-    """An argparse type for ``learning-curve --days``."""
-    from ..experiments.learning_curve import parse_day_counts
-
-    try:
-        return parse_day_counts(text)
-    except ConfigError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _seeds(text: str) -> tuple[int, ...]:
