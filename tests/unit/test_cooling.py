@@ -27,10 +27,15 @@ def summer_days():
     return [d for split in ("train", "validation", "test") for d in SUMMER.apply(load_split(split, "summer"))]
 
 
-def test_the_summer_splits_are_june_to_august():
+def test_the_summer_and_year_splits():
     sizes = {s: len(load_split(s, "summer")) for s in ("train", "validation", "test")}
     assert sizes == {"train": 92, "validation": 30, "test": 62}
     assert {d.date.month for s in sizes for d in load_split(s, "summer")} == {6, 7, 8}
+    year = {s: load_split(s, "year") for s in ("train", "validation", "test")}
+    assert {s: len(d) for s, d in year.items()} == {"train": 367, "validation": 31, "test": 332}
+    assert {d.date.month for d in year["test"]} == set(range(1, 12))  # the file ends in November 2017
+    dates = [set(d.dates) for d in year.values()]
+    assert not (dates[0] & dates[1] or dates[0] & dates[2] or dates[1] & dates[2])  # disjoint
     with pytest.raises(ConfigError, match=r"season='winter' is not allowed; allowed: heating, summer"):
         load_split("train", "winter")
 
@@ -154,3 +159,27 @@ def test_the_need_input_of_a_unit_that_cools_is_the_greedy_rules_signed_need():
     assert (vector < 0).any() and (vector > 0).any() and (vector == 0).any()  # both modes and the band between
     heater = dataclasses.replace(PARAMS, equipment=IdealHeater())  # a heater's input as before: unclipped to Tmin
     assert (need_power_kw(heater, states, outdoor) < -1.0).any()
+
+
+def test_season_regrets_split_the_totals_by_season():
+    """Each season's regret is its days' objective against the optimum's on the same days: the seasons' gaps
+    (regret x the season's optimum) add up to the whole period's gap."""
+    from hvacil.experiments.compare import SEASON_MONTHS, season_regrets
+    from hvacil.experiments.controllers import build_controllers
+    from hvacil.experiments.reproduce import evaluate_controllers
+
+    year = packaged_scenarios()["whole year"]
+    days = year.apply(load_split("test", "year"))
+    chosen = type(days)(tuple(d for d in days if d.date.day <= 3 and d.date.month in (2, 3, 7)), days.report)
+    evaluation = evaluate_controllers(build_controllers(["greedy", "thermostat"], year.params), chosen, year.params,
+                                      progress=False)
+    seasons = season_regrets(evaluation, year.params)
+    assert list(seasons) == ["winter (Dec-Feb)", "spring (Mar-May)", "summer (Jun-Aug)"]  # no autumn day chosen
+    optimum = evaluation.results["optimum"]
+    per_day = compute_objective(optimum.power_kw, optimum.price_cents_per_kwh, optimum.indoor_temp_c, year.params,
+                                dates=optimum.dates).objective_cents
+    months = np.array([d.month for d in optimum.dates])
+    for name in ("greedy one-step", "thermostat (hysteresis)"):
+        gap = sum(seasons[s][name] / 100.0 * abs(per_day[np.isin(months, SEASON_MONTHS[s])].sum()) for s in seasons)
+        assert gap == pytest.approx(evaluation.metrics[name].objective_gap_cents, rel=1e-9)
+        assert evaluation.metrics["thermostat (hysteresis)"].objective_cents > 0

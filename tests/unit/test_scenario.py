@@ -15,8 +15,9 @@ def test_packaged_scenarios_load():
     assert list(scenarios) == ["paper", "continuous", "heavy-0.90", "heavy-0.95", "time-of-use",
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
                                "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only",
-                               "site", "two-node + comfort schedule", "summer", "heavy-0.95 summer + time-of-use"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 7
+                               "site", "two-node + comfort schedule", "summer", "heavy-0.95 summer + time-of-use",
+                               "whole year"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 8
     summer = scenarios["summer"]  # the paper's house, its heater mirrored as well, on the summer days
     assert summer.season == "summer" and not summer.equipment_study
     assert summer.params.replace(equipment=PAPER.equipment) == PAPER

@@ -377,28 +377,35 @@ def load_default_test_days() -> DaySet:
 
 #: The packaged splits: the days a model is trained on, selected on, and judged on.
 SPLITS: tuple[str, ...] = ("train", "validation", "test")
-#: The seasons the packaged splits cover: the paper's heating months, and the summer a unit that cools runs in.
-SEASONS: tuple[str, ...] = ("heating", "summer")
+#: The seasons the packaged splits cover: the paper's heating months, the summer a unit that cools runs in, and
+#: the whole year.
+SEASONS: tuple[str, ...] = ("heating", "summer", "year")
 #: The summer splits [first, last] (June-August): Detroit 2010 with 2019 prices to train; 2017 with 2020 prices,
-#: June's second half to select on and July-August to judge on.
+#: June to select on and July-August to judge on.
 SUMMER_PERIODS = {"train": (dt.date(2010, 6, 1), dt.date(2010, 8, 31)),
                   "validation": (dt.date(2017, 6, 1), dt.date(2017, 6, 30)),
                   "test": (dt.date(2017, 7, 1), dt.date(2017, 8, 31))}
+#: The whole-year splits: every packaged day of Detroit 2010 (and the first days of 2011) with 2019 prices to
+#: train, December 2016 (2019 prices) to select on, 2017 from January to the file's end in November (2020 prices)
+#: to judge on.
+YEAR_PERIODS = {"train": (None, dt.date(2016, 11, 30)),
+                "validation": (dt.date(2016, 12, 1), dt.date(2016, 12, 31)),
+                "test": (dt.date(2017, 1, 1), None)}
 
 
 def load_split(split: str, season: str = "heating") -> DaySet:
     """The packaged days of ``split``: ``"train"`` (:func:`load_default_train_days`), ``"validation"``
     (:func:`load_default_validation_days`) or ``"test"`` (:func:`load_default_test_days`); with
     ``season="summer"`` the June-August days of :data:`SUMMER_PERIODS` (92 training, 30 validation, 62 test
-    days)."""
+    days); with ``season="year"`` every month, :data:`YEAR_PERIODS` (367, 31 and 332 days)."""
     loaders = {"train": load_default_train_days, "validation": load_default_validation_days,
                "test": load_default_test_days}
     if split not in loaders:
         raise ConfigError(f"split={split!r} is not allowed; allowed: {', '.join(SPLITS)}")
     if season not in SEASONS:
         raise ConfigError(f"season={season!r} is not allowed; allowed: {', '.join(SEASONS)}")
-    if season == "summer":
-        return load_packaged_days(*SUMMER_PERIODS[split], exclude_months=())
+    if season != "heating":
+        return load_packaged_days(*(SUMMER_PERIODS if season == "summer" else YEAR_PERIODS)[split], exclude_months=())
     return loaders[split]()
 
 

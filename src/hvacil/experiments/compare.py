@@ -16,7 +16,8 @@ from ..control.base import Controller
 from ..control.plugins import PluginSpec, plugin_spec
 from ..data import DaySet
 from ..data.augment import augment_days
-from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis
+from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis, regret_pct
+from ..objective import compute_objective
 from ..evaluation.report import pyplot, save_figure
 from ..errors import ConfigError
 from ..files import write_json_atomic, write_text_atomic
@@ -72,6 +73,44 @@ BASELINES = {"forecast-milp:gaussian": "forecast-based MILP (gaussian)",
 #: What trains more controllers for a scenario: ``(scenario, raw training days, validation days, log)`` -> name ->
 #: (controller, summary for results.json); :func:`hvacil.rl.compare_agents` with its options bound.
 AgentTrainer = Callable[[Scenario, DaySet, DaySet, Callable[[str], None]], Mapping[str, tuple[Controller, dict]]]
+
+
+#: Meteorological seasons by month.
+SEASON_MONTHS = {"winter (Dec-Feb)": (12, 1, 2), "spring (Mar-May)": (3, 4, 5), "summer (Jun-Aug)": (6, 7, 8),
+                 "autumn (Sep-Nov)": (9, 10, 11)}
+
+
+def season_regrets(evaluation, params) -> dict[str, dict[str, float]]:
+    """Objective regret [%] of every controller over the test days of each meteorological season (its days'
+    objectives against the optimum's on the same days; in continuous operation both run the whole period as one
+    chain): season -> controller -> regret."""
+    optimum = evaluation.results["optimum"]
+    months = np.array([d.month for d in optimum.dates])
+    per_day = {}
+    for name, r in evaluation.results.items():
+        per_day[name] = np.asarray(compute_objective(r.power_kw, r.price_cents_per_kwh, r.indoor_temp_c, params,
+                                                     r.starts if r.starts is not None else 0.0,
+                                                     dates=r.dates).objective_cents)
+    out = {}
+    for season, chosen in SEASON_MONTHS.items():
+        mask = np.isin(months, chosen)
+        if mask.any():
+            best = float(per_day["optimum"][mask].sum())
+            out[season] = {name: regret_pct(float(v[mask].sum()), best) for name, v in per_day.items()
+                           if name != "optimum"}
+    return out
+
+
+def format_season_table(o: ScenarioOutcome) -> list[str]:
+    """Regret per season (rows: controllers, columns: seasons), where the scenario runs the whole year."""
+    seasons = o.extra.get("seasons")
+    if not seasons:
+        return []
+    names = list(next(iter(seasons.values())))
+    lines = ["| controller | " + " | ".join(f"{s} [%]" for s in seasons) + " |",
+             "|---|" + "---:|" * len(seasons)]
+    lines += [f"| {n} | " + " | ".join(_pct(seasons[s][n]) for s in seasons) + " |" for n in names]
+    return ["Regret per season of the test days:", "", *lines, ""]
 
 
 def format_agent_notes(o: ScenarioOutcome) -> list[str]:
@@ -160,6 +199,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
             controllers[name] = controller
         extra["agents"] = {name: summary for name, (_, summary) in trained.items()}
     evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
+    if scenario.season == "year":
+        extra["seasons"] = season_regrets(evaluation, params)
     greedy = evaluation.results["greedy one-step"].power_kw
     optimum = evaluation.results["optimum"].power_kw
     share = float(np.mean(np.abs(greedy - optimum) < 1e-6))
@@ -280,6 +321,7 @@ def format_compare_table(result: CompareResult) -> str:
                       f"of hours. DAgger iteration used: {o.dagger_best_iteration} (best validation regret).", ""]
         notes = format_agent_notes(o)
         lines += [*notes, ""] if notes else []
+        lines += format_season_table(o)
         lines += ["| DAgger iteration | rows | validation power MAE [kW] | validation regret [%] |",
                   "|---:|---:|---:|---:|"]
         lines += [f"| {h['iteration']} | {h['rows']} | {h['hourly_power_mae_kw']:.4f} | "

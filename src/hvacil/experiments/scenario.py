@@ -40,9 +40,10 @@ class Scenario:
         The training days' own stride (one week in ``train_week_stride``); by default
         ``week_stride``. A learned controller on an on/off unit needs more days than the
         test needs (labelling them is the run's cost).
-    season : {"heating", "summer"}
+    season : {"heating", "summer", "year"}
         Which packaged days the scenario runs on (:func:`hvacil.data.load_split`): the
-        paper's heating months (the default), or June-August (a unit that cools).
+        paper's heating months (the default), June-August (a unit that cools), or every
+        month.
     """
 
     name: str
