@@ -84,6 +84,11 @@ def _compare(data: dict) -> list[str]:
                 ("regret [%]", "objective_regret_pct"), ("decision [µs/step]", "decision_time_us")]
         rows = [[m, *[v.get(k, float("nan")) for _, k in keys]] for m, v in methods.items()]
         out += _table(["controller", *[h for h, _ in keys]], rows)
+        seasons = scenario.get("run", {}).get("seasons")
+        if seasons:  # a whole-year scenario: the regret of each season's test days
+            names = list(next(iter(seasons.values())))
+            out += ["Regret [%] per season of the test days:", "",
+                    *_table(["controller", *seasons], [[n, *[seasons[s][n] for s in seasons]] for n in names])]
     return out
 
 
