@@ -183,3 +183,25 @@ def test_season_regrets_split_the_totals_by_season():
         gap = sum(seasons[s][name] / 100.0 * abs(per_day[np.isin(months, SEASON_MONTHS[s])].sum()) for s in seasons)
         assert gap == pytest.approx(evaluation.metrics[name].objective_gap_cents, rel=1e-9)
         assert evaluation.metrics["thermostat (hysteresis)"].objective_cents > 0
+
+
+def test_a_deployed_policy_cools_with_numpy_alone(tmp_path):
+    """The numpy runtime (what serve runs) on the summer house: a signed decision within [-Cmax, Pmax], the
+    setpoint it expects below the band's top on a hot afternoon, the comfort projection cooling a too-warm zone."""
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings, train_policy
+    from hvacil.runtime import Runtime
+
+    train = SUMMER.apply(load_split("train", "summer"))
+    policy = train_policy(label_days(train[:20], PARAMS, progress=False), TrainingSettings(max_epochs=20))
+    runtime = Runtime.load(policy.save(tmp_path / "summer.npz"))
+    day = train[25]
+    prices = day.price_cents_per_kwh
+    hot = runtime.decide(step=15, outdoor_temp_c=31.0, indoor_temp_c=25.5, prices_cents_per_kwh=prices)
+    assert -15.0 <= hot.power_kw < 0.0  # cools
+    assert hot.setpoint_c <= PARAMS.comfort.upper_c + 1e-6  # the projection brings the zone into the band
+    model = PARAMS.model
+    expected = model.indoor_one(model.step_one(np.array([25.5]), 31.0, hot.power_kw))  # EER = efficiency here
+    assert hot.setpoint_c == pytest.approx(expected)
+    cool = runtime.decide(step=4, outdoor_temp_c=14.0, indoor_temp_c=18.0, prices_cents_per_kwh=prices)
+    assert cool.power_kw > 0.0  # a cold summer night: heats
