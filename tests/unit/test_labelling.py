@@ -235,3 +235,24 @@ def test_planning_past_midnight_is_for_chained_days():
         Horizon(mode="continuous", lookahead="week")
     assert "lookahead" not in Horizon().to_dict()
     assert Horizon(mode="continuous", lookahead="next-day").to_dict()["lookahead"] == "next-day"
+
+
+def test_weekly_pieces_label_like_the_whole_chain_away_from_the_cuts_whatever_the_workers():
+    """chain="weekly" on the heavy house with its evening peak: the same data set on 1 and 2 worker processes,
+    and the labels of the whole chain except on the first day of a piece (where the piece starts from the optimum
+    of its warm-up day, not of the chain)."""
+    from hvacil.experiments.scenario import packaged_scenarios
+
+    scenario = packaged_scenarios()["heavy-0.95 + time-of-use"]
+    days = scenario.select_training(scenario.packaged_days("train"))[:30]
+    params = scenario.params
+    whole = label_days(days, params, progress=False)
+    weekly = label_days(days, params, progress=False, chain="weekly")
+    shared = label_days(days, params, progress=False, chain="weekly", workers=2, engine="processes")
+    assert weekly.table.equals(shared.table)
+    diff = np.abs(whole.labels - weekly.labels).reshape(len(days), -1).max(axis=1)
+    assert diff[:7].max() < 1e-9  # the first piece is the chain's own start
+    assert set(np.flatnonzero(diff > 1e-6)) <= {7, 14, 21, 28}  # only where a piece starts
+    assert weekly.table["date"].equals(whole.table["date"])  # the warm-up days are dropped
+    with pytest.raises(DataError, match=r"chain='monthly' is not allowed; allowed: whole, weekly"):
+        label_days(days, params, progress=False, chain="monthly")

@@ -267,7 +267,7 @@ def cmd_label(args: argparse.Namespace) -> int:
         _log(args)(f"--augment {','.join(args.augment)}: {len(days) - n} changed copies added to the {n} days")
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
                          cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
-                         dashboard=args.dashboard,
+                         dashboard=args.dashboard, chain=args.chain,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
     print(f"labelled {len(days)} days ({len(dataset.table)} rows) -> {path}")

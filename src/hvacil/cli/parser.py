@@ -21,7 +21,7 @@ from ..rl import parse_algorithms
 from ..export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS
 from ..fitting import FIT_MODELS
 from ..forecasts import FORECAST_NAMES
-from ..learning.labelling import ENGINES
+from ..learning.labelling import CHAINS, ENGINES
 from ..learning.network import LOSSES, SCHEDULES, TrainingSettings
 from ..optimize import FORMULATIONS
 from ..policy.features import FEATURE_SETS
@@ -325,6 +325,10 @@ def build_parser() -> argparse.ArgumentParser:
     label.add_argument("--out", required=True, type=_path, metavar="FILE", help="Parquet file to write")
     label.add_argument("--workers", type=POSITIVE_INT, default=1,
                        help="worker processes (default 1); the data set is the same for any number")
+    label.add_argument("--chain", choices=CHAINS, default="whole",
+                       help="continuous operation: label the days as one chain (default) or as independent weekly "
+                            "pieces that the workers share, each started from the optimum of the day before it "
+                            "(the labels change near the cuts)")
     label.add_argument("--engine", choices=ENGINES, default="dask",
                        help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
     label.add_argument("--scheduler", metavar="ADDRESS", type=_address,

@@ -13,6 +13,7 @@ from ..data import SEASONS, DaySet, load_split
 from ..data.gains import apply_site
 from ..equipment import IdealHeater
 from ..errors import ConfigError
+from ..learning.labelling import CHAINS
 from ..params import Parameters, parameters_from_dict, read_toml_text
 from ..tariff import Tariff, TariffPeriod
 
@@ -44,6 +45,10 @@ class Scenario:
         Which packaged days the scenario runs on (:func:`hvacil.data.load_split`): the
         paper's heating months (the default), June-August (a unit that cools), or every
         month.
+    chain : {"whole", "weekly"}
+        How continuous operation's training days are labelled
+        (:data:`hvacil.learning.labelling.CHAINS`): one chain (the default), or weekly
+        pieces the labelling workers share, which changes the labels near the cuts.
     """
 
     name: str
@@ -54,10 +59,13 @@ class Scenario:
     mpc_time_limit_s: float | None = None
     train_week_stride: int | None = None
     season: str = "heating"
+    chain: str = "whole"
 
     def __post_init__(self) -> None:
         if self.season not in SEASONS:
             raise ConfigError(f"scenario {self.name!r}: season={self.season!r}; allowed: {', '.join(SEASONS)}")
+        if self.chain not in CHAINS:
+            raise ConfigError(f"scenario {self.name!r}: chain={self.chain!r}; allowed: {', '.join(CHAINS)}")
 
     @property
     def equipment_study(self) -> bool:
@@ -91,7 +99,7 @@ def _every_week(days: DaySet, stride: int) -> DaySet:
 
 
 _SCENARIO_KEYS = ("name", "description", "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride",
-                  "season", "price", *_LEGACY_PEAK_KEYS)
+                  "season", "chain", "price", *_LEGACY_PEAK_KEYS)
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -126,9 +134,12 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     season = head.get("season", "heating")
     if season not in SEASONS:
         raise ConfigError(f"{where}: scenario.season={season!r} is not allowed; allowed: {', '.join(SEASONS)}")
+    chain = head.get("chain", "whole")
+    if chain not in CHAINS:
+        raise ConfigError(f"{where}: scenario.chain={chain!r} is not allowed; allowed: {', '.join(CHAINS)}")
     return Scenario(str(head["name"]), str(head["description"]), params, week_stride=stride, in_default_set=default,
                     mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride,
-                    season=season)
+                    season=season, chain=chain)
 
 
 def _legacy_tariff(head: dict, where: str) -> Tariff | None:

@@ -157,9 +157,12 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
 
 
 def _label_chunk(args) -> list[dict]:
-    params, formulation, chunk, chained = args
+    """One chunk's labels; a weekly piece's warm-up day (``warm_up``: its first item) is solved and dropped."""
+    params, formulation, chunk, chained, *rest = args
+    warm_up = bool(rest[0]) if rest else False
     optimizer = DayOptimizer(params, formulation=formulation)
-    return _solve_items(optimizer, chunk, chained)
+    rows = _solve_items(optimizer, chunk, chained)
+    return rows[1:] if warm_up else rows
 
 
 def next_day_inputs(days: Sequence[Day], index: int, params: Parameters) -> tuple[np.ndarray, np.ndarray] | None:
@@ -240,6 +243,26 @@ def dataset_key(days: Sequence[Day], params: Parameters, formulation: str, featu
 
 
 ENGINES = ("dask", "processes")
+#: How a continuous-operation chain is labelled: ``"whole"``, one chain of every day, each day starting from the
+#: previous day's optimal end (one worker labels it); ``"weekly"``, independent pieces of 7 consecutive days, each
+#: started from the optimal end of the day before it, solved as a warm-up from that day's outdoor temperature and
+#: dropped (the pieces go to the workers; the labels differ from the whole chain's only near the cuts).
+CHAINS = ("whole", "weekly")
+WEEK_DAYS = 7
+
+
+def _weekly_pieces(items: list) -> list[tuple[list, bool]]:
+    """The items in pieces of :data:`WEEK_DAYS`, each but the first with the day before it as a warm-up item (the
+    previous item, started at its own outdoor temperature): (items, has a warm-up day)."""
+    pieces = []
+    for i in range(0, len(items), WEEK_DAYS):
+        piece = items[i:i + WEEK_DAYS]
+        if i == 0:
+            pieces.append((piece, False))
+        else:
+            date, outdoor, price, _, ahead = items[i - 1]
+            pieces.append(([(date, outdoor, price, float(outdoor[0]), ahead), *piece], True))
+    return pieces
 
 
 def _chunks(items: list, chained: bool, size: int = CHUNK_DAYS) -> list[list]:
@@ -349,7 +372,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
                feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0,
                cache_dir: str | Path | None = None, engine: str = "dask",
-               scheduler: str | None = None, dashboard: str | None = None) -> LabelledDataset:
+               scheduler: str | None = None, dashboard: str | None = None, chain: str = "whole") -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
     Parameters
@@ -381,7 +404,11 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         temperature at 00:00 (the paper). In continuous operation only the first
         day's is used: each later day starts from the previous day's optimal final
         state (and an on/off unit's status), so the days are one chain, solved by one
-        worker whatever ``workers`` says.
+        worker whatever ``workers`` says (unless ``chain="weekly"``).
+    chain : {"whole", "weekly"}
+        Continuous operation only: one chain of every day (the default), or independent
+        weekly pieces (:data:`CHAINS`) that the workers share, the likely-longest first
+        for an on/off unit; the data set is the same for any number of workers either way.
     feature_set : {"paper", "prices", "prices+forecast"}
         Which inputs to store besides the label (see :mod:`hvacil.policy.features`).
     forecast : ForecastModel, optional
@@ -402,12 +429,14 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         raise DataError("no days to label")
     if cache_dir is not None:
         key = dataset_key(days, params, formulation, feature_set, forecast, seed, initial_temp_c)
+        if chain != "whole":
+            key = f"{key}-{chain}"
         path = Path(cache_dir) / f"labels-{key}.parquet"
         if path.exists():
             return read_labelled_dataset(path)
         dataset = label_days(days, params, formulation=formulation, workers=workers, progress=progress,
                              initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed,
-                             engine=engine, scheduler=scheduler, dashboard=dashboard)
+                             engine=engine, scheduler=scheduler, dashboard=dashboard, chain=chain)
         dataset.save(path)
         return dataset
     starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
@@ -420,6 +449,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         raise DataError(f"labelling engine {engine!r} is not allowed; allowed: {', '.join(ENGINES)}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise DataError(f"workers={workers!r} is out of range; allowed: an integer >= 1")
+    if chain not in CHAINS:
+        raise DataError(f"chain={chain!r} is not allowed; allowed: {', '.join(CHAINS)}")
     chained = params.horizon.mode == "continuous"
     horizon = params.horizon
     items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s, next_day_inputs(days, i, params))
@@ -427,8 +458,16 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
     mip = needs_mip(params)
     size = 1 if mip else CHUNK_DAYS
-    chunks = [(params, formulation, chunk, chained) for chunk in _chunks(items, chained, size)]
     order = None
+    if chained and chain == "weekly":
+        pieces = _weekly_pieces(items)
+        chunks = [(params, formulation, piece, True, warm) for piece, warm in pieces]
+        if mip and len(chunks) > 1 and (workers > 1 or scheduler is not None):
+            work = relaxation_work(params, items)  # a piece's likely work: its days' fractional on/off values
+            totals = [sum(work[i:i + WEEK_DAYS]) for i in range(0, len(items), WEEK_DAYS)]
+            order = sorted(range(len(chunks)), key=lambda i: -totals[i])
+    else:
+        chunks = [(params, formulation, chunk, chained) for chunk in _chunks(items, chained, size)]
     if mip and not chained and len(chunks) > 1 and (workers > 1 or scheduler is not None):
         work = relaxation_work(params, items)  # one day per chunk: the likely-long MILPs first
         order = sorted(range(len(chunks)), key=lambda i: -work[i])
