@@ -519,3 +519,15 @@ def test_progress_messages_are_standard_logging(capsys):
     from hvacil.cli.main import _StderrHandler
 
     assert sum(isinstance(h, _StderrHandler) for h in logging.getLogger("hvacil").handlers) == 1  # one, not three
+
+
+def test_a_scenario_file_alone_runs_only_that_file(tmp_path):
+    path = tmp_path / "mine.toml"
+    from importlib import resources
+
+    paper = resources.files("hvacil").joinpath("experiments/scenarios/1_paper.toml").read_text()
+    path.write_text(paper.replace('name = "paper"', 'name = "mine"\nweek_stride = 13'))
+    out = tmp_path / "cmp"
+    assert main(["compare", "--scenario-file", str(path), "--epochs", "1", "--dagger-iterations", "0", "--quiet",
+                 "--out", str(out)]) == 0
+    assert list(json.loads((out / "results.json").read_text())["scenarios"]) == ["mine"]

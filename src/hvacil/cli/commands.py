@@ -367,7 +367,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     log = _log(args)
     available = packaged_scenarios()
     chosen = []
-    names = args.scenario or [n for n, s in available.items() if s.in_default_set]
+    # --scenario-file alone runs your files only; neither option runs the default set
+    names = args.scenario or ([] if args.scenario_file else [n for n, s in available.items() if s.in_default_set])
     for name in names:
         if name == "all":
             chosen += [s for s in available.values() if s not in chosen]

@@ -498,7 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a packaged scenario (repeatable; 'all' for every one; default: all but the slow "
                               "on/off heat-pump ones): " + ", ".join(packaged_scenarios()))
     compare.add_argument("--scenario-file", action="append", type=_path, metavar="TOML",
-                         help="a scenario file of your own (repeatable)")
+                         help="a scenario file of your own (repeatable); without --scenario only your files run")
     compare.add_argument("--decision-time-limit", type=POSITIVE, metavar="SECONDS",
                          help="refuse a decision of your own controller that takes longer (default: no limit)")
     compare.add_argument("--controller", action=_ControllerAction, metavar="SPEC",
