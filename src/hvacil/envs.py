@@ -72,7 +72,7 @@ from .estimation import SiteView
 from .experiments.scenario import Scenario, packaged_scenarios
 from .forecasts import ForecastModel, forecast_model, make_forecast
 from .plant import Plant
-from .policy.features import FEATURE_SETS, InputRows, feature_names, needs_forecast
+from .policy.features import InputRows, feature_names, needs_forecast, observation_features
 from .policy.scaling import OBSERVATION_BOUND, AgentScaling, max_power_kw, min_power_kw
 from .objective import compute_discomfort_k
 from .params import Parameters
@@ -194,12 +194,7 @@ class HvacilEnv(gym.Env):
         self.params = params
         self.episode_days = episode_days
         self._plant = Plant(params)
-        switched = self._plant.status is not None  # a unit with a switching state observes it
-        self.features = features or ("on-off" if switched else "paper")
-        if self.features not in FEATURE_SETS:
-            raise ConfigError(f"features={self.features!r}; allowed: {', '.join(FEATURE_SETS)}")
-        if self.features == "on-off" and not switched:
-            raise ConfigError("features='on-off' needs an on/off heat pump in the parameters")
+        self.features = observation_features(params, features)
         self._rows = InputRows(self.features, params)
         self._band = None
         if isinstance(forecast, str) or forecast is None:

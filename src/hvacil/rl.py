@@ -38,7 +38,9 @@ from .data import DaySet
 from .errors import ConfigError
 from .evaluation.metrics import compute_metrics
 from .evaluation.simulation import simulate_controller
+from .experiments.compare import COMPARE_SETTINGS, richest_features
 from .experiments.scenario import Scenario
+from .policy.features import feature_names
 
 #: The algorithms offered, by the name ``--drl`` takes, and their stable-baselines3 class.
 ALGORITHMS = {"sac": "SAC", "ppo": "PPO"}
@@ -47,6 +49,11 @@ ALGORITHMS = {"sac": "SAC", "ppo": "PPO"}
 DEFAULT_STEPS = {"sac": 40_000, "ppo": 200_000}
 #: Checkpoints per run, evenly spaced over the budget.
 DEFAULT_EVALUATIONS = 10
+
+
+def agent_budgets(algorithms: Sequence[str], steps: int | None = None) -> dict[str, int]:
+    """Environment steps per algorithm: ``steps`` for each, or each one's :data:`DEFAULT_STEPS`."""
+    return {a: steps or DEFAULT_STEPS[a] for a in algorithms}
 
 
 def parse_algorithms(text: str) -> tuple[str, ...]:
@@ -66,7 +73,7 @@ def agent_features(params) -> str:
     variant's (``physics+schedule`` under a comfort schedule, ``physics+prices`` otherwise)."""
     if params.equipment.new_status() is not None:
         return "on-off"
-    return "physics+schedule" if params.comfort.scheduled else "physics+prices"
+    return richest_features(params)
 
 
 def row_name(algorithm: str, steps: int) -> str:
@@ -203,8 +210,6 @@ def sb3_controller(params, model: str, algorithm: str | None = None, features: s
         raise ConfigError(f"{path}: not a stable-baselines3 agent of {', '.join(ALGORITHMS[a] for a in tried)} "
                           f"({'; '.join(errors)})")
     features = features or agent_features(params)
-    from .policy.features import feature_names
-
     width = len(feature_names(features))
     shape = tuple(getattr(agent.observation_space, "shape", ()) or ())
     if shape != (width,):
@@ -240,10 +245,8 @@ def run_learning_curves(scenarios: Sequence[Scenario], train: DaySet, validation
     its own seeds), so the results do not depend on ``workers``."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .experiments.compare import COMPARE_SETTINGS
-
     log = log or (lambda message: None)
-    steps = {a: (steps or {}).get(a, DEFAULT_STEPS[a]) for a in algorithms}
+    steps = {**agent_budgets(algorithms), **(steps or {})}
     settings = settings or COMPARE_SETTINGS
     jobs = [(_agent_task, (a, s, train, validation, test, steps[a], seed, evaluations), steps[a] / 80.0)
             for s in scenarios for a in algorithms for seed in seeds]  # SAC ~80 steps/s, PPO far more

@@ -322,11 +322,11 @@ def _run_inputs(args: argparse.Namespace, days: DaySet | None, params: Parameter
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    if args.scenario is not None:
-        if args.params:
-            raise ConfigError(f"--scenario {args.scenario!r} brings its own parameters: give --scenario or --params, "
-                              "not both")
-    params = packaged_scenarios()[args.scenario].params if args.scenario is not None else _params(args)
+    scenario = packaged_scenarios()[args.scenario] if args.scenario is not None else None
+    if scenario is not None and args.params:
+        raise ConfigError(f"--scenario {args.scenario!r} brings its own parameters: give --scenario or --params, "
+                          "not both")
+    params = scenario.params if scenario is not None else _params(args)
     specs = args.controllers
     if needs_policy(specs) and args.model is None:
         raise ConfigError(f"--controllers {','.join(specs)}: the imitation controllers need a trained policy: give "
@@ -334,7 +334,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     policy = load_policy(args.model, params, allow_mismatch=args.allow_mismatch) if args.model else None
     days = _user_days(args, start=args.start, end=args.end, params=params)
     if days is None:
-        season = packaged_scenarios()[args.scenario].season if args.scenario is not None else "heating"
+        season = scenario.season if scenario is not None else "heating"
         days = _packaged_days(args, lambda: load_split("test", season), params)
     days = _household(days, params, args)
     start = time.perf_counter()
@@ -391,14 +391,11 @@ def cmd_compare(args: argparse.Namespace) -> int:
     for spec, _ in specs:  # refuse a bad controller before minutes of training (run_compare then tries one decision)
         load_controller_factory(spec)
     agents = None
-    if args.drl:
-        from ..rl import DEFAULT_STEPS, compare_agents
+    steps = _drl_budgets(args)
+    if steps is not None:
+        from ..rl import compare_agents
 
-        require("stable_baselines3", "hvacil compare --drl")
-        steps = {a: args.drl_steps or DEFAULT_STEPS[a] for a in args.drl}
         agents = functools.partial(compare_agents, args.drl, steps, args.seed, args.drl_checkpoints)
-    elif args.drl_steps:
-        raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
     result = run_compare(chosen, train, test, validation, settings=_settings(args),
                          dagger_iterations=args.dagger_iterations, seed=args.seed, progress=not args.quiet, log=log,
                          user_controllers=specs, workers=args.workers, dagger_warm_epochs=args.dagger_warm_epochs,
@@ -416,31 +413,35 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _drl_budgets(args: argparse.Namespace) -> dict[str, int] | None:
+    """The environment steps of each ``--drl`` agent (``--drl-steps``, else each algorithm's default), after checking
+    that stable-baselines3 is installed; None without ``--drl`` (where ``--drl-steps`` is refused)."""
+    if not args.drl:
+        if args.drl_steps:
+            raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
+        return None
+    from ..rl import agent_budgets
+
+    require("stable_baselines3", f"hvacil {args.command} --drl")
+    return agent_budgets(args.drl, args.drl_steps)
+
+
 def cmd_learning_curve(args: argparse.Namespace) -> int:
-    from ..experiments.learning_curve import write_curves, format_curve_tables
+    from ..experiments.learning_curve import check_curve_request, format_curve_tables, write_curves
     from ..rl import run_learning_curves
 
     log = _log(args)
     available = packaged_scenarios()
     chosen = [available[name] for name in dict.fromkeys(args.scenario or ["paper"])]
-    for scenario in chosen:
-        if scenario.equipment_study:
-            raise ConfigError(f"--scenario {scenario.name!r}: the learning curve runs on ideal-heater scenarios")
-    if args.drl:
-        require("stable_baselines3", "hvacil learning-curve --drl")
-    elif args.drl_steps:
-        raise ConfigError("--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too")
     train, validation, test = load_default_train_days(), load_default_validation_days(), load_default_test_days()
-    for scenario in chosen:  # before any work: a count beyond the training days
-        have = len(scenario.select_training(train))
-        too_many = [c for c in args.days if c != "all" and int(c) > have]
-        if too_many:
-            raise ConfigError(f"--days {too_many[0]}: the scenario {scenario.name!r} has {have} training days")
+    for scenario in chosen:  # before any work
+        check_curve_request(scenario, train, args.days)
+    steps = _drl_budgets(args)
     start = time.perf_counter()
     log(f"{len(chosen)} scenario(s), day counts {','.join(args.days)}, seeds {','.join(map(str, args.seeds))}"
         + (f", agents {','.join(args.drl)}" if args.drl else ""))
     results = run_learning_curves(chosen, train, validation, test, day_counts=args.days, seeds=args.seeds,
-                                  algorithms=args.drl, steps={a: args.drl_steps for a in args.drl if args.drl_steps},
+                                  algorithms=args.drl, steps=steps,
                                   evaluations=args.drl_checkpoints, cache_dir=args.cache_dir, workers=args.workers,
                                   log=log)
     results["wall_time_s"] = time.perf_counter() - start

@@ -17,7 +17,7 @@ from ..control.plugins import PluginSpec, parse_option
 from ..errors import ConfigError, DataError
 from ..experiments.controllers import CONTROLLER_SPECS, DEFAULT_CONTROLLERS, parse_controller_list
 from ..experiments.learning_curve import parse_day_counts
-from ..rl import parse_algorithms
+from ..rl import ALGORITHMS, DEFAULT_EVALUATIONS, DEFAULT_STEPS, parse_algorithms
 from ..export import DTYPES as EXPORT_DTYPES, FORMATS as EXPORT_FORMATS
 from ..fitting import FIT_MODELS
 from ..forecasts import FORECAST_NAMES
@@ -246,6 +246,18 @@ def _months(text: str) -> tuple[int, ...]:
         return parse_months(text)
     except DataError as exc:
         raise argparse.ArgumentTypeError(str(exc).removeprefix("--months ")) from None
+
+
+def _add_drl_options(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--drl``, ``--drl-steps`` and ``--drl-checkpoints`` (compare, learning-curve)."""
+    parser.add_argument("--drl", type=_algorithms, metavar="LIST", default=(),
+                        help=f"{what}: a comma-separated list of {', '.join(ALGORITHMS)}")
+    parser.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
+                        help="environment steps per agent (default: "
+                             + ", ".join(f"{n} for {ALGORITHMS[a]}" for a, n in DEFAULT_STEPS.items()) + ")")
+    parser.add_argument("--drl-checkpoints", type=POSITIVE_INT, default=DEFAULT_EVALUATIONS, metavar="N",
+                        help="checkpoints per agent, evenly spaced; the one with the lowest regret on the validation "
+                             "days is the agent (default %(default)s)")
 
 
 def _add_period_options(parser: argparse.ArgumentParser) -> None:
@@ -510,15 +522,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a keyword argument for the factory of the --controller before it (repeatable; the "
                               "value read as TOML where it is a number, true/false, a quoted string or a list, else "
                               "as text): --controller agent.py:Agent --controller-option model=sac.zip")
-    compare.add_argument("--drl", type=_algorithms, metavar="LIST",
-                         help="also train deep-RL agents (stable-baselines3, the [rl] extra) on each scenario's "
-                              "training days and add their rows: a comma-separated list of sac, ppo (slow: minutes "
-                              "per agent; not in the default comparison)")
-    compare.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
-                         help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
-    compare.add_argument("--drl-checkpoints", type=POSITIVE_INT, default=10, metavar="N",
-                         help="checkpoints per agent, evenly spaced; the one with the lowest regret on the "
-                              "validation days is the agent's row (default %(default)s)")
+    _add_drl_options(compare, "also train deep-RL agents (stable-baselines3, the [rl] extra) on each scenario's "
+                              "training days and add their rows (slow: minutes per agent; not in the default "
+                              "comparison)")
     compare.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                          help="processes that run scenarios side by side (default: the cores available, "
                               "%(default)s here); the tables do not depend on it")
@@ -550,12 +556,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="training-day counts (default 14,28,56,112,all)")
     curve.add_argument("--seeds", type=_seeds, default=(0,), metavar="LIST",
                        help="seeds of the day draws, the networks and the agents (default 0)")
-    curve.add_argument("--drl", type=_algorithms, metavar="LIST", default=(),
-                       help="deep-RL agents to train as well (the [rl] extra): a comma-separated list of sac, ppo")
-    curve.add_argument("--drl-steps", type=POSITIVE_INT, metavar="N",
-                       help="environment steps per agent (default: 40000 for SAC, 200000 for PPO)")
-    curve.add_argument("--drl-checkpoints", type=POSITIVE_INT, default=10, metavar="N",
-                       help="checkpoints per agent, evenly spaced (default %(default)s)")
+    _add_drl_options(curve, "deep-RL agents to train as well (the [rl] extra), their test regret at every "
+                            "checkpoint")
     curve.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                        help="processes that run the curves' jobs side by side (default: the cores available, "
                             "%(default)s here); the results do not depend on it")

@@ -18,7 +18,7 @@ from ..comfort import rule_band
 from ..errors import ConfigError, DataError
 from ..forecasts import forecast_model
 from ..params import Parameters
-from ..policy.features import FEATURE_SETS, InputRows, needs_forecast
+from ..policy.features import InputRows, needs_forecast, observation_features
 from ..policy.scaling import AgentScaling
 from .base import DayContext, Observation
 from .rules import observed_state
@@ -49,10 +49,7 @@ class PolicyController:
                  normalize: bool = False) -> None:
         if not (hasattr(agent, "predict") or callable(agent)):
             raise ConfigError(f"{name}: the agent has no predict(observation) and is not callable")
-        switched = params.equipment.new_status() is not None
-        self.features = features or ("on-off" if switched else "paper")
-        if self.features not in FEATURE_SETS:
-            raise ConfigError(f"features={self.features!r}; allowed: {', '.join(FEATURE_SETS)}")
+        self.features = observation_features(params, features)
         self.agent, self.params, self.name = agent, params, name
         self.forecast = forecast_model("gaussian") if needs_forecast(self.features) else None
         self._rows = InputRows(self.features, params)

@@ -125,6 +125,12 @@ def format_agent_notes(o: ScenarioOutcome) -> list[str]:
     return lines
 
 
+def richest_features(params) -> str:
+    """The inputs of compare's richest imitation variant: ``physics+prices``, or where the band follows a schedule
+    ``physics+schedule`` (the variant also sees it)."""
+    return "physics+schedule" if params.comfort.scheduled else "physics+prices"
+
+
 def build_baselines(params) -> dict[str, Controller]:
     """Controllers that need no training: forecast-based MILP, MPC at every forecast level, rules."""
     return build_controllers(list(BASELINES), params, names=BASELINES)
@@ -169,8 +175,7 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     physics_policy = train_policy(label_days(augment_days(train, PHYSICS_AUGMENT), params, progress=False,
                                              chain=scenario.chain,
                                              feature_set="physics", cache_dir=cache_dir), settings)
-    # Where the band follows a schedule the richest variant also sees it (physics+schedule).
-    richest = "physics+schedule" if params.comfort.scheduled else "physics+prices"
+    richest = richest_features(params)
     physics_prices_policy = train_policy(label_days(augment_days(train, PHYSICS_PRICES_AUGMENT), params, progress=False,
                                                     chain=scenario.chain,
                                                     feature_set=richest, cache_dir=cache_dir), settings)

@@ -31,7 +31,7 @@ from ..evaluation.simulation import simulate_controller
 from ..files import write_json_atomic, write_text_atomic
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings, train_policy
-from .compare import COMPARE_SETTINGS, PHYSICS_PRICES_AUGMENT
+from .compare import COMPARE_SETTINGS, PHYSICS_PRICES_AUGMENT, richest_features
 from .controllers import build_controller
 from .scenario import Scenario
 
@@ -51,9 +51,15 @@ def parse_day_counts(text: str) -> tuple[str, ...]:
     return items
 
 
-def richest_features(params) -> str:
-    """The inputs of compare's richest imitation variant for these parameters."""
-    return "physics+schedule" if params.comfort.scheduled else "physics+prices"
+def check_curve_request(scenario: Scenario, train: DaySet, day_counts: Sequence[str]) -> None:
+    """Refuse, before any work, a scenario the curve does not run (an equipment study) or a day count beyond the
+    scenario's training days (``train`` before :meth:`Scenario.select_training`)."""
+    if scenario.equipment_study:
+        raise ConfigError(f"--scenario {scenario.name!r}: the learning curve runs on ideal-heater scenarios")
+    have = len(scenario.select_training(train))
+    too_many = [c for c in day_counts if c != "all" and int(c) > have]
+    if too_many:
+        raise ConfigError(f"--days {too_many[0]}: the scenario {scenario.name!r} has {have} training days")
 
 
 def draw_weeks(days: DaySet, n: int, seed: int) -> DaySet:
@@ -77,16 +83,13 @@ def imitation_curve(scenario: Scenario, train: DaySet, test: DaySet, *, day_coun
     """One row per (day count, seed): days, seed, rows, labelling and training time [s], test regret [%]."""
     log = log or (lambda message: None)
     params = scenario.params
-    if scenario.equipment_study:
-        raise ConfigError(f"[{scenario.name}]: the learning curve runs on ideal-heater scenarios")
+    check_curve_request(scenario, train, day_counts)
     train, test = scenario.select_training(train), scenario.select(test)
     features = richest_features(params)
     reference = simulate_controller(reference_controller(params, test), test, params, seed=0)
     rows = []
     for count in day_counts:
         n = len(train) if count == "all" else int(count)
-        if n > len(train):
-            raise ConfigError(f"--days {count}: the scenario has {len(train)} training days")
         for seed in seeds:
             subset = draw_weeks(train, n, seed)
             start = time.perf_counter()

@@ -137,6 +137,19 @@ def price_position(ahead: np.ndarray, price: np.ndarray, feature_set: str = "phy
     return np.column_stack(columns)
 
 
+def observation_features(params, features: str | None = None) -> str:
+    """The inputs an agent observes in the gym environment (and :class:`hvacil.control.agents.PolicyController`
+    builds for it): ``features`` if given and allowed, else ``on-off`` for a unit with a switching state (it observes
+    its status) and ``paper`` otherwise."""
+    switched = params.equipment.new_status() is not None
+    chosen = features or ("on-off" if switched else "paper")
+    if chosen not in FEATURE_SETS:
+        raise ConfigError(f"features={chosen!r}; allowed: {', '.join(FEATURE_SETS)}")
+    if chosen == "on-off" and not switched:
+        raise ConfigError("features='on-off' needs an on/off heat pump in the parameters")
+    return chosen
+
+
 def needs_forecast(feature_set: str) -> bool:
     """Whether the feature set includes forecast temperatures."""
     return feature_set == "prices+forecast"
