@@ -248,11 +248,12 @@ def run_learning_curves(scenarios: Sequence[Scenario], train: DaySet, validation
     log = log or (lambda message: None)
     steps = {**agent_budgets(algorithms), **(steps or {})}
     settings = settings or COMPARE_SETTINGS
-    jobs = [(_agent_task, (a, s, train, validation, test, steps[a], seed, evaluations), steps[a] / 80.0)
-            for s in scenarios for a in algorithms for seed in seeds]  # SAC ~80 steps/s, PPO far more
-    jobs = [(f, args, cost if args[0] == "sac" else cost / 15.0) for f, args, cost in jobs]
-    jobs += [(_imitation_task, (s, train, test, tuple(day_counts), tuple(seeds), settings, cache_dir),
-              60.0 * len(day_counts) * len(seeds)) for s in scenarios]
+    days = {s.name: s.season_days(train, test, validation) for s in scenarios}  # (train, test, validation)
+    jobs = [(_agent_task, (a, s, days[s.name][0], days[s.name][2], days[s.name][1], steps[a], seed, evaluations),
+             steps[a] / 80.0) for s in scenarios for a in algorithms for seed in seeds]  # SAC ~80 steps/s
+    jobs = [(f, args, cost if args[0] == "sac" else cost / 15.0) for f, args, cost in jobs]  # PPO far more
+    jobs += [(_imitation_task, (s, days[s.name][0], days[s.name][1], tuple(day_counts), tuple(seeds), settings,
+                                cache_dir), 60.0 * len(day_counts) * len(seeds)) for s in scenarios]
     jobs.sort(key=lambda job: -job[2])
     results = {"scenarios": {s.name: {"description": s.description, "imitation": [], "agents": []}
                              for s in scenarios},

@@ -86,3 +86,9 @@ def test_the_learning_curve_refuses_bad_options_in_one_line(tmp_path, capsys, ar
     assert main(["learning-curve", "--out", str(tmp_path / "lc"), "--workers", "1", *argv]) == 2
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1, err
+
+
+def test_the_learning_curve_of_a_summer_scenario_runs_on_its_summer_days(tmp_path, capsys):
+    assert main(["learning-curve", "--scenario", "summer", "--days", "93", "--workers", "1", "--out",
+                 str(tmp_path / "lc")]) == 2  # its 92 summer training days, not the 306 heating ones
+    assert "--days 93: the scenario 'summer' has 92 training days" in capsys.readouterr().err

@@ -435,7 +435,7 @@ def cmd_learning_curve(args: argparse.Namespace) -> int:
     chosen = [available[name] for name in dict.fromkeys(args.scenario or ["paper"])]
     train, validation, test = load_default_train_days(), load_default_validation_days(), load_default_test_days()
     for scenario in chosen:  # before any work
-        check_curve_request(scenario, train, args.days)
+        check_curve_request(scenario, scenario.season_days(train, test, validation)[0], args.days)
     steps = _drl_budgets(args)
     start = time.perf_counter()
     log(f"{len(chosen)} scenario(s), day counts {','.join(args.days)}, seeds {','.join(map(str, args.seeds))}"

@@ -153,8 +153,8 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     summary); each summary goes to results.json. ``seasonal``: the days given are the packaged heating-season
     ones, so a scenario of another season (``season = "summer"``) runs on its own packaged days instead.
     """
-    if seasonal and scenario.season != "heating":
-        train, test, validation = (scenario.packaged_days(s) for s in ("train", "test", "validation"))
+    if seasonal:
+        train, test, validation = scenario.season_days(train, test, validation)
     if scenario.equipment_study:
         if user_controllers or agents is not None:
             what = "--controller" if user_controllers else "--drl"

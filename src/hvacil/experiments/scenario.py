@@ -77,6 +77,13 @@ class Scenario:
         """The packaged days of ``split`` for the scenario's season (before its tariff and gains)."""
         return load_split(split, self.season)
 
+    def season_days(self, train: DaySet, test: DaySet, validation: DaySet) -> tuple[DaySet, DaySet, DaySet]:
+        """The (train, test, validation) days a run of the scenario takes, given the packaged heating-season ones:
+        those, or the packaged days of the scenario's own season (summer, the whole year)."""
+        if self.season == "heating":
+            return train, test, validation
+        return self.packaged_days("train"), self.packaged_days("test"), self.packaged_days("validation")
+
     def apply(self, days: DaySet) -> DaySet:
         """The days with the prices of the scenario's tariff and its sun and people (:func:`apply_site`)."""
         return apply_site(days, self.params)
