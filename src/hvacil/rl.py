@@ -134,6 +134,8 @@ def train_agent(algorithm: str, scenario: Scenario, train: DaySet, validation: D
     try:
         vec = vec_env.VecNormalize(vec_env.DummyVecEnv([lambda: env]), norm_obs=False, norm_reward=True)
         agent = getattr(sb3, ALGORITHMS[algorithm])("MlpPolicy", vec, seed=seed, device="cpu", verbose=0)
+        # SB3's own logger makes an empty directory in the temporary folder per run; hvacil logs through `log`.
+        agent.set_logger(require("stable_baselines3.common.logger", f"--drl {algorithm}").Logger(None, []))
         validation_reference = simulate_controller(reference_controller(params, validation), validation, params,
                                                    seed=seed)
         test_reference = (simulate_controller(reference_controller(params, test), test, params, seed=seed)

@@ -5,6 +5,7 @@ import json
 import re
 import runpy
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -59,8 +60,11 @@ def test_a_file_that_is_no_agent_is_refused_in_one_line(tmp_path, capsys):
     assert f"{bad}: not a stable-baselines3 agent of SAC, PPO" in err and len(err.strip().splitlines()) == 1
 
 
-def test_the_learning_curve_through_the_cli(tmp_path, capsys):
+def test_the_learning_curve_through_the_cli(tmp_path, capsys, monkeypatch):
     out = tmp_path / "lc"
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))  # where SB3's default logger would make its folder
     assert main(["learning-curve", "--days", "7,14", "--drl", "ppo", "--drl-steps", "2048", "--drl-checkpoints", "1",
                  "--workers", "1", "--out", str(out), "--quiet"]) == 0
     results = json.loads((out / "results.json").read_text())
@@ -71,6 +75,7 @@ def test_the_learning_curve_through_the_cli(tmp_path, capsys):
     assert (out / "figures" / "learning_curve.png").stat().st_size > 0
     printed = capsys.readouterr().out
     assert "| 7 | 1 |" in printed and "| PPO | 0 | 2,048 |" in printed
+    assert not [p.name for p in scratch.iterdir() if p.name.startswith("SB3-")]  # no log folder left behind
 
 
 @pytest.mark.parametrize("argv, message", [
