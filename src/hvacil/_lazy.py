@@ -22,7 +22,8 @@ def lazy_getattr(package: str, names: Mapping[str, str], namespace: dict[str, An
 #: The extra of ``pip install 'hvacil[extra]'`` that installs each optional dependency.
 EXTRAS = {"torch": "train", "pyarrow": "parquet", "matplotlib": "plots", "onnx": "onnx", "onnxruntime": "onnx",
           "gymnasium": "gym", "fastapi": "serve", "uvicorn": "serve", "httpx": "serve", "dask": "dask",
-          "distributed": "dask", "stable_baselines3": "rl", "pvlib": "solar"}
+          "distributed": "dask", "stable_baselines3": "rl", "pvlib": "solar",
+          "hplib": "hplib"}
 
 
 def require(module: str, purpose: str) -> Any:

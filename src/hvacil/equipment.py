@@ -19,6 +19,12 @@ Three kinds, chosen per scenario or TOML file (``[equipment] kind = ...``):
   between ``min_modulation`` x Qmax and Qmax; once switched it stays on (off) for at
   least ``min_on_h`` (``min_off_h``); an optional start-up penalty. A true MILP.
 
+Either kind of heat pump may instead take its performance from ``hplib`` (``hplib_model``: a
+model of its database of certified units from the Heat Pump Keymark, or ``"Generic"`` with
+``hplib_group`` and ``rated_heat_kw``; see :func:`hplib_performance`): hplib's own model
+evaluated at each step's outdoor temperature, heating and, for a modulating unit with
+``cooling_water_temp_c``, cooling (EER and cooling output falling as the outdoor air warms).
+
 Fit of the curves (:func:`fit_performance_curves`): at the chosen water inlet
 temperature, COP and Qmax are each a least-squares quadratic in the outdoor air
 temperature through the manufacturer's points at that water temperature. Outside the
@@ -30,6 +36,7 @@ in :attr:`PerformanceCurves.report` and in the docs (guide/equipment).
 
 from __future__ import annotations
 
+import difflib
 import functools
 import math
 from dataclasses import dataclass, field
@@ -39,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from ._lazy import require
 from .errors import ConfigError, DataError
 from .model import ZoneModel, _check_number, check_range
 
@@ -191,6 +199,72 @@ def fit_performance_curves(water_temp_c: float = 40.0, path: str | None = None) 
                              water_temp_c=float(water_temp_c), points=int(chosen.sum()), report=report)
 
 
+#: hplib's groups of air-source units: 1 regulated (modulating), 4 on/off (hplib's numbering; 2, 3, 5 and 6 draw
+#: heat from brine or water, whose temperature is not the outdoor air's).
+HPLIB_AIR_GROUPS = (1, 4)
+#: The hplib groups with cooling data (hplib models cooling for regulated air/water units only).
+HPLIB_COOLING_GROUPS = (1,)
+#: The water circuit's temperature rise (heating) or drop (cooling) through the unit in hplib's model [K].
+HPLIB_DELTA_T_K = 5.0
+
+
+@functools.lru_cache(maxsize=64)
+def _hplib_unit(model: str, group: int | None, rated_heat_kw: float | None, water_temp_c: float):
+    """hplib's ``HeatPump`` for a database model, or its generic unit of ``group`` giving ``rated_heat_kw`` at an
+    outdoor -7 °C and the water at ``water_temp_c`` in; and the unit's hplib group."""
+    hplib = require("hplib.hplib", "a heat pump from hplib (equipment.hplib_model)")
+    where = f"equipment.hplib_model={model!r}"
+    if model == "Generic":
+        try:
+            parameters = hplib.get_parameters("Generic", int(group), -7, water_temp_c + HPLIB_DELTA_T_K,
+                                              rated_heat_kw * 1000.0)
+        except ValueError as exc:  # hplib: "COP too low! Increase t_in or decrease t_out."
+            raise ConfigError(f"{where}, water_temp_c={water_temp_c!r}: hplib refuses the generic unit ({exc})"
+                              ) from None
+    else:
+        parameters = hplib.get_parameters(model)
+        if len(parameters) == 0:
+            names = hplib.load_database()["Model"].astype(str).tolist()
+            close = difflib.get_close_matches(model, names, n=5, cutoff=0.5)
+            hint = f"; close names: {', '.join(close)}" if close else ""
+            raise ConfigError(f"{where} is not a model of hplib's database ({len(names)} units, e.g. "
+                              f"'EDLA14D(3)W1'; or 'Generic' with hplib_group and rated_heat_kw){hint}")
+        parameters = parameters.iloc[:1]
+    unit_group = int(parameters["Group"].array[0])
+    if unit_group not in HPLIB_AIR_GROUPS:
+        raise ConfigError(f"{where}: hplib group {unit_group} (brine or water source); allowed: an air-source unit "
+                          f"(groups {', '.join(map(str, HPLIB_AIR_GROUPS))}): hvacil runs the unit on the outdoor "
+                          "air temperature")
+    return hplib.HeatPump(parameters), unit_group
+
+
+def hplib_performance(model: str, outdoor_temp_c, water_temp_c: float, *, cooling: bool = False,
+                      group: int | None = None, rated_heat_kw: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """hplib's efficiency and output of an air-source unit at each outdoor temperature: heating COP [-] and heat
+    output [kW], or with ``cooling`` EER [-] and heat removed [kW] (0 where hplib switches the unit off).
+
+    The water enters at ``water_temp_c`` (leaves 5 K warmer when heating, colder when cooling). hplib (RE-Lab,
+    Hochschule Emden/Leer; MIT) fits each unit of the Heat Pump Keymark (CC BY 4.0) with linear models of COP, EER
+    and electric power in the outdoor and water temperatures; its thermal output at a condition is that of the
+    unit's certified test there (part load at mild conditions, so as a capacity it is conservative), and where its
+    COP would fall to 1 it reports the electric heating rod instead. hvacil takes that output as the most the unit
+    delivers in a step and its COP (EER) as the heat per kW at any part load.
+    """
+    unit, unit_group = _hplib_unit(model, group, rated_heat_kw, float(water_temp_c))
+    if cooling and unit_group not in HPLIB_COOLING_GROUPS:
+        raise ConfigError(f"equipment.hplib_model={model!r}: hplib has no cooling data for group {unit_group}; "
+                          "allowed with cooling_water_temp_c: a regulated air/water unit (group 1)")
+    t = np.asarray(outdoor_temp_c, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = unit.simulate(np.atleast_1d(t), float(water_temp_c), np.atleast_1d(t), mode=2 if cooling else 1)
+    efficiency = np.asarray(r["EER" if cooling else "COP"], dtype=float).reshape(t.shape)
+    output = np.abs(np.asarray(r["P_th"], dtype=float)).reshape(t.shape) / 1000.0
+    if cooling and np.isnan(efficiency).any():
+        raise ConfigError(f"equipment.hplib_model={model!r}: hplib has no cooling data for this unit; allowed with "
+                          "cooling_water_temp_c: a unit with an EER in hplib's database")
+    return efficiency, output
+
+
 @dataclass(frozen=True, slots=True)
 class StepLimits:
     """What the equipment allows in each step of an episode, given its outdoor temperatures.
@@ -216,6 +290,13 @@ def _clip_command(power_kw: float, status, min_power_kw: float, max_power_kw: fl
     if 0.0 <= power_kw <= max_power_kw:
         return power_kw, False
     return (0.0 if power_kw < 0.0 else max_power_kw), True
+
+
+def cooling_command(power_kw: float, cooling_max_kw: float) -> tuple[float, bool]:
+    """A cooling request's command (a negative power, on a unit that cools): held at the largest cooling power; and
+    whether that changed it. The plant's rule and the feasibility layer's."""
+    power = max(power_kw, -cooling_max_kw)
+    return power, power != power_kw
 
 
 def _no_min_steps(step_h: float) -> tuple[int, int]:
@@ -300,28 +381,92 @@ class IdealHeater:
 
 
 class _FittedCurves:
-    """COP and Qmax of a unit described by ``water_temp_c``, ``capacity_scale`` and ``performance_file``."""
+    """Heating performance of a unit: points fitted (``water_temp_c``, ``performance_file``) or hplib's model
+    (``hplib_model``, ``hplib_group``, ``rated_heat_kw``), the output times ``capacity_scale``."""
 
     __slots__ = ()
 
     @property
     def curves(self) -> PerformanceCurves:
+        """The fitted curves (a unit described by points; not one from hplib)."""
+        if self.hplib_model is not None:
+            raise ConfigError(f"equipment.hplib_model={self.hplib_model!r}: the unit's performance is hplib's "
+                              "model, not fitted curves")
         return fit_performance_curves(float(self.water_temp_c), self.performance_file)
+
+    def _hplib(self, outdoor_temp_c, cooling: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        water = self.cooling_water_temp_c if cooling else self.water_temp_c
+        return hplib_performance(self.hplib_model, outdoor_temp_c, float(water), cooling=cooling,
+                                 group=self.hplib_group, rated_heat_kw=self.rated_heat_kw)
+
+    def heating(self, outdoor_temp_c) -> tuple[np.ndarray, np.ndarray]:
+        """COP [-] and the largest heat output (scaled) [kW] at each outdoor temperature."""
+        if self.hplib_model is not None:
+            cop, output = self._hplib(outdoor_temp_c)
+        else:
+            curves = self.curves
+            cop, output = curves.cop(outdoor_temp_c), curves.capacity_kw(outdoor_temp_c)
+        return cop, output * self.capacity_scale
+
+    def heating_one(self, outdoor_temp_c: float) -> tuple[float, float]:
+        """COP [-] and the largest heat output (scaled) [kW] at one outdoor temperature (the real-time path)."""
+        if self.hplib_model is not None:
+            cop, output = self._hplib(float(outdoor_temp_c))
+            return float(cop), float(output) * self.capacity_scale
+        cop, output = self.curves.at(outdoor_temp_c)
+        return cop, output * self.capacity_scale
 
     def cop(self, outdoor_temp_c) -> np.ndarray:
         """COP at each outdoor temperature [-]."""
-        return self.curves.cop(outdoor_temp_c)
+        return self.heating(outdoor_temp_c)[0]
 
     def max_heat_kw(self, outdoor_temp_c) -> np.ndarray:
         """Qmax at each outdoor temperature, scaled [kW]."""
-        return self.curves.capacity_kw(outdoor_temp_c) * self.capacity_scale
+        return self.heating(outdoor_temp_c)[1]
+
+    def _hplib_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for name in ("hplib_model", "hplib_group", "rated_heat_kw", "cooling_water_temp_c"):
+            if getattr(self, name, None) is not None:  # omitted when unset: earlier files stay as they were
+                out[name] = getattr(self, name)
+        return out
 
     def _check_unit(self) -> None:
         _check_number("equipment", "water_temp_c", self.water_temp_c)
         check_range("equipment", "capacity_scale", self.capacity_scale, 0.0, low_open=True)
         if self.performance_file is not None and not isinstance(self.performance_file, str):
             raise ConfigError(f"equipment.performance_file={self.performance_file!r} must be a path string")
-        _ = self.curves  # a water temperature the data lacks fails here, not mid-run
+        model = self.hplib_model
+        if model is None:
+            for name in ("hplib_group", "rated_heat_kw"):
+                if getattr(self, name) is not None:
+                    raise ConfigError(f"equipment.{name}={getattr(self, name)!r} describes hplib's generic unit; "
+                                      "give hplib_model = \"Generic\" too")
+            _ = self.curves  # a water temperature the data lacks fails here, not mid-run
+            return
+        if not isinstance(model, str) or not model.strip():
+            raise ConfigError(f"equipment.hplib_model={model!r}; allowed: a model name of hplib's database or "
+                              "\"Generic\"")
+        if self.performance_file is not None:
+            raise ConfigError("equipment: performance_file and hplib_model are two sources of the unit's data; "
+                              "give one")
+        if model == "Generic":
+            group = self.hplib_group
+            if isinstance(group, bool) or group not in HPLIB_AIR_GROUPS:
+                raise ConfigError(f"equipment.hplib_group={group!r} (hplib_model = \"Generic\"); allowed: "
+                                  f"{' or '.join(map(str, HPLIB_AIR_GROUPS))} (hplib's regulated and on/off "
+                                  "air/water units)")
+            if self.rated_heat_kw is None:
+                raise ConfigError("equipment.rated_heat_kw is missing (hplib_model = \"Generic\"); allowed: the "
+                                  "unit's heat output at an outdoor -7 °C and the water temperature [kW], > 0")
+            check_range("equipment", "rated_heat_kw", self.rated_heat_kw, 0.0, low_open=True, unit=" [kW]")
+        else:
+            for name in ("hplib_group", "rated_heat_kw"):
+                if getattr(self, name) is not None:
+                    raise ConfigError(f"equipment.{name}={getattr(self, name)!r}: the unit {model!r} takes it "
+                                      "from hplib's database; allowed only with hplib_model = \"Generic\"")
+        check_range("equipment", "water_temp_c", self.water_temp_c, 15.0, 65.0, unit=" [°C]")
+        self.heating_one(-7.0)  # an unknown model or a refused unit fails here, not mid-run
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -337,15 +482,29 @@ class HeatPump(_FittedCurves):
         Multiplies Qmax (several units, or a larger model of the same series) [-], > 0.
     performance_file : str, optional
         A manufacturer file with the columns of :data:`PERFORMANCE_COLUMNS` instead of the packaged one.
+    hplib_model : str, optional
+        The unit's performance from hplib (:func:`hplib_performance`) instead: a model of
+        its database (an air-source unit), or ``"Generic"``; then any water temperature
+        from 15 to 65 °C.
+    hplib_group, rated_heat_kw : optional
+        For ``"Generic"``: hplib's group (1 regulated air/water, 4 on/off air/water) and
+        the heat output at an outdoor -7 °C and the water temperature [kW].
+    cooling_water_temp_c : float, optional
+        The unit also cools (an hplib unit with cooling data): the chilled water's
+        temperature into the unit [°C] (about 12 for fan coils, 23 for floor cooling).
+        The heat removed per kW (EER) and the most it removes come from hplib and fall
+        as the outdoor air warms; heating and cooling share the unit (one mode per step).
     """
 
     water_temp_c: float = 40.0
     capacity_scale: float = 1.0
     performance_file: str | None = None
+    hplib_model: str | None = None
+    hplib_group: int | None = None
+    rated_heat_kw: float | None = None
+    cooling_water_temp_c: float | None = None
 
     kind = "heat-pump"
-    cools = False
-    cooling_limits = _no_cooling
     on_off = False
     start_cost_cents = 0.0
     comfort_rule = None  # its power is held within its limits; no comfort rule of its own
@@ -357,21 +516,43 @@ class HeatPump(_FittedCurves):
 
     def __post_init__(self) -> None:
         self._check_unit()
+        if self.cooling_water_temp_c is not None:
+            if self.hplib_model is None:
+                raise ConfigError(f"equipment.cooling_water_temp_c={self.cooling_water_temp_c!r}: cooling needs the "
+                                  "unit's cooling data; allowed with hplib_model (the Carrier data and "
+                                  "performance files describe heating only)")
+            check_range("equipment", "cooling_water_temp_c", self.cooling_water_temp_c, 5.0, 30.0, unit=" [°C]")
+            self.cooling_limits(None, np.array([30.0]))  # a unit without cooling data fails here, not mid-run
+
+    @property
+    def cools(self) -> bool:
+        """Whether the unit can cool (an hplib unit given a chilled-water temperature)."""
+        return self.cooling_water_temp_c is not None
+
+    def cooling_limits(self, model: ZoneModel, outdoor_temp_c) -> tuple[np.ndarray, np.ndarray]:
+        """Heat removed per kW of electric power (EER) [-] and the largest cooling power [kW] at each outdoor
+        temperature (0 where hplib has the unit off, or where the unit cannot cool)."""
+        if not self.cools:
+            return _no_cooling(self, model, outdoor_temp_c)
+        eer, removed = self._hplib(outdoor_temp_c, cooling=True)
+        on = eer > 0.0
+        eer = np.where(on, eer, 1.0)
+        return eer, np.where(on, removed * self.capacity_scale / eer, 0.0)
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
-        cop = self.cop(outdoor_temp_c)
-        pmax = self.max_heat_kw(outdoor_temp_c) / cop
+        cop, capacity = self.heating(outdoor_temp_c)
+        pmax = capacity / cop
         return StepLimits(cop, pmax, np.zeros_like(pmax))
 
     def limits_one(self, model: ZoneModel, outdoor_temp_c: float) -> tuple[float, float, float]:
-        cop, capacity = self.curves.at(outdoor_temp_c)
-        return cop, 0.0, capacity * self.capacity_scale / cop
+        cop, capacity = self.heating_one(outdoor_temp_c)
+        return cop, 0.0, capacity / cop
 
     def to_dict(self) -> dict[str, Any]:
         out = {"kind": self.kind, "water_temp_c": self.water_temp_c, "capacity_scale": self.capacity_scale}
         if self.performance_file is not None:
             out["performance_file"] = self.performance_file
-        return out
+        return {**out, **self._hplib_dict()}
 
 
 @dataclass(frozen=True, kw_only=True, slots=True)
@@ -380,8 +561,9 @@ class OnOffHeatPump(_FittedCurves):
 
     Parameters
     ----------
-    water_temp_c, capacity_scale, performance_file
-        As for :class:`HeatPump`.
+    water_temp_c, capacity_scale, performance_file, hplib_model, hplib_group, rated_heat_kw
+        As for :class:`HeatPump` (heating only: cooling with an on/off unit, a mode change
+        only through off, is not modelled yet).
     min_modulation : float
         Least heat output when on, as a share of Qmax(T_out) [-], in [0, 1).
     min_on_h, min_off_h : float
@@ -394,6 +576,9 @@ class OnOffHeatPump(_FittedCurves):
     water_temp_c: float = 40.0
     capacity_scale: float = 1.0
     performance_file: str | None = None
+    hplib_model: str | None = None
+    hplib_group: int | None = None
+    rated_heat_kw: float | None = None
     min_modulation: float = 0.3
     min_on_h: float = 1.0
     min_off_h: float = 1.0
@@ -417,13 +602,13 @@ class OnOffHeatPump(_FittedCurves):
             check_range("equipment", name, getattr(self, name), 0.0)
 
     def limits(self, model: ZoneModel, outdoor_temp_c) -> StepLimits:
-        cop = self.cop(outdoor_temp_c)
-        pmax = self.max_heat_kw(outdoor_temp_c) / cop
+        cop, capacity = self.heating(outdoor_temp_c)
+        pmax = capacity / cop
         return StepLimits(cop, pmax, pmax * self.min_modulation)
 
     def limits_one(self, model: ZoneModel, outdoor_temp_c: float) -> tuple[float, float, float]:
-        cop, capacity = self.curves.at(outdoor_temp_c)
-        pmax = capacity * self.capacity_scale / cop
+        cop, capacity = self.heating_one(outdoor_temp_c)
+        pmax = capacity / cop
         return cop, pmax * self.min_modulation, pmax
 
     @staticmethod
@@ -454,7 +639,7 @@ class OnOffHeatPump(_FittedCurves):
                "start_cost_cents": self.start_cost_cents}
         if self.performance_file is not None:
             out["performance_file"] = self.performance_file
-        return out
+        return {**out, **self._hplib_dict()}
 
 
 Equipment = IdealHeater | HeatPump | OnOffHeatPump

@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .equipment import advance_on_off
+from .equipment import advance_on_off, cooling_command
 from .errors import ConfigError
 from .params import Parameters
 
@@ -83,10 +83,10 @@ class Plant:
         plant had to change the request. A negative power cools, where the unit can (held at its largest cooling
         power); a unit that cannot cool runs 0 instead."""
         if power_kw < 0.0 and self._cools:
-            power = max(power_kw, -self._cmax[k])
+            power, changed = cooling_command(power_kw, self._cmax[k])
             scaled = power * self._cool_scale[k]
             self.heat_kw = scaled * self._efficiency
-            return self._step(state, outdoor_temp_c, scaled), power, power != power_kw
+            return self._step(state, outdoor_temp_c, scaled), power, changed
         status = self.status
         power, changed = self._command(power_kw, status, self._pmin[k], self._pmax[k], self._min_on, self._min_off)
         if status is not None:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+import numpy as np
+
 from ..comfort import ACT_TOLERANCE_KW, band_of_step, comfort_rule, rule_band
-from ..equipment import OnOffStatus
+from ..equipment import OnOffStatus, cooling_command
 from ..errors import ConfigError
 from ..params import Parameters
 from .base import Controller, ControllerWrapper, DayContext, Observation
@@ -58,7 +60,8 @@ class SafetyLayer(ControllerWrapper):
 class FeasibilityLayer(ControllerWrapper):
     """Turns any controller's power into a command the equipment can follow this step (its ``command`` rule).
 
-    For a modulating unit: power clipped to [0, Pmax(T_out)]. For an on/off unit the
+    For a modulating unit: power clipped to [0, Pmax(T_out)], or for a unit that cools to
+    [-Cmax(T_out), Pmax(T_out)] (:func:`hvacil.equipment.cooling_command`). For an on/off unit the
     rule of :func:`hvacil.equipment.enforce_on_off` with the unit's state from the
     observation: a request of at least half the least power runs the unit, a switch
     within its minimum on or off time is refused, and a running unit's power is held
@@ -75,6 +78,10 @@ class FeasibilityLayer(ControllerWrapper):
     def act(self, observation: Observation, power_kw: float, info: Mapping[str, Any]
             ) -> tuple[float, Mapping[str, Any]]:
         equipment = self.params.equipment
+        if power_kw < 0.0 and equipment.cools:  # cooling, held at the unit's largest cooling power as the plant does
+            cmax = float(equipment.cooling_limits(self.params.model, np.array([observation.outdoor_temp_c]))[1][0])
+            command, _ = cooling_command(power_kw, cmax)
+            return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._stateful else None
         _, pmin, pmax = equipment.limits_one(self.params.model, observation.outdoor_temp_c)
         command, _ = equipment.command(power_kw, status, pmin, pmax, *self._min_steps)

@@ -69,6 +69,13 @@ def needs_mip(params: Parameters) -> bool:
     return bool(params.equipment.on_off)
 
 
+
+def _share(capacity_kw: float) -> float:
+    """A mode's coefficient in the shared-capacity row ``h / Pmax + c / Cmax <= 1``: 1 / capacity, or 0 where the
+    capacity is 0 (the column is then held at 0 by its bounds)."""
+    return 1.0 / float(capacity_kw) if capacity_kw > 0.0 else 0.0
+
+
 class DayOptimizer:
     """One HiGHS model of a day, reused for many days: only costs and right-hand sides change.
 
@@ -272,13 +279,15 @@ class DayOptimizer:
             upper.append(cmax.astype(float))
             cost.append(np.zeros(n))
             integrality.append(np.zeros(n, dtype=int))
+            self._cool_entries = []  # (row, column, B[s], k): the entries a unit's per-step EER scales
             for k in range(n):
                 for s in range(ns):
                     if model.b[s] != 0.0:
                         rows.append(int(self._dyn_rows[k * ns + s]))
                         cols.append(int(cool[k]))
                         vals.append(float(model.b[s] * eer[k]))
-            self._share_rows = np.array([add_row([(self._p[k], 1.0 / model.max_power_kw), (cool[k], 1.0 / cmax[k])],
+                        self._cool_entries.append((rows[-1], cols[-1], float(model.b[s]), k))
+            self._share_rows = np.array([add_row([(self._p[k], _share(model.max_power_kw)), (cool[k], _share(cmax[k]))],
                                                  -np.inf, 1.0) for k in range(n)])
         lp = highspy.HighsLp()
         col_lower = np.concatenate(lower)
@@ -375,6 +384,14 @@ class DayOptimizer:
             for row, col, b_s, k in self._heat_entries:
                 h.changeCoeff(row, col, -b_s * heat_per_kw[k])
             h.changeColsBounds(n, self._p_cols, np.zeros(n), limits.max_power_kw)
+        if self._cools and not self._ideal:  # a heat pump's EER and cooling capacity follow the outdoor air too
+            eer, cmax = self.equipment.cooling_limits(model, outdoor)
+            for row, col, b_s, k in self._cool_entries:
+                h.changeCoeff(row, col, b_s * eer[k])
+            h.changeColsBounds(n, self._c_cols, np.zeros(n), cmax)
+            for k, row in enumerate(self._share_rows):
+                h.changeCoeff(int(row), int(self._p[k]), _share(limits.max_power_kw[k]))
+                h.changeCoeff(int(row), int(self._c[k]), _share(cmax[k]))
         if self._on_off:
             status0 = OnOffStatus() if initial_status is None else initial_status
             self._set_on_off(limits, status0, fixed_on, date)
