@@ -2,6 +2,7 @@
 temperature, the reversible unit in the LP, the plant and the rules, the TOML keys and their errors."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
@@ -155,3 +156,26 @@ def test_the_unit_in_files_and_its_errors():
     with pytest.raises(ConfigError, match="unknown key.*cooling_water_temp_c"):
         equipment_from_dict({"kind": "on-off-heat-pump", "cooling_water_temp_c": 12.0})
     assert OnOffHeatPump().cools is False
+
+
+def test_the_equipment_command_prints_the_units_performance(capsys):
+    from pathlib import Path
+
+    from hvacil.cli import main
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "daikin_edla14d3w1.toml"
+    assert main(["equipment", "--params", str(example), "--outdoor=-7,35", "--format", "json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["rows"]
+    unit = equipment_from_dict({"kind": "heat-pump", "hplib_model": DAIKIN, "water_temp_c": 40.0,
+                                "cooling_water_temp_c": 12.0})
+    cop, heat = unit.heating(np.array([-7.0, 35.0]))
+    eer, cmax = unit.cooling_limits(PAPER.model, np.array([-7.0, 35.0]))
+    np.testing.assert_allclose([r["cop"] for r in rows], cop)
+    np.testing.assert_allclose([r["max_heat_kw"] for r in rows], heat)
+    np.testing.assert_allclose([r["max_cooling_kw"] for r in rows], eer * cmax)
+    assert main(["equipment", "--outdoor=-7"]) == 0
+    out = capsys.readouterr().out
+    assert "| -7 | 2.50 | 37.50 | 15.00 |" in out and "EER" not in out  # the paper's heater: no cooling columns
+    assert main(["equipment", "--outdoor=-7,hot"]) == 2
+    err = capsys.readouterr().err
+    assert "argument --outdoor: '-7,hot'; allowed: comma-separated temperatures" in err and len(err.splitlines()) == 1

@@ -13,6 +13,8 @@ import time
 from pathlib import Path
 from typing import Callable
 
+import numpy as np
+
 from .._lazy import require
 from ..data import (HOURS_PER_DAY, DaySet, build_days, join_days, load_default_test_days, load_default_train_days,
                     load_default_validation_days, load_packaged_days, load_split, packaged_coverage, read_price_csv,
@@ -128,6 +130,39 @@ def _packaged_period(start, end, exclude_months=(6, 7, 8)) -> DaySet:
                         + (f" ({len(left)} left out by the month filter: --months all keeps them)" if left else "")
                         + f"; the packaged data hold the full EST days {packaged_coverage()}")
     return days
+
+
+#: ``hvacil equipment``'s outdoor temperatures by default: the heating test points of EN 14511/14825 and summer days.
+EQUIPMENT_OUTDOOR_C = (-15.0, -7.0, 2.0, 7.0, 12.0, 25.0, 30.0, 35.0, 40.0)
+
+
+def cmd_equipment(args: argparse.Namespace) -> int:
+    params = _params(args)
+    unit, model = params.equipment, params.model
+    outdoor = np.array(args.outdoor, dtype=float)
+    limits = unit.limits(model, outdoor)
+    eer, cmax = unit.cooling_limits(model, outdoor)
+    rows = [{"outdoor_temp_c": float(t), "cop": float(c), "max_heat_kw": float(c * p), "max_power_kw": float(p),
+             **({"eer": float(e), "max_cooling_kw": float(e * m), "max_cooling_power_kw": float(m)}
+                if unit.cools else {})}
+            for t, c, p, e, m in zip(outdoor, limits.heat_per_kw, limits.max_power_kw, eer, cmax)]
+    if args.format == "json":
+        print(json.dumps({"equipment": unit.to_dict(), "rows": rows}, indent=2))
+        return 0
+    print(f"equipment: {', '.join(f'{k} = {v!r}' for k, v in unit.to_dict().items())}")
+    head = "| outdoor [°C] | COP | most heat [kW] | at power [kW] |"
+    rule = "|---:|---:|---:|---:|"
+    if unit.cools:
+        head += " EER | most heat removed [kW] | at power [kW] |"
+        rule += "---:|---:|---:|"
+    print(head)
+    print(rule)
+    for r in rows:
+        line = f"| {r['outdoor_temp_c']:g} | {r['cop']:.2f} | {r['max_heat_kw']:.2f} | {r['max_power_kw']:.2f} |"
+        if unit.cools:
+            line += f" {r['eer']:.2f} | {r['max_cooling_kw']:.2f} | {r['max_cooling_power_kw']:.2f} |"
+        print(line)
+    return 0
 
 
 def cmd_solve(args: argparse.Namespace) -> int:

@@ -29,7 +29,7 @@ from ..experiments.compare import COMPARE_SETTINGS
 from ..experiments.scenario import packaged_scenarios
 from ..serve import TOKEN_ENV
 from . import commands
-from .commands import DEFAULT_OUT
+from .commands import DEFAULT_OUT, EQUIPMENT_OUTDOOR_C
 
 #: What a report folder holds (reproduce, evaluate).
 REPORT_FILES = ("results.json", "tables.md", "trajectories.parquet", "figures")
@@ -177,6 +177,17 @@ def _seeds(text: str) -> tuple[int, ...]:
     return tuple(int(t) for t in items)
 
 
+def _temperatures(text: str) -> tuple[float, ...]:
+    """An argparse type for ``--outdoor``: comma-separated temperatures -90..80 °C."""
+    try:
+        values = tuple(float(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        values = ()
+    if not values or any(not -90 <= v <= 80 for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r}; allowed: comma-separated temperatures from -90 to 80 [°C]")
+    return values
+
+
 POSITIVE_INT = _number(int, 1)
 
 
@@ -299,6 +310,19 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--format", choices=("table", "json"), default="table", help="output format")
     _add_data_options(solve)
     solve.set_defaults(func=commands.cmd_solve)
+
+    unit = sub.add_parser("equipment", help="print the unit's performance at outdoor temperatures",
+                          description="Print what the parameters' heating (and cooling) unit can do at each outdoor "
+                                      "temperature: heat per kW (COP) and the most heat, its electric power, and "
+                                      "where it cools the EER and the most heat it removes.")
+    unit.add_argument("--params", metavar="TOML", type=_path,
+                      help="parameter file with an [equipment] table; default: the paper's values")
+    unit.add_argument("--outdoor", type=_temperatures, metavar="LIST", default=EQUIPMENT_OUTDOOR_C,
+                      help="outdoor temperatures [°C], comma-separated; a list that starts below 0 as "
+                           "--outdoor=-7,35 (default: "
+                           f"{','.join(f'{t:g}' for t in EQUIPMENT_OUTDOOR_C)})")
+    unit.add_argument("--format", choices=("table", "json"), default="table", help="output format")
+    unit.set_defaults(func=commands.cmd_equipment)
 
     sweep = sub.add_parser("alpha-sweep", help="reproduce the paper's table of the effects of alpha",
                            description="Solve every default day (training and test) for alpha = 1..5 "
