@@ -1,9 +1,9 @@
 """Sphinx directive ``hvacil-results``: render the ``results.json`` files hvacil's commands write as tables.
 
 Usage (reST): ``.. hvacil-results:: reproduce`` with the argument one of ``reproduce``, ``compare``,
-``site`` (a compare run of the real-site scenarios), ``summer``, ``learning_curve``, ``stress`` or ``benchmarks``; the file
-is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the benchmarks). Every figure on a generated
-page is read from the file: no table is typed by hand.
+``site`` (a compare run of the real-site scenarios), ``summer``, ``learning_curve``, ``stress`` or
+``benchmarks``; the file is ``docs/results/<name>.json`` (``benchmarks/results.json`` for the benchmarks).
+Every figure on a generated page is read from the file: no table is typed by hand.
 """
 
 from __future__ import annotations

@@ -66,20 +66,22 @@ def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):
 
 def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
                        band=None) -> float:
-    """The ideal heater's power moved so that next step's model temperature stays in the comfort band (``band``:
-    see :func:`band_next`).
+    """A modulating unit's power moved so that next step's model temperature stays in the comfort band (``band``:
+    see :func:`band_next`): the ideal heater (or cooler), or a heat pump at its COP (EER) and limits.
 
-    The band after one step is reachable within [0, Pmax] when the power needed for
+    The band after one step is reachable within [-Cmax, Pmax] when the power needed for
     Tmin is at most Pmax and the power that would reach Tmax is at least 0; the power
     is moved into that interval, or to its closest feasible end.
     """
     model = params.model
     lower, upper = band_next(params, band)
+    heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
     eer, cmax = cooling_one(params, outdoor_temp_c)
-    need = _electric(model.power_to_reach_one(lower, state, outdoor_temp_c), model.efficiency, eer)
-    most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer)
-    lo = min(max(need, -cmax), model.max_power_kw)
-    hi = min(max(most, -cmax), model.max_power_kw)
+    scale = model.efficiency / heat_per_kw  # zone-model input -> electric power when heating (1 for the ideal heater)
+    need = _electric(model.power_to_reach_one(lower, state, outdoor_temp_c) * scale, heat_per_kw, eer)
+    most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c) * scale, heat_per_kw, eer)
+    lo = min(max(need, -cmax), pmax)
+    hi = min(max(most, -cmax), pmax)
     return min(max(power_kw, lo), max(lo, hi))
 
 
@@ -98,7 +100,7 @@ def _electric(model_power: float, efficiency: float, eer: float) -> float:
 
 
 class ComfortProjection:
-    """The ideal heater's comfort rule (:func:`comfort_projection`) with its telemetry.
+    """A modulating unit's comfort rule (:func:`comfort_projection`) with its telemetry.
 
     Only temperatures the objective counts are guarded: in the paper's convention the
     temperature after the day is not, so the last step is left alone (guarding it would

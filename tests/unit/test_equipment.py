@@ -235,8 +235,7 @@ def test_what_models_the_ideal_heater_only_refuses_a_heat_pump(test_days):
     with pytest.raises(ConfigError, match="simulate_fleet: building 0 has equipment 'on-off-heat-pump'"):
         simulate_fleet(GreedyFleet([ON_OFF.model], 19.0), test_days[:1], [ON_OFF])
     modulating = packaged_scenarios()["heat-pump"].params
-    with pytest.raises(ConfigError, match="equipment 'heat-pump' has no comfort rule"):
-        SafetyLayer(GreedyController(modulating), modulating)
+    assert SafetyLayer(GreedyController(modulating), modulating).rule.label == "safety"  # the projection at its COP
     with pytest.raises(ConfigError, match="DAgger relabels every visited step with a MILP"):
         run_dagger(test_days[:2], ON_OFF)
 

@@ -3,7 +3,6 @@ prices, controllers by name on a user's files, and the stress suite."""
 
 import dataclasses
 import hashlib
-import re
 import json
 
 import numpy as np
@@ -603,12 +602,8 @@ def test_imitation_with_safety_on_an_on_off_unit_is_the_comfort_guard(paper_poli
     assert isinstance(built.runtime.rule, OnOffComfortGuard)
     projected = build_controllers(("imitation+safety",), PAPER, paper_policy)["imitation learning + safety"]
     assert isinstance(projected.runtime.rule, ComfortProjection)
-    for spec in ("imitation+safety", "greedy+safety"):
-        with pytest.raises(ConfigError, match=rf"^--controllers {re.escape(spec)}: \+safety is the comfort "
-                           r"projection of the ideal heater or the comfort guard of an on/off heat pump; "
-                           rf"equipment 'heat-pump' has neither: use {spec[:-7]} alone \(its power is held "
-                           r"within the unit's limits\)$"):
-            build_controllers((spec,), PAPER.replace(equipment=HeatPump()), paper_policy)
+    modulating = build_controllers(("imitation+safety",), PAPER.replace(equipment=HeatPump()), paper_policy)
+    assert isinstance(modulating["imitation learning + safety"].runtime.rule, ComfortProjection)  # at its COP
     rules = build_controllers(("greedy+safety", "thermostat+safety", "greedy"), on_off)
     assert list(rules) == ["greedy one-step + safety", "thermostat (hysteresis) + safety", "greedy one-step"]
     assert all(isinstance(rules[n], SafetyLayer) and isinstance(rules[n].rule, OnOffComfortGuard)

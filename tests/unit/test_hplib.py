@@ -127,6 +127,26 @@ def test_the_feasibility_layer_lets_the_unit_cool(days):
     assert layer.act(observation, -2.0 * cmax[0], {})[0] == pytest.approx(-cmax[0])
 
 
+@pytest.mark.parametrize("indoor_c, outdoor_c", [(17.0, -7.0), (26.0, 33.0), (21.0, 12.0)])
+def test_the_comfort_projection_keeps_the_heat_pump_in_the_band_at_its_cop_and_eer(indoor_c, outdoor_c):
+    """Whatever the request, the projected power lands the next temperature in the band (at Tmin from below, at Tmax
+    from above: the least change), by the unit's own COP or EER, within its limits."""
+    from hvacil.comfort import comfort_projection
+
+    state = PAPER.model.uniform_state(indoor_c)
+    plant = Plant(PARAMS)
+    plant.begin_day(np.array([outdoor_c]))
+    for request in (-50.0, -0.2, 0.0, 0.3, 50.0):
+        power = comfort_projection(PARAMS, state, outdoor_c, request)
+        after, applied, changed = plant.step(state, 0, outdoor_c, power)
+        assert not changed and applied == power
+        t = PAPER.model.indoor_one(after)
+        assert PAPER.comfort.lower_c - 1e-9 <= t <= PAPER.comfort.upper_c + 1e-9
+        if indoor_c > 24.0 or indoor_c < 19.0:
+            assert t == pytest.approx(PAPER.comfort.upper_c if indoor_c > 24.0 else PAPER.comfort.lower_c, abs=1e-9) \
+                or abs(request) == 50.0
+
+
 def test_the_unit_in_files_and_its_errors():
     assert equipment_from_dict(UNIT.to_dict()) == UNIT
     generic = {"kind": "heat-pump", "hplib_model": "Generic", "hplib_group": 1, "rated_heat_kw": 8.0}

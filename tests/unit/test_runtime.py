@@ -376,7 +376,7 @@ def test_runtime_options_and_its_widened_ranges(paper_policy_file):
     np.testing.assert_allclose(runtime.input_high, high + OOD_MARGIN * (high - low))
     assert runtime.safety and not Runtime(file, safety=False).safety
     heat_pump = PAPER.replace(equipment=HeatPump())
-    assert not Runtime(file, heat_pump, allow_mismatch=True).safety  # the comfort rule is the ideal heater's
+    assert Runtime(file, heat_pump, allow_mismatch=True).safety  # the projection at the heat pump's COP
     with pytest.raises(ModelMismatchError, match=r"policy.npz: the policy imitates other parameters "
                                                  r"\(equipment: model None, given \{'kind': 'heat-pump'"):
         Runtime(file, heat_pump)

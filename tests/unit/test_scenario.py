@@ -16,12 +16,15 @@ def test_packaged_scenarios_load():
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
                                "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only",
                                "site", "two-node + comfort schedule", "summer", "heavy-0.95 summer + time-of-use",
-                               "whole year"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 8
+                               "whole year", "heat-pump summer"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 9
     summer = scenarios["summer"]  # the paper's house, its heater mirrored as well, on the summer days
     assert summer.season == "summer" and not summer.equipment_study
     assert summer.params.replace(equipment=PAPER.equipment) == PAPER
-    assert [s.season for s in scenarios.values()].count("summer") == 2
+    assert [s.season for s in scenarios.values()].count("summer") == 3
+    reversible = scenarios["heat-pump summer"]  # the two-node house with hplib's reversible Daikin unit
+    assert reversible.equipment_study and reversible.params.equipment.cools
+    assert reversible.params.zone == scenarios["two-node"].params.zone
     site = scenarios["site"].params  # the air-only house with sun, people and a household tariff
     plain = scenarios["two-node"].params
     assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff, horizon=plain.horizon,

@@ -34,9 +34,8 @@ class SafetyLayer(ControllerWrapper):
     def __init__(self, inner: Controller, params: Parameters, name: str | None = None) -> None:
         rule = comfort_rule(params)
         if rule is None:
-            raise ConfigError(f"{name or inner.name}: equipment {params.equipment.kind!r} has no comfort rule (the "
-                              "safety layer supports the ideal heater and on/off units); its power is held within "
-                              "its limits: use FeasibilityLayer")
+            raise ConfigError(f"{name or inner.name}: equipment {params.equipment.kind!r} has no comfort rule; its "
+                              "power is held within its limits: use FeasibilityLayer")
         super().__init__(inner, name or f"{inner.name} + {rule.label}")
         self.params = params
         self.model = params.model

@@ -129,6 +129,10 @@ def time_of_use_at_level(prices: np.ndarray, rng: np.random.Generator) -> np.nda
     return out
 
 
+#: The augmentation of the robust imitation variants' training days: cold spells, shifted prices, noisy prices (the
+#: variant that holds up on real-time-like prices).
+ROBUST_AUGMENT = ("cold", "prices", "noise")
+
 def augment_days(days: DaySet, kinds: Sequence[str], seed: int = 0) -> DaySet:
     """``days`` followed by the changed copies ``kinds`` name (see :data:`AUGMENTATIONS`).
 

@@ -15,7 +15,7 @@ from .._version import __version__
 from ..control.base import Controller
 from ..control.plugins import PluginSpec, plugin_spec
 from ..data import DaySet
-from ..data.augment import augment_days
+from ..data.augment import ROBUST_AUGMENT, augment_days
 from ..evaluation.metrics import BOPTEST_KPIS, boptest_kpis, regret_pct
 from ..objective import compute_objective
 from ..evaluation.report import pyplot, save_figure
@@ -42,7 +42,7 @@ IMITATION_PHYSICS_PRICES_SAFE = f"{IMITATION_PHYSICS_PRICES} + safety"
 #: The augmentation of the physics variant's training days (see :mod:`hvacil.data.augment`).
 PHYSICS_AUGMENT = ("cold", "prices")
 #: The variant that holds up on real-time-like prices: the next six hours' prices as inputs, noisy price days too.
-PHYSICS_PRICES_AUGMENT = ("cold", "prices", "noise")
+PHYSICS_PRICES_AUGMENT = ROBUST_AUGMENT
 #: Training settings of the comparison: the reproduction's (one-cycle, 200 epochs, one thread).
 COMPARE_SETTINGS = TrainingSettings()
 

@@ -27,8 +27,8 @@ CONTROLLER_SPECS = {
     "imitation": "the trained network (--model); the greedy rule decides where an input is outside its "
                  "trained range",
     "imitation-unguarded": "the network alone, also outside its trained range (counted, not replaced)",
-    "imitation+safety": "imitation with the comfort safety layer (ideal heater) or the comfort guard (on/off "
-                        "heat pump)",
+    "imitation+safety": "imitation with the comfort safety layer (ideal heater, modulating heat pump) or the "
+                        "comfort guard (on/off heat pump)",
     "greedy": "the one-step greedy rule: the least power that reaches Tmin next step",
     "greedy+safety": "the greedy rule behind the same layer as imitation+safety",
     "thermostat": "a hysteresis thermostat 0.5 K above Tmin",
@@ -185,7 +185,7 @@ def build_controller(spec: str, params: Parameters, policy: MLPPolicy | None = N
 
 def _check_safety(params: Parameters, spec: str) -> None:
     if params.equipment.comfort_rule is None:
-        raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of the ideal heater or the "
+        raise ConfigError(f"--controllers {spec}: +safety is the comfort projection of a modulating unit or the "
                           f"comfort guard of an on/off heat pump; equipment {params.equipment.kind!r} has neither: "
                           f"use {spec.removesuffix('+safety')} alone (its power is held within the unit's limits)")
 

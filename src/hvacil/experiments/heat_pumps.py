@@ -10,6 +10,7 @@ import numpy as np
 
 from ..control.base import Controller
 from ..data import DaySet
+from ..data.augment import ROBUST_AUGMENT, augment_days
 from ..forecasts import AR1_LEVELS
 from ..learning.dagger import run_dagger
 from ..learning.labelling import label_days
@@ -28,6 +29,11 @@ ON_OFF_MEMBERS = 5
 IMITATION_ON_OFF_ENSEMBLE = f"imitation, {ON_OFF_MEMBERS} networks (+prices, on/off state) + comfort guard"
 IMITATION_PRICES = "imitation (+prices, DAgger) + feasibility"
 IMITATION_PAPER_FEASIBLE = "imitation (paper inputs) + feasibility"
+#: Where a modulating unit also cools: the DAgger network behind the comfort projection, and a network that also
+#: sees the day's later outdoor temperatures (the forecast the forecast-based controllers get) behind it; a summer
+#: plan depends on the afternoon's heat, which the measurements of the night do not tell.
+IMITATION_PRICES_SAFE = "imitation (+prices, DAgger) + safety"
+IMITATION_FORECAST_SAFE = f"imitation (+prices+forecast {EQUIPMENT_FORECAST.name}, augmented+noise) + safety"
 
 
 def equipment_baselines(scenario: Scenario) -> dict[str, Controller]:
@@ -89,8 +95,15 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
         best = dagger.best_iteration
         variants = (("imitation+feasibility", paper_policy, IMITATION_PAPER_FEASIBLE),
                     ("imitation+feasibility", dagger.policies[best], IMITATION_PRICES))
+        if params.equipment.cools:
+            forecast_policy = train_policy(label_days(augment_days(train, ROBUST_AUGMENT), params,
+                                                      progress=False, feature_set="prices+forecast",
+                                                      forecast=EQUIPMENT_FORECAST, cache_dir=cache_dir), settings)
+            variants += (("imitation+safety", dagger.policies[best], IMITATION_PRICES_SAFE),
+                         ("imitation+safety", forecast_policy, IMITATION_FORECAST_SAFE))
     log(f"[{scenario.name}] labelled {len(train)} days in {label_s:.0f} s")
-    learned = {name: build_controller(spec, params, p, name=name) for spec, p, name in variants}
+    forecasts = {IMITATION_FORECAST_SAFE: EQUIPMENT_FORECAST}
+    learned = {name: build_controller(spec, params, p, forecasts.get(name), name=name) for spec, p, name in variants}
     controllers = {**learned, **equipment_baselines(scenario)}
     evaluation = evaluate_controllers(controllers, test, params, seed=seed, progress=progress)
     results = evaluation.results
