@@ -199,3 +199,18 @@ def test_the_equipment_command_prints_the_units_performance(capsys):
     assert main(["equipment", "--outdoor=-7,hot"]) == 2
     err = capsys.readouterr().err
     assert "argument --outdoor: '-7,hot'; allowed: comma-separated temperatures" in err and len(err.splitlines()) == 1
+
+
+def test_sun_and_people_with_a_heat_pump_are_refused():
+    """hvacil folds the gains into the outdoor temperature the zone model takes; a heat pump's COP would be read at
+    that sol-air temperature instead of the air's, so the combination is refused, in parameters and on days."""
+    from hvacil.data.gains import apply_gains
+    from hvacil.params import parameters_from_dict
+
+    sunny = {**PAPER.to_dict(), "zone": {**PAPER.to_dict()["zone"], "solar_aperture_m2": 3.0},
+             "gains": {"solar": "clear-sky", "latitude_deg": 42.33, "longitude_deg": -83.05}}
+    assert parameters_from_dict(sunny).gains.has_solar  # the ideal heater takes them
+    with pytest.raises(ConfigError, match=r"sun and internal gains with equipment.kind='heat-pump': .*sol-air"):
+        parameters_from_dict({**sunny, "equipment": UNIT.to_dict()})
+    with pytest.raises(ConfigError, match=r"equipment.kind='heat-pump'"):
+        apply_gains(load_split("test", "summer")[:2], PARAMS, solar_w_m2=np.zeros((2, 24)))
