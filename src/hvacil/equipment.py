@@ -706,6 +706,20 @@ def advance_on_off(status: OnOffStatus, on: bool) -> bool:
     return started
 
 
+def round_on_off(on, status: OnOffStatus, min_on_steps: int, min_off_steps: int) -> np.ndarray:
+    """A switching pattern the unit can follow from ``status``: each step's value rounded (>= 0.5: on), except where
+    the unit has not yet run (rested) its minimum time, which keeps its state; as 0/1 floats."""
+    current = OnOffStatus(status.on, status.steps_in_state)
+    out = np.zeros(len(on))
+    for k, value in enumerate(np.asarray(on, dtype=float)):
+        want = bool(value >= 0.5)
+        if want != current.on and current.steps_in_state < (min_on_steps if current.on else min_off_steps):
+            want = current.on
+        out[k] = float(want)
+        advance_on_off(current, want)
+    return out
+
+
 def trace_on_off(on, status: OnOffStatus) -> tuple[np.ndarray, np.ndarray, OnOffStatus]:
     """The unit's state seen at the start of each step of an on/off sequence.
 

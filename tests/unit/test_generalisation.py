@@ -19,7 +19,7 @@ from hvacil.errors import ConfigError, DataError
 from hvacil.evaluation.metrics import compute_metrics, regret_pct
 from hvacil.evaluation.simulation import simulate_controller
 from hvacil.experiments.controllers import build_controllers, needs_policy, parse_controller_list
-from hvacil.experiments.stress import STRESS_CASES, make_stress_cases, run_stress
+from hvacil.experiments.stress import HOT_CASES, STRESS_CASES, make_stress_cases, run_stress
 from hvacil.comfort import greedy_power
 from hvacil.runtime import Runtime
 
@@ -192,7 +192,7 @@ def test_compare_runs_on_user_files(tmp_path, test_days, capsys):
 
 def test_stress_cases_change_what_they_say_and_nothing_else(test_days):
     cases = make_stress_cases()
-    assert list(cases) == list(STRESS_CASES)
+    assert list(cases) == [n for n in STRESS_CASES if n not in HOT_CASES]  # the hot ones are for a unit that cools
     base_t, base_p = test_days.outdoor_temp_c, test_days.price_cents_per_kwh
     for name, shift in (("colder -10 K", -10.0), ("colder -20 K", -20.0), ("warmer +5 K", 5.0)):
         np.testing.assert_allclose(cases[name].outdoor_temp_c, base_t + shift)
@@ -233,6 +233,28 @@ def test_stress_cases_change_what_they_say_and_nothing_else(test_days):
     assert not np.array_equal(other["real-time-like"].price_cents_per_kwh, cases["real-time-like"].price_cents_per_kwh)
     with pytest.raises(ConfigError, match="unknown stress case"):
         make_stress_cases(["colder -30 K"])
+
+
+def test_the_hot_cases_are_summer_days_hotter_or_of_southern_sites():
+    pytest.importorskip("pvlib")
+    from hvacil.data import load_split
+
+    summer = load_split("test", "summer")
+    cases = make_stress_cases(list(HOT_CASES), cools=True)
+    assert list(cases) == list(HOT_CASES) and cases["summer test days"].dates == summer.dates
+    np.testing.assert_allclose(cases["heat wave +5 K"].outdoor_temp_c, summer.outdoor_temp_c + 5.0)
+    for site, (mean_lo, mean_hi) in (("Greensboro NC", (23.0, 27.0)), ("Miami FL", (27.0, 29.5))):
+        t = cases[site].outdoor_temp_c
+        assert cases[site].dates == summer.dates
+        np.testing.assert_array_equal(cases[site].price_cents_per_kwh, summer.price_cents_per_kwh)
+        assert mean_lo < t.mean() < mean_hi  # July-August in the south: warmer than Detroit's 21.9 °C
+        profile = t.mean(axis=0)
+        assert 12 <= int(np.argmax(profile)) <= 17 and int(np.argmin(profile)) <= 7  # afternoon highs, dawn lows
+    assert cases["Miami FL"].outdoor_temp_c.min() > summer.outdoor_temp_c.min() + 5.0  # warm nights
+    assert make_stress_cases(["test days"], cools=True).keys() == {"test days"}
+    assert "Miami FL" in make_stress_cases(cools=True) and "colder -20 K" in make_stress_cases(cools=True)
+    with pytest.raises(ConfigError, match=r"stress case\(s\) 'heat wave \+5 K' need a unit that cools"):
+        make_stress_cases(["heat wave +5 K"])
 
 
 def test_run_stress_counts_out_of_range_steps_per_case(paper_policy):

@@ -496,7 +496,7 @@ def cmd_stress(args: argparse.Namespace) -> int:
     log = _log(args)
     start = time.perf_counter()
     cases = {name: _household(days, params, args)
-             for name, days in make_stress_cases(args.cases, seed=args.seed).items()}
+             for name, days in make_stress_cases(args.cases, seed=args.seed, cools=params.equipment.cools).items()}
     policies, trained = {}, False
     if needs_policy(args.controllers):
         if args.model:

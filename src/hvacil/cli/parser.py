@@ -512,7 +512,8 @@ def build_parser() -> argparse.ArgumentParser:
                         help="comma-separated controllers (default: %s; see 'hvacil evaluate --help')"
                              % ",".join(STRESS_CONTROLLERS))
     stress.add_argument("--cases", type=_name_list(STRESS_CASES, "case(s)"), metavar="LIST",
-                        help="comma-separated cases (default: all)")
+                        help="comma-separated cases (default: all; the hot cases, on summer days, only for a unit "
+                             "that cools)")
     stress.add_argument("--params", metavar="TOML", type=_path, help="parameter file; default: the paper's values")
     stress.add_argument("--allow-mismatch", action="store_true", help="use a model trained for other parameters")
     stress.add_argument("--out", default=DEFAULT_OUT + "/stress", type=_path, metavar="DIR",

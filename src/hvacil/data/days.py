@@ -415,6 +415,46 @@ def load_kaggle_city_days(city: str, start: dt.date | str, end: dt.date | str, p
     return build_days(temperature, _packaged_series("prices"), price_year=price_year, start=start, end=end)
 
 
+#: Hot sites of pvlib's sample data: a typical meteorological year (NREL's TMY3 for Greensboro, North Carolina;
+#: TMY2 for Miami, Florida; each month taken from a typical year of the site's record), read with pvlib's readers.
+TMY_SITES = {"Greensboro NC": ("723170TYA.CSV", "tmy3"), "Miami FL": ("12839.tm2", "tmy2")}
+
+
+def load_tmy_days(site: str, like: DaySet) -> DaySet:
+    """The days of ``like`` (their dates and prices) with the outdoor temperatures [°C] of ``site``'s typical
+    meteorological year on the same month, day and hour (:data:`TMY_SITES`; needs pvlib, ``hvacil[solar]``).
+
+    A TMY hour is labelled by its end (TMY3's 01:00 is the hour from 00:00 EST; pvlib labels TMY2's records by
+    their start already): each step takes the hour that begins with it. The sites keep local standard time
+    (EST, as the packaged days).
+    """
+    import os
+
+    from .._lazy import require
+
+    if site not in TMY_SITES:
+        raise ConfigError(f"unknown TMY site {site!r}; allowed: {', '.join(TMY_SITES)}")
+    pvlib = require("pvlib", f"the {site} stress case (pvlib's TMY data)")
+    name, kind = TMY_SITES[site]
+    path = os.path.join(os.path.dirname(pvlib.__file__), "data", name)
+    if kind == "tmy3":
+        data, _ = pvlib.iotools.read_tmy3(path, coerce_year=2001, map_variables=True)
+        values, starts = data["temp_air"].to_numpy(dtype=float), data.index - pd.Timedelta(hours=1)
+    else:
+        data, _ = pvlib.iotools.read_tmy2(path)
+        values, starts = data["DryBulb"].to_numpy(dtype=float) / 10.0, data.index  # tenths of °C
+    by_hour = {(t.month, t.day, t.hour): v for t, v in zip(starts, values)}
+    out = []
+    for day in like:
+        keys = [(day.date.month, day.date.day, h) for h in range(day.hours)]
+        missing = [k for k in keys if k not in by_hour]
+        if missing:
+            raise DataError(f"{site} ({name}): no TMY value for {day.date:%m-%d} hour {missing[0][2]}")
+        out.append(Day(date=day.date, outdoor_temp_c=np.array([by_hour[k] for k in keys]),
+                       price_cents_per_kwh=day.price_cents_per_kwh.copy(), price_date=day.price_date))
+    return DaySet(tuple(out))
+
+
 def load_packaged_days(start: dt.date | str | None = None, end: dt.date | str | None = None,
                        exclude_months: Iterable[int] = (6, 7, 8)) -> DaySet:
     """Packaged days in [start, end] with the default scenario's pairing.

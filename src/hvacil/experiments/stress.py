@@ -34,6 +34,18 @@ case                         what changes
 ``... -10 K``, ``-20 K``     each household tariff on the colder cases' temperatures
 ===========================  ==================================================================
 
+For a unit that cools (``equipment.cools``) three hot cases run on the packaged summer test days
+(Detroit, July-August 2017, with the 2020 prices of the same dates), and the networks train on
+every packaged month (``load_split("train", "year")``):
+
+===========================  ==================================================================
+``summer test days``         the summer test days, unchanged (the hot cases' reference)
+``heat wave +5 K``           every outdoor temperature 5 K higher
+``Greensboro NC``            a typical meteorological year of Greensboro, North Carolina (NREL's
+                             TMY3, pvlib's sample data) on the same dates and hours
+``Miami FL``                 the same for Miami, Florida (TMY2): warm nights, 28 °C on average
+===========================  ==================================================================
+
 ``real-time-like B`` and ``shuffled prices`` are of no family the augmentation of
 training days draws from (:mod:`hvacil.data.augment`); the other price cases share the
 generators of ``--augment prices``, and the household cases' levels those of ``--augment
@@ -56,7 +68,7 @@ import numpy as np
 from .._version import __version__
 from ..data import DaySet, load_default_test_days, load_default_train_days
 from ..data.augment import augment_days, map_prices, shift_temperatures, with_negative_hours, with_spike
-from ..data.days import load_kaggle_city_days
+from ..data.days import TMY_SITES, load_kaggle_city_days, load_split, load_tmy_days
 from ..data.gains import apply_site
 from ..data.tariffs import apply_tariff
 from ..errors import ConfigError
@@ -99,6 +111,12 @@ _HOUSEHOLD_SHIFTS = {"": 0.0, " -10 K": -10.0, " -20 K": -20.0}
 STRESS_CASES.update({f"household {kind}{shift}": f"{HOUSEHOLD_TARIFFS[kind].describe()}"
                      + (f", outdoor temperatures {-kelvin:g} K lower" if kelvin else "")
                      for shift, kelvin in _HOUSEHOLD_SHIFTS.items() for kind in HOUSEHOLD_TARIFFS})
+#: The cases on the packaged summer test days, for a unit that cools.
+HOT_CASES = {"summer test days": "the packaged summer test days (July-August 2017), unchanged",
+             "heat wave +5 K": "summer test days, outdoor temperatures 5 K higher",
+             **{site: f"{site}'s typical meteorological year ({TMY_SITES[site][1].upper()}, pvlib's sample data) on "
+                      "the summer test days' dates and prices" for site in TMY_SITES}}
+STRESS_CASES.update(HOT_CASES)
 #: The controllers of the stress table (specs of :mod:`hvacil.experiments.controllers`).
 STRESS_CONTROLLERS = ("imitation", "imitation-unguarded", "greedy", "thermostat", "mpc:ar1-daily-high",
                       "forecast-milp")
@@ -111,9 +129,12 @@ DEFAULT_VARIANTS = {"paper": ("paper", ()), "physics, augmented": ("physics", ("
 
 def train_variants(params: Parameters, settings: TrainingSettings, variants: Mapping[str, tuple] = DEFAULT_VARIANTS,
                    seed: int = 0, log: Callable[[str], None] | None = None) -> dict[str, MLPPolicy]:
-    """Label the default training days (with the variant's augmentation) and train each variant's network."""
+    """Label the default training days (every packaged month for a unit that cools), with the variant's
+    augmentation, and train each variant's network."""
     log = log or _LOG.info
-    train = apply_site(load_default_train_days(), params)  # the household's prices and sun, if it has them
+    # every packaged month for a unit that cools (the hot cases are summer days); the household's prices and sun
+    raw = load_split("train", "year") if params.equipment.cools else load_default_train_days()
+    train = apply_site(raw, params)
     out = {}
     for label, (feature_set, augment) in variants.items():
         start = time.perf_counter()
@@ -127,8 +148,12 @@ def train_variants(params: Parameters, settings: TrainingSettings, variants: Map
 
 
 def _case(name: str, base: DaySet, rng: np.random.Generator) -> DaySet:
-    if name == "test days":
+    if name in ("test days", "summer test days"):
         return base
+    if name == "heat wave +5 K":
+        return shift_temperatures(base, 5.0)
+    if name in TMY_SITES:
+        return load_tmy_days(name, base)
     if name.startswith("household "):
         for shift, kelvin in _HOUSEHOLD_SHIFTS.items():
             for kind, tariff in HOUSEHOLD_TARIFFS.items():
@@ -173,15 +198,20 @@ def _case(name: str, base: DaySet, rng: np.random.Generator) -> DaySet:
     return map_prices(base, lambda i, p: 3.0 * p)  # prices x3
 
 
-def make_stress_cases(names: Sequence[str] | None = None, seed: int = 0) -> dict[str, DaySet]:
-    """The stress cases by name (all of :data:`STRESS_CASES` by default), built from the packaged data."""
-    names = list(STRESS_CASES) if names is None else list(names)
+def make_stress_cases(names: Sequence[str] | None = None, seed: int = 0, cools: bool = False) -> dict[str, DaySet]:
+    """The stress cases by name, built from the packaged data: all of :data:`STRESS_CASES` by default, the hot ones
+    (:data:`HOT_CASES`, on the summer test days) only for a unit that ``cools``."""
+    names = [n for n in STRESS_CASES if cools or n not in HOT_CASES] if names is None else list(names)
     unknown = [n for n in names if n not in STRESS_CASES]
     if unknown:
         raise ConfigError(f"unknown stress case(s) {', '.join(map(repr, unknown))}; allowed: "
                           f"{', '.join(STRESS_CASES)}")
-    base = load_default_test_days()
-    return {name: _case(name, base, np.random.default_rng([seed, index]))
+    hot = [n for n in names if n in HOT_CASES]
+    if hot and not cools:
+        raise ConfigError(f"stress case(s) {', '.join(map(repr, hot))} need a unit that cools (the equipment of "
+                          "--params heats only: on summer days it has nothing to do)")
+    base, summer = load_default_test_days(), load_split("test", "summer") if hot else None
+    return {name: _case(name, summer if name in HOT_CASES else base, np.random.default_rng([seed, index]))
             for index, name in enumerate(STRESS_CASES) if name in names}
 
 

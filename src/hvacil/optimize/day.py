@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..data import Day, DaySet, episode_inputs
-from ..equipment import IdealHeater, OnOffStatus
+from ..equipment import IdealHeater, OnOffStatus, round_on_off
 from ..errors import ConfigError, SolverError
 from ..objective import compute_objective, compute_start_discomfort_kh, count_starts, counted_indices
 from ..params import Parameters
@@ -102,6 +102,13 @@ class DayOptimizer:
     accept_time_limit : bool
         Return the incumbent of a time-limit stop (``status`` TIME_LIMIT, ``mip_gap`` set)
         instead of raising :class:`~hvacil.errors.SolverError`.
+    warm_start : bool
+        An on/off unit's MILP only: before each solve, its LP relaxation (on a second,
+        relaxed model of the same shape) with the on/off values rounded within the unit's
+        minimum run times (:func:`hvacil.equipment.round_on_off`) goes to HiGHS as a
+        partial solution, which HiGHS completes (the LP with those values fixed) into a
+        first incumbent. The optimum is the same (a MIP gap of 0); where a day has several
+        optimal schedules the one returned may differ.
 
     Notes
     -----
@@ -124,7 +131,8 @@ class DayOptimizer:
 
     def __init__(self, params: Parameters, *, formulation: Formulation = "lp", steps: int | None = None,
                  big_m: float = PAPER_BIG_M, hours: int | None = None, relax_on_off: bool = False,
-                 time_limit_s: float | None = None, accept_time_limit: bool = False) -> None:
+                 time_limit_s: float | None = None, accept_time_limit: bool = False,
+                 warm_start: bool = False) -> None:
         if formulation not in FORMULATIONS:
             raise ConfigError(f"formulation={formulation!r} is not allowed; allowed: {', '.join(FORMULATIONS)}")
         self.params = params
@@ -136,6 +144,8 @@ class DayOptimizer:
         self.relax_on_off = bool(relax_on_off)
         self.accept_time_limit = bool(accept_time_limit)
         self.is_mip = formulation == "milp" or (self._on_off and not self.relax_on_off)
+        self.warm_start = bool(warm_start) and self._on_off and not self.relax_on_off
+        self._relaxed: DayOptimizer | None = None
         if self._on_off:
             self._min_on, self._min_off = self.equipment.min_steps(params.horizon.step_h)
         if hours is not None:  # earlier versions counted hourly slots
@@ -408,6 +418,9 @@ class DayOptimizer:
             self._set_band(*band)
         self._band_custom = given and not comfort.scheduled
         start = time.perf_counter()
+        if self.warm_start and fixed_on is None:
+            h.setSolution(n, self._on_cols, self._incumbent_on(outdoor, price, x0, date, status0, start_step,
+                                                                band if given else None))
         h.run()
         status = map_highs_status(h.getModelStatus())
         if status in NUMERICAL_FAILURES and not self.is_mip:
@@ -500,6 +513,15 @@ class DayOptimizer:
                                   f"{status0.steps_in_state} steps)")
             low, high = fixed, fixed
         h.changeColsBounds(n, self._on_cols, low, high)
+
+    def _incumbent_on(self, outdoor, price, x0, date, status0: OnOffStatus, start_step: int, band) -> np.ndarray:
+        """The warm start's on/off values: the LP relaxation's, rounded within the minimum run times."""
+        if self._relaxed is None:
+            self._relaxed = DayOptimizer(self.params, formulation=self.formulation, steps=self.steps,
+                                         big_m=self.big_m, relax_on_off=True)
+        relaxed = self._relaxed.solve(outdoor, price, x0, date=date, initial_status=status0, start_step=start_step,
+                                      band=band)
+        return round_on_off(relaxed.on, status0, self._min_on, self._min_off)
 
     def _rerun_interior_point(self) -> SolveStatus:
         """The LP again by HiGHS's interior-point method without presolve, after the dual simplex failed numerically.
