@@ -7,7 +7,7 @@ import pytest
 from hvacil.control.base import Observation
 from hvacil.control.planning import DayOptimumController
 from hvacil.control.safety import FeasibilityLayer, SafetyLayer
-from hvacil.equipment import (HeatPump, OnOffHeatPump, OnOffStatus, advance_on_off, enforce_on_off,
+from hvacil.equipment import (HeatPump, OnOffHeatPump, OnOffStatus, advance_on_off, enforce_on_off, round_on_off,
                               fit_performance_curves, read_performance_csv)
 from hvacil.errors import ConfigError, DataError, SolverError
 from hvacil.evaluation.simulation import simulate_controller
@@ -125,6 +125,30 @@ def test_milp_equals_brute_force_over_every_switching_pattern(test_days, before)
     assert milp.objective_cents == pytest.approx(best, rel=1e-7, abs=1e-7)
     assert _feasible([int(v) for v in milp.on], int(before[0]), before[1], 2, 2)
     assert milp.starts == float(np.sum(np.diff(np.concatenate([[before[0]], milp.on])) > 0))
+
+
+@pytest.mark.parametrize("before", [(False, 10 ** 6), (True, 1), (False, 1), (True, 5)])
+def test_rounding_a_relaxation_keeps_the_run_times(before):
+    rng = np.random.default_rng(len(before) + before[1])
+    for _ in range(50):
+        fractional = rng.random(12)
+        pattern = round_on_off(fractional, OnOffStatus(*before), 2, 3)
+        assert set(pattern) <= {0.0, 1.0} and _feasible([int(v) for v in pattern], int(before[0]), before[1], 2, 3)
+        free = OnOffStatus(*before).steps_in_state >= (2 if before[0] else 3)
+        if free:  # where the unit may switch, the first step is the rounded value
+            assert pattern[0] == float(fractional[0] >= 0.5)
+
+
+@pytest.mark.parametrize("before", [(False, 10 ** 6), (True, 1)])
+def test_the_warm_started_milp_has_the_same_optimum(test_days, before):
+    params = ON_OFF.replace(horizon=Horizon(mode="continuous", hours=24))
+    cold, warm = DayOptimizer(params), DayOptimizer(params, warm_start=True)
+    for day in test_days[8:12]:
+        a = cold.solve(day.outdoor_temp_c, day.price_cents_per_kwh, 19.5, initial_status=OnOffStatus(*before))
+        b = warm.solve(day.outdoor_temp_c, day.price_cents_per_kwh, 19.5, initial_status=OnOffStatus(*before))
+        assert b.status is SolveStatus.OPTIMAL
+        assert b.objective_cents == pytest.approx(a.objective_cents, rel=1e-9, abs=1e-7)
+    assert warm._relaxed is not None and not DayOptimizer(PAPER, warm_start=True).warm_start  # an LP needs none
 
 
 def test_the_relaxation_bounds_the_milp_and_the_modulating_lp_bounds_both(test_days):
