@@ -18,6 +18,7 @@ from ._lazy import require
 from ._version import __version__
 from .errors import ConfigError
 from .files import write_atomic
+from .params import parameters_from_dict
 from .policy.features import FEATURE_UNITS
 from .policy.file import PolicyFile, fold_scaling, read_policy_file
 from .policy.inference import forward_folded
@@ -58,15 +59,19 @@ def onnx_model(file: PolicyFile, dtype: str = "float64"):
         [helper.make_tensor_value_info(OUTPUT_NAME, elem, ["rows"])], initialisers)
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", OPSET)],
                               producer_name="hvacil", producer_version=__version__,
-                              doc_string="hvacil imitation policy: raw measurements -> heating power [kW], unclipped")
+                              doc_string="hvacil imitation policy: raw measurements -> power [kW] (negative cools, "
+                                         "where the unit can), unclipped")
     meta = file.metadata
+    params = parameters_from_dict(meta["params"]) if meta.get("params") else None
+    limits = ("[-Cmax, Pmax] of the equipment at the outdoor temperature (params; a negative power cools)"
+              if params is not None and params.equipment.cools
+              else "[0, Pmax] of the equipment at the outdoor temperature (params)")
     props = {
         "hvacil_version": str(meta.get("hvacil_version")),
         "source_sha256": file.sha256,
         "feature_names": json.dumps(names),
         "feature_units": json.dumps({n: FEATURE_UNITS.get(n, "") for n in names}),
-        "output": json.dumps({"name": OUTPUT_NAME, "unit": "kW", "clipped": False,
-                              "clip_to": "[0, Pmax] of the equipment at the outdoor temperature (params)"}),
+        "output": json.dumps({"name": OUTPUT_NAME, "unit": "kW", "clipped": False, "clip_to": limits}),
         "params": json.dumps(meta.get("params")),
         "input_range": json.dumps(meta.get("input_range")),
         "settings": json.dumps(meta.get("settings")),

@@ -205,3 +205,30 @@ def test_a_deployed_policy_cools_with_numpy_alone(tmp_path):
     assert hot.setpoint_c == pytest.approx(expected)
     cool = runtime.decide(step=4, outdoor_temp_c=14.0, indoor_temp_c=18.0, prices_cents_per_kwh=prices)
     assert cool.power_kw > 0.0  # a cold summer night: heats
+
+
+def test_a_cooling_policy_exports_to_onnx_signed(tmp_path):
+    """The ONNX graph of a summer policy gives onnxruntime the numpy runtime's signed powers (cooling rows
+    included), and its metadata says the power is held in [-Cmax, Pmax]."""
+    pytest.importorskip("onnxruntime")
+    import json
+
+    import onnx
+    import onnxruntime
+
+    from hvacil.export import export_policy
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings, train_policy
+    from hvacil.runtime import Runtime
+
+    data = label_days(SUMMER.apply(load_split("train", "summer"))[:15], PARAMS, progress=False)
+    path = train_policy(data, TrainingSettings(max_epochs=15)).save(tmp_path / "summer.npz")
+    onnx_path = export_policy(path, tmp_path / "summer.onnx")
+    rows = data.features()
+    session = onnxruntime.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
+    got = session.run(None, {session.get_inputs()[0].name: rows})[0]
+    expected = Runtime.load(path).predict(rows)
+    assert (expected < -0.1).any() and (expected > 0.1).any()  # it heats and cools
+    np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
+    props = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
+    assert json.loads(props["output"])["clip_to"].startswith("[-Cmax, Pmax]")
