@@ -48,12 +48,13 @@ def rule_band(params: Parameters, date, steps: int | None = None) -> tuple[np.nd
     return lower[1:], upper[1:]
 
 
-def step_lower(params: Parameters, dates, steps: int) -> np.ndarray | None:
-    """Tmin at the end of each step of each date, shape (days, steps) [°C], where the comfort band follows a
-    schedule; None otherwise (the rules take the parameters' one band)."""
+def step_bounds(params: Parameters, dates, steps: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """Tmin and Tmax at the end of each step of each date, each of shape (days, steps) [°C], where the comfort band
+    follows a schedule; None otherwise (the rules take the parameters' one band)."""
     if not params.comfort.scheduled:
         return None
-    return params.comfort.day_bounds(list(dates), steps, params.horizon.step_h)[0][:, 1:]
+    lower, upper = params.comfort.day_bounds(list(dates), steps, params.horizon.step_h)
+    return lower[:, 1:], upper[:, 1:]
 
 
 def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):
@@ -266,7 +267,8 @@ def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
     return need_kw >= pmax_kw
 
 
-def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None) -> np.ndarray:
+def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None,
+                  upper_c=None) -> np.ndarray:
     """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
 
     The electric power that brings the indoor temperature to Tmin at the end of the
@@ -274,10 +276,9 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
     stays warm enough without heat). The greedy rule runs it within [0, Pmax]. For a
     unit that can cool it is the greedy rule's signed need: where no heat is needed, the
     cooling power (negative, at its EER) that brings the zone to Tmax, or 0 where the
-    zone stays inside the band (the band's one Tmax: cooling under a comfort schedule
-    is not supported here yet).
-    ``lower_c``: Tmin at the end of each row's step (rows,) [°C], needed where the band
-    follows a schedule.
+    zone stays inside the band.
+    ``lower_c``, ``upper_c``: Tmin and Tmax at the end of each row's step (rows,) [°C],
+    needed where the band follows a schedule (Tmax where the unit cools).
     """
     model = params.model
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
@@ -287,16 +288,17 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
     need = ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
     if params.equipment.cools:  # no heat needed: the cooling to Tmax, or 0 inside the band
         eer = params.equipment.cooling_limits(model, outdoor)[0]
-        cool = np.minimum(model.power_to_reach(band_next(params)[1], states, outdoor) * model.efficiency / eer, 0.0)
+        upper = band_next(params)[1] if upper_c is None else np.asarray(upper_c, dtype=float)
+        cool = np.minimum(model.power_to_reach(upper, states, outdoor) * model.efficiency / eer, 0.0)
         need = np.where(need < 0.0, cool, need)
     return need
 
 
-def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None
+def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None, upper_c=None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """The greedy rule's power (within [0, Pmax]) and Pmax of many states (rows, n) [kW] (:func:`need_power_kw`)."""
     pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
-    return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c), 0.0, pmax), pmax
+    return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c, upper_c), 0.0, pmax), pmax
 
 
 class PowerToTmin:

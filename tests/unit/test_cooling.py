@@ -232,3 +232,32 @@ def test_a_cooling_policy_exports_to_onnx_signed(tmp_path):
     np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-9)
     props = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
     assert json.loads(props["output"])["clip_to"].startswith("[-Cmax, Pmax]")
+
+
+def test_a_unit_that_cools_under_a_comfort_schedule_aims_at_each_steps_band():
+    """With a comfort schedule the cooling need aims at the Tmax in force at the end of each step (24 °C when the
+    household is home, the setback's 30 °C otherwise), in labelling and in the closed loop alike."""
+    from hvacil.comfort import need_power_and_max, need_power_kw, step_bounds
+    from hvacil.learning.labelling import label_days
+
+    scheduled = packaged_scenarios()["two-node + comfort schedule"]
+    params = scheduled.params.replace(equipment=IdealHeater(cooling_max_power_kw=15.0))
+    summer = scheduled.apply(load_split("test", "summer"))
+    hottest = np.argsort([d.outdoor_temp_c.mean() for d in summer])[-3:]
+    days = type(summer)(tuple(summer[int(i)] for i in sorted(hottest)))
+    lower, upper = step_bounds(params, days.dates, 24)
+    assert set(np.unique(upper)) == {24.0, 30.0}
+    model = params.model
+    state = model.uniform_state(26.0)
+    for k in (3, 19):  # 04:00 (setback, Tmax 30 °C) and 20:00 (home, 24 °C), a weekday
+        need = need_power_kw(params, state[None, :], np.array([30.0]), lower[0, k:k + 1], upper[0, k:k + 1])[0]
+        one = need_power_and_max(params, state, 30.0, float(lower[0, k]), float(upper[0, k]))[0]
+        assert need == pytest.approx(one)
+        after = model.indoor_one(model.step_one(state, 30.0, need * params.equipment.cooling_limits(
+            model, np.array([30.0]))[0][0] / model.efficiency if need < 0 else 0.0))
+        if upper[0, k] == 24.0:
+            assert need < 0 and after == pytest.approx(24.0)  # cools to the occupied Tmax
+        else:
+            assert need == 0.0 or after == pytest.approx(30.0)
+    data = label_days(days, params, feature_set="physics+schedule", progress=False)
+    assert data.n_days == 3 and (np.asarray(data.labels) < 0).any()

@@ -200,7 +200,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     fallback). Returns None when the policy records no ranges or its inputs cannot be
     rebuilt (forecasts, an on/off unit's state).
     """
-    from ..comfort import need_power_kw, step_lower
+    from ..comfort import need_power_kw, step_bounds
     from ..policy.features import build_features, day_schedules, feature_set_of, needs_need_power, needs_schedule
     from ..policy.inference import OOD_MARGIN, widened_range
 
@@ -217,9 +217,9 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
         if policy.params is None or result.state is None:
             return None
         states = result.state[:, :-1]
-        lower = step_lower(policy.params, result.dates, steps)
+        bounds = step_bounds(policy.params, result.dates, steps)
         need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel(),
-                             None if lower is None else lower.ravel())
+                             *((None, None) if bounds is None else (b.ravel() for b in bounds)))
     schedule = (day_schedules(policy.params, result.dates, steps, result.step_h).reshape(-1, 3)
                 if needs_schedule(feature_set) else None)
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),

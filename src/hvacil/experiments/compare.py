@@ -189,9 +189,10 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
                                ("imitation", physics_prices_policy,
                                 IMITATION_PHYSICS_SCHEDULE if params.comfort.scheduled else IMITATION_PHYSICS_PRICES)):
         controllers[name] = build_controller(spec, params, policy, name=name)
-    if params.equipment.cools and not params.comfort.scheduled:
-        controllers[IMITATION_PHYSICS_PRICES_SAFE] = build_controller("imitation+safety", params, physics_prices_policy,
-                                                                      name=IMITATION_PHYSICS_PRICES_SAFE)
+    if params.equipment.cools:
+        safe = (f"{IMITATION_PHYSICS_SCHEDULE} + safety" if params.comfort.scheduled
+                else IMITATION_PHYSICS_PRICES_SAFE)
+        controllers[safe] = build_controller("imitation+safety", params, physics_prices_policy, name=safe)
     controllers.update(build_baselines(params))
     for spec, options in map(plugin_spec, user_controllers):
         controller = build_controller(spec, params, decision_time_limit_s=decision_time_limit_s, options=options)

@@ -303,7 +303,7 @@ class InputRows:
         #: The row :meth:`fill` last wrote.
         self.last: np.ndarray | None = None
         self._step_h = 1.0
-        self._lower: np.ndarray | None = None
+        self._band: tuple[np.ndarray, np.ndarray] | None = None
         self.need_kw = self.max_power_kw = float("nan")
 
     def begin_day(self, price_cents_per_kwh, step_h: float = 1.0, outdoor_forecast_c=None, band=None) -> None:
@@ -319,7 +319,7 @@ class InputRows:
                               None if outdoor_forecast_c is None else np.asarray(outdoor_forecast_c)[None, :],
                               schedule)[0]
         self._step_h = step_h
-        self._lower = None if band is None else band[0]
+        self._band = band
 
     def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
              steps_in_state: int = 0) -> np.ndarray:
@@ -328,9 +328,9 @@ class InputRows:
         x = self.last = self._rows[step]
         x[OUTDOOR] = outdoor_temp_c
         x[INDOOR] = indoor_temp_c
-        lower = None if self._lower is None else float(self._lower[step])
+        lower, upper = (None, None) if self._band is None else (float(b[step]) for b in self._band)
         if self._need:
-            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c, lower)
+            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c, lower, upper)
             x[NEED] = self.need_kw
         elif self._on_off:
             if on is None:
