@@ -302,30 +302,48 @@ def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.n
 
 
 class PowerToTmin:
-    """The electric power that brings each of N zones (ideal heaters) to Tmin at the end of the step, unclipped:
-    ``(Tmin - C A x - C E T_out) / (C B_p)`` per zone, the greedy rule's power before [0, Pmax]."""
+    """The electric power that brings each of N zones (ideal units) to Tmin at the end of the step, unclipped:
+    ``(Tmin - C A x - C E T_out) / (C B_p)`` per zone, the greedy rule's power before [0, Pmax]; for a zone whose
+    unit cools (``buildings`` with ``cooling_max_power_kw``), where no heat is needed, the cooling (negative, at its
+    EER) that brings it to Tmax, or 0 inside the band: :func:`need_power_kw` of N zones at once.
+    """
 
-    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float]) -> None:
+    def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float],
+                 buildings: Sequence[Parameters] | None = None) -> None:
         self.ca = np.stack([m.c @ m.a for m in models])
         self.ce = np.array([float(m.c @ m.e[:, 0]) for m in models])
         self.cb = np.array([float(m.c @ m.b_power) for m in models])
         self.lower = np.broadcast_to(np.asarray(lower_c, dtype=float), self.cb.shape)
         self.pmax = np.array([m.max_power_kw for m in models])
+        self.upper = self.cmax = self.scale = None
+        if buildings is not None and any(b.equipment.cools for b in buildings):
+            limits = [b.equipment.cooling_limits(b.model, np.zeros(1)) for b in buildings]
+            self.upper = np.array([b.comfort.upper_c for b in buildings], dtype=float)
+            self.cmax = np.array([float(c[1][0]) for c in limits])
+            self.scale = np.array([float(c[0][0]) / b.model.efficiency for c, b in zip(limits, buildings)])
 
     def take(self, index: np.ndarray) -> "PowerToTmin":
         """The same for the zones ``index`` names (one per batch row)."""
         out = object.__new__(PowerToTmin)
         out.ca, out.ce, out.cb, out.lower = self.ca[index], self.ce[index], self.cb[index], self.lower[index]
         out.pmax = self.pmax[index]
+        out.upper = out.cmax = out.scale = None
+        if self.cmax is not None:
+            out.upper, out.cmax, out.scale = self.upper[index], self.cmax[index], self.scale[index]
         return out
 
     def __call__(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
         free = np.einsum("bn,bn->b", self.ca, state) + self.ce * outdoor_temp_c
-        return (self.lower - free) / self.cb
+        need = (self.lower - free) / self.cb
+        if self.cmax is None:
+            return need
+        cool = np.minimum((self.upper - free) / self.cb / self.scale, 0.0)
+        return np.where((need < 0.0) & (self.cmax > 0.0), cool, need)
 
     def greedy_power_kw(self, state: np.ndarray, outdoor_temp_c: np.ndarray) -> np.ndarray:
-        """The greedy rule of each zone: its power to Tmin within [0, Pmax] [kW]."""
-        return np.clip(self(state, outdoor_temp_c), 0.0, self.pmax)
+        """The greedy rule of each zone: its power to Tmin within [0, Pmax] (or its cooling to Tmax, down to -Cmax)
+        [kW]."""
+        return np.clip(self(state, outdoor_temp_c), 0.0 if self.cmax is None else -self.cmax, self.pmax)
 
 
 COMFORT_RULES = {"projection": ComfortProjection, "guard": OnOffComfortGuard}

@@ -97,7 +97,8 @@ class Plant:
 
 
 class FleetPlant:
-    """The plant of many buildings stepped in lockstep (the batched loops): modulating heaters of fixed Pmax.
+    """The plant of many buildings stepped in lockstep (the batched loops): modulating ideal units of fixed Pmax,
+    heaters or, with ``cooling_max_power_kw``, coolers too (a negative power removes EER x |power|).
 
     Raises :class:`ConfigError` naming the first building whose equipment has limits
     that depend on the outdoor temperature or a switching state.
@@ -108,9 +109,6 @@ class FleetPlant:
             if b.equipment.reports_heat or b.equipment.new_status() is not None:
                 raise ConfigError(f"{who}: building {i} has equipment {b.equipment.kind!r}; the batched loop models "
                                   "the ideal heater only (use simulate_controller for heat pumps)")
-            if b.equipment.cools:
-                raise ConfigError(f"{who}: building {i} can cool; the batched loop models heating only (use "
-                                  "simulate_controller for a unit that cools)")
             if b.comfort.scheduled:
                 raise ConfigError(f"{who}: building {i} has a comfort schedule (comfort.periods); the batched loop "
                                   "takes one band per building (use simulate_controller)")
@@ -120,19 +118,28 @@ class FleetPlant:
         self.bp = np.stack([m.b_power for m in models])
         #: Pmax of each building [kW].
         self.max_power_kw = np.array([m.max_power_kw for m in models])
+        cooling = [b.equipment.cooling_limits(b.model, np.zeros(1)) for b in buildings]
+        #: The largest cooling power of each building [kW] (0 for a heater).
+        self.cooling_max_kw = np.array([float(c[1][0]) for c in cooling])
+        #: Heat removed per kW of cooling over the zone's efficiency: cooling's zone-model input per kW [-].
+        self.cooling_scale = np.array([float(c[0][0]) / m.efficiency for c, m in zip(cooling, models)])
 
     def batch(self, building: np.ndarray) -> "_Batch":
         """The plant of a batch whose rows are the buildings ``building`` names (an index per row)."""
-        return _Batch(self.a[building], self.e0[building], self.bp[building], self.max_power_kw[building])
+        cools = bool(self.cooling_max_kw[building].any())
+        return _Batch(self.a[building], self.e0[building], self.bp[building], self.max_power_kw[building],
+                      (self.cooling_max_kw[building], self.cooling_scale[building]) if cools else None)
 
 
 class _Batch:
-    __slots__ = ("a", "e0", "bp", "pmax", "same_a", "a_t", "drive")
+    __slots__ = ("a", "e0", "bp", "pmax", "same_a", "a_t", "drive", "cooling", "_input")
 
-    def __init__(self, a, e0, bp, pmax) -> None:
+    def __init__(self, a, e0, bp, pmax, cooling=None) -> None:
         self.a, self.e0, self.bp, self.pmax = a, e0, bp, pmax
         self.same_a = bool((a == a[:1]).all())  # one building type: a plain matrix product
         self.a_t = np.ascontiguousarray(a[0].T)
+        self.cooling = cooling  # (Cmax, cooling scale) per row, or None where no row cools
+        self._input = np.empty_like(pmax)
 
     def begin(self, outdoor_temp_c: np.ndarray) -> None:
         """The outdoor temperatures of every row and step (rows, steps) [°C]: E d of every step, at once."""
@@ -140,13 +147,19 @@ class _Batch:
 
     def step(self, state: np.ndarray, k: int, power_kw: np.ndarray, next_state: np.ndarray,
              applied_kw: np.ndarray) -> np.ndarray:
-        """Step ``k``: the requested powers held within [0, Pmax] into ``applied_kw``, the next states into
-        ``next_state`` (returned)."""
-        p = np.minimum(np.maximum(power_kw, 0.0, out=applied_kw), self.pmax, out=applied_kw)  # np.clip costs more
+        """Step ``k``: the requested powers held within [0, Pmax] (or [-Cmax, Pmax] where the row cools) into
+        ``applied_kw``, the next states into ``next_state`` (returned)."""
+        if self.cooling is None:
+            p = np.minimum(np.maximum(power_kw, 0.0, out=applied_kw), self.pmax, out=applied_kw)  # np.clip costs more
+            u = p
+        else:
+            cmax, scale = self.cooling
+            p = np.minimum(np.maximum(power_kw, -cmax, out=applied_kw), self.pmax, out=applied_kw)
+            u = np.multiply(p, np.where(p < 0.0, scale, 1.0), out=self._input)  # cooling removes EER x |p|
         if self.same_a:
             np.matmul(state, self.a_t, out=next_state)
         else:
             next_state[:] = np.einsum("bij,bj->bi", self.a, state)
         next_state += self.drive[:, k]
-        next_state += self.bp * p[:, None]
+        next_state += self.bp * u[:, None]
         return next_state

@@ -128,3 +128,32 @@ def test_a_non_finite_fleet_decision_is_named(test_days):
 
     with pytest.raises(DataError, match=r"broken fleet asked for power nan on 2017-01-02 step 5"):
         simulate_fleet(Broken(), test_days[:3], [PAPER])
+
+
+def test_a_fleet_that_cools_decides_as_each_building_alone():
+    """Summer days, a heater and two reversible houses of different EER in one batch: the greedy fleet and the
+    physics+prices imitation fleet give each building the closed loop's own decisions (cooling to Tmax, at its
+    EER, held at -Cmax), and the heater stays at 0 where the others cool."""
+    from hvacil.data import load_split
+    from hvacil.equipment import IdealHeater
+
+    summer = load_split("test", "summer")
+    hot = summer[int(np.argmax([d.outdoor_temp_c.max() for d in summer])) - 1:][:3]
+    houses = [PAPER.replace(equipment=IdealHeater(cooling_max_power_kw=c, cooling_efficiency=e),
+                            horizon=Horizon(mode="continuous"))
+              for c, e in ((15.0, 2.5), (0.4, 4.0))] + [PAPER.replace(horizon=Horizon(mode="continuous"))]
+    data = label_days(load_split("train", "summer")[:8], houses[0], progress=False, feature_set="physics+prices")
+    policy = MLPPolicy(settings=TrainingSettings(max_epochs=3), feature_names=data.feature_names).fit(
+        data.features(), data.labels, groups=data.groups, params=houses[0])
+    greedy = simulate_fleet(GreedyFleet([h.model for h in houses], 19.0, buildings=houses), hot, houses)
+    learned = simulate_fleet(ImitationFleet(policy, buildings=houses), hot, houses)
+    for house, g, i in zip(houses, greedy, learned):
+        alone = simulate_controller(GreedyController(house), hot, house)
+        np.testing.assert_allclose(g.power_kw, alone.power_kw, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(g.state, alone.state, rtol=1e-9, atol=1e-9)
+        net = simulate_controller(ImitationController(policy, fallback="none", params=house), hot, house)
+        np.testing.assert_allclose(i.requested_power_kw, net.requested_power_kw, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(i.power_kw, net.power_kw, rtol=1e-9, atol=1e-9)
+        assert i.clipped_steps == net.clipped_steps
+    assert (greedy[0].power_kw < -1e-3).any() and greedy[1].power_kw.min() == pytest.approx(-0.4)  # held at -Cmax
+    assert greedy[2].power_kw.min() == 0.0

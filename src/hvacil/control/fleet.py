@@ -105,7 +105,7 @@ class ImitationFleet:
                 raise ConfigError(f"ImitationFleet: the {self.feature_set!r} feature set needs each building's "
                                   "zone model: give buildings=[Parameters, ...] in simulate_fleet's order")
             FleetPlant(buildings, "ImitationFleet")  # refuses equipment the batched loops do not model
-            self._models = PowerToTmin([b.model for b in buildings], [b.comfort.lower_c for b in buildings])
+            self._models = PowerToTmin([b.model for b in buildings], [b.comfort.lower_c for b in buildings], buildings)
         self._prices: np.ndarray | None = None
         self._step_h = 1.0
         self._net: BatchForward | None = None
@@ -147,12 +147,13 @@ class ImitationFleet:
 
 
 class GreedyFleet:
-    """The one-step greedy rule for N buildings (each with its own zone model): the least power to reach Tmin."""
+    """The one-step greedy rule for N buildings (each with its own zone model): the least power to reach Tmin;
+    given ``buildings`` whose units cool, also the least cooling to Tmax."""
 
     def __init__(self, models: Sequence[ZoneModel], lower_c: float | Sequence[float],
-                 name: str = "greedy one-step") -> None:
+                 name: str = "greedy one-step", buildings: Sequence[Parameters] | None = None) -> None:
         self.name = name
-        self._need = PowerToTmin(models, lower_c)
+        self._need = PowerToTmin(models, lower_c, buildings)
 
     def reset(self, context: FleetContext) -> None:
         pass

@@ -109,7 +109,7 @@ def simulate_fleet(fleet: FleetController, days: DaySet | Sequence[Day], buildin
         end_state = x
     results = []
     for b, model in enumerate(models):
-        clipped = int(((requested[b] < 0.0) | (requested[b] > plant.max_power_kw[b])).sum())
+        clipped = int(((requested[b] < -plant.cooling_max_kw[b]) | (requested[b] > plant.max_power_kw[b])).sum())
         results.append(ClosedLoopResult(
             name=fleet.name, dates=list(dates), power_kw=power[b], requested_power_kw=requested[b],
             indoor_temp_c=states[b] @ model.c, outdoor_temp_c=outdoor, price_cents_per_kwh=price,
