@@ -94,6 +94,7 @@ def test_a_zero_optimum_gives_no_regret_figure_not_a_crash():
 def test_peak_power_at_every_step_length():
     assert compute_peak_power_kw(np.array([[1.0, 7.0, 2.0]]), 0.25) == 7.0  # 15-min steps: the step itself
     assert compute_peak_power_kw(np.array([[1.0, 7.0, 2.0]]), 0.5) == 7.0
+    assert compute_peak_power_kw(np.array([[1.0, -9.0, 2.0]]), 1.0) == 9.0  # cooling draws |power| (it gave 2)
     five = np.zeros((2, 12))
     five[1, 3:6] = [3.0, 6.0, 9.0]  # the second quarter hour of the second day averages 6
     assert compute_peak_power_kw(five, 1 / 12) == pytest.approx(6.0)

@@ -154,9 +154,10 @@ def compute_metrics(result: ClosedLoopResult, optimum: ClosedLoopResult, params:
 def compute_peak_power_kw(power_kw: np.ndarray, step_h: float) -> float:
     """Largest 15-minute average electric power [kW], as BOPTEST's ``pele_tot`` takes it (before / area).
 
-    Power is constant over each step; windows are the quarter hours from 00:00.
+    Power is constant over each step; windows are the quarter hours from 00:00. A negative power cools and draws
+    its magnitude.
     """
-    power = np.atleast_2d(np.asarray(power_kw, dtype=float))
+    power = np.abs(np.atleast_2d(np.asarray(power_kw, dtype=float)))
     per_quarter = 0.25 / step_h
     if per_quarter <= 1.0 + 1e-9:  # steps of 15 min or longer: each quarter hour lies inside one step
         return float(power.max())
