@@ -51,3 +51,21 @@ def test_gym_example_runs(capsys):
     lines = {line.split("|")[1].strip(): float(line.split("|")[2]) for line in capsys.readouterr().out.splitlines()
              if line.startswith("| random") or line.startswith("| greedy")}
     assert lines["greedy one-step (hvacil)"] > lines["random"]  # the rule beats random power on real days
+
+
+def test_every_example_parameter_file_reads_as_its_scenario_says():
+    """The example parameter files are the packaged scenarios' buildings (the commands in their first lines use
+    them), and each unit is what its comment names."""
+    from pathlib import Path
+
+    from hvacil.experiments.scenario import packaged_scenarios
+    from hvacil.params import read_parameters
+
+    folder = Path(__file__).resolve().parents[2] / "examples"
+    scenarios = packaged_scenarios()
+    files = {p.name: read_parameters(p) for p in sorted(folder.glob("*.toml"))}
+    assert set(files) == {"carrier_30aw015.toml", "daikin_edla14d3w1.toml", "paper_house_reversible.toml",
+                          "heavy_house_reversible_tou.toml"}
+    assert files["paper_house_reversible.toml"] == scenarios["whole year"].params
+    assert files["heavy_house_reversible_tou.toml"] == scenarios["heavy-0.95 summer + time-of-use"].params
+    assert files["daikin_edla14d3w1.toml"].equipment.cools and not files["carrier_30aw015.toml"].equipment.cools
