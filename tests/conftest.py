@@ -21,6 +21,37 @@ def params():
 
 
 @pytest.fixture(scope="session")
+def solved_as_simulated():
+    """``check(lp, params, day, start)``: the day's LP schedule from ``start`` [°C], after checking it one mode per
+    step (where the unit cools), that its powers run through the plant give its temperatures to 1e-6 K and that
+    the objective of those temperatures is its own to 1e-6 cents: the independent check of an optimum."""
+    import numpy as np
+
+    from hvacil.objective import compute_objective
+    from hvacil.plant import Plant
+
+    def check(lp, params, day, start):
+        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
+        if params.equipment.cools:
+            values = np.asarray(lp._highs.getSolution().col_value)
+            assert np.minimum(values[lp._p], values[lp._c]).max() < 1e-9  # heating and cooling never both
+        plant, model = Plant(params), params.model
+        plant.begin_day(day.outdoor_temp_c)
+        state = model.uniform_state(start)
+        temps = [model.indoor_one(state)]
+        for k, power in enumerate(s.power_kw):
+            state, applied, changed = plant.step(state, k, float(day.outdoor_temp_c[k]), float(power))
+            assert not changed or abs(applied - power) < 1e-7
+            temps.append(model.indoor_one(state))
+        np.testing.assert_allclose(temps, s.indoor_temp_c, atol=1e-6)
+        check_cents = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), params).objective_cents
+        assert check_cents == pytest.approx(s.objective_cents, abs=1e-6)
+        return s
+
+    return check
+
+
+@pytest.fixture(scope="session")
 def paper_policy(train_days):
     """A paper-feature policy trained briefly on 30 real labelled days (seed 0, one thread): for deployment tests."""
     from hvacil.learning.labelling import label_days

@@ -40,28 +40,15 @@ def test_the_summer_and_year_splits():
         load_split("train", "winter")
 
 
-def test_every_summer_days_lp_is_what_its_powers_do_and_equals_the_milp(summer_days):
+def test_every_summer_days_lp_is_what_its_powers_do_and_equals_the_milp(summer_days, solved_as_simulated):
     """Bar: each packaged summer day's LP optimum, its powers run through the plant and scored by the objective,
     gives the LP's states and objective; the paper's MILP gives the same optimum to 1e-6; heating and cooling never
     in one step."""
     lp, milp = DayOptimizer(PARAMS), DayOptimizer(PARAMS, formulation="milp")
-    plant, model = Plant(PARAMS), PARAMS.model
     cooled = 0
     for day in summer_days:
         start = float(day.outdoor_temp_c[0])
-        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
-        values = np.asarray(lp._highs.getSolution().col_value)
-        assert np.minimum(values[lp._p], values[lp._c]).max() < 1e-9  # one mode per step
-        plant.begin_day(day.outdoor_temp_c)
-        state = model.uniform_state(start)
-        temps = [model.indoor_one(state)]
-        for k, power in enumerate(s.power_kw):
-            state, applied, changed = plant.step(state, k, float(day.outdoor_temp_c[k]), float(power))
-            assert not changed or abs(applied - power) < 1e-7
-            temps.append(model.indoor_one(state))
-        np.testing.assert_allclose(temps, s.indoor_temp_c, atol=1e-6)
-        check = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), PARAMS).objective_cents
-        assert check == pytest.approx(s.objective_cents, abs=1e-6)
+        s = solved_as_simulated(lp, PARAMS, day, start)
         assert s.solver_objective_cents == pytest.approx(s.objective_cents, abs=1e-6)
         m = milp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
         assert m.objective_cents == pytest.approx(s.objective_cents, abs=1e-6)

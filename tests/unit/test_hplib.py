@@ -62,25 +62,13 @@ def days():
     return list(load_split("test", "summer"))[:20] + list(load_split("test"))[:10]
 
 
-def test_the_reversible_units_lp_is_what_its_powers_do(days):
+def test_the_reversible_units_lp_is_what_its_powers_do(days, solved_as_simulated):
     """Each day's LP optimum, its powers run through the plant (the unit's COP, EER and capacities at each hour's
     outdoor temperature) and scored by the objective, gives the LP's states and objective; one mode per step."""
-    lp, plant, model = DayOptimizer(PARAMS), Plant(PARAMS), PARAMS.model
+    lp = DayOptimizer(PARAMS)
     cooled = heated = 0
     for day in days:
-        start = 21.5
-        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
-        values = np.asarray(lp._highs.getSolution().col_value)
-        assert np.minimum(values[lp._p], values[lp._c]).max() < 1e-9
-        plant.begin_day(day.outdoor_temp_c)
-        state, temps = model.uniform_state(start), [start]
-        for k, power in enumerate(s.power_kw):
-            state, applied, changed = plant.step(state, k, float(day.outdoor_temp_c[k]), float(power))
-            assert not changed or abs(applied - power) < 1e-7
-            temps.append(model.indoor_one(state))
-        np.testing.assert_allclose(temps, s.indoor_temp_c, atol=1e-6)
-        check = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), PARAMS).objective_cents
-        assert check == pytest.approx(s.objective_cents, abs=1e-6)
+        s = solved_as_simulated(lp, PARAMS, day, 21.5)
         cooled += int((s.power_kw < -1e-6).any())
         heated += int((s.power_kw > 1e-6).any())
     assert cooled >= 10 and heated >= 10
