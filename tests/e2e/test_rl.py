@@ -81,7 +81,8 @@ def test_the_learning_curve_through_the_cli(tmp_path, capsys, monkeypatch):
 @pytest.mark.parametrize("argv, message", [
     (["--days", "28,14"], "argument --days: '28,14'; allowed: increasing positive day counts"),
     (["--days", "all,14"], "allowed: increasing positive day counts"),
-    (["--scenario", "heat-pump"], "--scenario 'heat-pump': the learning curve runs on ideal-heater scenarios"),
+    (["--scenario", "heat-pump"], "--scenario 'heat-pump': the learning curve runs on ideal-heater and on/off "
+                                  "heat-pump scenarios"),
     (["--drl", "dqn"], "argument --drl: 'dqn': unknown algorithm 'dqn'; allowed: a comma-separated list of sac, ppo"),
     (["--drl-steps", "100"], "--drl-steps sets the budget of the --drl agents: give --drl sac,ppo too"),
     (["--seeds", "0,0"], "allowed: distinct seeds"),

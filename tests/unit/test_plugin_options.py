@@ -2,11 +2,12 @@
 
 import datetime as dt
 
+import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
 from hvacil.control.plugins import make_controller, parse_option
-from hvacil.errors import ConfigError
+from hvacil.errors import ConfigError, DataError
 from hvacil.experiments.controllers import build_controller, user_specs
 from hvacil.experiments.learning_curve import draw_weeks, parse_day_counts
 from hvacil.params import PAPER
@@ -96,3 +97,28 @@ def test_drawn_weeks_are_n_days_in_whole_weeks_in_date_order(train_days, n, seed
         assert members == list(range(members[0], members[0] + len(members)))
     assert draw_weeks(days, n, seed).dates == drawn.dates  # the seed decides
     assert isinstance(drawn.dates[0], dt.date)
+
+
+def test_an_on_off_learning_curve_takes_its_points_from_one_labelled_chain(train_days, test_days, tmp_path):
+    """An on/off unit's curve labels every training day once (one chain, cached) and each point trains the
+    shipped variant (five networks behind the comfort guard) on the drawn days' rows of that chain."""
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.experiments.learning_curve import imitation_curve
+    from hvacil.experiments.scenario import Scenario
+    from hvacil.learning.labelling import label_days
+    from hvacil.learning.network import TrainingSettings
+    from hvacil.params import PAPER, Horizon
+
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0), horizon=Horizon(mode="continuous"))
+    scenario = Scenario("on/off, hourly", "a small on/off case", params)
+    train, test = train_days[:14], test_days[:2]
+    rows = imitation_curve(scenario, train, test, day_counts=("7", "all"), seeds=(0,),
+                           settings=TrainingSettings(max_epochs=3), cache_dir=tmp_path)
+    assert [r["days"] for r in rows] == [7, 14] and rows[0]["features"] == "on-off"
+    assert rows[0]["rows"] == 7 * 24 and "5 networks + comfort guard" in rows[0]["variant"]
+    year = label_days(train, params, feature_set="on-off", progress=False, cache_dir=tmp_path)
+    week = draw_weeks(train, 7, 0)
+    np.testing.assert_array_equal(year.of_dates(week.dates).labels,
+                                  year.table[year.table["date"].isin(week.dates)]["power_kw"])
+    with pytest.raises(DataError, match=r"the data set holds no rows of 2017-01-01"):
+        year.of_dates([test_days[0].date])

@@ -9,6 +9,11 @@ the seed, labelled by the optimiser, augmented and trained as compare's richest 
 test days. ``all`` is every training day. In continuous operation the labels chain from
 one drawn week to the next (the state at the end of one is the start of the next), as
 they chain over the year when every day is used.
+
+An on/off heat pump's scenario runs its shipped variant instead (:mod:`hvacil.experiments.heat_pumps`): five
+networks on the ``on-off`` inputs behind the comfort guard. Its MILP labels are expensive, so every training day is
+labelled once (one chain, as compare labels it; cached with ``cache_dir``) and each point takes the drawn days'
+rows of that chain.
 """
 
 from __future__ import annotations
@@ -32,7 +37,9 @@ from ..files import write_json_atomic, write_text_atomic
 from ..learning.labelling import label_days
 from ..learning.network import TrainingSettings, train_policy
 from .compare import COMPARE_SETTINGS, PHYSICS_PRICES_AUGMENT, richest_features
+from ..optimize import needs_mip
 from .controllers import build_controller
+from .heat_pumps import ON_OFF_MEMBERS
 from .scenario import Scenario
 
 #: Training-day counts of the default curve ("all": every training day of the scenario).
@@ -54,8 +61,9 @@ def parse_day_counts(text: str) -> tuple[str, ...]:
 def check_curve_request(scenario: Scenario, train: DaySet, day_counts: Sequence[str]) -> None:
     """Refuse, before any work, a scenario the curve does not run (an equipment study) or a day count beyond the
     scenario's training days (``train`` before :meth:`Scenario.select_training`)."""
-    if scenario.equipment_study:
-        raise ConfigError(f"--scenario {scenario.name!r}: the learning curve runs on ideal-heater scenarios")
+    if scenario.equipment_study and not needs_mip(scenario.params):
+        raise ConfigError(f"--scenario {scenario.name!r}: the learning curve runs on ideal-heater and on/off "
+                          "heat-pump scenarios")
     have = len(scenario.select_training(train))
     too_many = [c for c in day_counts if c != "all" and int(c) > have]
     if too_many:
@@ -85,23 +93,37 @@ def imitation_curve(scenario: Scenario, train: DaySet, test: DaySet, *, day_coun
     params = scenario.params
     check_curve_request(scenario, train, day_counts)
     train, test = scenario.select_training(train), scenario.select(test)
-    features = richest_features(params)
+    on_off = needs_mip(params)
+    features = "on-off" if on_off else richest_features(params)
     reference = simulate_controller(reference_controller(params, test), test, params, seed=0)
+    year = None
+    if on_off:  # every training day labelled once, one chain; the points take their days' rows
+        start = time.perf_counter()
+        year = label_days(train, params, feature_set=features, progress=False, cache_dir=cache_dir,
+                          chain=scenario.chain)
+        log(f"[{scenario.name}] {len(train)} training days labelled in {time.perf_counter() - start:.0f} s")
     rows = []
     for count in day_counts:
         n = len(train) if count == "all" else int(count)
         for seed in seeds:
             subset = draw_weeks(train, n, seed)
             start = time.perf_counter()
-            dataset = label_days(augment_days(subset, PHYSICS_PRICES_AUGMENT, seed=seed), params, progress=False,
-                                 feature_set=features, cache_dir=cache_dir)
+            if year is not None:
+                dataset = year.of_dates(subset.dates)
+            else:
+                dataset = label_days(augment_days(subset, PHYSICS_PRICES_AUGMENT, seed=seed), params,
+                                     progress=False, feature_set=features, cache_dir=cache_dir)
             labelled = time.perf_counter()
-            policy = train_policy(dataset, dataclasses.replace(settings, seed=seed))
+            members = ON_OFF_MEMBERS if on_off else 1
+            policy = train_policy(dataset, dataclasses.replace(settings, seed=seed, members=members))
             trained = time.perf_counter()
-            controller = build_controller("imitation", params, policy, name="imitation")
+            controller = build_controller("imitation+safety" if on_off else "imitation", params, policy,
+                                          name="imitation")
             run = simulate_controller(controller, test, params, seed=0)
             regret = float(compute_metrics(run, reference, params).objective_regret_pct)
             rows.append({"days": n, "seed": seed, "rows": len(dataset.table), "features": features,
+                         "variant": (f"{ON_OFF_MEMBERS} networks + comfort guard, the year chain's labels" if on_off
+                                     else "one network, augmented+noise"),
                          "labelling_s": labelled - start, "train_wall_time_s": trained - labelled,
                          "test_regret_pct": regret})
             log(f"[{scenario.name}] imitation, {n} days, seed {seed}: regret {regret:.3f} % "

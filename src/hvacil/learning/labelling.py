@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import contextlib
 import datetime as dt
 import hashlib
@@ -90,6 +92,18 @@ class LabelledDataset:
     def groups(self) -> np.ndarray:
         """Day index of each row, for splits that keep a day's hours together."""
         return pd.factorize(self.table["date"])[0]
+
+    def of_dates(self, dates) -> "LabelledDataset":
+        """The rows of the given dates (a subset of the days labelled, in the set's order); a date the set does not
+        hold is an error naming it."""
+        wanted = pd.to_datetime(pd.Series(list(dates))).dt.date
+        held = set(pd.to_datetime(self.table["date"]).dt.date)
+        missing = [d for d in wanted if d not in held]
+        if missing:
+            raise DataError(f"the data set holds no rows of {missing[0]} ({len(missing)} of {len(wanted)} dates "
+                            "missing)")
+        keep = pd.to_datetime(self.table["date"]).dt.date.isin(set(wanted))
+        return dataclasses.replace(self, table=self.table[keep.to_numpy()].reset_index(drop=True))
 
     def concat(self, other: "LabelledDataset") -> "LabelledDataset":
         """Rows of both sets (parameters must agree)."""
