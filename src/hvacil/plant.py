@@ -98,7 +98,7 @@ class Plant:
 
 class FleetPlant:
     """The plant of many buildings stepped in lockstep (the batched loops): modulating ideal units of fixed Pmax,
-    heaters or, with ``cooling_max_power_kw``, coolers too (a negative power removes EER x |power|).
+    heaters or, with ``cooling_max_power_kw``, coolers too (a negative power removes EER x ``|power|``).
 
     Raises :class:`ConfigError` naming the first building whose equipment has limits
     that depend on the outdoor temperature or a switching state.
