@@ -240,7 +240,7 @@ class Runtime:
         if self.rule is not None:
             status = OnOffStatus(bool(on), int(steps_in_state)) if self.rule.needs_status else None
             power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step),
-                                            band_of_step(self.band, step))
+                                            band_of_step(self.band, step), self.rows.price_at(step))
             info = extra if info is None else {**info, **extra}
         return power, info
 

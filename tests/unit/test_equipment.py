@@ -269,6 +269,25 @@ def _guard(state_c, outdoor_c, power_kw, status, params=ON_OFF):
     return OnOffComfortGuard(params)(np.array([state_c]), outdoor_c, power_kw, status)
 
 
+def test_the_comfort_guard_forces_heat_only_where_its_comfort_is_worth_the_price():
+    """alpha x COP x the next step's indoor rise per kW of heat is what a kWh buys in comfort [cents/kWh]: at a
+    lower price the guard starts a unit the zone needs; at a higher one (a peak) the plant's command stands; without
+    a price (the rule alone) it always acts."""
+    from hvacil.comfort import OnOffComfortGuard
+    from hvacil.params import ComfortBand
+
+    wide = ON_OFF.replace(comfort=ComfortBand(lower_c=19.0, upper_c=50.0))
+    guard = OnOffComfortGuard(wide)
+    cop = ON_OFF.equipment.limits_one(ON_OFF.model, -5.0)[0]
+    rise = ON_OFF.model.b_power[0] / ON_OFF.model.efficiency * cop  # one node: indoor rise per kW of electricity
+    worth = wide.alpha_cents_per_kh * rise
+    assert guard.worth_heating(-5.0, cop, worth - 1e-6) and not guard.worth_heating(-5.0, cop, worth + 1e-6)
+    state, off = np.array([25.0]), OnOffStatus(False, 5)  # 25 °C -> 16 °C next hour unheated: it should start
+    _, pmin, _ = ON_OFF.equipment.limits_one(ON_OFF.model, -5.0)
+    assert guard(state, -5.0, 0.0, off) >= pmin and guard(state, -5.0, 0.0, off, price_cents_per_kwh=worth / 2) > 0.0
+    assert guard(state, -5.0, 0.0, off, price_cents_per_kwh=2 * worth) == 0.0  # dearer than the comfort: left off
+
+
 def test_the_comfort_guard_keeps_a_unit_on_that_could_not_coast_its_rest_time():
     # ON_OFF: one node, hourly, inertia 0.7; min on 2 h, min off 2 h; Tmin 19 °C. A wide band first (Tmax 50 °C).
     from hvacil.params import ComfortBand

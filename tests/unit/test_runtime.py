@@ -694,7 +694,8 @@ def test_the_runtime_guard_reads_the_units_state(train_days, tmp_path):
     from hvacil.params import Horizon
     from hvacil.comfort import OnOffComfortGuard
 
-    quarter = packaged_scenarios()["heat-pump-on-off"].params
+    # comfort worth far more than 3 cents/kWh of heat: the guard acts wherever the zone needs it
+    quarter = packaged_scenarios()["heat-pump-on-off"].params.replace(alpha_cents_per_kh=50.0)
     hourly = quarter.replace(horizon=Horizon(mode="continuous"))
     policy = train_policy(label_days(list(train_days)[:2], hourly, progress=False), TrainingSettings(max_epochs=2))
     runtime = Runtime(read_policy_file(policy.save(tmp_path / "p.npz")), quarter, fallback="none",
@@ -711,7 +712,7 @@ def test_the_runtime_guard_reads_the_units_state(train_days, tmp_path):
                                   on=status.on, steps_in_state=status.steps_in_state)
         _, pmin, pmax = quarter.equipment.limits_one(quarter.model, outdoor)
         request = min(max(decision.network_power_kw, 0.0), pmax)
-        assert decision.power_kw == guard(state, outdoor, request, status)
+        assert decision.power_kw == guard(state, outdoor, request, status, price_cents_per_kwh=3.0)
         plant, _ = enforce_on_off(request, status, pmin, pmax, 4, 4)
         assert decision.safety_acted == (abs(decision.power_kw - plant) > 1e-3)
         moved += decision.safety_acted

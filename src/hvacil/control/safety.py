@@ -52,7 +52,7 @@ class SafetyLayer(ControllerWrapper):
                   else None)
         power, extra = self.rule.decide(observed_state(self.model, observation), observation.outdoor_temp_c,
                                         power_kw, status, self.params.horizon.counts_end_of(observation.step),
-                                        band_of_step(self._band, observation.step))
+                                        band_of_step(self._band, observation.step), observation.price_cents_per_kwh)
         return power, {**info, **extra}
 
 

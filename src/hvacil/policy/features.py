@@ -321,6 +321,10 @@ class InputRows:
         self._step_h = step_h
         self._band = band
 
+    def price_at(self, step: int) -> float:
+        """The day's price in step ``step`` [cents/kWh] (the row's price input)."""
+        return float(self._rows[step][PRICE])
+
     def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
              steps_in_state: int = 0) -> np.ndarray:
         """Step ``step``'s input row with the measurements [°C] and, where the set needs them, the zone state
