@@ -576,7 +576,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "validation days, their test regret at every checkpoint. Writes results.json, tables.md and "
                     "figures/learning_curve.png.")
     curve.add_argument("--scenario", action="append", metavar="NAME", choices=list(packaged_scenarios()),
-                       help="a packaged scenario with an ideal heater (repeatable; default paper)")
+                       help="a packaged scenario with an ideal heater or an on/off heat pump (repeatable; "
+                            "default paper)")
     curve.add_argument("--days", type=_day_counts, default=("14", "28", "56", "112", "all"), metavar="LIST",
                        help="training-day counts (default 14,28,56,112,all)")
     curve.add_argument("--seeds", type=_seeds, default=(0,), metavar="LIST",
