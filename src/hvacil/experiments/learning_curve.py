@@ -165,8 +165,11 @@ def plot_curves(results: dict, path: Path) -> Path:
     """Test regret (log) against labelled days (imitation) and against environment steps (agents), per scenario."""
     plt = pyplot()
     names = list(results["scenarios"])
-    fig, axes = plt.subplots(len(names), 2, figsize=(9.0, 3.4 * len(names)), squeeze=False)
-    for (left, right), name in zip(axes, names):
+    agents = any(results["scenarios"][n].get("agents") for n in names)  # a second column only where agents ran
+    fig, axes = plt.subplots(len(names), 2 if agents else 1, figsize=(9.0 if agents else 4.8, 3.4 * len(names)),
+                             squeeze=False)
+    for row_axes, name in zip(axes, names):
+        left = row_axes[0]
         block = results["scenarios"][name]
         by_seed: dict[int, list[dict]] = {}
         for row in block["imitation"]:
@@ -183,6 +186,9 @@ def plot_curves(results: dict, path: Path) -> Path:
         left.set_ylabel("test regret [%]")
         left.set_title(f"{name}: imitation", fontsize=9)
         left.legend(fontsize=7)
+        if not agents:
+            continue
+        right = row_axes[1]
         for a in block.get("agents", []):
             right.plot([c["steps"] for c in a["curve"]], [max(c["test_regret_pct"], 1e-3) for c in a["curve"]],
                        label=f"{a['algorithm'].upper()} seed {a['seed']}")
