@@ -11,7 +11,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .equipment import OnOffStatus
+from .equipment import OnOffStatus, fixed_cooling
 from .errors import ConfigError
 from .model import ZoneModel
 from .params import Parameters
@@ -335,10 +335,9 @@ class PowerToTmin:
         self.pmax = np.array([m.max_power_kw for m in models])
         self.upper = self.cmax = self.scale = None
         if buildings is not None and any(b.equipment.cools for b in buildings):
-            limits = [b.equipment.cooling_limits(b.model, np.zeros(1)) for b in buildings]
+            cooling = np.array([fixed_cooling(b.equipment, b.model) for b in buildings])
             self.upper = np.array([b.comfort.upper_c for b in buildings], dtype=float)
-            self.cmax = np.array([float(c[1][0]) for c in limits])
-            self.scale = np.array([float(c[0][0]) / b.model.efficiency for c, b in zip(limits, buildings)])
+            self.cmax, self.scale = cooling[:, 0], cooling[:, 1]
 
     def take(self, index: np.ndarray) -> "PowerToTmin":
         """The same for the zones ``index`` names (one per batch row)."""

@@ -299,6 +299,13 @@ def cooling_command(power_kw: float, cooling_max_kw: float) -> tuple[float, bool
     return power, power != power_kw
 
 
+def fixed_cooling(equipment, model: ZoneModel) -> tuple[float, float]:
+    """A unit of fixed limits (the ideal one): its largest cooling power [kW] (0 for a heater) and the zone-model
+    input per kW of cooling (EER over the zone's efficiency) [-]; what the batched loops take per building."""
+    eer, cmax = equipment.cooling_limits(model, np.zeros(1))
+    return float(cmax[0]), float(eer[0]) / model.efficiency
+
+
 def _no_min_steps(step_h: float) -> tuple[int, int]:
     """A modulating unit has no minimum run or rest time."""
     return 0, 0

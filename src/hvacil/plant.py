@@ -13,7 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .equipment import advance_on_off, cooling_command
+from .equipment import advance_on_off, cooling_command, fixed_cooling
 from .errors import ConfigError
 from .params import Parameters
 
@@ -118,11 +118,11 @@ class FleetPlant:
         self.bp = np.stack([m.b_power for m in models])
         #: Pmax of each building [kW].
         self.max_power_kw = np.array([m.max_power_kw for m in models])
-        cooling = [b.equipment.cooling_limits(b.model, np.zeros(1)) for b in buildings]
+        cooling = np.array([fixed_cooling(b.equipment, b.model) for b in buildings])
         #: The largest cooling power of each building [kW] (0 for a heater).
-        self.cooling_max_kw = np.array([float(c[1][0]) for c in cooling])
+        self.cooling_max_kw = cooling[:, 0]
         #: Heat removed per kW of cooling over the zone's efficiency: cooling's zone-model input per kW [-].
-        self.cooling_scale = np.array([float(c[0][0]) / m.efficiency for c, m in zip(cooling, models)])
+        self.cooling_scale = cooling[:, 1]
 
     def batch(self, building: np.ndarray) -> "_Batch":
         """The plant of a batch whose rows are the buildings ``building`` names (an index per row)."""

@@ -4,9 +4,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-import numpy as np
-
-from ..comfort import ACT_TOLERANCE_KW, band_of_step, comfort_rule, rule_band
+from ..comfort import ACT_TOLERANCE_KW, band_of_step, comfort_rule, cooling_one, rule_band
 from ..equipment import OnOffStatus, cooling_command
 from ..errors import ConfigError
 from ..params import Parameters
@@ -78,8 +76,7 @@ class FeasibilityLayer(ControllerWrapper):
             ) -> tuple[float, Mapping[str, Any]]:
         equipment = self.params.equipment
         if power_kw < 0.0 and equipment.cools:  # cooling, held at the unit's largest cooling power as the plant does
-            cmax = float(equipment.cooling_limits(self.params.model, np.array([observation.outdoor_temp_c]))[1][0])
-            command, _ = cooling_command(power_kw, cmax)
+            command, _ = cooling_command(power_kw, cooling_one(self.params, observation.outdoor_temp_c)[1])
             return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._stateful else None
         _, pmin, pmax = equipment.limits_one(self.params.model, observation.outdoor_temp_c)

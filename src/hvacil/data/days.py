@@ -12,6 +12,7 @@ from typing import Iterable, Sequence
 import numpy as np
 import pandas as pd
 
+from .._lazy import require
 from ..errors import ConfigError, DataError
 from .readers import (PACKAGED_FILES, HourlySeries, OnIncomplete, read_kaggle_temperature, read_price_csv,
                       read_temperature_csv)
@@ -428,15 +429,11 @@ def load_tmy_days(site: str, like: DaySet) -> DaySet:
     their start already): each step takes the hour that begins with it. The sites keep local standard time
     (EST, as the packaged days).
     """
-    import os
-
-    from .._lazy import require
-
     if site not in TMY_SITES:
         raise ConfigError(f"unknown TMY site {site!r}; allowed: {', '.join(TMY_SITES)}")
     pvlib = require("pvlib", f"the {site} stress case (pvlib's TMY data)")
     name, kind = TMY_SITES[site]
-    path = os.path.join(os.path.dirname(pvlib.__file__), "data", name)
+    path = Path(pvlib.__file__).parent / "data" / name
     if kind == "tmy3":
         data, _ = pvlib.iotools.read_tmy3(path, coerce_year=2001, map_variables=True)
         values, starts = data["temp_air"].to_numpy(dtype=float), data.index - pd.Timedelta(hours=1)
