@@ -316,6 +316,19 @@ def test_ctrl_c_during_reproduce_stops_cleanly_and_writes_nothing(tmp_path):
     assert not out.exists() and os.listdir(tmp_path) == []
 
 
+def test_ctrl_c_that_passed_through_execd_code_still_ends_python_m_with_130(tmp_path):
+    """CPython ends a ``python -m`` run by SIGINT, whatever it returned, when a KeyboardInterrupt left code run by
+    ``exec`` (a dataclass's generated methods while torch imports, as a Ctrl-C at the wrong moment does)."""
+    (tmp_path / "sitecustomize.py").write_text("import hvacil.cli.commands as commands\n"
+                                               "commands.cmd_solve = lambda args: exec('raise KeyboardInterrupt')\n")
+    env = dict(os.environ, PYTHONPATH=str(tmp_path))
+    out = subprocess.run([sys.executable, "-m", "hvacil", "solve", "--date", "2017-01-10"], capture_output=True,
+                         text=True, timeout=120, env=env)
+    assert out.returncode == 130, out.stderr
+    assert out.stderr.strip().splitlines() == ["hvacil: interrupted; files already written are complete, none is "
+                                               "half-written"]
+
+
 def test_ctrl_c_leaves_no_traceback_from_a_librarys_clean_up_at_exit():
     """A Dask LocalCluster stopped while its workers start fails in Dask's own atexit hook; after the interrupt
     line nothing else is printed (the hook's failure is simulated: the real one depends on the moment)."""
