@@ -22,9 +22,10 @@ def params():
 
 @pytest.fixture(scope="session")
 def solved_as_simulated():
-    """``check(lp, params, day, start)``: the day's LP schedule from ``start`` [°C], after checking it one mode per
-    step (where the unit cools), that its powers run through the plant give its temperatures to 1e-6 K and that
-    the objective of those temperatures is its own to 1e-6 cents: the independent check of an optimum."""
+    """``check(lp, params, day, start)``: the day's LP (or an on/off unit's MILP) schedule from ``start`` [°C], after
+    checking it one mode per step (where the unit cools), that its powers run through the plant give its
+    temperatures to 1e-6 K and that the objective of those temperatures (and of its starts) is its own to 1e-6
+    cents: the independent check of an optimum."""
     import numpy as np
 
     from hvacil.objective import compute_objective
@@ -44,7 +45,10 @@ def solved_as_simulated():
             assert not changed or abs(applied - power) < 1e-7
             temps.append(model.indoor_one(state))
         np.testing.assert_allclose(temps, s.indoor_temp_c, atol=1e-6)
-        check_cents = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), params).objective_cents
+        # an on/off unit's starts counted from its pattern (off before the day, the solve's default)
+        starts = 0 if s.on is None else int(np.sum(np.diff(np.concatenate([[0.0], s.on])) > 0.5))
+        check_cents = compute_objective(s.power_kw, day.price_cents_per_kwh, np.array(temps), params,
+                                        starts).objective_cents
         assert check_cents == pytest.approx(s.objective_cents, abs=1e-6)
         return s
 

@@ -531,3 +531,20 @@ def test_a_scenario_file_alone_runs_only_that_file(tmp_path):
     assert main(["compare", "--scenario-file", str(path), "--epochs", "1", "--dagger-iterations", "0", "--quiet",
                  "--out", str(out)]) == 0
     assert list(json.loads((out / "results.json").read_text())["scenarios"]) == ["mine"]
+
+
+def test_label_with_a_node_limit_says_so_and_records_it(tmp_path, capsys):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.learning.labelling import read_labelled_dataset
+    from hvacil.params import PAPER, Horizon, to_toml
+
+    params = tmp_path / "on_off.toml"
+    params.write_text(to_toml(PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0, min_off_h=2.0),
+                                            horizon=Horizon(mode="continuous", hours=24))))
+    out = tmp_path / "labels.parquet"
+    assert main(["label", "--params", str(params), "--start", "2017-01-01", "--end", "2017-01-04", "--features",
+                 "on-off", "--node-limit", "1", "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    data = read_labelled_dataset(out)
+    assert data.node_limit == 1 and data.max_mip_gap > 0
+    assert f"node limit 1, largest MIP gap {data.max_mip_gap:.2%}" in printed

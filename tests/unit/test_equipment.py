@@ -208,6 +208,34 @@ def test_a_time_limit_stop_is_reported_never_taken_as_optimal(test_days):
         assert stopped.mip_gap > 0
 
 
+def test_a_node_limit_labels_with_a_feasible_incumbent_and_a_proven_day_is_optimal(test_days, solved_as_simulated):
+    params = ON_OFF.replace(horizon=Horizon(mode="continuous", hours=24))
+    proven, limited = DayOptimizer(params), DayOptimizer(params, node_limit=1)
+    stopped, short = 0, 0.0
+    for day in test_days[:6]:
+        best = proven.solve(day.outdoor_temp_c, day.price_cents_per_kwh, 19.5, date=day.date)
+        s = solved_as_simulated(limited, params, day, 19.5)  # its powers through the plant give its temperatures
+        assert s.objective_cents >= best.objective_cents - 1e-7
+        short = max(short, s.objective_cents - best.objective_cents)
+        assert _feasible([int(v) for v in s.on], 0, 10 ** 6, 2, 2)
+        if s.status is SolveStatus.NODE_LIMIT:
+            stopped += 1
+            assert s.mip_gap > 0
+        else:  # proven within the limit: the optimum itself
+            assert s.status is SolveStatus.OPTIMAL and s.mip_gap == 0.0
+            assert s.objective_cents == pytest.approx(best.objective_cents, rel=1e-9, abs=1e-7)
+        again = DayOptimizer(params, node_limit=1).solve(day.outdoor_temp_c, day.price_cents_per_kwh, 19.5)
+        np.testing.assert_array_equal(again.power_kw, s.power_kw)  # a node limit is not a clock: the same labels
+    assert 0 < stopped < 6  # both outcomes met: some days stop at the root node, others are proven there
+    assert short > 1.0  # and the limit does stop short of the optimum somewhere [cents]
+
+
+@pytest.mark.parametrize("bad", [0, -3, 1.5, True, "100"])
+def test_a_node_limit_must_be_a_positive_integer(bad):
+    with pytest.raises(ConfigError, match=r"node_limit=.* out of range; allowed: an integer >= 1"):
+        DayOptimizer(ON_OFF, node_limit=bad)
+
+
 def test_scalar_limits_equal_the_vector_ones():
     grid = np.linspace(-40.0, 40.0, 81)
     for equipment in (HeatPump(capacity_scale=1.5), OnOffHeatPump(water_temp_c=55.0), PAPER.equipment):

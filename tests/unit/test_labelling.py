@@ -6,7 +6,7 @@ import pytest
 
 from hvacil.learning.labelling import label_days, read_labelled_dataset
 from hvacil.policy.features import PAPER_FEATURES
-from hvacil.errors import DataError
+from hvacil.errors import ConfigError, DataError
 from hvacil.optimize import solve_day
 from hvacil.params import PAPER
 
@@ -256,3 +256,37 @@ def test_weekly_pieces_label_like_the_whole_chain_away_from_the_cuts_whatever_th
     assert weekly.table["date"].equals(whole.table["date"])  # the warm-up days are dropped
     with pytest.raises(DataError, match=r"chain='monthly' is not allowed; allowed: whole, weekly"):
         label_days(days, params, progress=False, chain="monthly")
+
+
+def test_node_limited_labels_are_recorded_cached_apart_and_the_same_on_any_worker_count(train_days, test_days,
+                                                                                       tmp_path):
+    from hvacil.equipment import OnOffHeatPump
+    from hvacil.params import Horizon
+
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0, min_off_h=2.0),
+                           horizon=Horizon(mode="continuous", hours=24))
+    days = test_days[:4]  # one chain: the later days start inside the band, where the MILP is hard
+    limited = label_days(days, params, progress=False, feature_set="on-off", node_limit=1, cache_dir=tmp_path)
+    proven = label_days(days, params, progress=False, feature_set="on-off", cache_dir=tmp_path)
+    assert limited.node_limit == 1 and limited.max_mip_gap > 0
+    assert proven.node_limit is None and proven.max_mip_gap == 0.0
+    assert not limited.table.equals(proven.table)  # the limit changed some label
+    names = sorted(p.name for p in tmp_path.glob("labels-*.parquet"))
+    assert len(names) == 2 and sum(name.endswith("-nodes1.parquet") for name in names) == 1
+    again = read_labelled_dataset(next(tmp_path.glob("labels-*-nodes1.parquet")))
+    assert (again.node_limit, again.max_mip_gap) == (1, limited.max_mip_gap)
+    paper_days = train_days[::60][:4]  # independent days, one MILP per task
+    one = label_days(paper_days, params.replace(horizon=Horizon()), progress=False, feature_set="on-off",
+                     node_limit=1)
+    two = label_days(paper_days, params.replace(horizon=Horizon()), progress=False, feature_set="on-off",
+                     node_limit=1, workers=2, engine="processes")
+    assert one.table.equals(two.table)
+    assert label_days(train_days[:2], PAPER, progress=False, node_limit=1).node_limit is None  # an LP: no nodes
+
+
+def test_a_bad_node_limit_is_refused_before_any_work(train_days):
+    from hvacil.equipment import OnOffHeatPump
+
+    params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0))
+    with pytest.raises(ConfigError, match=r"node_limit=0 is out of range; allowed: an integer >= 1"):
+        label_days(train_days[:2], params, progress=False, node_limit=0)

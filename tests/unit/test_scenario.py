@@ -125,3 +125,17 @@ def test_scenario_file_errors(tmp_path):
                     'peak_end_hour = 18\npeak_adder_cents_per_kwh = 4.0\n' + to_toml(PAPER))
     with pytest.raises(ConfigError, match=r"s.toml: scenario peak settings: tariff.adders\[0\]: hours 20..18 are out "):
         read_scenario(path)
+
+
+
+def test_a_scenario_labels_with_its_node_limit(tmp_path):
+    head = '[scenario]\nname = "x"\ndescription = "y"\nprice = "real"\n'
+    path = tmp_path / "s.toml"
+    path.write_text(head + "label_node_limit = 2000\n" + to_toml(PAPER))
+    assert read_scenario(path).labelling == {"chain": "whole", "node_limit": 2000}
+    path.write_text(head + 'chain = "weekly"\n' + to_toml(PAPER))
+    assert read_scenario(path).labelling == {"chain": "weekly", "node_limit": None}
+    for bad in ("0", "2.5", "true"):
+        path.write_text(head + f"label_node_limit = {bad}\n" + to_toml(PAPER))
+        with pytest.raises(ConfigError, match=r"s.toml: scenario.label_node_limit=.* is out of range; allowed: an "):
+            read_scenario(path)

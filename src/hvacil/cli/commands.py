@@ -302,10 +302,11 @@ def cmd_label(args: argparse.Namespace) -> int:
         _log(args)(f"--augment {','.join(args.augment)}: {len(days) - n} changed copies added to the {n} days")
     dataset = label_days(days, params, formulation=args.formulation, workers=args.workers,
                          cache_dir=args.cache_dir, engine=args.engine, scheduler=args.scheduler,
-                         dashboard=args.dashboard, chain=args.chain,
+                         dashboard=args.dashboard, chain=args.chain, node_limit=args.node_limit,
                          progress=not args.quiet, feature_set=args.features, forecast=forecast, seed=args.seed)
     path = dataset.save(args.out)
-    print(f"labelled {len(days)} days ({len(dataset.table)} rows) -> {path}")
+    gap = f"; node limit {dataset.node_limit}, largest MIP gap {dataset.max_mip_gap:.2%}" if dataset.node_limit else ""
+    print(f"labelled {len(days)} days ({len(dataset.table)} rows{gap}) -> {path}")
     return 0
 
 

@@ -365,6 +365,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="continuous operation: label the days as one chain (default) or as independent weekly "
                             "pieces that the workers share, each started from the optimum of the day before it "
                             "(the labels change near the cuts)")
+    label.add_argument("--node-limit", type=POSITIVE_INT, metavar="N",
+                       help="an on/off unit's MILP: stop each day's branch and bound after N nodes and label with "
+                            "its incumbent (the same labels on any machine; the written set records the largest "
+                            "gap); default: every day proven optimal")
     label.add_argument("--engine", choices=ENGINES, default="dask",
                        help="with --workers > 1: a Dask LocalCluster (default; needs hvacil[dask]) or a process pool")
     label.add_argument("--scheduler", metavar="ADDRESS", type=_address,

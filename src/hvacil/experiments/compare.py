@@ -167,17 +167,17 @@ def run_scenario(scenario: Scenario, train: DaySet, test: DaySet, validation: Da
     params = scenario.params
     raw_train = train
     train, test, validation = scenario.select_training(train), scenario.select(test), scenario.select(validation)
-    paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir, chain=scenario.chain),
+    paper_policy = train_policy(label_days(train, params, progress=False, cache_dir=cache_dir, **scenario.labelling),
                                 settings)
     dagger = run_dagger(train, params, feature_set="prices", iterations=dagger_iterations, settings=settings,
                         validation=validation, seed=seed, progress=progress, log=log,
                         warm_epochs=dagger_warm_epochs or None, cache_dir=cache_dir)
     physics_policy = train_policy(label_days(augment_days(train, PHYSICS_AUGMENT), params, progress=False,
-                                             chain=scenario.chain,
+                                             **scenario.labelling,
                                              feature_set="physics", cache_dir=cache_dir), settings)
     richest = richest_features(params)
     physics_prices_policy = train_policy(label_days(augment_days(train, PHYSICS_PRICES_AUGMENT), params, progress=False,
-                                                    chain=scenario.chain,
+                                                    **scenario.labelling,
                                                     feature_set=richest, cache_dir=cache_dir), settings)
     # Model selection on the validation days, never on the test days.
     best = dagger.best_iteration

@@ -77,7 +77,7 @@ def run_equipment_scenario(scenario: Scenario, train: DaySet, test: DaySet, vali
     best = 0
     if on_off:
         data = label_days(train, params, feature_set="on-off", progress=progress, cache_dir=cache_dir,
-                          workers=labelling_workers, chain=scenario.chain)
+                          workers=labelling_workers, **scenario.labelling)
         label_s = time.perf_counter() - t0
         policy = train_policy(data, settings)
         ensemble = train_policy(data, dataclasses.replace(settings, members=ON_OFF_MEMBERS))

@@ -100,7 +100,7 @@ def imitation_curve(scenario: Scenario, train: DaySet, test: DaySet, *, day_coun
     if on_off:  # every training day labelled once, one chain; the points take their days' rows
         start = time.perf_counter()
         year = label_days(train, params, feature_set=features, progress=False, cache_dir=cache_dir,
-                          chain=scenario.chain)
+                          **scenario.labelling)
         log(f"[{scenario.name}] {len(train)} training days labelled in {time.perf_counter() - start:.0f} s")
     rows = []
     for count in day_counts:

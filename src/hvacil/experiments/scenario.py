@@ -14,6 +14,7 @@ from ..data.gains import apply_site
 from ..equipment import IdealHeater
 from ..errors import ConfigError
 from ..learning.labelling import CHAINS
+from ..optimize import check_node_limit
 from ..params import Parameters, parameters_from_dict, read_toml_text
 from ..tariff import Tariff, TariffPeriod
 
@@ -49,6 +50,11 @@ class Scenario:
         How continuous operation's training days are labelled
         (:data:`hvacil.learning.labelling.CHAINS`): one chain (the default), or weekly
         pieces the labelling workers share, which changes the labels near the cuts.
+    label_node_limit : int or None
+        An on/off unit's labelling MILPs stop after this many branch-and-bound nodes and
+        label with their incumbent (:func:`hvacil.learning.labelling.label_days`'s
+        ``node_limit``); None: every training day proven optimal. The reference optimum
+        of the evaluation is proven either way.
     """
 
     name: str
@@ -60,12 +66,22 @@ class Scenario:
     train_week_stride: int | None = None
     season: str = "heating"
     chain: str = "whole"
+    label_node_limit: int | None = None
 
     def __post_init__(self) -> None:
         if self.season not in SEASONS:
             raise ConfigError(f"scenario {self.name!r}: season={self.season!r}; allowed: {', '.join(SEASONS)}")
         if self.chain not in CHAINS:
             raise ConfigError(f"scenario {self.name!r}: chain={self.chain!r}; allowed: {', '.join(CHAINS)}")
+        try:
+            check_node_limit(self.label_node_limit)
+        except ConfigError as exc:
+            raise ConfigError(f"scenario {self.name!r}: label_{exc}") from None
+
+    @property
+    def labelling(self) -> dict[str, Any]:
+        """How the scenario's training days are labelled: ``label_days``'s ``chain`` and ``node_limit``."""
+        return {"chain": self.chain, "node_limit": self.label_node_limit}
 
     @property
     def equipment_study(self) -> bool:
@@ -106,7 +122,7 @@ def _every_week(days: DaySet, stride: int) -> DaySet:
 
 
 _SCENARIO_KEYS = ("name", "description", "week_stride", "in_default_set", "mpc_time_limit_s", "train_week_stride",
-                  "season", "chain", "price", *_LEGACY_PEAK_KEYS)
+                  "season", "chain", "label_node_limit", "price", *_LEGACY_PEAK_KEYS)
 
 
 def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
@@ -144,9 +160,14 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     chain = head.get("chain", "whole")
     if chain not in CHAINS:
         raise ConfigError(f"{where}: scenario.chain={chain!r} is not allowed; allowed: {', '.join(CHAINS)}")
+    nodes = head.get("label_node_limit")
+    try:
+        check_node_limit(nodes)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: scenario.label_{exc}") from None
     return Scenario(str(head["name"]), str(head["description"]), params, week_stride=stride, in_default_set=default,
                     mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride,
-                    season=season, chain=chain)
+                    season=season, chain=chain, label_node_limit=nodes)
 
 
 def _legacy_tariff(head: dict, where: str) -> Tariff | None:

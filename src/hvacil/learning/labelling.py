@@ -27,7 +27,7 @@ from ..equipment import OnOffStatus, trace_on_off
 from ..errors import DataError, shown
 from ..files import refuse_folder, write_atomic
 from ..forecasts import ForecastModel, make_forecasts
-from ..optimize import DayOptimizer, Formulation, needs_mip
+from ..optimize import DayOptimizer, Formulation, check_node_limit, needs_mip
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
 from ..comfort import greedy_power_kw, need_power_kw, step_bounds
@@ -59,6 +59,11 @@ class LabelledDataset:
     forecast : str or None
         Name of the forecast model the ``outdoor_forecast_ahead_*`` inputs were drawn
         from (``prices+forecast``), so that a policy trained on them is run with it.
+    node_limit : int or None
+        The MILP node limit the days were labelled with (``label_days``); None: every
+        day's label is a proven optimum.
+    max_mip_gap : float
+        The largest relative MIP gap of a labelled day (0 when every day was proven).
     """
 
     table: pd.DataFrame
@@ -66,6 +71,8 @@ class LabelledDataset:
     formulation: str = "lp"
     feature_set: str = "paper"
     forecast: str | None = None
+    node_limit: int | None = None
+    max_mip_gap: float = 0.0
 
     @property
     def n_days(self) -> int:
@@ -112,15 +119,19 @@ class LabelledDataset:
         if other.forecast != self.forecast:
             raise DataError(f"cannot join data sets labelled with different forecasts ({self.forecast!r}, "
                             f"{other.forecast!r})")
+        limits = {self.node_limit, other.node_limit}
         return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params,
-                               self.formulation, self.feature_set, self.forecast)
+                               self.formulation, self.feature_set, self.forecast,
+                               None if limits == {None} else max(v for v in limits if v is not None),
+                               max(self.max_mip_gap, other.max_mip_gap))
 
     def save(self, path: str | Path) -> Path:
         """Write Parquet atomically, with the parameters and package version in the file's metadata."""
         pa, pq = _pyarrow("writing a labelled data set (Parquet)")
         table = pa.Table.from_pandas(self.table, preserve_index=False)
         meta = {"params": self.params.to_dict(), "formulation": self.formulation, "hvacil_version": __version__,
-                "feature_set": self.feature_set, "forecast": self.forecast,
+                "feature_set": self.feature_set, "forecast": self.forecast, "node_limit": self.node_limit,
+                "max_mip_gap": self.max_mip_gap,
                 "units": {**{n: FEATURE_UNITS[n] for n in self.feature_names}, LABEL: "kW"}}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}),
                                                _METADATA_KEY: json.dumps(meta).encode()})
@@ -167,14 +178,14 @@ def read_labelled_dataset(path: str | Path) -> LabelledDataset:
         raise DataError(f"{path}: row {row + 1} has label {LABEL}={float(frame[LABEL].iloc[row])!r}; allowed: finite "
                         "optimal powers [kW]")
     return LabelledDataset(frame, parameters_from_dict(stored_params, where=str(path)), meta.get("formulation", "lp"),
-                           feature_set, meta.get("forecast"))
+                           feature_set, meta.get("forecast"), meta.get("node_limit"),
+                           float(meta.get("max_mip_gap") or 0.0))
 
 
 def _label_chunk(args) -> list[dict]:
     """One chunk's labels; a weekly piece's warm-up day (``warm_up``: its first item) is solved and dropped."""
-    params, formulation, chunk, chained, *rest = args
-    warm_up = bool(rest[0]) if rest else False
-    optimizer = DayOptimizer(params, formulation=formulation)
+    params, formulation, chunk, chained, warm_up, node_limit = args
+    optimizer = DayOptimizer(params, formulation=formulation, node_limit=node_limit)
     rows = _solve_items(optimizer, chunk, chained)
     return rows[1:] if warm_up else rows
 
@@ -212,7 +223,7 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
             outdoor_all, price_all = np.concatenate([outdoor, ahead[0]]), np.concatenate([price, ahead[1]])
             if outdoor_all.size not in longer:
                 longer[outdoor_all.size] = DayOptimizer(optimizer.params, formulation=optimizer.formulation,
-                                                        steps=outdoor_all.size)
+                                                        steps=outdoor_all.size, node_limit=optimizer.node_limit)
             solver = longer[outdoor_all.size]
         else:
             outdoor_all, price_all = outdoor, price
@@ -220,7 +231,7 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
                                 initial_status=status)
         state = schedule.state[:steps + 1]
         row = {"power_kw": schedule.power_kw[:steps], "indoor_temp_c": schedule.indoor_temp_c[:steps],
-               "mass_temp_c": state[:-1, -1], "state": state[:-1]}
+               "mass_temp_c": state[:-1, -1], "state": state[:-1], "mip_gap": schedule.mip_gap}
         if schedule.on is not None:
             row["on"], row["steps_in_state"], end = trace_on_off(schedule.on[:steps], status)
             status = end
@@ -386,7 +397,8 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
                workers: int = 1, progress: bool = True, initial_temp_c: Sequence[float] | None = None,
                feature_set: str = "paper", forecast: ForecastModel | None = None, seed: int = 0,
                cache_dir: str | Path | None = None, engine: str = "dask",
-               scheduler: str | None = None, dashboard: str | None = None, chain: str = "whole") -> LabelledDataset:
+               scheduler: str | None = None, dashboard: str | None = None, chain: str = "whole",
+               node_limit: int | None = None) -> LabelledDataset:
     """Solve every day and label each slot with the optimal power (Algorithm 1, step 1).
 
     Parameters
@@ -423,6 +435,11 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         Continuous operation only: one chain of every day (the default), or independent
         weekly pieces (:data:`CHAINS`) that the workers share, the likely-longest first
         for an on/off unit; the data set is the same for any number of workers either way.
+    node_limit : int, optional
+        An on/off unit's MILP: each day's branch and bound stops after this many nodes and
+        its incumbent is the label (:class:`~hvacil.optimize.DayOptimizer`'s ``node_limit``);
+        the same labels on any machine. ``max_mip_gap`` of the result says how far from
+        proven the worst day was. Default: every day proven optimal.
     feature_set : {"paper", "prices", "prices+forecast"}
         Which inputs to store besides the label (see :mod:`hvacil.policy.features`).
     forecast : ForecastModel, optional
@@ -445,12 +462,15 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         key = dataset_key(days, params, formulation, feature_set, forecast, seed, initial_temp_c)
         if chain != "whole":
             key = f"{key}-{chain}"
+        if node_limit is not None and needs_mip(params):
+            key = f"{key}-nodes{node_limit}"
         path = Path(cache_dir) / f"labels-{key}.parquet"
         if path.exists():
             return read_labelled_dataset(path)
         dataset = label_days(days, params, formulation=formulation, workers=workers, progress=progress,
                              initial_temp_c=initial_temp_c, feature_set=feature_set, forecast=forecast, seed=seed,
-                             engine=engine, scheduler=scheduler, dashboard=dashboard, chain=chain)
+                             engine=engine, scheduler=scheduler, dashboard=dashboard, chain=chain,
+                             node_limit=node_limit)
         dataset.save(path)
         return dataset
     starts = ([float(d.outdoor_temp_c[0]) for d in days] if initial_temp_c is None
@@ -465,30 +485,33 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
         raise DataError(f"workers={workers!r} is out of range; allowed: an integer >= 1")
     if chain not in CHAINS:
         raise DataError(f"chain={chain!r} is not allowed; allowed: {', '.join(CHAINS)}")
+    mip = needs_mip(params)
+    node_limit = check_node_limit(node_limit) if mip else None  # an LP has no branch and bound to limit
     chained = params.horizon.mode == "continuous"
     horizon = params.horizon
     items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s, next_day_inputs(days, i, params))
              for i, (d, s) in enumerate(zip(days, starts))]
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
-    mip = needs_mip(params)
     size = 1 if mip else CHUNK_DAYS
     order = None
     if chained and chain == "weekly":
         pieces = _weekly_pieces(items)
-        chunks = [(params, formulation, piece, True, warm) for piece, warm in pieces]
+        chunks = [(params, formulation, piece, True, warm, node_limit) for piece, warm in pieces]
         if mip and len(chunks) > 1 and (workers > 1 or scheduler is not None):
             work = relaxation_work(params, items)  # a piece's likely work: its days' fractional on/off values
             totals = [sum(work[i:i + WEEK_DAYS]) for i in range(0, len(items), WEEK_DAYS)]
             order = sorted(range(len(chunks)), key=lambda i: -totals[i])
     else:
-        chunks = [(params, formulation, chunk, chained) for chunk in _chunks(items, chained, size)]
+        chunks = [(params, formulation, chunk, chained, False, node_limit) for chunk in _chunks(items, chained, size)]
     if mip and not chained and len(chunks) > 1 and (workers > 1 or scheduler is not None):
         work = relaxation_work(params, items)  # one day per chunk: the likely-long MILPs first
         order = sorted(range(len(chunks)), key=lambda i: -work[i])
     with progress_bar(total=len(days), desc="labelling days", unit="day", enabled=progress) as bar:
         results = [row for part in _run_chunks(chunks, workers, engine, scheduler, bar, order, dashboard)
                    for row in part]
-    return _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
+    dataset = _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed)
+    return dataclasses.replace(dataset, node_limit=node_limit,
+                               max_mip_gap=max(float(r["mip_gap"]) for r in results))
 
 
 def _dataset_from_results(days, results, params, formulation, feature_set, forecast, seed) -> LabelledDataset:

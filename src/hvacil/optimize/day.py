@@ -59,6 +59,15 @@ def new_highs() -> highspy.Highs:
     return highs
 
 
+def check_node_limit(node_limit) -> int | None:
+    """A MILP node limit as given (None: no limit), or a :class:`~hvacil.errors.ConfigError` naming what is allowed."""
+    if node_limit is None:
+        return None
+    if isinstance(node_limit, bool) or not isinstance(node_limit, int) or node_limit < 1:
+        raise ConfigError(f"node_limit={node_limit!r} is out of range; allowed: an integer >= 1 (or none)")
+    return int(node_limit)
+
+
 def needs_mip(params: Parameters) -> bool:
     """Whether the day's optimum of ``params`` is a true MILP (an on/off unit's binaries), not an LP.
 
@@ -102,6 +111,12 @@ class DayOptimizer:
     accept_time_limit : bool
         Return the incumbent of a time-limit stop (``status`` TIME_LIMIT, ``mip_gap`` set)
         instead of raising :class:`~hvacil.errors.SolverError`.
+    node_limit : int, optional
+        A MILP only: HiGHS stops after this many branch-and-bound nodes and the incumbent
+        is returned (``status`` NODE_LIMIT, ``mip_gap`` set); a day proven optimal sooner
+        is OPTIMAL. Unlike a time limit the result does not depend on the machine or its
+        load (one thread). Labelling's option (:func:`hvacil.learning.labelling.label_days`):
+        the reference optimum of an evaluation is always proven.
     warm_start : bool
         An on/off unit's MILP only: before each solve, its LP relaxation (on a second,
         relaxed model of the same shape) with the on/off values rounded within the unit's
@@ -132,7 +147,7 @@ class DayOptimizer:
     def __init__(self, params: Parameters, *, formulation: Formulation = "lp", steps: int | None = None,
                  big_m: float = PAPER_BIG_M, hours: int | None = None, relax_on_off: bool = False,
                  time_limit_s: float | None = None, accept_time_limit: bool = False,
-                 warm_start: bool = False) -> None:
+                 warm_start: bool = False, node_limit: int | None = None) -> None:
         if formulation not in FORMULATIONS:
             raise ConfigError(f"formulation={formulation!r} is not allowed; allowed: {', '.join(FORMULATIONS)}")
         self.params = params
@@ -166,6 +181,9 @@ class DayOptimizer:
                 raise ConfigError(f"time_limit_s={time_limit_s!r} is out of range; allowed: a number > 0")
             self._highs.setOptionValue("time_limit", float(time_limit_s))
         self.time_limit_s = time_limit_s
+        self.node_limit = check_node_limit(node_limit)
+        if self.is_mip and self.node_limit is not None:
+            self._highs.setOptionValue("mip_max_nodes", self.node_limit)
         if self.is_mip:
             # Default MIP gaps (1e-4 relative) would stop short of the optimum the LP proves; a relative gap of 0
             # can keep HiGHS proving the last 1e-12 for minutes (a comfort schedule's day), so 1e-10.
@@ -427,12 +445,15 @@ class DayOptimizer:
             status = self._rerun_interior_point()
         elapsed = time.perf_counter() - start
         gap = 0.0
-        if status is SolveStatus.TIME_LIMIT and self.accept_time_limit and h.getInfo().primal_solution_status == 2:
+        if ((status is SolveStatus.TIME_LIMIT and self.accept_time_limit or status is SolveStatus.NODE_LIMIT)
+                and h.getInfo().primal_solution_status == 2):
             gap = float(h.getInfo().mip_gap)
         elif status is not SolveStatus.OPTIMAL:
             what = "the MILP" if self.is_mip else "the LP"
             limit = "" if self.time_limit_s is None else f" after {self.time_limit_s:g} s"
-            if status is not SolveStatus.TIME_LIMIT:
+            if status is SolveStatus.NODE_LIMIT:
+                hint = f" after {self.node_limit} nodes before any feasible schedule was found; raise the node limit"
+            elif status is not SolveStatus.TIME_LIMIT:
                 hint = ""
             elif self.accept_time_limit:  # stopped before any feasible schedule was found
                 hint = f"{limit} before any feasible schedule was found; raise the time limit"

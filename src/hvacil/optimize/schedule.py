@@ -19,6 +19,7 @@ class SolveStatus(enum.Enum):
     UNBOUNDED = "unbounded"
     INFEASIBLE_OR_UNBOUNDED = "infeasible_or_unbounded"
     TIME_LIMIT = "time_limit"
+    NODE_LIMIT = "node_limit"
     ITERATION_LIMIT = "iteration_limit"
     INTERRUPTED = "interrupted"
     ERROR = "error"
@@ -32,6 +33,8 @@ _HIGHS_STATUS = {
     highspy.HighsModelStatus.kUnboundedOrInfeasible: SolveStatus.INFEASIBLE_OR_UNBOUNDED,
     highspy.HighsModelStatus.kTimeLimit: SolveStatus.TIME_LIMIT,
     highspy.HighsModelStatus.kIterationLimit: SolveStatus.ITERATION_LIMIT,
+    # HiGHS's status for its MIP work limits; hvacil sets only ``mip_max_nodes`` (DayOptimizer's node_limit)
+    highspy.HighsModelStatus.kSolutionLimit: SolveStatus.NODE_LIMIT,
     highspy.HighsModelStatus.kInterrupt: SolveStatus.INTERRUPTED,
     highspy.HighsModelStatus.kLoadError: SolveStatus.ERROR,
     highspy.HighsModelStatus.kModelError: SolveStatus.ERROR,
@@ -83,8 +86,10 @@ class Schedule:
     heat_kw : numpy.ndarray, shape (steps,)
         Heat delivered per step, power x COP (or the heater's efficiency) [kW].
     mip_gap : float
-        Relative MIP gap HiGHS reported (0 for an LP; > 0 only when a time-limit stop
-        was accepted, ``status`` then says so).
+        Relative MIP gap HiGHS reported (0 for an LP; > 0 only when a time-limit or
+        node-limit stop was accepted, ``status`` then says so). Against the MILP's bound,
+        which is weak for an on/off unit: the incumbent is usually much closer to the
+        optimum than this.
     """
 
     power_kw: np.ndarray
