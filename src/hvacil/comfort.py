@@ -57,6 +57,12 @@ def step_bounds(params: Parameters, dates, steps: int) -> tuple[np.ndarray, np.n
     return lower[:, 1:], upper[:, 1:]
 
 
+def band_rows(bounds: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """:func:`step_bounds`'s (Tmin, Tmax) flattened to one value per row of (day, step) (``lower_c``, ``upper_c`` of
+    :func:`need_power_kw`); (None, None) where the band does not follow a schedule."""
+    return (None, None) if bounds is None else (bounds[0].ravel(), bounds[1].ravel())
+
+
 def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):
     """The bounds from the end of ``step`` on, out of :func:`rule_band`'s arrays (views; None for None): the rules
     read the first, the on/off guard as many as its minimum off time."""

@@ -201,7 +201,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
     fallback). Returns None when the policy records no ranges or its inputs cannot be
     rebuilt (forecasts, an on/off unit's state).
     """
-    from ..comfort import need_power_kw, step_bounds
+    from ..comfort import band_rows, need_power_kw, step_bounds
     from ..policy.features import build_features, day_schedules, feature_set_of, needs_need_power, needs_schedule
     from ..policy.inference import OOD_MARGIN, widened_range
 
@@ -220,7 +220,7 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
         states = result.state[:, :-1]
         bounds = step_bounds(policy.params, result.dates, steps)
         need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel(),
-                             *((None, None) if bounds is None else (b.ravel() for b in bounds)))
+                             *band_rows(bounds))
     schedule = (day_schedules(policy.params, result.dates, steps, result.step_h).reshape(-1, 3)
                 if needs_schedule(feature_set) else None)
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),

@@ -30,7 +30,7 @@ from ..forecasts import ForecastModel, make_forecasts
 from ..optimize import DayOptimizer, Formulation, check_node_limit, needs_mip
 from ..params import Parameters, parameters_from_dict
 from ..progress import progress_bar
-from ..comfort import greedy_power_kw, need_power_kw, step_bounds
+from ..comfort import band_rows, greedy_power_kw, need_power_kw, step_bounds
 from ..policy.features import (FEATURE_SETS, FEATURE_UNITS, build_features, day_schedules, feature_names,
                                needs_forecast, needs_schedule,
                                needs_need_power)
@@ -237,7 +237,7 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
             status = end
             bounds = step_bounds(optimizer.params, [date], steps)
             row["greedy_power_kw"], row["max_power_kw"] = greedy_power_kw(
-                optimizer.params, state[:-1], outdoor, *((None, None) if bounds is None else (b[0] for b in bounds)))
+                optimizer.params, state[:-1], outdoor, *band_rows(bounds))
         if chained:
             carried = state[-1]
         out.append(row)
@@ -560,7 +560,7 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
         states = np.asarray(states, dtype=float)
         bounds = step_bounds(params, [d.date for d in days], steps)
         need = need_power_kw(params, states.reshape(-1, states.shape[-1]), outdoor.ravel(),
-                             *((None, None) if bounds is None else (b.ravel() for b in bounds))).reshape(outdoor.shape)
+                             *band_rows(bounds)).reshape(outdoor.shape)
     return build_feature_table(
         feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),
