@@ -192,6 +192,7 @@ def test_the_last_packaged_day_is_named(capsys):
 @pytest.mark.parametrize("argv, message", [
     (["label", "--workers", "-3", "--out", "x.parquet"], "argument --workers: '-3'; allowed: an integer >= 1"),
     (["label", "--node-limit", "0", "--out", "x.parquet"], "argument --node-limit: '0'; allowed: an integer >= 1"),
+    (["learning-curve", "--node-limit", "-5"], "argument --node-limit: '-5'; allowed: an integer >= 1"),
     (["compare", "--workers", "0"], "argument --workers: '0'; allowed: an integer >= 1"),
     (["train", "--data", "d", "--out", "p.npz", "--learning-rate", "0"], "argument --learning-rate: '0'; allowed: "
                                                                          "a number > 0"),

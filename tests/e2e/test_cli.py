@@ -548,3 +548,20 @@ def test_label_with_a_node_limit_says_so_and_records_it(tmp_path, capsys):
     data = read_labelled_dataset(out)
     assert data.node_limit == 1 and data.max_mip_gap > 0
     assert f"node limit 1, largest MIP gap {data.max_mip_gap:.2%}" in printed
+
+
+def test_learning_curve_node_limit_reaches_the_scenarios_labelling(monkeypatch, capsys):
+    import hvacil.rl
+    from hvacil.errors import DataError
+
+    seen = []
+
+    def curves(scenarios, *args, **kwargs):
+        seen.extend(s.labelling for s in scenarios)
+        raise DataError("stopped by the test")
+
+    monkeypatch.setattr(hvacil.rl, "run_learning_curves", curves)
+    assert main(["learning-curve", "--scenario", "heat-pump-on-off", "--days", "all", "--node-limit", "700",
+                 "--quiet"]) == 2
+    assert seen == [{"chain": "whole", "node_limit": 700}]
+    assert capsys.readouterr().err.strip() == "hvacil: error: stopped by the test"

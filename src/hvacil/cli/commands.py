@@ -469,6 +469,8 @@ def cmd_learning_curve(args: argparse.Namespace) -> int:
     log = _log(args)
     available = packaged_scenarios()
     chosen = [available[name] for name in dict.fromkeys(args.scenario or ["paper"])]
+    if args.node_limit is not None:
+        chosen = [dataclasses.replace(s, label_node_limit=args.node_limit) for s in chosen]
     train, validation, test = load_default_train_days(), load_default_validation_days(), load_default_test_days()
     for scenario in chosen:  # before any work
         check_curve_request(scenario, scenario.season_days(train, test, validation)[0], args.days)

@@ -588,6 +588,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="seeds of the day draws, the networks and the agents (default 0)")
     _add_drl_options(curve, "deep-RL agents to train as well (the [rl] extra), their test regret at every "
                             "checkpoint")
+    curve.add_argument("--node-limit", type=POSITIVE_INT, metavar="N",
+                       help="an on/off unit's scenario: label with each day's MILP stopped after N branch-and-bound "
+                            "nodes (its incumbent) instead of the scenario's own setting (see 'hvacil label "
+                            "--node-limit'); the test regret is against the proven optimum either way")
     curve.add_argument("--workers", type=POSITIVE_INT, default=len(os.sched_getaffinity(0)),
                        help="processes that run the curves' jobs side by side (default: the cores available, "
                             "%(default)s here); the results do not depend on it")

@@ -124,6 +124,7 @@ def imitation_curve(scenario: Scenario, train: DaySet, test: DaySet, *, day_coun
             rows.append({"days": n, "seed": seed, "rows": len(dataset.table), "features": features,
                          "variant": (f"{ON_OFF_MEMBERS} networks + comfort guard, the year chain's labels" if on_off
                                      else "one network, augmented+noise"),
+                         "label_node_limit": year.node_limit if year is not None else None,
                          "labelling_s": labelled - start, "train_wall_time_s": trained - labelled,
                          "test_regret_pct": regret})
             log(f"[{scenario.name}] imitation, {n} days, seed {seed}: regret {regret:.3f} % "
