@@ -1,7 +1,8 @@
 """Sphinx directive ``hvacil-results``: render the ``results.json`` files hvacil's commands write as tables.
 
 Usage (reST): ``.. hvacil-results:: reproduce`` with the argument one of ``reproduce``, ``compare``,
-``site`` (a compare run of the real-site scenarios), ``summer``, ``learning_curve``, ``learning_curve_on_off``,
+``site`` (a compare run of the real-site scenarios), ``summer``, ``on_off`` (a compare run of the on/off heat
+pump's scenarios), ``learning_curve``, ``learning_curve_on_off``,
 ``stress``,
 ``stress_cooling`` (a stress run of a unit that cools) or ``benchmarks``; the file is
 ``docs/results/<name>.json`` (``benchmarks/results.json`` for the benchmarks). Every figure on a generated
@@ -22,7 +23,7 @@ HERE = Path(__file__).resolve().parent.parent
 FILES = {"reproduce": HERE / "results" / "reproduce.json", "compare": HERE / "results" / "compare.json",
          "site": HERE / "results" / "site.json", "learning_curve": HERE / "results" / "learning_curve.json",
          "learning_curve_on_off": HERE / "results" / "learning_curve_on_off.json",
-         "summer": HERE / "results" / "summer.json",
+         "summer": HERE / "results" / "summer.json", "on_off": HERE / "results" / "on_off.json",
          "stress": HERE / "results" / "stress.json", "stress_cooling": HERE / "results" / "stress_cooling.json",
          "benchmarks": HERE.parent / "benchmarks" / "results.json"}
 
@@ -164,7 +165,8 @@ def _learning_curve(data: dict) -> list[str]:
     return out
 
 
-RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "summer": _compare, "stress": _stress,
+RENDER = {"reproduce": _reproduce, "compare": _compare, "site": _compare, "summer": _compare, "on_off": _compare,
+          "stress": _stress,
           "stress_cooling": _stress, "benchmarks": _benchmarks, "learning_curve": _learning_curve,
           "learning_curve_on_off": _learning_curve}
 
