@@ -4,7 +4,8 @@ Run: ``python -m benchmarks --only bench_labelling`` (a few minutes). The house 
 of the ``heat-pump-on-off`` scenario in the paper's convention (independent days, one
 MILP each, one day per task). Baseline: the same days labelled in this process without
 Dask. Each run includes starting and closing its LocalCluster. The data sets must be
-identical.
+identical. A last row labels the same days in process with each MILP stopped after the
+packaged on/off scenarios' node limit (a different data set: the incumbents).
 """
 
 from __future__ import annotations
@@ -40,6 +41,10 @@ def run(smoke: bool = False) -> dict:
     identical = all(t.equals(tables["in process"]) for t in tables.values())
     if not identical:
         raise AssertionError("labelled data sets differ between worker counts")
+    # Node-limited labels (another data set: each day's incumbent after that many branch-and-bound nodes)
+    start = time.perf_counter()
+    label_days(days, params, feature_set="on-off", progress=False, node_limit=scenario.label_node_limit)
+    timings[f"in process, node limit {scenario.label_node_limit}"] = time.perf_counter() - start
     base = timings["in process"]
     return {"title": f"labelling {len(days)} on/off heat-pump days (MILP, {params.horizon.step_h:g} h steps)",
             "baseline": "in process, no Dask", "identical": identical,
