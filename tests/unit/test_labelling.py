@@ -275,6 +275,9 @@ def test_node_limited_labels_are_recorded_cached_apart_and_the_same_on_any_worke
     assert len(names) == 2 and sum(name.endswith("-nodes1.parquet") for name in names) == 1
     again = read_labelled_dataset(next(tmp_path.glob("labels-*-nodes1.parquet")))
     assert (again.node_limit, again.max_mip_gap) == (1, limited.max_mip_gap)
+    joined = proven.concat(dataclasses.replace(limited, node_limit=5)).concat(limited)
+    assert (joined.node_limit, joined.max_mip_gap) == (1, limited.max_mip_gap)  # the weakest labels' limit
+    assert proven.concat(proven).node_limit is None
     paper_days = train_days[::60][:4]  # independent days, one MILP per task
     one = label_days(paper_days, params.replace(horizon=Horizon()), progress=False, feature_set="on-off",
                      node_limit=1)

@@ -73,10 +73,7 @@ class Scenario:
             raise ConfigError(f"scenario {self.name!r}: season={self.season!r}; allowed: {', '.join(SEASONS)}")
         if self.chain not in CHAINS:
             raise ConfigError(f"scenario {self.name!r}: chain={self.chain!r}; allowed: {', '.join(CHAINS)}")
-        try:
-            check_node_limit(self.label_node_limit)
-        except ConfigError as exc:
-            raise ConfigError(f"scenario {self.name!r}: label_{exc}") from None
+        check_node_limit(self.label_node_limit, f"scenario {self.name!r}: label_node_limit")
 
     @property
     def labelling(self) -> dict[str, Any]:
@@ -160,11 +157,7 @@ def scenario_from_dict(data: dict[str, Any], where: str) -> Scenario:
     chain = head.get("chain", "whole")
     if chain not in CHAINS:
         raise ConfigError(f"{where}: scenario.chain={chain!r} is not allowed; allowed: {', '.join(CHAINS)}")
-    nodes = head.get("label_node_limit")
-    try:
-        check_node_limit(nodes)
-    except ConfigError as exc:
-        raise ConfigError(f"{where}: scenario.label_{exc}") from None
+    nodes = check_node_limit(head.get("label_node_limit"), f"{where}: scenario.label_node_limit")
     return Scenario(str(head["name"]), str(head["description"]), params, week_stride=stride, in_default_set=default,
                     mpc_time_limit_s=None if limit is None else float(limit), train_week_stride=train_stride,
                     season=season, chain=chain, label_node_limit=nodes)

@@ -113,16 +113,15 @@ class LabelledDataset:
         return dataclasses.replace(self, table=self.table[keep.to_numpy()].reset_index(drop=True))
 
     def concat(self, other: "LabelledDataset") -> "LabelledDataset":
-        """Rows of both sets (parameters must agree)."""
+        """Rows of both sets (parameters must agree); the node limit of the weaker labels, the larger gap."""
         if other.params != self.params or other.feature_set != self.feature_set:
             raise DataError("cannot join data sets labelled with different parameters or feature sets")
         if other.forecast != self.forecast:
             raise DataError(f"cannot join data sets labelled with different forecasts ({self.forecast!r}, "
                             f"{other.forecast!r})")
-        limits = {self.node_limit, other.node_limit}
+        limits = [v for v in (self.node_limit, other.node_limit) if v is not None]  # the weakest labels' limit
         return LabelledDataset(pd.concat([self.table, other.table], ignore_index=True), self.params,
-                               self.formulation, self.feature_set, self.forecast,
-                               None if limits == {None} else max(v for v in limits if v is not None),
+                               self.formulation, self.feature_set, self.forecast, min(limits, default=None),
                                max(self.max_mip_gap, other.max_mip_gap))
 
     def save(self, path: str | Path) -> Path:

@@ -59,12 +59,13 @@ def new_highs() -> highspy.Highs:
     return highs
 
 
-def check_node_limit(node_limit) -> int | None:
-    """A MILP node limit as given (None: no limit), or a :class:`~hvacil.errors.ConfigError` naming what is allowed."""
+def check_node_limit(node_limit, name: str = "node_limit") -> int | None:
+    """A MILP node limit as given (None: no limit), or a :class:`~hvacil.errors.ConfigError` naming ``name``, the
+    value and what is allowed."""
     if node_limit is None:
         return None
     if isinstance(node_limit, bool) or not isinstance(node_limit, int) or node_limit < 1:
-        raise ConfigError(f"node_limit={node_limit!r} is out of range; allowed: an integer >= 1 (or none)")
+        raise ConfigError(f"{name}={node_limit!r} is out of range; allowed: an integer >= 1 (or none)")
     return int(node_limit)
 
 
