@@ -23,7 +23,8 @@ def params():
 @pytest.fixture(scope="session")
 def solved_as_simulated():
     """``check(lp, params, day, start)``: the day's LP (or an on/off unit's MILP) schedule from ``start`` [°C], after
-    checking it one mode per step (where the unit cools), that its powers run through the plant give its
+    checking it one mode per step (where the unit cools), that its powers run through the plant (the unit at the
+    day's outdoor air temperature, the zone at its sol-air one where sun and people are folded in) give its
     temperatures to 1e-6 K and that the objective of those temperatures (and of its starts) is its own to 1e-6
     cents: the independent check of an optimum."""
     import numpy as np
@@ -32,12 +33,12 @@ def solved_as_simulated():
     from hvacil.plant import Plant
 
     def check(lp, params, day, start):
-        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date)
+        s = lp.solve(day.outdoor_temp_c, day.price_cents_per_kwh, start, date=day.date, air_temp_c=day.air_temp_c)
         if params.equipment.cools:
             values = np.asarray(lp._highs.getSolution().col_value)
             assert np.minimum(values[lp._p], values[lp._c]).max() < 1e-9  # heating and cooling never both
         plant, model = Plant(params), params.model
-        plant.begin_day(day.outdoor_temp_c)
+        plant.begin_day(day.air_temp_c)  # the unit follows the outdoor air, the zone the sol-air temperature
         state = model.uniform_state(start)
         temps = [model.indoor_one(state)]
         for k, power in enumerate(s.power_kw):

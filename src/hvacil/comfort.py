@@ -72,18 +72,20 @@ def band_of_step(band: tuple[np.ndarray, np.ndarray] | None, step: int):
 
 
 def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: float, power_kw: float,
-                       band=None) -> float:
+                       band=None, air_temp_c: float | None = None) -> float:
     """A modulating unit's power moved so that next step's model temperature stays in the comfort band (``band``:
     see :func:`band_next`): the ideal heater (or cooler), or a heat pump at its COP (EER) and limits.
 
     The band after one step is reachable within [-Cmax, Pmax] when the power needed for
     Tmin is at most Pmax and the power that would reach Tmax is at least 0; the power
-    is moved into that interval, or to its closest feasible end.
+    is moved into that interval, or to its closest feasible end. ``air_temp_c``: the outdoor air temperature the
+    unit's limits follow where ``outdoor_temp_c`` is a sol-air temperature (default: ``outdoor_temp_c``).
     """
     model = params.model
     lower, upper = band_next(params, band)
-    heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor_temp_c)
-    eer, cmax = cooling_one(params, outdoor_temp_c)
+    air = outdoor_temp_c if air_temp_c is None else air_temp_c
+    heat_per_kw, _, pmax = params.equipment.limits_one(model, air)
+    eer, cmax = cooling_one(params, air)
     scale = model.efficiency / heat_per_kw  # zone-model input -> electric power when heating (1 for the ideal heater)
     need = _electric(model.power_to_reach_one(lower, state, outdoor_temp_c) * scale, heat_per_kw, eer)
     most = _electric(model.power_to_reach_one(upper, state, outdoor_temp_c) * scale, heat_per_kw, eer)
@@ -121,13 +123,14 @@ class ComfortProjection:
         self.params = params
 
     def decide(self, state, outdoor_temp_c: float, power_kw: float, status=None, counted: bool = True,
-               band=None, price_cents_per_kwh: float | None = None) -> tuple[float, dict]:
+               band=None, price_cents_per_kwh: float | None = None, air_temp_c: float | None = None
+               ) -> tuple[float, dict]:
         """The projected power [kW] and its telemetry: ``safety_change_kw`` (from the request) and
         ``safety_acted`` (moved by more than :data:`ACT_TOLERANCE_KW`). ``band``: the comfort band of the coming
         steps (:func:`band_next`). The projection keeps the band whatever the price."""
         if not counted:
             return power_kw, {"safety_change_kw": 0.0, "safety_acted": False}
-        safe = comfort_projection(self.params, state, outdoor_temp_c, power_kw, band)
+        safe = comfort_projection(self.params, state, outdoor_temp_c, power_kw, band, air_temp_c)
         change = abs(safe - power_kw)
         return safe, {"safety_change_kw": change, "safety_acted": change > ACT_TOLERANCE_KW}
 
@@ -178,10 +181,11 @@ class OnOffComfortGuard:
         self._heat_gain = float(model.c @ model.b_power) / model.efficiency  # next-step indoor rise per kW of heat
 
     def __call__(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, band=None,
-                 price_cents_per_kwh: float | None = None) -> float:
+                 price_cents_per_kwh: float | None = None, air_temp_c: float | None = None) -> float:
         """The command [kW] for one state (n,), the measured outdoor temperature [°C], the requested power [kW]
-        (and the step's price [cents/kWh], see :meth:`worth_heating`)."""
-        return self.apply(state, outdoor_temp_c, power_kw, status, band, price_cents_per_kwh)[1]
+        (and the step's price [cents/kWh], see :meth:`worth_heating`; the outdoor air temperature, where the
+        first is a sol-air temperature)."""
+        return self.apply(state, outdoor_temp_c, power_kw, status, band, price_cents_per_kwh, air_temp_c)[1]
 
     def worth_heating(self, outdoor_temp_c: float, heat_per_kw: float, price_cents_per_kwh: float | None) -> bool:
         """Whether a kWh of electricity at this price buys comfort worth it: alpha [cents/(K·h)] x COP x the next
@@ -191,15 +195,18 @@ class OnOffComfortGuard:
         return self.params.alpha_cents_per_kh * heat_per_kw * self._heat_gain >= price_cents_per_kwh
 
     def decide(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, counted: bool = True,
-               band=None, price_cents_per_kwh: float | None = None) -> tuple[float, dict]:
+               band=None, price_cents_per_kwh: float | None = None, air_temp_c: float | None = None
+               ) -> tuple[float, dict]:
         """The guarded command [kW] and its telemetry: ``feasibility_change_kw`` (from the request),
         ``guard_change_kw`` (from the plant's own command) and ``guard_acted``. A step the objective does not
         count (the paper convention's last) gets the plant's rule alone. ``band``: the bounds of the coming steps
         (the guard looks as many ahead as the unit's minimum off time; see :func:`band_next`)."""
         if counted:
-            command, guarded = self.apply(state, outdoor_temp_c, power_kw, status, band, price_cents_per_kwh)
+            command, guarded = self.apply(state, outdoor_temp_c, power_kw, status, band, price_cents_per_kwh,
+                                          air_temp_c)
         else:
-            _, pmin, pmax = self.params.equipment.limits_one(self.params.model, outdoor_temp_c)
+            _, pmin, pmax = self.params.equipment.limits_one(self.params.model,
+                                                             outdoor_temp_c if air_temp_c is None else air_temp_c)
             command, _ = self.params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
             guarded = command
         change = abs(guarded - command)
@@ -207,11 +214,12 @@ class OnOffComfortGuard:
                          "guard_acted": change > ACT_TOLERANCE_KW}
 
     def apply(self, state, outdoor_temp_c: float, power_kw: float, status: OnOffStatus, band=None,
-              price_cents_per_kwh: float | None = None) -> tuple[float, float]:
+              price_cents_per_kwh: float | None = None, air_temp_c: float | None = None) -> tuple[float, float]:
         """The plant's own command and the guarded one [kW] (the first tells whether the guard acted)."""
         params = self.params
         model = params.model
-        heat_per_kw, pmin, pmax = params.equipment.limits_one(model, outdoor_temp_c)
+        heat_per_kw, pmin, pmax = params.equipment.limits_one(model,
+                                                              outdoor_temp_c if air_temp_c is None else air_temp_c)
         command, _ = params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
         if not status.on and status.steps_in_state < self.min_off:
             return command, 0.0  # resting: the plant has refused a start
@@ -233,40 +241,46 @@ class OnOffComfortGuard:
 
 
 def greedy_power(params: Parameters, state: np.ndarray, outdoor_temp_c: float, lower_c: float | None = None,
-                 upper_c: float | None = None) -> float:
+                 upper_c: float | None = None, air_temp_c: float | None = None) -> float:
     """The one-step greedy rule's power: the least that reaches Tmin next step, within [0, Pmax(T_out)] [kW]
     (or, for a unit that can cool, the least cooling that reaches Tmax: see :func:`greedy_power_and_max`).
 
     ``lower_c``, ``upper_c``: Tmin and Tmax at the end of the step [°C] (needed where the band follows a schedule; by
-    default the parameters' one band)."""
-    return greedy_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c)[0]
+    default the parameters' one band); ``air_temp_c``: the outdoor air temperature the unit's limits follow, where
+    ``outdoor_temp_c`` is a sol-air temperature."""
+    return greedy_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c, air_temp_c)[0]
 
 
 def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
-                         lower_c: float | None = None, upper_c: float | None = None) -> tuple[float, float]:
+                         lower_c: float | None = None, upper_c: float | None = None,
+                         air_temp_c: float | None = None) -> tuple[float, float]:
     """:func:`greedy_power` and Pmax at this outdoor temperature [kW], from one look at the equipment's limits.
 
     A unit that can cool cools (a negative power) when the zone would end the step above Tmax without it: the least
     cooling that reaches Tmax, within its largest cooling power."""
-    need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c)
+    need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c, air_temp_c)
     if need >= 0.0:
         return (pmax if need > pmax else need), pmax
-    return max(need, -cooling_one(params, outdoor_temp_c)[1]), pmax  # 0 for a unit that cannot cool
+    cmax = cooling_one(params, outdoor_temp_c if air_temp_c is None else air_temp_c)[1]
+    return max(need, -cmax), pmax  # 0 for a unit that cannot cool
 
 
 def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: float,
-                       lower_c: float | None = None, upper_c: float | None = None) -> tuple[float, float]:
+                       lower_c: float | None = None, upper_c: float | None = None,
+                       air_temp_c: float | None = None) -> tuple[float, float]:
     """The electric power that brings one state's indoor temperature to Tmin next step, unclipped, and Pmax [kW].
 
     For a unit that can cool, where no heat is needed: the cooling (negative) that brings it to Tmax, or 0 where
-    the zone stays inside the band without either (see :func:`need_power_kw`)."""
-    heat_per_kw, _, pmax = params.equipment.limits_one(params.model, outdoor_temp_c)
+    the zone stays inside the band without either (see :func:`need_power_kw`). ``air_temp_c``: the outdoor air
+    temperature the unit's limits follow, where ``outdoor_temp_c`` is a sol-air temperature."""
+    air = outdoor_temp_c if air_temp_c is None else air_temp_c
+    heat_per_kw, _, pmax = params.equipment.limits_one(params.model, air)
     lower = band_next(params)[0] if lower_c is None else lower_c
     need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower)
     if need < 0.0 and params.equipment.cools:
         model = params.model
         upper = band_next(params)[1] if upper_c is None else upper_c
-        eer = cooling_one(params, outdoor_temp_c)[0]
+        eer = cooling_one(params, air)[0]
         need = min(_electric(model.power_to_reach_one(upper, state, outdoor_temp_c), model.efficiency, eer), 0.0)
     return need, pmax
 
@@ -292,7 +306,7 @@ def tmin_out_of_reach(need_kw: float, pmax_kw: float) -> bool:
 
 
 def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None,
-                  upper_c=None) -> np.ndarray:
+                  upper_c=None, air_temp_c=None) -> np.ndarray:
     """The ``need_power_kw`` input of many states (rows, n) under outdoor temperatures (rows,) [kW].
 
     The electric power that brings the indoor temperature to Tmin at the end of the
@@ -303,26 +317,29 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
     zone stays inside the band.
     ``lower_c``, ``upper_c``: Tmin and Tmax at the end of each row's step (rows,) [°C],
     needed where the band follows a schedule (Tmax where the unit cools).
+    ``air_temp_c``: the outdoor air temperatures (rows,) the unit's COP and EER follow, where ``outdoor_temp_c`` is
+    a sol-air temperature (default: ``outdoor_temp_c``).
     """
     model = params.model
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
+    air = outdoor if air_temp_c is None else np.asarray(air_temp_c, dtype=float)
     states = np.asarray(states, dtype=float)
     lower = band_next(params)[0] if lower_c is None else np.asarray(lower_c, dtype=float)
     ideal = model.power_to_reach(lower, states, outdoor)
-    need = ideal * model.efficiency / params.equipment.limits(model, outdoor).heat_per_kw
+    need = ideal * model.efficiency / params.equipment.limits(model, air).heat_per_kw
     if params.equipment.cools:  # no heat needed: the cooling to Tmax, or 0 inside the band
-        eer = params.equipment.cooling_limits(model, outdoor)[0]
+        eer = params.equipment.cooling_limits(model, air)[0]
         upper = band_next(params)[1] if upper_c is None else np.asarray(upper_c, dtype=float)
         cool = np.minimum(model.power_to_reach(upper, states, outdoor) * model.efficiency / eer, 0.0)
         need = np.where(need < 0.0, cool, need)
     return need
 
 
-def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None, upper_c=None
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None, upper_c=None,
+                    air_temp_c=None) -> tuple[np.ndarray, np.ndarray]:
     """The greedy rule's power (within [0, Pmax]) and Pmax of many states (rows, n) [kW] (:func:`need_power_kw`)."""
-    pmax = params.equipment.limits(params.model, outdoor_temp_c).max_power_kw
-    return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c, upper_c), 0.0, pmax), pmax
+    pmax = params.equipment.limits(params.model, outdoor_temp_c if air_temp_c is None else air_temp_c).max_power_kw
+    return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c, upper_c, air_temp_c), 0.0, pmax), pmax
 
 
 class PowerToTmin:

@@ -64,7 +64,7 @@ from typing import Any
 import numpy as np
 
 from ._lazy import require
-from .data import DaySet, episode_inputs, hold_hourly, load_split
+from .data import DaySet, episode_air_temps, episode_inputs, hold_hourly, load_split
 from .data.gains import apply_site
 from .errors import ConfigError
 from .comfort import band_next, band_of_step, rule_band
@@ -339,7 +339,8 @@ class HvacilEnv(gym.Env):
             observation = Observation(hour=k if hourly else k * self._dt, step=k,
                                       indoor_temp_c=model.indoor_one(self._seen),
                                       outdoor_temp_c=float(self._outdoor[k]), price_cents_per_kwh=float(self._price[k]),
-                                      state=self._seen, on=self._plant.on, steps_in_state=self._plant.steps_in_state)
+                                      state=self._seen, on=self._plant.on, steps_in_state=self._plant.steps_in_state,
+                                      air_temp_c=float(self._air[k]))
             power, _ = split_decision(controller.decide(observation))
             _, reward, terminated, truncated, _ = self._step_kw(_power([power]))
             rewards.append(reward)
@@ -355,6 +356,7 @@ class HvacilEnv(gym.Env):
             self._seen = self._view.start(self._state)
             self._plant.new_episode()
         self._outdoor, self._price = episode_inputs(day, params.horizon.hours, self._dt)
+        self._air = episode_air_temps(day, params.horizon.hours, self._dt)  # what the equipment follows
         forecast = None
         if self.forecast is not None:
             made = make_forecast(self.forecast, day.outdoor_temp_c, self.np_random, day.solar_gain_k,
@@ -362,7 +364,7 @@ class HvacilEnv(gym.Env):
             forecast = hold_hourly(made, self._dt)
         self._band = rule_band(params, day.date)
         self._rows.begin_day(self._price, self._dt, forecast, self._band)
-        self._plant.begin_day(self._outdoor)
+        self._plant.begin_day(self._air)
         self._k = 0
         self._date = day.date
 
@@ -370,7 +372,7 @@ class HvacilEnv(gym.Env):
         """The policy's inputs from what it sees of the zone (the state, or its estimate)."""
         model, k = self.params.model, self._k
         row = self._rows.fill(k, float(self._outdoor[k]), model.indoor_one(self._seen), self._seen, self._plant.on,
-                              self._plant.steps_in_state)
+                              self._plant.steps_in_state, float(self._air[k]))
         return row.copy() if self.scaling is None else self.scaling.observation(row)
 
     def _info(self, clipped: bool, power: float) -> dict[str, Any]:

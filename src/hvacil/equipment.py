@@ -342,7 +342,6 @@ class IdealHeater:
 
     kind = "ideal"
     #: Whether its efficiency or limits depend on the outdoor air temperature (a heat pump's do).
-    follows_outdoor_air = False
     on_off = False
     start_cost_cents = 0.0
     #: The comfort rule a ``+safety`` controller runs (:func:`hvacil.comfort.comfort_rule`).
@@ -514,7 +513,6 @@ class HeatPump(_FittedCurves):
     cooling_water_temp_c: float | None = None
 
     kind = "heat-pump"
-    follows_outdoor_air = True
     on_off = False
     start_cost_cents = 0.0
     comfort_rule = "projection"  # the ideal heater's, at the unit's COP, EER and limits
@@ -595,7 +593,6 @@ class OnOffHeatPump(_FittedCurves):
     start_cost_cents: float = 0.0
 
     kind = "on-off-heat-pump"
-    follows_outdoor_air = True
     cools = False
     cooling_limits = _no_cooling
     on_off = True

@@ -40,13 +40,6 @@ SOLAR_SOURCES: tuple[str, ...] = ("none", "clear-sky")
 MAX_INTERNAL_GAIN_KW = 100.0
 
 
-#: Why sun and people are refused with a unit whose performance follows the outdoor air.
-SOL_AIR_EQUIPMENT = ("sun and internal gains with equipment.kind={kind!r}: hvacil folds them into the outdoor "
-                     "temperature the zone model takes (the sol-air temperature), and a heat pump's COP and limits "
-                     "would be read at that instead of the air's; not supported yet (allowed: gains with the ideal "
-                     "heater or cooler, or a heat pump without [gains])")
-
-
 @dataclass(frozen=True, kw_only=True, slots=True)
 class OccupancyPeriod:
     """Hours ``[start_hour, end_hour)`` on ``days`` with an occupied ``fraction`` (0-1)."""

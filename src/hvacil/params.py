@@ -17,7 +17,7 @@ from .equipment import EQUIPMENT_CLASSES, Equipment, IdealHeater, equipment_from
 from .errors import ConfigError
 from .model import ZONE_KINDS, LinearZone, SingleZone, ZoneDescription, ZoneModel, _check_number, check_step_h
 from .estimation import Measurement, measurement_from_dict
-from .gains import SOL_AIR_EQUIPMENT, Gains, gains_from_dict
+from .gains import Gains, gains_from_dict
 from .tariff import Tariff, tariff_from_dict
 from .units import fahrenheit_to_celsius, per_fahrenheit_to_per_kelvin
 from .windows import check_window, in_force, is_weekend, separate_windows, window_to_dict
@@ -272,8 +272,6 @@ class Parameters:
         if self.gains.internal_gain_kw and w_int == 0.0:
             raise ConfigError("gains.internal_gain_kw is set but the zone's E has no internal-gains column (a linear "
                               "zone's E needs three columns: outdoor, solar, internal gains)")
-        if (self.gains.has_solar or self.gains.internal_gain_kw) and self.equipment.follows_outdoor_air:
-            raise ConfigError(SOL_AIR_EQUIPMENT.format(kind=self.equipment.kind))
 
     @property
     def model(self) -> ZoneModel:

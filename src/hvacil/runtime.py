@@ -207,7 +207,7 @@ class Runtime:
         self._day_key = None
 
     def step(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
-             steps_in_state: int = 0) -> tuple[float, dict | None]:
+             steps_in_state: int = 0, air_temp_c: float | None = None) -> tuple[float, dict | None]:
         """One decision of the day begun with :meth:`begin_day`: the requested power [kW] and its telemetry.
 
         The request is the network's power, or the fallback's, or Pmax (full-power rule),
@@ -216,9 +216,11 @@ class Runtime:
         ``ood_steps`` = 1 and ``ood_fallback`` on an out-of-range step (``regime_steps`` = 1
         too where the day's prices are outside the training days' regime), ``full_power_rule``
         = 1, and the comfort rule's own keys. ``state`` is the zone's model state (n,)
-        [°C], needed by the rules and the zone-model inputs.
+        [°C], needed by the rules and the zone-model inputs; ``air_temp_c`` the outdoor air temperature the unit's
+        limits follow, where ``outdoor_temp_c`` is a sol-air temperature (sun and people folded in; by default the
+        same).
         """
-        x = self.rows.fill(step, outdoor_temp_c, indoor_temp_c, state, on, steps_in_state)
+        x = self.rows.fill(step, outdoor_temp_c, indoor_temp_c, state, on, steps_in_state, air_temp_c)
         info = None
         self.network_kw = None
         if self.day_outside is not None or (self.input_low is not None and (
@@ -226,7 +228,7 @@ class Runtime:
             if self._greedy:
                 power = greedy_power(self.params, state, outdoor_temp_c,
                                      None if self.band is None else float(self.band[0][step]),
-                                     None if self.band is None else float(self.band[1][step]))
+                                     None if self.band is None else float(self.band[1][step]), air_temp_c)
                 info = {"ood_steps": 1.0, "ood_fallback": 1.0}
             else:
                 power = self.network_kw = self.network.decide(x)
@@ -240,7 +242,7 @@ class Runtime:
         if self.rule is not None:
             status = OnOffStatus(bool(on), int(steps_in_state)) if self.rule.needs_status else None
             power, extra = self.rule.decide(state, outdoor_temp_c, power, status, self._counted(step),
-                                            band_of_step(self.band, step), self.rows.price_at(step))
+                                            band_of_step(self.band, step), self.rows.price_at(step), air_temp_c)
             info = extra if info is None else {**info, **extra}
         return power, info
 
@@ -273,7 +275,8 @@ class Runtime:
     def decide(self, *, step: int, outdoor_temp_c: float, indoor_temp_c: float,
                prices_cents_per_kwh: Sequence[float], outdoor_forecast_c: Sequence[float] | None = None,
                state: Sequence[float] | None = None, on: bool | None = None,
-               steps_in_state: int | None = None, day: str | None = None) -> RuntimeDecision:
+               steps_in_state: int | None = None, day: str | None = None,
+               air_temp_c: float | None = None) -> RuntimeDecision:
         """Decide one step from the measurements and the day's prices (and forecast).
 
         ``step`` is the step of the day (the hour with hourly steps); ``state`` the
@@ -281,12 +284,17 @@ class Runtime:
         parameters' ``[measurement]`` says ``state = "estimated"``, the Kalman filter's
         estimate from this and the earlier calls' readings (``indoor_temp_c``) and decided
         powers (``day``, an ISO date, tells consecutive days apart); otherwise every node
-        at the indoor temperature.
+        at the indoor temperature. ``air_temp_c``: the outdoor air temperature, where the parameters fold sun and
+        people into ``outdoor_temp_c`` (a sol-air temperature); a heat pump's limits follow it (default: the same).
         """
         x = self._checked(step, outdoor_temp_c, indoor_temp_c, prices_cents_per_kwh, outdoor_forecast_c, state, on,
                           steps_in_state, day)
         params, model = self.params, self.params.model
         outdoor = float(outdoor_temp_c)
+        if air_temp_c is not None and not (isinstance(air_temp_c, (int, float, np.floating, np.integer))
+                                           and math.isfinite(air_temp_c)):
+            raise DataError(f"air_temp_c={air_temp_c!r}; allowed: a finite number [°C]")
+        air = outdoor if air_temp_c is None else float(air_temp_c)
         tracked = self.tracker is not None and state is None
         restarted = False
         if tracked:
@@ -297,13 +305,13 @@ class Runtime:
             raise DataError("the comfort guard of an on/off unit needs its state: give on and steps_in_state "
                             "(or load the runtime with safety=False)")
         steps = 0 if steps_in_state is None else int(steps_in_state)
-        request, info = self.step(step, outdoor, float(indoor_temp_c), x, on, steps)
+        request, info = self.step(step, outdoor, float(indoor_temp_c), x, on, steps, air)
         info = info or {}
         row = self.rows.last
         far = self.out_of_range(row) if "ood_steps" in info else ()
         network = self.network_kw if self.network_kw is not None else self.network.decide(row)
-        heat_per_kw, _, pmax = params.equipment.limits_one(model, outdoor)
-        eer, cmax = cooling_one(params, outdoor)  # a negative power cools, where the unit can
+        heat_per_kw, _, pmax = params.equipment.limits_one(model, air)
+        eer, cmax = cooling_one(params, air)  # a negative power cools, where the unit can
         power = min(max(request, -cmax), pmax)
         # the zone model's input: heat / efficiency
         ideal_power = power * (heat_per_kw if power >= 0.0 else eer) / model.efficiency

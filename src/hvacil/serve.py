@@ -361,7 +361,8 @@ def create_app(runtime: Runtime, token: str, state_dir: Path):
                                       indoor_temp_c=body.indoor_temp_c,
                                       prices_cents_per_kwh=entry["prices_cents_per_kwh"],
                                       outdoor_forecast_c=entry.get("outdoor_forecast_c"), state=body.state,
-                                      on=body.on, steps_in_state=body.steps_in_state, day=day)
+                                      on=body.on, steps_in_state=body.steps_in_state, day=day,
+                                      air_temp_c=body.outdoor_temp_c)
                 answer = {**made.to_dict(), "date": day, "step": step, "model_version": runtime.version,
                           "time": body.time.isoformat()}
                 write_state(request_path="/decision", last_decision=answer)  # on disk first: nothing unacknowledged

@@ -80,7 +80,9 @@ def test_observations_hold_only_the_present(test_days):
     assert [o.hour for o in observations] == list(range(24))
     assert [o.outdoor_temp_c for o in observations] == list(day.outdoor_temp_c)
     assert [f.name for f in dataclasses.fields(Observation)] == [
-        "hour", "indoor_temp_c", "outdoor_temp_c", "price_cents_per_kwh", "step", "state", "on", "steps_in_state"]
+        "hour", "indoor_temp_c", "outdoor_temp_c", "price_cents_per_kwh", "step", "state", "on", "steps_in_state",
+        "air_temp_c"]
+    assert [o.air_temp_c for o in observations] == list(day.air_temp_c)  # no sun or people: the same temperature
     assert all(o.on is None for o in observations)  # the ideal heater has no on/off state
     # The state is the present one: the indoor temperature is C x of it.
     assert all(o.state[0] == o.indoor_temp_c for o in observations)

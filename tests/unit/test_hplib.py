@@ -189,16 +189,74 @@ def test_the_equipment_command_prints_the_units_performance(capsys):
     assert "argument --outdoor: '-7,hot'; allowed: comma-separated temperatures" in err and len(err.splitlines()) == 1
 
 
-def test_sun_and_people_with_a_heat_pump_are_refused():
-    """hvacil folds the gains into the outdoor temperature the zone model takes; a heat pump's COP would be read at
-    that sol-air temperature instead of the air's, so the combination is refused, in parameters and on days."""
-    from hvacil.data.gains import apply_gains
-    from hvacil.params import parameters_from_dict
+SUNNY = dataclasses.replace(PARAMS, zone=dataclasses.replace(PAPER.zone, solar_aperture_m2=3.0))
 
-    sunny = {**PAPER.to_dict(), "zone": {**PAPER.to_dict()["zone"], "solar_aperture_m2": 3.0},
-             "gains": {"solar": "clear-sky", "latitude_deg": 42.33, "longitude_deg": -83.05}}
-    assert parameters_from_dict(sunny).gains.has_solar  # the ideal heater takes them
-    with pytest.raises(ConfigError, match=r"sun and internal gains with equipment.kind='heat-pump': .*sol-air"):
-        parameters_from_dict({**sunny, "equipment": UNIT.to_dict()})
-    with pytest.raises(ConfigError, match=r"equipment.kind='heat-pump'"):
-        apply_gains(load_split("test", "summer")[:2], PARAMS, solar_w_m2=np.zeros((2, 24)))
+
+@pytest.fixture(scope="module")
+def sunny_days(days):
+    """Summer and winter test days with sun through 3 m² of windows: a clear-sky-like bell of irradiance."""
+    from hvacil.data import DaySet
+    from hvacil.data.gains import apply_gains
+
+    bell = np.clip(np.sin(np.linspace(-np.pi / 2, 3 * np.pi / 2, 24) + 0.3), 0.0, None) * 700.0
+    chosen = DaySet(tuple(days[:6] + days[-4:]), None)
+    return list(apply_gains(chosen, SUNNY, solar_w_m2=np.tile(bell, (len(chosen), 1))))
+
+
+def test_a_sunny_days_air_temperature_is_the_measured_one(days, sunny_days):
+    """The sun is folded into the outdoor temperature the zone takes; the air temperature the unit follows is the
+    measured one, to the last bit of the subtraction."""
+    for measured, sunny in zip(days[:6] + days[-4:], sunny_days):
+        assert (sunny.outdoor_temp_c - measured.outdoor_temp_c).max() > 5.0  # the sun adds several kelvin
+        np.testing.assert_allclose(sunny.air_temp_c, measured.outdoor_temp_c, atol=1e-12)
+    assert measured.air_temp_c is measured.outdoor_temp_c  # without gains: the same array
+
+
+def test_a_sunny_heat_pumps_lp_reads_its_cop_and_eer_at_the_outdoor_air(sunny_days, solved_as_simulated):
+    """With sun, each day's optimum run through the plant (the unit at the air temperature, the zone at the sol-air
+    one) gives its states and objective; its heat is the power times the COP (EER) at the air temperature, which
+    differs from the one at the sol-air temperature by more than the check's tolerance."""
+    lp = DayOptimizer(SUNNY)
+    differs = 0
+    for day in sunny_days:
+        s = solved_as_simulated(lp, SUNNY, day, 21.5)
+        limits = UNIT.limits(PAPER.model, day.air_temp_c)
+        eer, _ = UNIT.cooling_limits(PAPER.model, day.air_temp_c)
+        per_kw = np.where(s.power_kw >= 0.0, limits.heat_per_kw, eer)
+        np.testing.assert_allclose(s.heat_kw, s.power_kw * per_kw, atol=1e-9)
+        at_sol_air = np.where(s.power_kw >= 0.0, UNIT.limits(PAPER.model, day.outdoor_temp_c).heat_per_kw,
+                              UNIT.cooling_limits(PAPER.model, day.outdoor_temp_c)[0])
+        differs += int(np.abs(s.power_kw * (at_sol_air - per_kw)).max() > 1e-3)
+    assert differs >= 5
+
+
+def test_a_sunny_heat_pumps_rules_and_planners_follow_the_air(sunny_days):
+    """The greedy rule and the comfort projection read the unit's limits at the observation's air temperature;
+    MPC with a perfect forecast replays the optimum (it plans on the forecast's air part too)."""
+    from hvacil.comfort import comfort_projection
+    from hvacil.control.planning import MPCController, reference_controller
+    from hvacil.forecasts import PerfectForecast
+
+    day = sunny_days[0]
+    k = int(np.argmax(day.outdoor_temp_c - day.air_temp_c))  # the sunniest hour
+    out, air = float(day.outdoor_temp_c[k]), float(day.air_temp_c[k])
+    state = PAPER.model.uniform_state(26.0)
+    plant = Plant(SUNNY)
+    plant.begin_day(day.air_temp_c)
+    for rule in (lambda a: greedy_power(SUNNY, state, out, air_temp_c=a),
+                 lambda a: comfort_projection(SUNNY, state, out, 0.0, air_temp_c=a)):
+        power = rule(air)
+        after, applied, _ = plant.step(state, k, out, power)
+        assert PAPER.model.indoor_one(after) == pytest.approx(PAPER.comfort.upper_c, abs=1e-9)  # exactly to Tmax
+        assert abs(rule(None) - power) > 1e-3  # at the sol-air temperature the EER is another
+    days = sunny_days[:3]
+    optimum = simulate_controller(reference_controller(SUNNY, days), days, SUNNY)
+    mpc = simulate_controller(MPCController(SUNNY, PerfectForecast()), days, SUNNY)
+    np.testing.assert_allclose(mpc.power_kw, optimum.power_kw, atol=1e-5)
+    lp = DayOptimizer(SUNNY)  # and the optimum is each day's LP at its air temperatures (checked by the plant above)
+    np.testing.assert_allclose(optimum.power_kw, [lp.solve_day(d).power_kw for d in days], atol=1e-6)
+    assert (optimum.power_kw < -1e-3).any()
+    from hvacil.learning.labelling import label_days
+
+    labelled = label_days(days, SUNNY, feature_set="physics", progress=False)  # the labels are those optima too
+    np.testing.assert_allclose(labelled.labels, optimum.power_kw.ravel(), atol=1e-6)

@@ -50,12 +50,10 @@ def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
     from hvacil.equipment import OnOffHeatPump
     from hvacil.learning import labelling
     from hvacil.learning.labelling import relaxation_work
-    from hvacil.data import episode_inputs
 
     params = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0))
     days = list(train_days[::60][:4])
-    items = [(d.date, *episode_inputs(d, 24, 1.0), 30.0 if i == 0 else float(d.outdoor_temp_c[0]), None)
-             for i, d in enumerate(days)]
+    items = labelling.day_items(days, [30.0] + [float(d.outdoor_temp_c[0]) for d in days[1:]], params)
     work = relaxation_work(params, items)
     warm = PAPER.replace(equipment=OnOffHeatPump(capacity_scale=2.0, min_on_h=2.0),
                          comfort=dataclasses.replace(PAPER.comfort, lower_c=-80.0))
@@ -68,8 +66,8 @@ def test_the_likely_long_milp_days_go_first(train_days, monkeypatch):
         return [labelling._label_chunk(c) for c in chunks]
     monkeypatch.setattr(labelling, "_run_chunks", spy)
     label_days(days, params, progress=False, workers=2, feature_set="on-off")
-    expected_work = relaxation_work(params, [(d.date, *episode_inputs(d, 24, 1.0), float(d.outdoor_temp_c[0]), None)
-                                             for d in days])
+    expected_work = relaxation_work(params, labelling.day_items(days, [float(d.outdoor_temp_c[0]) for d in days],
+                                                                params))
     assert seen["order"] == sorted(range(4), key=lambda i: (-expected_work[i], i))
     label_days(days, params, progress=False, workers=1, feature_set="on-off")
     assert seen["order"] is None  # one worker: no point in probing

@@ -632,7 +632,7 @@ def test_a_move_of_exactly_the_tolerance_is_not_counted_as_the_safety_layer_acti
     prices = list(test_days)[0].price_cents_per_kwh
     for moved, acted in ((ACT_TOLERANCE_KW, False), (2 * ACT_TOLERANCE_KW, True)):
         monkeypatch.setattr(comfort_module, "comfort_projection",
-                            lambda params, x, outdoor, power, band, d=moved: power + d)
+                            lambda params, x, outdoor, power, band, air, d=moved: power + d)
         decision = runtime.decide(step=5, outdoor_temp_c=-2.0, indoor_temp_c=19.5, prices_cents_per_kwh=prices)
         assert decision.safety_acted is acted and decision.power_kw == moved
 

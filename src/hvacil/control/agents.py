@@ -63,7 +63,7 @@ class PolicyController:
     def decide(self, observation: Observation) -> float:
         x = self._rows.fill(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c,
                             observed_state(self._model, observation), observation.on,
-                            observation.steps_in_state)
+                            observation.steps_in_state, observation.air_temp_c)
         x = x.copy() if self.scaling is None else self.scaling.observation(x)
         if hasattr(self.agent, "predict"):
             try:

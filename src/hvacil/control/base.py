@@ -54,6 +54,11 @@ class DayContext:
         forecast made at hour ``h`` of the hours from 00:00 (today's, then the next
         day's where it is known), hourly values, NaN before ``h``. Row 0 is
         ``outdoor_forecast_c`` (and ``next_outdoor_forecast_c``). None otherwise.
+    forecast_gain_k, next_forecast_gain_k : numpy.ndarray or None, shape (steps,)
+        Where sun and people are folded into the outdoor temperature (a sol-air temperature): their part of the
+        forecast per step, today's and the next day's [K] (the sun's as forecast, with its error), so that the
+        forecast minus it is the forecast of the outdoor air temperature a heat pump's COP follows. None without
+        sun and people, or without a forecast.
     """
 
     date: object
@@ -67,6 +72,8 @@ class DayContext:
     next_price_cents_per_kwh: np.ndarray | None = field(default=None, repr=False)
     next_outdoor_forecast_c: np.ndarray | None = field(default=None, repr=False)
     outdoor_forecast_issued_c: np.ndarray | None = field(default=None, repr=False)
+    forecast_gain_k: np.ndarray | None = field(default=None, repr=False)
+    next_forecast_gain_k: np.ndarray | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +100,10 @@ class Observation:
         For an on/off unit: whether it ran in the previous step; None for other equipment.
     steps_in_state : int
         For an on/off unit: steps it has been on (or off) since it last switched.
+    air_temp_c : float, optional
+        The outdoor air temperature [°C], where ``outdoor_temp_c`` is the sol-air temperature the zone model takes
+        (sun and people folded in, :attr:`hvacil.data.Day.air_temp_c`): a heat pump's COP and limits follow the
+        air. By default ``outdoor_temp_c``.
     """
 
     hour: float
@@ -103,10 +114,13 @@ class Observation:
     state: np.ndarray | None = field(default=None, repr=False)
     on: bool | None = None
     steps_in_state: int = 0
+    air_temp_c: float | None = None
 
     def __post_init__(self) -> None:
         if self.step is None:
             object.__setattr__(self, "step", int(self.hour))
+        if self.air_temp_c is None:
+            object.__setattr__(self, "air_temp_c", self.outdoor_temp_c)
 
 
 #: What ``decide`` returns: the power [kW], or the power and a dict of telemetry for this step.
@@ -175,6 +189,8 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
     _, price = episode_inputs(day, hours, step_h)
     made = issued = None
     next_price = next_forecast = None
+    gain = next_gain = None
+    sd = params.gains.solar_forecast_sd
     if next_day is not None:
         _, next_price = episode_inputs(next_day, hours, step_h)
     if forecast is not None and hasattr(forecast, "issue"):  # issued anew every hour, into the next day if known
@@ -182,21 +198,28 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
         if next_day is not None:
             real = np.concatenate([real, next_day.outdoor_temp_c[:hours]])
         issued = forecast.issue(real, hours, rng)
+        gains = _gains_k(day)[:hours]
+        if next_day is not None:
+            gains = np.concatenate([gains, _gains_k(next_day)[:hours]])
         if day.solar_gain_k is not None:  # one solar error per day on every issued forecast
             sun = day.solar_gain_k[:hours]
             if next_day is not None:
                 sun = np.concatenate([sun, np.zeros(hours) if next_day.solar_gain_k is None
                                       else next_day.solar_gain_k[:hours]])
-            issued = issued + solar_forecast_error_k(forecast, sun, params.gains.solar_forecast_sd, rng)
+            error = solar_forecast_error_k(forecast, sun, sd, rng)
+            issued, gains = issued + error, gains + error
         made = hold_hourly(issued[0, :hours], step_h)
+        gain = hold_hourly(gains[:hours], step_h)
         if real.size > hours:
             next_forecast = hold_hourly(issued[0, hours:], step_h)
+            next_gain = hold_hourly(gains[hours:], step_h)
     elif forecast is not None:
-        sd = params.gains.solar_forecast_sd
-        made = hold_hourly(make_forecast(forecast, day.outdoor_temp_c, rng, day.solar_gain_k, sd)[:hours], step_h)
+        made, gain = (hold_hourly(v[:hours], step_h) for v in _forecast_and_gain(forecast, day, rng, sd))
         if next_day is not None and next_rng is not None:
-            next_forecast = hold_hourly(make_forecast(forecast, next_day.outdoor_temp_c, next_rng,
-                                                      next_day.solar_gain_k, sd)[:hours], step_h)
+            next_forecast, next_gain = (hold_hourly(v[:hours], step_h)
+                                        for v in _forecast_and_gain(forecast, next_day, next_rng, sd))
+    if day.solar_gain_k is None and day.internal_gain_k is None:
+        gain = next_gain = None  # the forecast is of the air itself
     state = np.asarray(initial_state, dtype=float)
     state = model.uniform_state(state) if state.ndim == 0 else state
     return DayContext(date=day.date, price_cents_per_kwh=price,
@@ -204,4 +227,21 @@ def day_context(day: Day, initial_state, forecast: ForecastModel | None, rng: np
                       initial_state=state, step_h=step_h, initial_on=None if status is None else bool(status.on),
                       initial_steps_in_state=0 if status is None else int(status.steps_in_state),
                       next_price_cents_per_kwh=next_price, next_outdoor_forecast_c=next_forecast,
-                      outdoor_forecast_issued_c=issued)
+                      outdoor_forecast_issued_c=issued, forecast_gain_k=gain, next_forecast_gain_k=next_gain)
+
+
+def _gains_k(day: Day) -> np.ndarray:
+    """What the sun and people add to the day's outdoor temperature per hour [K] (zeros without them)."""
+    return day.outdoor_temp_c - day.air_temp_c
+
+
+def _forecast_and_gain(forecast: ForecastModel, day: Day, rng: np.random.Generator, sd: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """A day's (sol-air) forecast (:func:`hvacil.forecasts.make_forecast`, the same draws) and the sun's and
+    people's part of it, hourly [°C], [K]."""
+    made = make_forecast(forecast, day.outdoor_temp_c, rng, None, sd)
+    gains = _gains_k(day)[:made.size]
+    if day.solar_gain_k is not None:
+        error = solar_forecast_error_k(forecast, day.solar_gain_k, sd, rng)[:made.size]
+        made, gains = made + error, gains + error
+    return made, gains

@@ -78,7 +78,7 @@ class ImitationController:
         if state is None and self.params is not None:
             state = self.params.model.uniform_state(observation.indoor_temp_c)
         power, info = self.runtime.step(observation.step, observation.outdoor_temp_c, observation.indoor_temp_c,
-                                        state, observation.on, observation.steps_in_state)
+                                        state, observation.on, observation.steps_in_state, observation.air_temp_c)
         if info is None:
             return power
         self.ood_steps += "ood_steps" in info

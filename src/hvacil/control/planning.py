@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import episode_inputs, hold_hourly
+from ..data import episode_air_temps, episode_inputs, hold_hourly
 from ..errors import ConfigError, DataError
 from ..forecasts import ForecastModel, GaussianForecastError, PerfectForecast
 from ..equipment import OnOffStatus
@@ -39,6 +39,16 @@ def forecast_at_step(context: DayContext, step: int) -> tuple[np.ndarray, np.nda
     today = hold_hourly(row[hour:hours], context.step_h)[step - hour * per_hour:]
     tomorrow = hold_hourly(row[hours:], context.step_h) if row.size > hours else None
     return today, tomorrow
+
+
+def air_forecast(context: DayContext, forecast, step: int = 0, next_day: bool = False):
+    """The outdoor air part of a (sol-air) forecast of the context's day from ``step`` on (or of the next day): the
+    forecast minus the sun's and people's part (:attr:`DayContext.forecast_gain_k`); the forecast itself without
+    them, or None for None."""
+    gain = context.next_forecast_gain_k if next_day else context.forecast_gain_k
+    if forecast is None or gain is None:
+        return forecast
+    return np.asarray(forecast, dtype=float) - gain[0 if next_day else step:]
 
 
 class MPCController:
@@ -99,17 +109,20 @@ class MPCController:
         today, tomorrow = forecast_at_step(context, k)
         outdoor = today.copy()
         outdoor[0] = observation.outdoor_temp_c
+        air = np.array(air_forecast(context, today, k), dtype=float)
+        air[0] = observation.air_temp_c
         price = context.price_cents_per_kwh[k:]
         # Past the publication hour the next day's prices are known: plan to the end of the next day.
         ahead = (self.lookahead == "next-day" and observation.hour >= self.publication_hour
                  and context.next_price_cents_per_kwh is not None and tomorrow is not None)
         if ahead:
             outdoor = np.concatenate([outdoor, tomorrow])
+            air = np.concatenate([air, air_forecast(context, tomorrow, next_day=True)])
             price = np.concatenate([price, context.next_price_cents_per_kwh])
         start = observation.indoor_temp_c if observation.state is None else observation.state
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._on_off else None
         plan = self._optimizer(price.size).solve(outdoor, price, start, initial_status=status, date=context.date,
-                                                 start_step=k)
+                                                 start_step=k, air_temp_c=air)
         # A relaxation's first step may run part-on: the feasibility rule of the plant rounds it
         # (at least half the least power runs the unit), respecting the minimum run times.
         info = {}
@@ -141,7 +154,8 @@ class PlanController:
             raise DataError(f"{self.name}: no forecast in the day context")
         start = context.initial_indoor_temp_c if context.initial_state is None else context.initial_state
         schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh, start,
-                                         date=context.date, initial_status=initial_status(context))
+                                         date=context.date, initial_status=initial_status(context),
+                                         air_temp_c=air_forecast(context, context.outdoor_forecast_c))
         self._plan = schedule.power_kw
 
     def decide(self, observation: Observation) -> float:
@@ -187,9 +201,10 @@ class PeriodOptimumController:
         steps = params.horizon.steps
         optimizer = DayOptimizer(params, formulation="lp", steps=steps * len(days))
         inputs = [episode_inputs(d, params.horizon.hours, params.horizon.step_h) for d in days]
+        air = np.concatenate([episode_air_temps(d, params.horizon.hours, params.horizon.step_h) for d in days])
         start = float(days[0].outdoor_temp_c[0]) if initial_state is None else initial_state
         schedule = optimizer.solve(np.concatenate([i[0] for i in inputs]), np.concatenate([i[1] for i in inputs]),
-                                   start, band=period_band(params, days))
+                                   start, band=period_band(params, days), air_temp_c=air)
         self.schedule = schedule
         self._plans = {d.date: schedule.power_kw[i * steps:(i + 1) * steps] for i, d in enumerate(days)}
         self._plan = None
@@ -225,7 +240,8 @@ class DayOptimumController:
     def reset(self, context: DayContext) -> None:
         schedule = self._optimizer.solve(context.outdoor_forecast_c, context.price_cents_per_kwh,
                                          context.initial_state, date=context.date,
-                                         initial_status=initial_status(context))
+                                         initial_status=initial_status(context),
+                                         air_temp_c=air_forecast(context, context.outdoor_forecast_c))
         self.schedules.append(schedule)
         self._plan = schedule.power_kw
 

@@ -41,7 +41,7 @@ class GreedyController:
         band = None if self._band is None else band_of_step(self._band, observation.step)
         lower, upper = (None, None) if band is None else (float(band[0][0]), float(band[1][0]))
         return greedy_power(self.params, observed_state(self.model, observation), observation.outdoor_temp_c, lower,
-                            upper)
+                            upper, observation.air_temp_c)
 
 
 class HysteresisThermostat:
@@ -96,9 +96,9 @@ class HysteresisThermostat:
             return self._decide_on_off(observation)
         fine = self._fine
         # The unit cycles at its full output: Pmax(T_out) at its COP (the ideal heater's heat per kW is the zone's).
-        cop, _, pmax = self.params.equipment.limits_one(self.model, observation.outdoor_temp_c)
+        cop, _, pmax = self.params.equipment.limits_one(self.model, observation.air_temp_c)
         heat_scale = cop / fine.efficiency
-        eer, cmax = cooling_one(self.params, observation.outdoor_temp_c)
+        eer, cmax = cooling_one(self.params, observation.air_temp_c)
         cool_kw = cmax * eer / fine.efficiency  # the zone model's input when cooling at full power
         state = observed_state(self.model, observation)
         on_steps = cool_steps = 0
@@ -133,4 +133,4 @@ class HysteresisThermostat:
             self._on = True
         elif temp > self.setpoint_c + self.hysteresis_k:
             self._on = False
-        return self.params.equipment.limits_one(self.model, observation.outdoor_temp_c)[2] if self._on else 0.0
+        return self.params.equipment.limits_one(self.model, observation.air_temp_c)[2] if self._on else 0.0

@@ -50,7 +50,8 @@ class SafetyLayer(ControllerWrapper):
                   else None)
         power, extra = self.rule.decide(observed_state(self.model, observation), observation.outdoor_temp_c,
                                         power_kw, status, self.params.horizon.counts_end_of(observation.step),
-                                        band_of_step(self._band, observation.step), observation.price_cents_per_kwh)
+                                        band_of_step(self._band, observation.step), observation.price_cents_per_kwh,
+                                        observation.air_temp_c)
         return power, {**info, **extra}
 
 
@@ -76,9 +77,9 @@ class FeasibilityLayer(ControllerWrapper):
             ) -> tuple[float, Mapping[str, Any]]:
         equipment = self.params.equipment
         if power_kw < 0.0 and equipment.cools:  # cooling, held at the unit's largest cooling power as the plant does
-            command, _ = cooling_command(power_kw, cooling_one(self.params, observation.outdoor_temp_c)[1])
+            command, _ = cooling_command(power_kw, cooling_one(self.params, observation.air_temp_c)[1])
             return command, {**info, "feasibility_change_kw": abs(command - power_kw)}
         status = OnOffStatus(bool(observation.on), int(observation.steps_in_state)) if self._stateful else None
-        _, pmin, pmax = equipment.limits_one(self.params.model, observation.outdoor_temp_c)
+        _, pmin, pmax = equipment.limits_one(self.params.model, observation.air_temp_c)
         command, _ = equipment.command(power_kw, status, pmin, pmax, *self._min_steps)
         return command, {**info, "feasibility_change_kw": abs(command - power_kw)}

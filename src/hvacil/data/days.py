@@ -61,6 +61,17 @@ class Day:
         """Number of hourly slots [h]."""
         return int(self.outdoor_temp_c.size)
 
+    @property
+    def air_temp_c(self) -> np.ndarray:
+        """The outdoor air temperature of each hour [°C]: ``outdoor_temp_c`` without what the sun and the internal
+        gains add to it (the temperature a heat pump's COP and limits follow); ``outdoor_temp_c`` itself without
+        them."""
+        air = self.outdoor_temp_c
+        for gain in (self.solar_gain_k, self.internal_gain_k):
+            if gain is not None:
+                air = air - gain
+        return air
+
 
 @dataclass(frozen=True, slots=True)
 class DayReport:
@@ -170,6 +181,13 @@ def episode_inputs(day: Day, hours: int, step_h: float) -> tuple[np.ndarray, np.
         raise ConfigError(f"horizon.hours={hours} is longer than day {day.date} ({day.hours} h); an episode "
                           "longer than a day needs consecutive days joined (hvacil.data.join_days)")
     return hold_hourly(day.outdoor_temp_c[:hours], step_h), hold_hourly(day.price_cents_per_kwh[:hours], step_h)
+
+
+def episode_air_temps(day: Day, hours: int, step_h: float) -> np.ndarray:
+    """The outdoor air temperature [°C] per step of the first ``hours`` of ``day`` (:attr:`Day.air_temp_c`: what the
+    equipment's limits follow where sun and people are folded into ``outdoor_temp_c``)."""
+    episode_inputs(day, hours, step_h)  # the same horizon check
+    return hold_hourly(day.air_temp_c[:hours], step_h)
 
 
 def join_days(days: Sequence[Day]) -> Day:

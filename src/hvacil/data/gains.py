@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import ConfigError, DataError
-from ..gains import SOL_AIR_EQUIPMENT, Gains
+from ..gains import Gains
 from ..params import Parameters
 from .days import EST, HOURS_PER_DAY, DaySet
 from .tariffs import apply_tariff
@@ -134,8 +134,6 @@ def apply_gains(days: DaySet, params: Parameters, solar_w_m2=None) -> DaySet:
     gains, model = params.gains, params.model
     if not gains.has_solar and not gains.internal_gain_kw and solar_w_m2 is None:
         return days
-    if params.equipment.follows_outdoor_air:
-        raise ConfigError(SOL_AIR_EQUIPMENT.format(kind=params.equipment.kind))
     if any(d.solar_gain_k is not None or d.internal_gain_k is not None for d in days):
         raise DataError("these days already have sun and internal gains applied; apply them to the measured days")
     dates = days.dates

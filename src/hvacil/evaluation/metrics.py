@@ -220,7 +220,8 @@ def out_of_range_report(policy, result: ClosedLoopResult, margin: float | None =
         states = result.state[:, :-1]
         bounds = step_bounds(policy.params, result.dates, steps)
         need = need_power_kw(policy.params, states.reshape(-1, states.shape[-1]), result.outdoor_temp_c.ravel(),
-                             *band_rows(bounds))
+                             *band_rows(bounds), air_temp_c=None if result.air_temp_c is None
+                             else result.air_temp_c.ravel())
     schedule = (day_schedules(policy.params, result.dates, steps, result.step_h).reshape(-1, 3)
                 if needs_schedule(feature_set) else None)
     rows = build_features(feature_set, step, result.outdoor_temp_c.ravel(), result.indoor_temp_c[:, :-1].ravel(),

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ..control.base import Controller, Observation, day_context, split_decision
-from ..data import Day, DaySet, episode_inputs
+from ..data import Day, DaySet, episode_air_temps, episode_inputs
 from ..errors import DataError
 from ..estimation import SiteView
 from ..forecasts import day_rng
@@ -62,6 +62,9 @@ class ClosedLoopResult:
         "estimated"`` [°C] (``state`` stays the zone's own).
     measured_temp_c : numpy.ndarray, shape (days, steps + 1), or None
         The sensor's readings of the air temperature there [°C].
+    air_temp_c : numpy.ndarray, shape (days, steps), or None
+        The outdoor air temperature the equipment followed, where sun and people make ``outdoor_temp_c`` a sol-air
+        temperature [°C]; None where the two are the same.
     """
 
     name: str
@@ -83,6 +86,7 @@ class ClosedLoopResult:
     heat_kw: np.ndarray | None = None
     estimated_state: np.ndarray | None = None
     measured_temp_c: np.ndarray | None = None
+    air_temp_c: np.ndarray | None = None
 
     def estimation_rmse_k(self) -> dict[str, float] | None:
         """Root-mean-square error of the estimate of each node over every step [K]; None without an estimator."""
@@ -164,6 +168,7 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     requested = np.zeros((n_days, steps))
     states = np.zeros((n_days, steps + 1, model.n_states))
     outdoor_all = np.zeros((n_days, steps))
+    air_all = np.zeros((n_days, steps))
     price_all = np.zeros((n_days, steps))
     decision_time = np.zeros((n_days, steps))
     reset_time = np.zeros(n_days)
@@ -184,7 +189,8 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
     with progress_bar(total=n_days, desc=f"simulating {controller.name}", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, horizon.hours, dt)
-            outdoor_all[d], price_all[d] = outdoor, price
+            air = episode_air_temps(day, horizon.hours, dt)  # what the equipment follows (no sun or people in it)
+            outdoor_all[d], price_all[d], air_all[d] = outdoor, price, air
             if carry and d > 0:
                 state = previous_end
             else:
@@ -208,11 +214,12 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
             controller.reset(context)
             reset_time[d] = time.perf_counter() - t0
             states[d, 0] = state
-            plant.begin_day(outdoor)
+            plant.begin_day(air)
             for k in range(steps):
                 obs = Observation(hour=k if hourly else k * dt, step=k, indoor_temp_c=model.indoor_one(seen),
                                   outdoor_temp_c=float(outdoor[k]), price_cents_per_kwh=float(price[k]),
-                                  state=seen, on=plant.on, steps_in_state=plant.steps_in_state)
+                                  state=seen, on=plant.on, steps_in_state=plant.steps_in_state,
+                                  air_temp_c=float(air[k]))
                 t0 = time.perf_counter()
                 decision = controller.decide(obs)
                 decision_time[d, k] = time.perf_counter() - t0
@@ -245,4 +252,5 @@ def simulate_controller(controller: Controller, days: DaySet | Sequence[Day], pa
         indoor_temp_c=model.indoor_temp_c(states), outdoor_temp_c=outdoor_all, price_cents_per_kwh=price_all,
         clipped_steps=int(clipped), decision_time_s=decision_time, reset_time_s=reset_time, state=states,
         state_names=model.state_names, step_h=dt, info=info, on=on_all, starts=starts, heat_kw=heat_all,
-        estimated_state=estimates, measured_temp_c=readings)
+        estimated_state=estimates, measured_temp_c=readings,
+        air_temp_c=None if np.array_equal(air_all, outdoor_all) else air_all)

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..control.imitation import ImitationController
 from ..control.planning import reference_controller
-from ..data import DaySet, episode_inputs
+from ..data import DaySet, episode_air_temps, episode_inputs
 from ..evaluation.metrics import Metrics, compute_metrics
 from ..evaluation.simulation import simulate_controller
 from ..forecasts import ForecastModel
@@ -60,14 +60,17 @@ def label_visited_states(days: DaySet, visited_state: np.ndarray, params: Parame
     with progress_bar(total=len(days), desc="labelling visited states", unit="day", enabled=progress) as bar:
         for d, day in enumerate(days):
             outdoor, price = episode_inputs(day, params.horizon.hours, params.horizon.step_h)
+            air = episode_air_temps(day, params.horizon.hours, params.horizon.step_h)
             ahead = next_day_inputs(days, d, params)  # the expert plans past midnight where the parameters do
             if ahead is not None:
                 outdoor, price = np.concatenate([outdoor, ahead[0]]), np.concatenate([price, ahead[1]])
+                air = np.concatenate([air, ahead[2]])
             for k in range(steps):
                 length = outdoor.size - k
                 if length not in optimizers:
                     optimizers[length] = DayOptimizer(params, formulation="lp", steps=length)
-                plan = optimizers[length].solve(outdoor[k:], price[k:], visited[d, k], date=day.date, start_step=k)
+                plan = optimizers[length].solve(outdoor[k:], price[k:], visited[d, k], date=day.date, start_step=k,
+                                                air_temp_c=air[k:])
                 labels[d, k] = plan.power_kw[0]
             bar.update(1)
     table = build_day_table(days, feature_set, indoor_temp_c=model.indoor_temp_c(visited), power_kw=labels,

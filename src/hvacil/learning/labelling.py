@@ -22,7 +22,7 @@ import pandas as pd
 
 from .._lazy import require
 from .._version import __version__
-from ..data import Day, DaySet, episode_inputs, hold_hourly
+from ..data import Day, DaySet, episode_air_temps, episode_inputs, hold_hourly
 from ..equipment import OnOffStatus, trace_on_off
 from ..errors import DataError, shown
 from ..files import refuse_folder, write_atomic
@@ -189,9 +189,10 @@ def _label_chunk(args) -> list[dict]:
     return rows[1:] if warm_up else rows
 
 
-def next_day_inputs(days: Sequence[Day], index: int, params: Parameters) -> tuple[np.ndarray, np.ndarray] | None:
-    """The outdoor temperatures and prices per step of the day after ``days[index]`` where the parameters plan past
-    midnight (``horizon.lookahead = "next-day"``); None otherwise.
+def next_day_inputs(days: Sequence[Day], index: int, params: Parameters
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The outdoor temperatures, prices and outdoor air temperatures per step of the day after ``days[index]`` where
+    the parameters plan past midnight (``horizon.lookahead = "next-day"``); None otherwise.
 
     Where the next calendar day does not follow in ``days`` (the last day, an augmented copy, a gap), the day
     itself stands in for it: a plan that ends at midnight would run the building's stored heat down, the fault the
@@ -202,7 +203,16 @@ def next_day_inputs(days: Sequence[Day], index: int, params: Parameters) -> tupl
     after = days[index + 1] if index + 1 < len(days) else None
     if after is None or after.date != day.date + dt.timedelta(days=1):
         after = day
-    return episode_inputs(after, params.horizon.hours, params.horizon.step_h)
+    return (*episode_inputs(after, params.horizon.hours, params.horizon.step_h),
+            episode_air_temps(after, params.horizon.hours, params.horizon.step_h))
+
+
+def day_items(days: Sequence[Day], starts: Sequence, params: Parameters) -> list[tuple]:
+    """What labelling solves of each day: (date, outdoor temperatures, prices, start state, the next day's inputs
+    or None, outdoor air temperatures), per step."""
+    horizon = params.horizon
+    return [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s, next_day_inputs(days, i, params),
+             episode_air_temps(d, horizon.hours, horizon.step_h)) for i, (d, s) in enumerate(zip(days, starts))]
 
 
 def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
@@ -213,21 +223,22 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
     out = []
     carried, status = None, OnOffStatus()
     longer: dict[int, DayOptimizer] = {}
-    for date, outdoor, price, start, ahead in items:
+    for date, outdoor, price, start, ahead, air in items:
         if not chained:
             status = OnOffStatus()
         steps = outdoor.size
         solver = optimizer
         if ahead is not None:
             outdoor_all, price_all = np.concatenate([outdoor, ahead[0]]), np.concatenate([price, ahead[1]])
+            air_all = np.concatenate([air, ahead[2]])
             if outdoor_all.size not in longer:
                 longer[outdoor_all.size] = DayOptimizer(optimizer.params, formulation=optimizer.formulation,
                                                         steps=outdoor_all.size, node_limit=optimizer.node_limit)
             solver = longer[outdoor_all.size]
         else:
-            outdoor_all, price_all = outdoor, price
+            outdoor_all, price_all, air_all = outdoor, price, air
         schedule = solver.solve(outdoor_all, price_all, start if carried is None else carried, date=date,
-                                initial_status=status)
+                                initial_status=status, air_temp_c=air_all)
         state = schedule.state[:steps + 1]
         row = {"power_kw": schedule.power_kw[:steps], "indoor_temp_c": schedule.indoor_temp_c[:steps],
                "mass_temp_c": state[:-1, -1], "state": state[:-1], "mip_gap": schedule.mip_gap}
@@ -236,7 +247,7 @@ def _solve_items(optimizer: DayOptimizer, items, chained: bool) -> list[dict]:
             status = end
             bounds = step_bounds(optimizer.params, [date], steps)
             row["greedy_power_kw"], row["max_power_kw"] = greedy_power_kw(
-                optimizer.params, state[:-1], outdoor, *band_rows(bounds))
+                optimizer.params, state[:-1], outdoor, *band_rows(bounds), air_temp_c=air)
         if chained:
             carried = state[-1]
         out.append(row)
@@ -284,8 +295,8 @@ def _weekly_pieces(items: list) -> list[tuple[list, bool]]:
         if i == 0:
             pieces.append((piece, False))
         else:
-            date, outdoor, price, _, ahead = items[i - 1]
-            pieces.append(([(date, outdoor, price, float(outdoor[0]), ahead), *piece], True))
+            date, outdoor, price, _, ahead, air = items[i - 1]
+            pieces.append(([(date, outdoor, price, float(outdoor[0]), ahead, air), *piece], True))
     return pieces
 
 
@@ -306,8 +317,9 @@ def relaxation_work(params: Parameters, items) -> list[int]:
     the end."""
     optimizer = DayOptimizer(params, relax_on_off=True)
     work = []
-    for date, outdoor, price, start, _ in items:
-        on = np.asarray(optimizer.solve(outdoor, price, start, date=date, initial_status=OnOffStatus()).on)
+    for date, outdoor, price, start, _, air in items:
+        on = np.asarray(optimizer.solve(outdoor, price, start, date=date, initial_status=OnOffStatus(),
+                                        air_temp_c=air).on)
         work.append(int(np.sum((on > 1e-6) & (on < 1.0 - 1e-6))))
     return work
 
@@ -487,9 +499,7 @@ def label_days(days: DaySet | Sequence[Day], params: Parameters, *, formulation:
     mip = needs_mip(params)
     node_limit = check_node_limit(node_limit) if mip else None  # an LP has no branch and bound to limit
     chained = params.horizon.mode == "continuous"
-    horizon = params.horizon
-    items = [(d.date, *episode_inputs(d, horizon.hours, horizon.step_h), s, next_day_inputs(days, i, params))
-             for i, (d, s) in enumerate(zip(days, starts))]
+    items = day_items(days, starts, params)
     # A MILP day takes seconds and gains nothing from a warm start: one day per chunk balances the workers.
     size = 1 if mip else CHUNK_DAYS
     order = None
@@ -558,8 +568,9 @@ def build_day_table(days: Sequence[Day], feature_set: str, *, indoor_temp_c: np.
             raise DataError(f"feature set {feature_set!r} needs the zone states of the labelled steps")
         states = np.asarray(states, dtype=float)
         bounds = step_bounds(params, [d.date for d in days], steps)
+        air = np.stack([episode_air_temps(d, horizon.hours, horizon.step_h) for d in days])
         need = need_power_kw(params, states.reshape(-1, states.shape[-1]), outdoor.ravel(),
-                             *band_rows(bounds)).reshape(outdoor.shape)
+                             *band_rows(bounds), air_temp_c=air.ravel()).reshape(outdoor.shape)
     return build_feature_table(
         feature_set, dates=[d.date for d in days], steps=np.tile(np.arange(steps), (len(days), 1)),
         outdoor_temp_c=outdoor, indoor_temp_c=np.asarray(indoor_temp_c),

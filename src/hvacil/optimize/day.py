@@ -13,7 +13,7 @@ import highspy
 import numpy as np
 import scipy.sparse as sp
 
-from ..data import Day, DaySet, episode_inputs
+from ..data import Day, DaySet, episode_air_temps, episode_inputs
 from ..equipment import IdealHeater, OnOffStatus, round_on_off
 from ..errors import ConfigError, SolverError
 from ..objective import compute_objective, compute_start_discomfort_kh, count_starts, counted_indices
@@ -353,7 +353,7 @@ class DayOptimizer:
 
     def solve(self, outdoor_temp_c: Sequence[float], price_cents_per_kwh: Sequence[float], initial_state,
               *, date=None, initial_status: OnOffStatus | None = None, fixed_on=None, start_step: int = 0,
-              band=None) -> Schedule:
+              band=None, air_temp_c: Sequence[float] | None = None) -> Schedule:
         """Optimal schedule of one horizon.
 
         Parameters
@@ -380,6 +380,10 @@ class DayOptimizer:
         band : pair of array_like, shape (steps + 1,), optional
             The band at ``T[1..N+1]`` [°C], instead of the one ``date`` and ``start_step`` give (a period of days
             that are not consecutive).
+        air_temp_c : sequence of float, length ``steps``, optional
+            The outdoor air temperature in each step [°C], where ``outdoor_temp_c`` is a sol-air temperature (sun and
+            people folded in, :attr:`hvacil.data.Day.air_temp_c`): a heat pump's COP, EER and limits follow the air.
+            By default ``outdoor_temp_c``.
 
         Raises
         ------
@@ -397,7 +401,12 @@ class DayOptimizer:
         if x0.shape != (model.n_states,):
             raise ConfigError(f"day {date}: initial state has shape {x0.shape}; the zone model has "
                               f"{model.n_states} states ({', '.join(model.state_names)})")
-        if not (np.isfinite(outdoor).all() and np.isfinite(price).all() and np.isfinite(x0).all()):
+        air = outdoor if air_temp_c is None else np.asarray(air_temp_c, dtype=float)
+        if air.shape != (n,):
+            raise ConfigError(f"day {date}: expected {n} outdoor air temperatures (one per step), got shape "
+                              f"{air.shape}")
+        if not (np.isfinite(outdoor).all() and np.isfinite(price).all() and np.isfinite(x0).all()
+                and np.isfinite(air).all()):
             raise ConfigError(f"day {date}: non-finite input")
         h = self._highs
         rhs = (outdoor[:, None] * model.e[:, 0][None, :]).ravel()
@@ -408,13 +417,13 @@ class DayOptimizer:
         h.changeColsBounds(model.n_states, self._x0_cols, x0, x0)
         heat_per_kw = np.full(n, model.efficiency)
         if not self._ideal:
-            limits = self.equipment.limits(model, outdoor)
+            limits = self.equipment.limits(model, air)
             heat_per_kw = limits.heat_per_kw
             for row, col, b_s, k in self._heat_entries:
                 h.changeCoeff(row, col, -b_s * heat_per_kw[k])
             h.changeColsBounds(n, self._p_cols, np.zeros(n), limits.max_power_kw)
         if self._cools and not self._ideal:  # a heat pump's EER and cooling capacity follow the outdoor air too
-            eer, cmax = self.equipment.cooling_limits(model, outdoor)
+            eer, cmax = self.equipment.cooling_limits(model, air)
             for row, col, b_s, k in self._cool_entries:
                 h.changeCoeff(row, col, b_s * eer[k])
             h.changeColsBounds(n, self._c_cols, np.zeros(n), cmax)
@@ -439,7 +448,7 @@ class DayOptimizer:
         start = time.perf_counter()
         if self.warm_start and fixed_on is None:
             h.setSolution(n, self._on_cols, self._incumbent_on(outdoor, price, x0, date, status0, start_step,
-                                                                band if given else None))
+                                                                band if given else None, air))
         h.run()
         status = map_highs_status(h.getModelStatus())
         if status in NUMERICAL_FAILURES and not self.is_mip:
@@ -467,7 +476,7 @@ class DayOptimizer:
         heat = power * heat_per_kw
         if self._cools:  # signed: a negative power cools
             cooling = values[self._c]
-            eer = self.equipment.cooling_limits(model, outdoor)[0]
+            eer = self.equipment.cooling_limits(model, air)[0]
             power = power - cooling
             heat = heat - cooling * eer
         state = values[self._x].copy()
@@ -536,13 +545,14 @@ class DayOptimizer:
             low, high = fixed, fixed
         h.changeColsBounds(n, self._on_cols, low, high)
 
-    def _incumbent_on(self, outdoor, price, x0, date, status0: OnOffStatus, start_step: int, band) -> np.ndarray:
+    def _incumbent_on(self, outdoor, price, x0, date, status0: OnOffStatus, start_step: int, band, air
+                      ) -> np.ndarray:
         """The warm start's on/off values: the LP relaxation's, rounded within the minimum run times."""
         if self._relaxed is None:
             self._relaxed = DayOptimizer(self.params, formulation=self.formulation, steps=self.steps,
                                          big_m=self.big_m, relax_on_off=True)
         relaxed = self._relaxed.solve(outdoor, price, x0, date=date, initial_status=status0, start_step=start_step,
-                                      band=band)
+                                      band=band, air_temp_c=air)
         return round_on_off(relaxed.on, status0, self._min_on, self._min_off)
 
     def _rerun_interior_point(self) -> SolveStatus:
@@ -574,7 +584,8 @@ class DayOptimizer:
         """
         outdoor, price = episode_inputs(day, int(round(self.hours)), self.model.step_h)
         start = day.outdoor_temp_c[0] if initial_state is None else initial_state
-        return self.solve(outdoor, price, start, date=day.date, initial_status=initial_status)
+        return self.solve(outdoor, price, start, date=day.date, initial_status=initial_status,
+                          air_temp_c=episode_air_temps(day, int(round(self.hours)), self.model.step_h))
 
 
 def solve_day(day: Day, params: Parameters, *, initial_state=None, formulation: Formulation = "lp",

@@ -326,15 +326,17 @@ class InputRows:
         return float(self._rows[step][PRICE])
 
     def fill(self, step: int, outdoor_temp_c: float, indoor_temp_c: float, state=None, on=None,
-             steps_in_state: int = 0) -> np.ndarray:
+             steps_in_state: int = 0, air_temp_c: float | None = None) -> np.ndarray:
         """Step ``step``'s input row with the measurements [°C] and, where the set needs them, the zone state
-        (n,) [°C] and an on/off unit's status. The row is the builder's own: copy it to keep it."""
+        (n,) [°C] and an on/off unit's status (``air_temp_c``: the outdoor air temperature the unit's limits follow,
+        where ``outdoor_temp_c`` is a sol-air temperature). The row is the builder's own: copy it to keep it."""
         x = self.last = self._rows[step]
         x[OUTDOOR] = outdoor_temp_c
         x[INDOOR] = indoor_temp_c
         lower, upper = (None, None) if self._band is None else (float(b[step]) for b in self._band)
         if self._need:
-            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c, lower, upper)
+            self.need_kw, self.max_power_kw = need_power_and_max(self.params, state, outdoor_temp_c, lower, upper,
+                                                                 air_temp_c)
             x[NEED] = self.need_kw
         elif self._on_off:
             if on is None:
@@ -343,7 +345,8 @@ class InputRows:
             x[base] = float(state[-1])
             x[base + 1] = float(on)
             x[base + 2] = min(steps_in_state * self._step_h, HOURS_IN_STATE_CAP)
-            greedy, self.max_power_kw = greedy_power_and_max(self.params, state, outdoor_temp_c, lower)
+            greedy, self.max_power_kw = greedy_power_and_max(self.params, state, outdoor_temp_c, lower,
+                                                             air_temp_c=air_temp_c)
             x[base + 3] = greedy
             x[base + 4] = self.max_power_kw
         return x
