@@ -1,3 +1,4 @@
+import dataclasses
 import datetime as dt
 
 import numpy as np
@@ -16,15 +17,25 @@ def test_packaged_scenarios_load():
                                "heavy-0.95 + time-of-use", "small heater", "two-node", "heat-pump",
                                "heat-pump-on-off", "heat-pump-on-off + time-of-use", "two-node, air temperature only",
                                "site", "two-node + comfort schedule", "summer", "heavy-0.95 summer + time-of-use",
-                               "whole year", "heat-pump summer"]
-    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 9
+                               "whole year", "heat-pump summer", "heavy-0.95 whole year + time-of-use",
+                               "heat-pump summer, sun + schedule"]
+    assert [s.in_default_set for s in scenarios.values()] == [True] * 9 + [False] * 11
     summer = scenarios["summer"]  # the paper's house, its heater mirrored as well, on the summer days
     assert summer.season == "summer" and not summer.equipment_study
     assert summer.params.replace(equipment=PAPER.equipment) == PAPER
-    assert [s.season for s in scenarios.values()].count("summer") == 3
+    assert [s.season for s in scenarios.values()].count("summer") == 4
     reversible = scenarios["heat-pump summer"]  # the two-node house with hplib's reversible Daikin unit
     assert reversible.equipment_study and reversible.params.equipment.cools
     assert reversible.params.zone == scenarios["two-node"].params.zone
+    sunny = scenarios["heat-pump summer, sun + schedule"].params  # the same unit with the site's sun, people, band
+    assert sunny.replace(zone=reversible.params.zone, gains=Gains(), comfort=reversible.params.comfort) == \
+        reversible.params
+    site_gains = scenarios["site"].params.gains
+    assert sunny.gains.has_solar and sunny.gains == dataclasses.replace(site_gains, solar_forecast_sd=0.0)
+    assert sunny.comfort == scenarios["site"].params.comfort
+    heavy_year = scenarios["heavy-0.95 whole year + time-of-use"]  # the whole year's unit in the heavy house
+    assert heavy_year.season == "year" and heavy_year.params.zone == scenarios["heavy-0.95"].params.zone
+    assert heavy_year.params.equipment == scenarios["whole year"].params.equipment
     site = scenarios["site"].params  # the air-only house with sun, people and a household tariff
     plain = scenarios["two-node"].params
     assert site.replace(zone=plain.zone, gains=Gains(), tariff=plain.tariff, horizon=plain.horizon,

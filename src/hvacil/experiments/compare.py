@@ -400,10 +400,16 @@ def plot_hottest_day(o: ScenarioOutcome, path: Path) -> Path:
         r = results[name]
         top.plot(np.append(steps, steps[-1] + r.step_h), r.indoor_temp_c[day], label=name)
         middle.step(steps, r.power_kw[day], where="post", label=name)
-    top.plot(np.append(steps, steps[-1] + optimum.step_h), np.append(optimum.outdoor_temp_c[day],
-             optimum.outdoor_temp_c[day][-1]), "k:", label="outdoor")
-    top.axhline(band.upper_c, color="grey", lw=0.8)
-    top.axhline(band.lower_c, color="grey", lw=0.8)
+    ends = np.append(steps, steps[-1] + optimum.step_h)
+    sol_air = optimum.air_temp_c is not None  # sun and people folded in: the zone's outdoor is the sol-air one
+    top.plot(ends, np.append(optimum.outdoor_temp_c[day], optimum.outdoor_temp_c[day][-1]), "k:",
+             label="outdoor (sol-air)" if sol_air else "outdoor")
+    if sol_air:
+        top.plot(ends, np.append(optimum.air_temp_c[day], optimum.air_temp_c[day][-1]), ":", color="grey",
+                 label="outdoor air")
+    lower, upper = band.bounds(optimum.dates[day], steps.size, optimum.step_h)  # the band at T[0..N]
+    top.step(ends, upper, where="post", color="grey", lw=0.8)
+    top.step(ends, lower, where="post", color="grey", lw=0.8)
     top.set_ylabel("°C")
     top.set_title(f"{o.scenario.name}: {optimum.dates[day]}, the test day the optimum cools most", fontsize=9)
     top.legend(fontsize=7)
