@@ -436,7 +436,7 @@ def test_compare_runs_an_on_off_heat_pump_scenario_end_to_end(tmp_path, capsys):
     # short MPC time limit.
     small = (scenario.replace('name = "heat-pump-on-off"', 'name = "tiny on-off"')
              .replace("week_stride = 6", "week_stride = 30")
-             .replace("train_week_stride = 2", "train_week_stride = 20")
+             .replace("train_week_stride = 1", "train_week_stride = 20")
              .replace("step_h = 0.25", "step_h = 1.0")
              .replace("min_on_h = 1.0", "min_on_h = 2.0").replace("mpc_time_limit_s = 0.5", "mpc_time_limit_s = 0.2"))
     path = tmp_path / "tiny.toml"
