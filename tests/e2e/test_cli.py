@@ -475,9 +475,9 @@ def test_a_time_limited_solve_says_it_is_not_proven_optimal(tmp_path, capsys):
     path = tmp_path / "hp.toml"
     path.write_text(to_toml(PAPER.replace(horizon=Horizon(step_h=0.25),
                                           equipment=OnOffHeatPump(capacity_scale=2.0))))
-    # Whether HiGHS has an incumbent after 0.05 s depends on the machine's load: either it is printed and
+    # Whether HiGHS has an incumbent after 1 ms depends on the machine and its load: either it is printed and
     # marked as not proven optimal, or the command refuses with the time limit named. Never "optimal".
-    code = main(["solve", "--date", "2017-01-05", "--params", str(path), "--time-limit", "0.05"])
+    code = main(["solve", "--date", "2017-01-05", "--params", str(path), "--time-limit", "0.001"])
     captured = capsys.readouterr()
     if code == 0:
         first = captured.out.splitlines()[0]
