@@ -83,7 +83,7 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     """
     model = params.model
     lower, upper = band_next(params, band)
-    air = outdoor_temp_c if air_temp_c is None else air_temp_c
+    air = _unit_temp(outdoor_temp_c, air_temp_c)
     heat_per_kw, _, pmax = params.equipment.limits_one(model, air)
     eer, cmax = cooling_one(params, air)
     scale = model.efficiency / heat_per_kw  # zone-model input -> electric power when heating (1 for the ideal heater)
@@ -92,6 +92,12 @@ def comfort_projection(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     lo = min(max(need, -cmax), pmax)
     hi = min(max(most, -cmax), pmax)
     return min(max(power_kw, lo), max(lo, hi))
+
+
+def _unit_temp(outdoor_temp_c, air_temp_c):
+    """The temperature the unit's limits follow: the outdoor air's where given (``outdoor_temp_c`` is then a sol-air
+    temperature), else ``outdoor_temp_c``."""
+    return outdoor_temp_c if air_temp_c is None else air_temp_c
 
 
 def cooling_one(params: Parameters, outdoor_temp_c: float) -> tuple[float, float]:
@@ -206,7 +212,7 @@ class OnOffComfortGuard:
                                           air_temp_c)
         else:
             _, pmin, pmax = self.params.equipment.limits_one(self.params.model,
-                                                             outdoor_temp_c if air_temp_c is None else air_temp_c)
+                                                             _unit_temp(outdoor_temp_c, air_temp_c))
             command, _ = self.params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
             guarded = command
         change = abs(guarded - command)
@@ -219,7 +225,7 @@ class OnOffComfortGuard:
         params = self.params
         model = params.model
         heat_per_kw, pmin, pmax = params.equipment.limits_one(model,
-                                                              outdoor_temp_c if air_temp_c is None else air_temp_c)
+                                                              _unit_temp(outdoor_temp_c, air_temp_c))
         command, _ = params.equipment.command(power_kw, status, pmin, pmax, self.min_on, self.min_off)
         if not status.on and status.steps_in_state < self.min_off:
             return command, 0.0  # resting: the plant has refused a start
@@ -261,7 +267,7 @@ def greedy_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: 
     need, pmax = need_power_and_max(params, state, outdoor_temp_c, lower_c, upper_c, air_temp_c)
     if need >= 0.0:
         return (pmax if need > pmax else need), pmax
-    cmax = cooling_one(params, outdoor_temp_c if air_temp_c is None else air_temp_c)[1]
+    cmax = cooling_one(params, _unit_temp(outdoor_temp_c, air_temp_c))[1]
     return max(need, -cmax), pmax  # 0 for a unit that cannot cool
 
 
@@ -273,7 +279,7 @@ def need_power_and_max(params: Parameters, state: np.ndarray, outdoor_temp_c: fl
     For a unit that can cool, where no heat is needed: the cooling (negative) that brings it to Tmax, or 0 where
     the zone stays inside the band without either (see :func:`need_power_kw`). ``air_temp_c``: the outdoor air
     temperature the unit's limits follow, where ``outdoor_temp_c`` is a sol-air temperature."""
-    air = outdoor_temp_c if air_temp_c is None else air_temp_c
+    air = _unit_temp(outdoor_temp_c, air_temp_c)
     heat_per_kw, _, pmax = params.equipment.limits_one(params.model, air)
     lower = band_next(params)[0] if lower_c is None else lower_c
     need = _electric_power_to_tmin(params, state, outdoor_temp_c, heat_per_kw, lower)
@@ -322,7 +328,7 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
     """
     model = params.model
     outdoor = np.asarray(outdoor_temp_c, dtype=float)
-    air = outdoor if air_temp_c is None else np.asarray(air_temp_c, dtype=float)
+    air = np.asarray(_unit_temp(outdoor, air_temp_c), dtype=float)
     states = np.asarray(states, dtype=float)
     lower = band_next(params)[0] if lower_c is None else np.asarray(lower_c, dtype=float)
     ideal = model.power_to_reach(lower, states, outdoor)
@@ -338,7 +344,7 @@ def need_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.nda
 def greedy_power_kw(params: Parameters, states: np.ndarray, outdoor_temp_c: np.ndarray, lower_c=None, upper_c=None,
                     air_temp_c=None) -> tuple[np.ndarray, np.ndarray]:
     """The greedy rule's power (within [0, Pmax]) and Pmax of many states (rows, n) [kW] (:func:`need_power_kw`)."""
-    pmax = params.equipment.limits(params.model, outdoor_temp_c if air_temp_c is None else air_temp_c).max_power_kw
+    pmax = params.equipment.limits(params.model, _unit_temp(outdoor_temp_c, air_temp_c)).max_power_kw
     return np.clip(need_power_kw(params, states, outdoor_temp_c, lower_c, upper_c, air_temp_c), 0.0, pmax), pmax
 
 

@@ -184,10 +184,18 @@ def make_forecast(model: ForecastModel, outdoor_temp_c, rng: np.random.Generator
                   solar_sd: float = 0.0) -> np.ndarray:
     """One day's forecast of the (sol-air) outdoor temperature [°C]: the temperature forecast of ``model``, plus the
     solar forecast's error when the day has sun (:func:`solar_forecast_error_k`)."""
+    made, solar_error = forecast_parts(model, outdoor_temp_c, rng, solar_gain_k, solar_sd)
+    return made + solar_error
+
+
+def forecast_parts(model: ForecastModel, outdoor_temp_c, rng: np.random.Generator, solar_gain_k=None,
+                   solar_sd: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`make_forecast`'s two parts, drawn in its order: the temperature forecast of ``model`` [°C] and the
+    solar forecast's error [K] (zeros without sun)."""
     made = model.make(outdoor_temp_c, rng)
     if solar_gain_k is None:
-        return made
-    return made + solar_forecast_error_k(model, solar_gain_k, solar_sd, rng)[:made.size]
+        return made, np.zeros(made.shape)
+    return made, solar_forecast_error_k(model, solar_gain_k, solar_sd, rng)[:made.size]
 
 
 def make_forecasts(model: ForecastModel, outdoor_temp_c: np.ndarray, seed: int, solar_gain_k=None,

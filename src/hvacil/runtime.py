@@ -288,12 +288,9 @@ class Runtime:
         people into ``outdoor_temp_c`` (a sol-air temperature); a heat pump's limits follow it (default: the same).
         """
         x = self._checked(step, outdoor_temp_c, indoor_temp_c, prices_cents_per_kwh, outdoor_forecast_c, state, on,
-                          steps_in_state, day)
+                          steps_in_state, day, air_temp_c)
         params, model = self.params, self.params.model
         outdoor = float(outdoor_temp_c)
-        if air_temp_c is not None and not (isinstance(air_temp_c, (int, float, np.floating, np.integer))
-                                           and math.isfinite(air_temp_c)):
-            raise DataError(f"air_temp_c={air_temp_c!r}; allowed: a finite number [°C]")
         air = outdoor if air_temp_c is None else float(air_temp_c)
         tracked = self.tracker is not None and state is None
         restarted = False
@@ -328,12 +325,15 @@ class Runtime:
                                estimate_restarted=restarted)
 
     def _checked(self, step, outdoor_temp_c, indoor_temp_c, prices, forecast, state, on, steps_in_state,
-                 day: str | None = None) -> np.ndarray:
+                 day: str | None = None, air_temp_c=None) -> np.ndarray:
         """Check one call's measurements, begin its day where the prices (or forecast) changed; the state."""
         if self.params is None:
             raise ModelMismatchError("the policy records no parameters; give the building's parameters "
                                      "(Runtime(network, params)) to run it")
-        for name, value in (("outdoor_temp_c", outdoor_temp_c), ("indoor_temp_c", indoor_temp_c)):
+        measured = [("outdoor_temp_c", outdoor_temp_c), ("indoor_temp_c", indoor_temp_c)]
+        if air_temp_c is not None:
+            measured.append(("air_temp_c", air_temp_c))
+        for name, value in measured:
             if not isinstance(value, (int, float, np.floating, np.integer)) or not math.isfinite(value):
                 raise DataError(f"{name}={value!r}; allowed: a finite number [°C]")
         steps = self.steps_per_day

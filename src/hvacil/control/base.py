@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..forecasts import ForecastModel, make_forecast, solar_forecast_error_k
+from ..forecasts import ForecastModel, forecast_parts, solar_forecast_error_k
 from ..params import Parameters
 
 if TYPE_CHECKING:
@@ -239,9 +239,5 @@ def _forecast_and_gain(forecast: ForecastModel, day: Day, rng: np.random.Generat
                        ) -> tuple[np.ndarray, np.ndarray]:
     """A day's (sol-air) forecast (:func:`hvacil.forecasts.make_forecast`, the same draws) and the sun's and
     people's part of it, hourly [°C], [K]."""
-    made = make_forecast(forecast, day.outdoor_temp_c, rng, None, sd)
-    gains = _gains_k(day)[:made.size]
-    if day.solar_gain_k is not None:
-        error = solar_forecast_error_k(forecast, day.solar_gain_k, sd, rng)[:made.size]
-        made, gains = made + error, gains + error
-    return made, gains
+    made, error = forecast_parts(forecast, day.outdoor_temp_c, rng, day.solar_gain_k, sd)
+    return made + error, _gains_k(day)[:made.size] + error

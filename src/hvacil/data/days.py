@@ -177,16 +177,20 @@ def episode_inputs(day: Day, hours: int, step_h: float) -> tuple[np.ndarray, np.
     ConfigError
         If the horizon is longer than the day (join consecutive days with :func:`join_days`).
     """
+    _check_horizon(day, hours)
+    return hold_hourly(day.outdoor_temp_c[:hours], step_h), hold_hourly(day.price_cents_per_kwh[:hours], step_h)
+
+
+def _check_horizon(day: Day, hours: int) -> None:
     if hours > day.hours:
         raise ConfigError(f"horizon.hours={hours} is longer than day {day.date} ({day.hours} h); an episode "
                           "longer than a day needs consecutive days joined (hvacil.data.join_days)")
-    return hold_hourly(day.outdoor_temp_c[:hours], step_h), hold_hourly(day.price_cents_per_kwh[:hours], step_h)
 
 
 def episode_air_temps(day: Day, hours: int, step_h: float) -> np.ndarray:
     """The outdoor air temperature [°C] per step of the first ``hours`` of ``day`` (:attr:`Day.air_temp_c`: what the
     equipment's limits follow where sun and people are folded into ``outdoor_temp_c``)."""
-    episode_inputs(day, hours, step_h)  # the same horizon check
+    _check_horizon(day, hours)
     return hold_hourly(day.air_temp_c[:hours], step_h)
 
 
